@@ -1,0 +1,1 @@
+"""The ``handle-app`` command line."""

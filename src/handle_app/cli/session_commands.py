@@ -1,0 +1,65 @@
+"""``handle-app check`` and ``handle-app process``: open and validate a session."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from handle_app.cli.exit_codes import ExitCode
+from handle_app.core.errors import HandleError
+from handle_app.core.session import Session, Severity
+
+
+def add_check(subparsers: argparse._SubParsersAction) -> None:
+    """Register ``check``."""
+    parser = subparsers.add_parser(
+        "check",
+        help="open a session, validate every file and list what is wrong",
+        description="Open SESSION, read and validate every file of the session format, and "
+        "list problems (missing images, differing frame counts). Exit 0 when clean, 1 when "
+        "the session is usable with problems, 2 when it cannot be used.",
+    )
+    parser.add_argument("session", type=Path, metavar="SESSION", help="the session folder")
+    parser.set_defaults(run=run_check)
+
+
+def add_process(subparsers: argparse._SubParsersAction) -> None:
+    """Register ``process``."""
+    parser = subparsers.add_parser(
+        "process",
+        help="reconstruct the hand in every frame set of a session",
+        description="Validate SESSION, then process every frame set into output/NNNNNN.xml.",
+    )
+    parser.add_argument("session", type=Path, metavar="SESSION", help="the session folder")
+    parser.add_argument("--workers", type=int, default=None, help="image-stage worker processes")
+    parser.add_argument("--frames", default=None, metavar="FIRST:LAST", help="frame sets to process")
+    parser.add_argument("--overwrite", action="store_true", help="replace an existing output folder")
+    parser.set_defaults(run=run_process)
+
+
+def open_and_report(path: Path) -> tuple[Session, bool]:
+    """Open the session, print its summary and findings; True where there are findings."""
+    session = Session.open(path)
+    counts = ", ".join(f"camera {c}: {len(f.frames)}" for c, f in sorted(session.frames.items()))
+    print(f"{session.description.name}: {len(session.frame_set_indices())} frame sets ({counts})")
+    issues = session.check()
+    for issue in issues:
+        print(f"{issue.severity.value}: {issue}", file=sys.stderr)
+    return session, any(i.severity in (Severity.WARNING, Severity.ERROR) for i in issues)
+
+
+def run_check(args: argparse.Namespace) -> int:
+    """Run ``check``."""
+    _session, has_findings = open_and_report(args.session)
+    if not has_findings:
+        print("session is valid")
+    return ExitCode.PROBLEMS if has_findings else ExitCode.OK
+
+
+def run_process(args: argparse.Namespace) -> int:
+    """Run ``process``: the session is opened and validated; the pipeline comes with issue 4."""
+    open_and_report(args.session)
+    raise HandleError(
+        "the processing pipeline is not part of this build yet; `handle-app check` validates a session"
+    )

@@ -1,0 +1,68 @@
+"""The one typed error hierarchy of handle-app.
+
+Every error the core raises on purpose is a :class:`HandleError`. Its message is
+written for the user: it names the file, element, camera or frame concerned and,
+where there is one, says what to do. The CLI prints ``str(error)`` as one line; the
+GUI shows it in a dialog.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+class HandleError(Exception):
+    """Base of every error handle-app raises on purpose."""
+
+
+class SessionError(HandleError):
+    """A session cannot be opened, created or written."""
+
+
+class SessionFormatError(SessionError):
+    """A session file is malformed, incomplete or inconsistent.
+
+    Attributes:
+        file: the offending file, relative to the session where known.
+        element: the XML element (or FileStorage node) concerned, if any.
+        problem: what is wrong, in words.
+    """
+
+    def __init__(self, file: str | Path, problem: str, *, element: str | None = None) -> None:
+        self.file = str(file)
+        self.element = element
+        self.problem = problem
+        where = f"{self.file}: <{element}>: " if element else f"{self.file}: "
+        super().__init__(where + problem)
+
+
+class SessionMissingFileError(SessionFormatError):
+    """A file the session names (or needs) does not exist."""
+
+    def __init__(self, file: str | Path, *, named_by: str | None = None) -> None:
+        by = f" (named by {named_by})" if named_by else ""
+        super().__init__(file, f"file is missing{by}; restore it or fix the reference")
+
+
+class SessionExistsError(SessionError):
+    """A session (or other output) already exists where a new one would be written."""
+
+
+class CalibrationError(HandleError):
+    """A calibration could not be computed or failed its checks (nothing was written)."""
+
+
+class ImageError(HandleError):
+    """An image could not be read or decoded."""
+
+
+class CaptureError(HandleError):
+    """A camera could not be opened, configured or read."""
+
+
+class ProcessingError(HandleError):
+    """A frame set could not be processed."""
+
+
+class SynthError(HandleError):
+    """The synthetic rig was asked for something it cannot render."""

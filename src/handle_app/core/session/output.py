@@ -1,0 +1,401 @@
+"""``output/NNNNNN.xml``: one reconstructed hand configuration per frame set.
+
+Thesis listings 3 and 4, plus labelled markers and joint centres. In the file every
+length is millimetres times ``scale_factor`` (the thesis wrote 0.1) and angles are
+degrees; the model here holds millimetres and radians.
+
+One extension the contract's "readers ignore what they do not know" rule allows:
+``<problems>`` lists why a frame set could not be (fully) processed, e.g.
+``<problem stage="image" camera="2" file="cam_2/000002.jpg">not a JPEG image</problem>``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from lxml import etree
+
+from handle_app.core.errors import SessionFormatError
+from handle_app.core.hand.anatomy import FINGERS, WRIST, WRIST_JOINT, WRIST_MARKERS, Finger
+from handle_app.core.session.xmlio import (
+    NO_EXTRAS,
+    Node,
+    XmlExtras,
+    fmt_fixed,
+    read_root,
+    sub,
+    sub_xyz,
+    write_xml_atomic,
+)
+
+OUTPUT_FOLDER = "output"
+THESIS_SCALE_FACTOR = 0.1
+
+
+def output_file_name(frame: int) -> str:
+    """``000012.xml`` for frame set 12."""
+    return f"{frame:06d}.xml"
+
+
+@dataclass(frozen=True)
+class DHFrame:
+    """One DH transform ``Rot_z(theta) Trans_z(d) Trans_x(a) Rot_x(alpha)`` (thesis eq. 4.7).
+
+    Attributes:
+        number: the frame's number in its chain (``frame_N``; the wrist is 1).
+        theta, alpha: radians. d, a: millimetres.
+    """
+
+    number: int
+    theta: float
+    d: float
+    a: float
+    alpha: float
+    extras: XmlExtras = NO_EXTRAS
+
+    def matrix(self) -> np.ndarray:
+        """(4, 4) homogeneous transform from frame ``number - 1`` to frame ``number``."""
+        ct, st = math.cos(self.theta), math.sin(self.theta)
+        ca, sa = math.cos(self.alpha), math.sin(self.alpha)
+        return np.array(
+            [
+                [ct, -st * ca, st * sa, self.a * ct],
+                [st, ct * ca, -ct * sa, self.a * st],
+                [0.0, sa, ca, self.d],
+                [0.0, 0.0, 0.0, 1.0],
+            ]
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class BaseFrame:
+    """The hand's base frame (thesis 4.6.1) in the reference camera frame.
+
+    Attributes:
+        origin: (3,) mm. x_axis, y_axis, z_axis: (3,) unit vectors.
+    """
+
+    origin: np.ndarray
+    x_axis: np.ndarray
+    y_axis: np.ndarray
+    z_axis: np.ndarray
+    extras: XmlExtras = NO_EXTRAS
+
+    @property
+    def base2ref(self) -> np.ndarray:
+        """(4, 4) transform from base-frame coordinates to the reference camera frame."""
+        transform = np.eye(4)
+        transform[:3, 0] = self.x_axis
+        transform[:3, 1] = self.y_axis
+        transform[:3, 2] = self.z_axis
+        transform[:3, 3] = self.origin
+        return transform
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, BaseFrame):
+            return NotImplemented
+        return bool(np.array_equal(self.base2ref, other.base2ref)) and self.extras == other.extras
+
+
+@dataclass(frozen=True, eq=False)
+class LabelledPoint:
+    """A labelled marker or a joint centre: ``finger`` is a finger name or ``wrist``.
+
+    Attributes:
+        finger: ``thumb`` ... ``little`` or ``wrist``.
+        name: marker/joint name (``mcp``, ``tip``, ``w1``, ``ru``, ...).
+        position: (3,) mm in the reference camera frame.
+    """
+
+    finger: str
+    name: str
+    position: np.ndarray
+    extras: XmlExtras = NO_EXTRAS
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, LabelledPoint):
+            return NotImplemented
+        return (
+            (self.finger, self.name) == (other.finger, other.name)
+            and bool(np.array_equal(self.position, other.position))
+            and self.extras == other.extras
+        )
+
+
+@dataclass(frozen=True)
+class Problem:
+    """Why a frame set could not be (fully) processed."""
+
+    stage: str
+    message: str
+    camera: int | None = None
+    file: str | None = None
+
+
+@dataclass(eq=False)
+class HandConfiguration:
+    """The whole output file of one frame set.
+
+    Attributes:
+        frame: frame set index (None where the file does not say, as in thesis listing 3).
+        timestamp: the frame set's time, Unix seconds.
+        model_complete: every chain reconstructed.
+        scale_factor: file lengths = mm * scale_factor.
+        base_frame: None where no base frame could be established.
+        wrist_chain: the wrist's DH frames (``frame_1``).
+        chains: finger -> its DH frames. An empty list is a finger that could not be
+            reconstructed (``<finger_5 name="little" />``); a finger absent from the
+            file is absent here.
+        markers: labelled markers. unassigned: (3,) mm positions of unlabelled markers.
+        joint_centres: approximated joint centres.
+        problems: why the frame set failed or degraded.
+    """
+
+    model_complete: bool
+    frame: int | None = None
+    timestamp: float | None = None
+    scale_factor: float = THESIS_SCALE_FACTOR
+    base_frame: BaseFrame | None = None
+    wrist_chain: list[DHFrame] = field(default_factory=list)
+    chains: dict[Finger, list[DHFrame]] = field(default_factory=dict)
+    markers: list[LabelledPoint] = field(default_factory=list)
+    unassigned: list[np.ndarray] = field(default_factory=list)
+    joint_centres: list[LabelledPoint] = field(default_factory=list)
+    problems: list[Problem] = field(default_factory=list)
+    has_dh_parameters: bool = True
+    extras: XmlExtras = NO_EXTRAS
+    dh_extras: XmlExtras = NO_EXTRAS
+    markers_extras: XmlExtras = NO_EXTRAS
+    joint_centres_extras: XmlExtras = NO_EXTRAS
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, HandConfiguration):
+            return NotImplemented
+        return (
+            self.model_complete == other.model_complete
+            and self.frame == other.frame
+            and self.timestamp == other.timestamp
+            and self.scale_factor == other.scale_factor
+            and self.base_frame == other.base_frame
+            and self.wrist_chain == other.wrist_chain
+            and self.chains == other.chains
+            and self.markers == other.markers
+            and len(self.unassigned) == len(other.unassigned)
+            and all(np.array_equal(a, b) for a, b in zip(self.unassigned, other.unassigned, strict=True))
+            and self.joint_centres == other.joint_centres
+            and self.problems == other.problems
+            and self.has_dh_parameters == other.has_dh_parameters
+            and (self.extras, self.dh_extras, self.markers_extras, self.joint_centres_extras)
+            == (other.extras, other.dh_extras, other.markers_extras, other.joint_centres_extras)
+        )
+
+
+# reading -------------------------------------------------------------------------
+
+
+def _read_chain(node: Node, scale: float) -> list[DHFrame]:
+    frames: list[DHFrame] = []
+    for item in node.children_where(lambda tag: tag.startswith("frame_")):
+        tag = str(item.element.tag)
+        try:
+            number = int(tag.removeprefix("frame_"))
+        except ValueError:
+            raise item.error(f"<{tag}> is not frame_N") from None
+        if frames and number != frames[-1].number + 1:
+            raise item.error(f"<{tag}> follows frame_{frames[-1].number}; frames are consecutive")
+        frames.append(
+            DHFrame(
+                number=number,
+                theta=math.radians(item.float_child("theta")),
+                d=item.float_child("d") / scale,
+                a=item.float_child("a") / scale,
+                alpha=math.radians(item.float_child("alpha")),
+                extras=item.extras(),
+            )
+        )
+    return frames
+
+
+def _read_point(node: Node, name_attr: str, scale: float) -> LabelledPoint:
+    finger = node.attr("finger")
+    name = node.attr(name_attr)
+    if finger != WRIST and finger not in {f.value for f in FINGERS}:
+        raise node.error(f"finger '{finger}' is not wrist or one of thumb index middle ring little")
+    allowed = (*WRIST_MARKERS, WRIST_JOINT) if finger == WRIST else Finger(finger).marker_joints
+    if name not in allowed:
+        raise node.error(f"{finger} has no '{name}'; expected one of {', '.join(allowed)}")
+    return LabelledPoint(finger, name, np.array(node.xyz()) / scale, node.extras())
+
+
+def read_hand_configuration(path: Path, label: str | None = None) -> HandConfiguration:
+    """Read one output file."""
+    path = Path(path)
+    label = label or f"{OUTPUT_FOLDER}/{path.name}"
+    root = read_root(path, label, "hand_configuration")
+    frame = root.optional_attr_int("frame")
+    timestamp_text = root.optional_attr("timestamp")
+    timestamp = root.attr_float("timestamp") if timestamp_text is not None else None
+    complete_text = root.text_child("model_complete")
+    if complete_text not in ("0", "1"):
+        raise root.child("model_complete").error(f"must be 0 or 1, is '{complete_text}'")
+    scale = root.float_child("scale_factor")
+    if scale <= 0:
+        raise root.child("scale_factor").error(f"must be positive, is {scale}")
+
+    base_node = root.optional_child("base_frame")
+    base = None
+    if base_node is not None:
+        base = BaseFrame(
+            origin=np.array(base_node.xyz_child("origin")) / scale,
+            x_axis=np.array(base_node.xyz_child("x_axis")),
+            y_axis=np.array(base_node.xyz_child("y_axis")),
+            z_axis=np.array(base_node.xyz_child("z_axis")),
+            extras=base_node.extras(),
+        )
+
+    dh_node = root.optional_child("dh_parameters")
+    wrist_chain: list[DHFrame] = []
+    chains: dict[Finger, list[DHFrame]] = {}
+    dh_extras = NO_EXTRAS
+    if dh_node is not None:
+        wrist_node = dh_node.optional_child("wrist")
+        if wrist_node is not None:
+            wrist_chain = _read_chain(wrist_node, scale)
+        for finger in FINGERS:
+            chain_node = dh_node.optional_child(f"finger_{finger.number}")
+            if chain_node is None:
+                continue
+            name = chain_node.optional_attr("name")
+            if name is not None and name != finger.value:
+                raise chain_node.error(f"finger_{finger.number} is '{finger.value}', not '{name}'")
+            chains[finger] = _read_chain(chain_node, scale)
+        dh_extras = dh_node.extras()
+
+    markers: list[LabelledPoint] = []
+    unassigned: list[np.ndarray] = []
+    markers_node = root.optional_child("markers")
+    markers_extras = NO_EXTRAS
+    if markers_node is not None:
+        markers = [_read_point(m, "joint", scale) for m in markers_node.children("marker")]
+        unassigned = [np.array(u.xyz()) / scale for u in markers_node.children("unassigned")]
+        markers_extras = markers_node.extras()
+
+    joints_node = root.optional_child("joint_centers")
+    joint_centres: list[LabelledPoint] = []
+    joints_extras = NO_EXTRAS
+    if joints_node is not None:
+        joint_centres = [_read_point(j, "name", scale) for j in joints_node.children("joint")]
+        joints_extras = joints_node.extras()
+
+    problems: list[Problem] = []
+    problems_node = root.optional_child("problems")
+    if problems_node is not None:
+        for item in problems_node.children("problem"):
+            problems.append(
+                Problem(
+                    stage=item.attr("stage"),
+                    message=item.text(),
+                    camera=item.optional_attr_int("camera"),
+                    file=item.optional_attr("file"),
+                )
+            )
+
+    return HandConfiguration(
+        model_complete=complete_text == "1",
+        frame=frame,
+        timestamp=timestamp,
+        scale_factor=scale,
+        base_frame=base,
+        wrist_chain=wrist_chain,
+        chains=chains,
+        markers=markers,
+        unassigned=unassigned,
+        joint_centres=joint_centres,
+        problems=problems,
+        has_dh_parameters=dh_node is not None,
+        extras=root.extras(),
+        dh_extras=dh_extras,
+        markers_extras=markers_extras,
+        joint_centres_extras=joints_extras,
+    )
+
+
+# writing -------------------------------------------------------------------------
+
+
+def _write_chain(parent: etree._Element, frames: list[DHFrame], scale: float) -> None:
+    for frame in frames:
+        node = sub(parent, f"frame_{frame.number}")
+        sub(node, "theta", fmt_fixed(math.degrees(frame.theta)))
+        sub(node, "d", fmt_fixed(frame.d * scale))
+        sub(node, "a", fmt_fixed(frame.a * scale))
+        sub(node, "alpha", fmt_fixed(math.degrees(frame.alpha)))
+        frame.extras.apply(node)
+
+
+def hand_configuration_tree(config: HandConfiguration) -> etree._Element:
+    """The XML tree of one output file."""
+    if config.scale_factor <= 0:
+        raise SessionFormatError("output", f"scale_factor must be positive, is {config.scale_factor}")
+    scale = config.scale_factor
+    attributes = {}
+    if config.frame is not None:
+        attributes["frame"] = str(config.frame)
+    if config.timestamp is not None:
+        attributes["timestamp"] = f"{config.timestamp:.6f}"
+    root = etree.Element("hand_configuration", attributes)
+    sub(root, "model_complete", "1" if config.model_complete else "0")
+    sub(root, "scale_factor", fmt_fixed(scale))
+    if config.base_frame is not None:
+        base = sub(root, "base_frame")
+        sub_xyz(base, "origin", config.base_frame.origin * scale)
+        sub_xyz(base, "x_axis", config.base_frame.x_axis)
+        sub_xyz(base, "y_axis", config.base_frame.y_axis)
+        sub_xyz(base, "z_axis", config.base_frame.z_axis)
+        config.base_frame.extras.apply(base)
+    if config.has_dh_parameters:
+        dh = sub(root, "dh_parameters")
+        if config.wrist_chain:
+            _write_chain(sub(dh, "wrist"), config.wrist_chain, scale)
+        for finger in FINGERS:
+            if finger in config.chains:
+                _write_chain(
+                    sub(dh, f"finger_{finger.number}", name=finger.value), config.chains[finger], scale
+                )
+        config.dh_extras.apply(dh)
+    if config.markers or config.unassigned or config.markers_extras:
+        markers = sub(root, "markers")
+        for marker in config.markers:
+            node = sub_xyz(markers, "marker", marker.position * scale)
+            node.set("finger", marker.finger)
+            node.set("joint", marker.name)
+            marker.extras.apply(node)
+        for point in config.unassigned:
+            sub_xyz(markers, "unassigned", np.asarray(point) * scale)
+        config.markers_extras.apply(markers)
+    if config.joint_centres or config.joint_centres_extras:
+        joints = sub(root, "joint_centers")
+        for joint in config.joint_centres:
+            node = sub_xyz(joints, "joint", joint.position * scale)
+            node.set("finger", joint.finger)
+            node.set("name", joint.name)
+            joint.extras.apply(node)
+        config.joint_centres_extras.apply(joints)
+    if config.problems:
+        problems = sub(root, "problems")
+        for problem in config.problems:
+            item = sub(problems, "problem", problem.message, stage=problem.stage)
+            if problem.camera is not None:
+                item.set("camera", str(problem.camera))
+            if problem.file is not None:
+                item.set("file", problem.file)
+    config.extras.apply(root)
+    return root
+
+
+def write_hand_configuration(path: Path, config: HandConfiguration) -> None:
+    """Write one output file atomically."""
+    write_xml_atomic(Path(path), hand_configuration_tree(config))

@@ -1,0 +1,309 @@
+"""The session: one recorded hand-motion sequence on disk, read and checked as a whole.
+
+``Session.open(path)`` reads every file of the contract (``../shared/session-format.md``)
+and raises :class:`SessionFormatError` for anything that makes the session unusable.
+``Session.check()`` then lists what is usable but imperfect (frame counts that differ
+between cameras, missing image files), for the user to see before processing.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from enum import StrEnum
+from pathlib import Path
+
+import numpy as np
+
+from handle_app.core.errors import SessionError, SessionExistsError, SessionFormatError
+from handle_app.core.session.calibration_set import CalibrationSet
+from handle_app.core.session.frames import CameraFrames, FrameRecord, read_camera_frames, write_camera_frames
+from handle_app.core.session.output import (
+    OUTPUT_FOLDER,
+    HandConfiguration,
+    output_file_name,
+    read_hand_configuration,
+    write_hand_configuration,
+)
+from handle_app.core.session.root import (
+    CAMERA_IDS,
+    CameraDescription,
+    SessionDescription,
+    read_session_description,
+    write_session_description,
+)
+from handle_app.core.session.root import FILE_NAME as ROOT_FILE
+
+PAIR_CAMERAS = {1: (1, 2), 2: (2, 3)}
+INTRINSICS_MISMATCH_PX = 5.0
+MAX_LISTED = 10
+
+
+class Severity(StrEnum):
+    """How much a finding matters."""
+
+    WARNING = "warning"
+    ERROR = "error"
+
+
+@dataclass(frozen=True)
+class SessionIssue:
+    """Something usable but imperfect about a session, for the user to see."""
+
+    severity: Severity
+    file: str
+    message: str
+
+    def __str__(self) -> str:
+        return f"{self.file}: {self.message}"
+
+
+@dataclass(frozen=True)
+class FrameSet:
+    """Frame set ``index``: each camera's frame, or None where that camera has none."""
+
+    index: int
+    frames: dict[int, FrameRecord | None]
+
+    @property
+    def complete(self) -> bool:
+        """Every camera has a frame in this set."""
+        return all(f is not None for f in self.frames.values())
+
+    @property
+    def timestamp(self) -> float | None:
+        """The reference camera's time, else the first camera's that has one."""
+        ordered = [self.frames.get(2), *(self.frames.get(c) for c in CAMERA_IDS)]
+        for frame in ordered:
+            if frame is not None:
+                return frame.timestamp
+        return None
+
+
+@dataclass
+class Session:
+    """A session folder, with every file read.
+
+    Attributes:
+        path: the session folder.
+        description: root.xml.
+        calibration: calibration.xml and the files it names.
+        frames: camera id -> its data.xml.
+    """
+
+    path: Path
+    description: SessionDescription
+    calibration: CalibrationSet
+    frames: dict[int, CameraFrames] = field(default_factory=dict)
+
+    # opening -----------------------------------------------------------------
+    @classmethod
+    def open(cls, path: str | Path) -> Session:
+        """Read and check the session at ``path``.
+
+        Raises:
+            SessionFormatError: a file is missing, malformed or inconsistent; the
+                message names the file and element.
+        """
+        path = Path(path)
+        if not path.is_dir():
+            raise SessionError(f"{path}: no such session folder")
+        if not (path / ROOT_FILE).exists():
+            raise SessionFormatError(
+                ROOT_FILE, f"is missing: {path} is not a handle-app session folder (no root.xml)"
+            )
+        description = read_session_description(path / ROOT_FILE)
+        if not (path / description.calibration_file).exists():
+            raise SessionFormatError(
+                description.calibration_file, "file is missing (named by root.xml); restore it"
+            )
+        calibration = CalibrationSet.load(path)
+        session = cls(path=path, description=description, calibration=calibration)
+        session._check_calibration_against_cameras()
+        for camera in description.cameras:
+            folder = path / camera.folder
+            if not folder.is_dir():
+                raise SessionFormatError(
+                    camera.folder, f"folder of camera {camera.id} is missing (named by root.xml)"
+                )
+            frames = read_camera_frames(path / camera.data, camera.data, named_by=ROOT_FILE)
+            if frames.camera != camera.id:
+                raise SessionFormatError(
+                    camera.data, f'says camera="{frames.camera}" but root.xml gives it to camera {camera.id}'
+                )
+            session.frames[camera.id] = frames
+        return session
+
+    def _check_calibration_against_cameras(self) -> None:
+        for pair_id, (left, right) in PAIR_CAMERAS.items():
+            stereo = self.calibration.stereo[pair_id]
+            file = self.calibration.index.pair(pair_id).file
+            for camera_id in (left, right):
+                camera = self.description.camera(camera_id)
+                if stereo.image_size != (camera.width, camera.height):
+                    raise SessionFormatError(
+                        file,
+                        f"calibrated for {stereo.image_size[0]}x{stereo.image_size[1]} images but "
+                        f"camera {camera_id} records {camera.width}x{camera.height}; recalibrate the pair",
+                    )
+
+    # creating ----------------------------------------------------------------
+    @classmethod
+    def create(
+        cls,
+        path: str | Path,
+        calibration: CalibrationSet,
+        *,
+        name: str | None = None,
+        description: str = "",
+        cameras: list[CameraDescription] | None = None,
+        created: datetime | None = None,
+    ) -> Session:
+        """Make a new session folder with its files and camera folders.
+
+        Raises:
+            SessionExistsError: ``path`` exists and is not an empty folder; nothing
+                is touched.
+        """
+        path = Path(path)
+        if path.exists() and (not path.is_dir() or any(path.iterdir())):
+            raise SessionExistsError(
+                f"{path}: already exists and is not empty; choose a new folder (nothing was overwritten)"
+            )
+        cameras = cameras or [CameraDescription.default(c) for c in CAMERA_IDS]
+        if sorted(c.id for c in cameras) != list(CAMERA_IDS):
+            raise SessionError("a session needs cameras 1, 2 and 3 exactly once each")
+        session_description = SessionDescription(
+            name=name or path.name,
+            cameras=sorted(cameras, key=lambda c: c.id),
+            created=created or datetime.now(UTC),
+            description=description,
+        )
+        path.mkdir(parents=True, exist_ok=True)
+        session = cls(path=path, description=session_description, calibration=calibration)
+        session._check_calibration_against_cameras()
+        calibration.save(path)
+        for camera in session_description.cameras:
+            (path / camera.folder).mkdir(parents=True, exist_ok=True)
+            session.frames[camera.id] = CameraFrames(camera=camera.id)
+            write_camera_frames(path / camera.data, session.frames[camera.id])
+        write_session_description(path / ROOT_FILE, session_description)
+        return session
+
+    def save(self) -> None:
+        """Write root.xml, the calibration files and every data.xml (each atomically)."""
+        self.calibration.save(self.path)
+        for camera in self.description.cameras:
+            write_camera_frames(self.path / camera.data, self.frames[camera.id])
+        write_session_description(self.path / ROOT_FILE, self.description)
+
+    # frames --------------------------------------------------------------------
+    def camera_folder(self, camera_id: int) -> Path:
+        """The image folder of camera ``camera_id``."""
+        return self.path / self.description.camera(camera_id).folder
+
+    def image_path(self, camera_id: int, frame: FrameRecord) -> Path:
+        """Where the image of ``frame`` of camera ``camera_id`` lies."""
+        return self.camera_folder(camera_id) / frame.file
+
+    def image_label(self, camera_id: int, frame: FrameRecord) -> str:
+        """``cam_2/000002.jpg``: the image's name relative to the session, for messages."""
+        return f"{self.description.camera(camera_id).folder}/{frame.file}"
+
+    def frame_set_indices(self) -> list[int]:
+        """Every frame-set index that at least one camera has, ascending."""
+        indices: set[int] = set()
+        for frames in self.frames.values():
+            indices.update(frames.indices())
+        return sorted(indices)
+
+    def frame_sets(self) -> Iterator[FrameSet]:
+        """The frame sets in index order."""
+        by_camera = {c: f.by_index() for c, f in self.frames.items()}
+        for index in self.frame_set_indices():
+            yield FrameSet(index, {c: by_camera[c].get(index) for c in CAMERA_IDS})
+
+    def frame_set(self, index: int) -> FrameSet:
+        """Frame set ``index``."""
+        found = {c: self.frames[c].by_index().get(index) for c in CAMERA_IDS}
+        if all(f is None for f in found.values()):
+            raise KeyError(index)
+        return FrameSet(index, found)
+
+    # output ----------------------------------------------------------------------
+    @property
+    def output_folder(self) -> Path:
+        """``SESSION/output``."""
+        return self.path / OUTPUT_FOLDER
+
+    def output_path(self, index: int) -> Path:
+        """``SESSION/output/NNNNNN.xml`` of frame set ``index``."""
+        return self.output_folder / output_file_name(index)
+
+    def read_output(self, index: int) -> HandConfiguration | None:
+        """The processed configuration of frame set ``index``, or None if not processed."""
+        path = self.output_path(index)
+        if not path.exists():
+            return None
+        return read_hand_configuration(path)
+
+    def write_output(self, config: HandConfiguration) -> Path:
+        """Write ``config`` (which must name its frame) to the output folder atomically."""
+        if config.frame is None:
+            raise SessionError("a hand configuration written to a session must name its frame set")
+        self.output_folder.mkdir(exist_ok=True)
+        path = self.output_path(config.frame)
+        write_hand_configuration(path, config)
+        return path
+
+    # checks ---------------------------------------------------------------------
+    def check(self, *, images: bool = True) -> list[SessionIssue]:
+        """What is usable but imperfect: differing frame counts, incomplete sets, missing images."""
+        issues: list[SessionIssue] = []
+        counts = {c: len(f.frames) for c, f in self.frames.items()}
+        if len(set(counts.values())) > 1:
+            listing = ", ".join(f"camera {c}: {n}" for c, n in sorted(counts.items()))
+            issues.append(
+                SessionIssue(
+                    Severity.WARNING,
+                    ROOT_FILE,
+                    f"cameras have different frame counts ({listing}); incomplete frame sets are "
+                    "processed with the cameras they have",
+                )
+            )
+        for camera_id, frames in sorted(self.frames.items()):
+            label = self.description.camera(camera_id).data
+            if not frames.frames:
+                issues.append(SessionIssue(Severity.WARNING, label, "lists no frames"))
+            if images:
+                missing = [f for f in frames.frames if not self.image_path(camera_id, f).is_file()]
+                for frame in missing[:MAX_LISTED]:
+                    issues.append(
+                        SessionIssue(
+                            Severity.ERROR,
+                            self.image_label(camera_id, frame),
+                            f"image of frame {frame.index} is missing (listed in {label}); "
+                            "that frame set will be reported as failed",
+                        )
+                    )
+                if len(missing) > MAX_LISTED:
+                    issues.append(
+                        SessionIssue(
+                            Severity.ERROR,
+                            label,
+                            f"{len(missing) - MAX_LISTED} more images listed here are missing",
+                        )
+                    )
+        k_right = self.calibration.stereo[1].K_right
+        k_left = self.calibration.stereo[2].K_left
+        if float(np.max(np.abs(k_right - k_left))) > INTRINSICS_MISMATCH_PX:
+            issues.append(
+                SessionIssue(
+                    Severity.WARNING,
+                    self.calibration.index.pair(2).file,
+                    "camera 2's intrinsics differ by more than "
+                    f"{INTRINSICS_MISMATCH_PX:g} px between the two pairs; check the calibration",
+                )
+            )
+        return issues

@@ -1,0 +1,221 @@
+"""``p1_stereo.xml`` / ``p2_stereo.xml``: one calibrated stereo pair (OpenCV FileStorage).
+
+The file is read with ``cv2.FileStorage`` after a strict well-formedness check with
+lxml, and written with ``cv2.FileStorage`` (then atomically moved into place). Nodes
+this version does not know are kept and written back.
+
+Convention (Bouguet / OpenCV): ``X_right = R @ X_left + T``, lengths in mm.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import cv2
+import numpy as np
+from lxml import etree
+
+from handle_app.core.errors import SessionFormatError
+from handle_app.core.session.xmlio import XmlExtras, parse_xml_bytes, parse_xml_file, write_bytes_atomic
+
+MATRIX_NODES: dict[str, tuple[tuple[int, int], ...]] = {
+    "K_left": ((3, 3),),
+    "K_right": ((3, 3),),
+    "D_left": ((1, 5), (5, 1)),
+    "D_right": ((1, 5), (5, 1)),
+    "R": ((3, 3),),
+    "T": ((3, 1), (1, 3)),
+}
+SCALAR_NODES = ("image_width", "image_height", "rms")
+ROTATION_TOLERANCE = 1e-5
+
+
+@dataclass(eq=False)
+class StereoCalibration:
+    """One stereo pair's intrinsics, distortion and left-to-right transform.
+
+    Attributes:
+        image_size: (width, height) in pixels the calibration belongs to.
+        K_left, K_right: (3, 3) camera matrices.
+        D_left, D_right: (5,) distortion ``k1 k2 p1 p2 k3``.
+        R: (3, 3) rotation from the left camera frame to the right camera frame.
+        T: (3,) translation in mm, ``X_right = R @ X_left + T``.
+        rms: stereo reprojection RMS in pixels, where known.
+        extras: top-level nodes this version does not know, kept for writing back.
+    """
+
+    image_size: tuple[int, int]
+    K_left: np.ndarray
+    D_left: np.ndarray
+    K_right: np.ndarray
+    D_right: np.ndarray
+    R: np.ndarray
+    T: np.ndarray
+    rms: float | None = None
+    extras: XmlExtras = field(default_factory=XmlExtras)
+
+    def __post_init__(self) -> None:
+        self.K_left = np.asarray(self.K_left, dtype=np.float64).reshape(3, 3)
+        self.K_right = np.asarray(self.K_right, dtype=np.float64).reshape(3, 3)
+        self.D_left = np.asarray(self.D_left, dtype=np.float64).reshape(5)
+        self.D_right = np.asarray(self.D_right, dtype=np.float64).reshape(5)
+        self.R = np.asarray(self.R, dtype=np.float64).reshape(3, 3)
+        self.T = np.asarray(self.T, dtype=np.float64).reshape(3)
+        self.image_size = (int(self.image_size[0]), int(self.image_size[1]))
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, StereoCalibration):
+            return NotImplemented
+        return (
+            self.image_size == other.image_size
+            and all(
+                np.array_equal(getattr(self, n), getattr(other, n))
+                for n in ("K_left", "D_left", "K_right", "D_right", "R", "T")
+            )
+            and self.rms == other.rms
+            and self.extras == other.extras
+        )
+
+    @property
+    def baseline(self) -> float:
+        """Distance between the two optical centres in mm."""
+        return float(np.linalg.norm(self.right_centre_in_left()))
+
+    def right_centre_in_left(self) -> np.ndarray:
+        """(3,) the right camera's optical centre in the left camera frame: ``-R.T @ T``."""
+        return -self.R.T @ self.T
+
+    @property
+    def left2right(self) -> np.ndarray:
+        """(4, 4) homogeneous transform from the left camera frame to the right."""
+        transform = np.eye(4)
+        transform[:3, :3] = self.R
+        transform[:3, 3] = self.T
+        return transform
+
+
+def read_stereo(path: Path, label: str | None = None, *, named_by: str | None = None) -> StereoCalibration:
+    """Read a stereo pair file; every matrix must be present and of the contract's shape."""
+    path = Path(path)
+    label = label or path.name
+    tree = parse_xml_file(path, label, named_by=named_by)
+    if tree.tag != "opencv_storage":
+        raise SessionFormatError(label, f"root element is <{tree.tag}>, expected <opencv_storage>")
+    known = set(MATRIX_NODES) | set(SCALAR_NODES)
+    present = [c for c in tree if isinstance(c.tag, str)]
+    for element in present:
+        if element.tag in MATRIX_NODES and element.get("type_id") != "opencv-matrix":
+            raise SessionFormatError(label, "is not an opencv-matrix", element=str(element.tag))
+    extras = XmlExtras(children=tuple(etree.tostring(c) for c in present if c.tag not in known))
+    tags = {str(c.tag) for c in present}
+    for name in (*MATRIX_NODES, "image_width", "image_height"):
+        if name not in tags:
+            raise SessionFormatError(label, f"node <{name}> is missing")
+
+    try:
+        storage = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ)
+    except (cv2.error, SystemError) as exc:
+        raise SessionFormatError(label, f"OpenCV cannot read it: {exc}") from None
+    try:
+        matrices: dict[str, np.ndarray] = {}
+        for name, shapes in MATRIX_NODES.items():
+            try:
+                matrix = storage.getNode(name).mat()
+            except (cv2.error, SystemError):
+                matrix = None
+            if matrix is None:
+                raise SessionFormatError(label, "is not a readable matrix", element=name)
+            matrix = np.asarray(matrix, dtype=np.float64)
+            if matrix.ndim == 1:
+                matrix = matrix.reshape(-1, 1)
+            if tuple(matrix.shape) not in shapes:
+                want = " or ".join(f"{r}x{c}" for r, c in shapes)
+                got = "x".join(str(s) for s in matrix.shape)
+                raise SessionFormatError(label, f"matrix is {got}, expected {want}", element=name)
+            if not np.all(np.isfinite(matrix)):
+                raise SessionFormatError(label, "matrix holds a value that is not finite", element=name)
+            matrices[name] = matrix
+        width = _read_int(storage, "image_width", label)
+        height = _read_int(storage, "image_height", label)
+        rms_node = storage.getNode("rms")
+        rms = None if rms_node.empty() else float(rms_node.real())
+    finally:
+        storage.release()
+
+    calibration = StereoCalibration(
+        image_size=(width, height),
+        K_left=matrices["K_left"],
+        D_left=matrices["D_left"],
+        K_right=matrices["K_right"],
+        D_right=matrices["D_right"],
+        R=matrices["R"],
+        T=matrices["T"],
+        rms=rms,
+        extras=extras,
+    )
+    check_stereo(calibration, label)
+    return calibration
+
+
+def _read_int(storage: cv2.FileStorage, name: str, label: str) -> int:
+    node = storage.getNode(name)
+    if node.isInt() or (node.isReal() and float(node.real()).is_integer()):
+        value = int(node.real())
+    else:
+        raise SessionFormatError(label, "must be a whole number of pixels", element=name)
+    if value <= 0:
+        raise SessionFormatError(label, f"must be positive, is {value}", element=name)
+    return value
+
+
+def check_stereo(calibration: StereoCalibration, label: str) -> None:
+    """Check the values a usable pair needs: camera matrices, a rotation, a baseline."""
+    for side in ("left", "right"):
+        K = getattr(calibration, f"K_{side}")
+        if not (K[0, 0] > 0 and K[1, 1] > 0):
+            raise SessionFormatError(label, "focal lengths must be positive", element=f"K_{side}")
+        if not np.allclose(K[2], (0.0, 0.0, 1.0)) or K[1, 0] != 0.0:
+            raise SessionFormatError(
+                label, "is not a camera matrix (last row must be 0 0 1)", element=f"K_{side}"
+            )
+    R = calibration.R
+    if not np.allclose(R @ R.T, np.eye(3), atol=ROTATION_TOLERANCE) or np.linalg.det(R) < 0:
+        raise SessionFormatError(label, "is not a rotation matrix (R R^T != I or det < 0)", element="R")
+    if calibration.baseline <= 0.0:
+        raise SessionFormatError(label, "baseline is zero; the two cameras cannot coincide", element="T")
+    if calibration.rms is not None and not calibration.rms >= 0.0:
+        raise SessionFormatError(label, "must be a non-negative number", element="rms")
+
+
+def stereo_bytes(calibration: StereoCalibration) -> bytes:
+    """The file's content, written by ``cv2.FileStorage`` (plus kept unknown nodes)."""
+    with tempfile.TemporaryDirectory(prefix="handle-stereo-") as tmp:
+        tmp_path = Path(tmp) / "stereo.xml"
+        storage = cv2.FileStorage(str(tmp_path), cv2.FILE_STORAGE_WRITE, "UTF-8")
+        try:
+            storage.write("image_width", int(calibration.image_size[0]))
+            storage.write("image_height", int(calibration.image_size[1]))
+            storage.write("K_left", calibration.K_left)
+            storage.write("D_left", calibration.D_left.reshape(1, 5))
+            storage.write("K_right", calibration.K_right)
+            storage.write("D_right", calibration.D_right.reshape(1, 5))
+            storage.write("R", calibration.R)
+            storage.write("T", calibration.T.reshape(3, 1))
+            if calibration.rms is not None:
+                storage.write("rms", float(calibration.rms))
+        finally:
+            storage.release()
+        data = tmp_path.read_bytes()
+    if calibration.extras:
+        root = parse_xml_bytes(data, "stereo.xml")
+        calibration.extras.apply(root)
+        data = b'<?xml version="1.0" encoding="UTF-8"?>\n' + etree.tostring(root, encoding="UTF-8") + b"\n"
+    return data
+
+
+def write_stereo(path: Path, calibration: StereoCalibration) -> None:
+    """Check ``calibration`` and write it atomically to ``path``."""
+    check_stereo(calibration, Path(path).name)
+    write_bytes_atomic(Path(path), stereo_bytes(calibration))

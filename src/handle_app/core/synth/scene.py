@@ -1,0 +1,119 @@
+"""What the synthetic rig renders: primitives in the reference camera frame.
+
+Every position is in millimetres in the reference (middle, camera 2) camera frame,
+the OpenCV camera frame: X right, Y down, Z forward along the optical axis.
+Albedos are linear RGB in [0, 1].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class MarkerId:
+    """Which glove marker a sphere is: ``finger`` is a finger name or ``wrist``.
+
+    ``joint`` is ``cmc mcp ip tip`` (thumb), ``mcp pip dip tip`` (other fingers) or
+    ``w1 w2 w3`` (wrist fixture), as in the session format.
+    """
+
+    finger: str
+    joint: str
+
+
+@dataclass(frozen=True, eq=False)
+class Sphere:
+    """A sphere; a marker where ``marker`` is set.
+
+    Attributes:
+        centre: (3,) mm.
+        radius: mm.
+        albedo: (3,) linear RGB.
+        marker: the glove marker this sphere is, or None for another object.
+        color: the marker colour's name (e.g. ``"red"``), where it is a marker.
+    """
+
+    centre: np.ndarray
+    radius: float
+    albedo: np.ndarray
+    marker: MarkerId | None = None
+    color: str | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class Capsule:
+    """A capsule (cylinder with hemispherical caps) from ``p0`` to ``p1``, both (3,) mm."""
+
+    p0: np.ndarray
+    p1: np.ndarray
+    radius: float
+    albedo: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class Box:
+    """An oriented box: ``box2ref`` (4, 4) maps box coordinates to the reference frame.
+
+    The box spans ``-half_extents .. +half_extents`` (3,) mm in its own frame.
+    """
+
+    box2ref: np.ndarray
+    half_extents: np.ndarray
+    albedo: np.ndarray
+
+
+class QuadTexture(Enum):
+    """How a quad is coloured."""
+
+    UNIFORM = "uniform"
+    CHECKERBOARD = "checkerboard"
+
+
+@dataclass(frozen=True, eq=False)
+class Quad:
+    """A flat rectangle in the XY plane of its own frame, lit on both sides.
+
+    Attributes:
+        quad2ref: (4, 4) maps quad coordinates to the reference frame; the quad spans
+            ``0 .. size[0]`` in X and ``0 .. size[1]`` in Y.
+        size: (width, height) mm.
+        texture: uniform ``albedo``, or a checkerboard of ``square`` mm squares whose
+            square (0, 0) is ``albedo`` and the others alternate with ``albedo_alt``.
+    """
+
+    quad2ref: np.ndarray
+    size: tuple[float, float]
+    albedo: np.ndarray
+    texture: QuadTexture = QuadTexture.UNIFORM
+    square: float = 0.0
+    albedo_alt: np.ndarray = field(default_factory=lambda: np.ones(3))
+
+
+@dataclass(frozen=True)
+class Lighting:
+    """A directional light plus ambient light.
+
+    Attributes:
+        direction: (3,) unit vector pointing from the scene towards the light.
+        intensity: diffuse intensity.
+        ambient: ambient intensity.
+    """
+
+    direction: np.ndarray = field(default_factory=lambda: np.array([0.3, -0.8, -0.5]) / np.linalg.norm([0.3, -0.8, -0.5]))
+    intensity: float = 0.85
+    ambient: float = 0.25
+
+
+@dataclass
+class Scene:
+    """Everything one frame set shows, in the reference camera frame."""
+
+    spheres: list[Sphere] = field(default_factory=list)
+    capsules: list[Capsule] = field(default_factory=list)
+    boxes: list[Box] = field(default_factory=list)
+    quads: list[Quad] = field(default_factory=list)
+    lighting: Lighting = field(default_factory=Lighting)

@@ -1,0 +1,44 @@
+"""Strict parsing and atomic writing."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from handle_app.core.errors import SessionFormatError
+from handle_app.core.session.xmlio import atomic_output, parse_xml_bytes, write_bytes_atomic
+
+
+def test_recover_mode_is_off() -> None:
+    # lxml in recover mode would silently accept this
+    with pytest.raises(SessionFormatError, match=r"^x\.xml: not well-formed XML"):
+        parse_xml_bytes(b"<a><b></a>", "x.xml")
+
+
+def test_entities_are_not_resolved() -> None:
+    data = b'<?xml version="1.0"?><!DOCTYPE a [<!ENTITY e SYSTEM "file:///etc/passwd">]><a>&e;</a>'
+    root = parse_xml_bytes(data, "x.xml")
+    assert "root:" not in (root.text or "")
+
+
+def test_atomic_write_replaces(tmp_path: Path) -> None:
+    path = tmp_path / "file.xml"
+    path.write_bytes(b"old")
+    write_bytes_atomic(path, b"new")
+    assert path.read_bytes() == b"new"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file.xml"]
+
+
+def test_crash_mid_write_leaves_old_file(tmp_path: Path) -> None:
+    path = tmp_path / "file.xml"
+    path.write_bytes(b"old content")
+
+    class SimulatedCrashError(Exception):
+        pass
+
+    with pytest.raises(SimulatedCrashError), atomic_output(path) as (handle, _tmp):
+        handle.write(b"half of the new")
+        raise SimulatedCrashError
+    assert path.read_bytes() == b"old content"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file.xml"]
