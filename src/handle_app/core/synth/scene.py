@@ -93,6 +93,11 @@ class Quad:
     albedo_alt: np.ndarray = field(default_factory=lambda: np.ones(3))
 
 
+def _unit(vector: list[float]) -> np.ndarray:
+    array = np.asarray(vector, dtype=np.float64)
+    return array / np.linalg.norm(array)
+
+
 @dataclass(frozen=True)
 class Lighting:
     """A directional light plus ambient light.
@@ -103,7 +108,7 @@ class Lighting:
         ambient: ambient intensity.
     """
 
-    direction: np.ndarray = field(default_factory=lambda: np.array([0.3, -0.8, -0.5]) / np.linalg.norm([0.3, -0.8, -0.5]))
+    direction: np.ndarray = field(default_factory=lambda: _unit([0.3, -0.8, -0.5]))
     intensity: float = 0.85
     ambient: float = 0.25
 
