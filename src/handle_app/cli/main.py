@@ -12,7 +12,7 @@ import traceback
 from collections.abc import Sequence
 
 from handle_app import __version__
-from handle_app.cli import session_commands
+from handle_app.cli import session_commands, synth_command
 from handle_app.cli.exit_codes import ExitCode
 from handle_app.core.errors import HandleError
 
@@ -20,7 +20,6 @@ PROG = "handle-app"
 
 # Subcommands whose implementation is not in this build yet: name -> help.
 PLANNED: dict[str, str] = {
-    "synth": "render a synthetic session with ground truth",
     "calibrate-pair": "calibrate one stereo pair from checkerboard images",
     "calibrate-rig": "calibrate both stereo pairs of the rig",
     "calibrate-thresholds": "compute colour thresholds from sample plates",
@@ -46,6 +45,7 @@ def build_parser() -> argparse.ArgumentParser:
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     session_commands.add_check(subparsers)
     session_commands.add_process(subparsers)
+    synth_command.add_synth(subparsers)
     for name, help_text in PLANNED.items():
         planned = subparsers.add_parser(name, help=f"{help_text} (not in this build yet)")
         planned.add_argument("rest", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)

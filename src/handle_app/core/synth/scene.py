@@ -102,6 +102,10 @@ def _unit(vector: list[float]) -> np.ndarray:
 class Lighting:
     """A directional light plus ambient light.
 
+    The default is mostly diffuse, like the daylight of the thesis's lab (5.1.4): a
+    strong directional light would darken one side of every marker below the value
+    threshold and pull its centroid towards the light.
+
     Attributes:
         direction: (3,) unit vector pointing from the scene towards the light.
         intensity: diffuse intensity.
@@ -109,8 +113,8 @@ class Lighting:
     """
 
     direction: np.ndarray = field(default_factory=lambda: _unit([0.3, -0.8, -0.5]))
-    intensity: float = 0.85
-    ambient: float = 0.25
+    intensity: float = 0.5
+    ambient: float = 0.55
 
 
 @dataclass

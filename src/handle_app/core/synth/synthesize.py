@@ -1,0 +1,276 @@
+"""Write a complete synthetic session: the rendered frames, the calibration, the truth.
+
+:func:`synthesize_session` renders a motion through the synthetic rig and writes a
+session in the session format (root.xml, calibration.xml, the thesis subject's
+hand_dimensions.xml, thresholds for the glove's colours, the rig's p1/p2_stereo.xml,
+cam_N/data.xml with JPEG frames) plus ``ground_truth.json``
+(:mod:`handle_app.core.synth.ground_truth`).
+
+Rendering runs in worker processes, frame sets in parallel; files are written by the
+calling process in frame order. Every frame's noise comes from its own generator
+seeded by (seed, frame, camera), so a session is the same whatever the worker count.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable, Iterator
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from pathlib import Path
+
+import numpy as np
+
+from handle_app.core.errors import SessionExistsError, SynthError
+from handle_app.core.hand.anatomy import FINGERS
+from handle_app.core.hand.skeleton import hand_skeleton
+from handle_app.core.session import (
+    CalibrationSet,
+    CameraDescription,
+    FrameRecord,
+    HandDimensions,
+    Session,
+    frame_file_name,
+)
+from handle_app.core.synth.glove_thresholds import glove_color_thresholds
+from handle_app.core.synth.ground_truth import FILE_NAME as TRUTH_FILE
+from handle_app.core.synth.ground_truth import FrameTruth, GroundTruth, MarkerTruth, write_ground_truth
+from handle_app.core.synth.motions import FrameContent, Motion, motion_frames
+from handle_app.core.synth.render import Rendering, render_rig
+from handle_app.core.synth.rig import Rig, thesis_rig
+from handle_app.core.synth.scene import Scene
+from handle_app.core.synth.sensor import JPEG_QUALITY, NOISE_SIGMA, SensorModel, capture_bgr, encode_jpeg
+
+START_TIME = 1765620000.0
+"""Unix time of the synthetic sessions' first frame (fixed, so sessions are reproducible)."""
+
+ProgressCallback = Callable[[int, int], None]
+
+
+@dataclass(frozen=True)
+class SynthOptions:
+    """What to render.
+
+    Attributes:
+        motion: the motion (see :class:`Motion`).
+        frames: number of frame sets, > 0.
+        seed: seeds the motion's variations and the sensor noise.
+        noise_sigma: sensor noise in 8-bit levels.
+        fps: frame rate; frame ``i`` is at ``start_time + (i + 1) / fps``.
+        jpeg_quality: of the stored images.
+        workers: rendering processes (None: one per core).
+    """
+
+    motion: Motion
+    frames: int
+    seed: int = 0
+    noise_sigma: float = NOISE_SIGMA
+    fps: float = 60.0
+    jpeg_quality: int = JPEG_QUALITY
+    start_time: float = START_TIME
+    workers: int | None = None
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        if self.frames <= 0:
+            raise SynthError(f"the number of frames must be positive, is {self.frames}")
+        if not self.fps > 0:
+            raise SynthError(f"fps must be positive, is {self.fps}")
+        if not self.noise_sigma >= 0:
+            raise SynthError(f"noise sigma must not be negative, is {self.noise_sigma}")
+
+
+@dataclass
+class RenderedFrameSet:
+    """One frame set as the workers return it: JPEG bytes per camera and the truth."""
+
+    index: int
+    jpegs: dict[int, bytes]
+    truth: FrameTruth
+
+
+@dataclass
+class SynthResult:
+    """What was written."""
+
+    session: Session
+    truth: GroundTruth
+    visible_markers: dict[int, int] = field(default_factory=dict)
+
+
+# rendering (runs in the workers) ---------------------------------------------------------
+
+_WORKER_RIG: Rig | None = None
+
+
+def _worker_rig() -> Rig:
+    global _WORKER_RIG  # noqa: PLW0603  (one rig per worker process, its ray caches kept)
+    if _WORKER_RIG is None:
+        _WORKER_RIG = thesis_rig()
+    return _WORKER_RIG
+
+
+def frame_truth(
+    content: FrameContent, scene: Scene, renderings: list[Rendering], dims: HandDimensions, timestamp: float
+) -> FrameTruth:
+    """The ground truth of one rendered frame set."""
+    truth = FrameTruth(index=content.index, timestamp=timestamp)
+    by_camera = [{m.marker: m for m in r.markers} for r in renderings]
+    for sphere in scene.spheres:
+        if sphere.marker is None:
+            continue
+        views = [cam[sphere.marker] for cam in by_camera]
+        truth.markers.append(
+            MarkerTruth(
+                finger=sphere.marker.finger,
+                joint=sphere.marker.joint,
+                color=sphere.color,
+                centre=np.asarray(sphere.centre, dtype=np.float64),
+                radius=float(sphere.radius),
+                pixel=np.array([v.centre_px for v in views]),
+                coverage=np.array([v.coverage for v in views]),
+                visible=np.array([v.visible for v in views]),
+            )
+        )
+    if content.pose is not None:
+        pose = content.pose
+        skeleton = hand_skeleton(pose, dims)
+        truth.wrist_position = pose.wrist_position
+        truth.forearm2ref = pose.forearm2ref
+        truth.angles_deg = {d.label: math.degrees(a) for d, a in pose.as_dict().items()}
+        truth.base2ref = skeleton.base2ref
+        truth.joint_centres = {f"{f}.{j}": np.asarray(p) for (f, j), p in skeleton.named_centres().items()}
+    if content.rod is not None:
+        truth.objects["rod"] = {"centres": content.rod.centres.tolist(), "length": content.rod.length}
+    if content.checkerboard is not None:
+        board = content.checkerboard
+        truth.objects["checkerboard"] = {
+            "board2ref": board.board2ref.tolist(),
+            "pairs": list(board.pairs),
+            "pattern": list(board.pattern),
+            "square": board.square,
+        }
+    if content.color_plate is not None:
+        plate = content.color_plate
+        truth.objects["color_plate"] = {
+            "color": plate.color,
+            "orientation": plate.orientation,
+            "plate2ref": plate.plate2ref.tolist(),
+        }
+    return truth
+
+
+def render_frame_set(
+    content: FrameContent,
+    options: SynthOptions,
+    *,
+    rig: Rig | None = None,
+    dims: HandDimensions | None = None,
+) -> RenderedFrameSet:
+    """Render one frame set through the three cameras and encode it as the recorder would."""
+    rig = rig or _worker_rig()
+    dims = dims or HandDimensions.thesis()
+    scene = content.scene(dims)
+    renderings = render_rig(scene, rig)
+    sensor = SensorModel(noise_sigma=options.noise_sigma, jpeg_quality=options.jpeg_quality)
+    jpegs: dict[int, bytes] = {}
+    for rendering in renderings:
+        rng = np.random.default_rng((options.seed, content.index, rendering.camera))
+        bgr = capture_bgr(rendering.image, sensor=sensor, rng=rng)
+        jpegs[rendering.camera] = encode_jpeg(bgr, options.jpeg_quality)
+    timestamp = options.start_time + (content.index + 1) / options.fps
+    return RenderedFrameSet(content.index, jpegs, frame_truth(content, scene, renderings, dims, timestamp))
+
+
+def _render_task(task: tuple[FrameContent, SynthOptions]) -> RenderedFrameSet:
+    return render_frame_set(task[0], task[1])
+
+
+def _rendered(contents: list[FrameContent], options: SynthOptions) -> Iterator[RenderedFrameSet]:
+    workers = options.workers if options.workers is not None else (os.cpu_count() or 1)
+    if workers <= 1 or len(contents) < 4:
+        rig = thesis_rig()
+        for content in contents:
+            yield render_frame_set(content, options, rig=rig)
+        return
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        yield from pool.map(_render_task, [(c, options) for c in contents], chunksize=2)
+
+
+# the session -----------------------------------------------------------------------------
+
+
+def synthetic_calibration(rig: Rig) -> CalibrationSet:
+    """The calibration files a synthetic session carries: exactly the rendered rig."""
+    return CalibrationSet(
+        hand_dimensions=HandDimensions.thesis(),
+        color_thresholds=glove_color_thresholds(),
+        stereo={1: rig.stereo_pair(1), 2: rig.stereo_pair(2)},
+    )
+
+
+def check_output_folder(path: Path) -> None:
+    """Refuse an output folder that exists and is not empty (nothing is overwritten)."""
+    if path.exists() and (not path.is_dir() or any(path.iterdir())):
+        raise SessionExistsError(
+            f"{path}: already exists and is not empty; choose a new folder (nothing was overwritten)"
+        )
+
+
+def synthesize_session(
+    path: Path, options: SynthOptions, *, progress: ProgressCallback | None = None
+) -> SynthResult:
+    """Render ``options.motion`` and write it as a session at ``path`` with its truth.
+
+    Raises:
+        SessionExistsError: ``path`` exists and is not empty (checked before any work).
+        SynthError: the options cannot be rendered.
+    """
+    path = Path(path)
+    check_output_folder(path)
+    rig = thesis_rig()
+    contents = motion_frames(options.motion, options.frames, fps=options.fps, seed=options.seed, rig=rig)
+    description = options.description or (
+        f"Synthetic {options.motion.value} motion, {options.frames} frame sets at {options.fps:g} fps, "
+        f"seed {options.seed}, noise sigma {options.noise_sigma:g}"
+    )
+    cameras = [CameraDescription.default(c, device="synthetic", fps=options.fps) for c in (1, 2, 3)]
+    session = Session.create(
+        path,
+        synthetic_calibration(rig),
+        name=path.name,
+        description=description,
+        cameras=cameras,
+        created=datetime.fromtimestamp(options.start_time, UTC),
+    )
+    truth = GroundTruth(
+        motion=options.motion.value,
+        seed=options.seed,
+        noise_sigma=options.noise_sigma,
+        fps=options.fps,
+        jpeg_quality=options.jpeg_quality,
+    )
+    visible = {1: 0, 2: 0, 3: 0}
+    for done, rendered in enumerate(_rendered(contents, options), start=1):
+        name = frame_file_name(rendered.index)
+        for camera_id, data in rendered.jpegs.items():
+            (session.camera_folder(camera_id) / name).write_bytes(data)
+            session.frames[camera_id].frames.append(
+                FrameRecord(rendered.index, name, rendered.truth.timestamp, sequence=rendered.index)
+            )
+        for marker in rendered.truth.markers:
+            for camera_id in (1, 2, 3):
+                visible[camera_id] += int(marker.visible[camera_id - 1])
+        truth.frames.append(rendered.truth)
+        if progress is not None:
+            progress(done, len(contents))
+    session.save()
+    write_ground_truth(path / TRUTH_FILE, truth)
+    return SynthResult(session=session, truth=truth, visible_markers=visible)
+
+
+def glove_marker_count() -> int:
+    """23: four markers per finger and three on the wrist fixture."""
+    return 4 * len(FINGERS) + 3
