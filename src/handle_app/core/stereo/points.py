@@ -43,7 +43,11 @@ class StereoResult:
         points: merged marker points (a point seen by one pair only is kept).
         per_pair: pair id -> that pair's points before merging (for evaluation,
             thesis tables 6.9-6.11).
+        ambiguous: pair id -> correspondences left out because two explanations
+            of the images fitted equally well (the markers concerned are missing
+            from that pair rather than possibly wrong).
     """
 
     points: list[MarkerPoint] = field(default_factory=list)
     per_pair: dict[int, list[MarkerPoint]] = field(default_factory=dict)
+    ambiguous: dict[int, int] = field(default_factory=dict)

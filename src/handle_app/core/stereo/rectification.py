@@ -1,0 +1,267 @@
+"""One stereo pair's rectified geometry: rectify blob centroids, not images (thesis 3.4).
+
+:class:`PairGeometry` is built once per pair from its :class:`StereoCalibration` with
+``cv2.stereoRectify`` (Bouguet's method, thesis 3.4). The thesis warped whole images
+(21 ms a frame set, table 6.2); here only the centroids the image stage found are
+rectified, with ``cv2.undistortPoints(points, K, D, R=R1, P=P1)``.
+
+Frames:
+
+- ``left``/``right``: the pair's OpenCV camera frames (mm); ``X_right = R X_left + T``.
+- ``rect_left``/``rect_right``: the rectified frames, ``X_rect_left = R1 X_left``.
+  Both share the rectified camera matrix; a point's two images lie on the same row.
+- ``ref``: the reference frame, camera 2's camera frame. Pair 1's left camera is
+  camera 1 (``X_ref = R X_left + T``: its right camera is camera 2); pair 2's left
+  camera is camera 2 itself.
+
+Rectified pixel coordinates of a point ``X = (x, y, z)`` in the ``rect_left`` frame:
+``u_l = f x / z + cx_l``, ``u_r = f (x + b) / z + cx_r``, ``v = f_y y / z + cy`` where
+``b = P2[0, 3] / f`` (negative for a right camera on the right). The disparity
+``d = (u_l - cx_l) - (u_r - cx_r) = -f b / z`` is positive in front of the pair.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import IntEnum
+
+import cv2
+import numpy as np
+
+from handle_app.core.errors import CalibrationError
+from handle_app.core.session.calibration_index import PAIR_CAMERAS
+from handle_app.core.session.stereo import StereoCalibration
+
+HORIZONTAL_BASELINE_RATIO = 0.5
+"""A pair is rectified horizontally; its baseline's vertical part must be below this share."""
+
+
+class Side(IntEnum):
+    """One camera of a stereo pair."""
+
+    LEFT = 0
+    RIGHT = 1
+
+
+def rigid(R: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """(4, 4) homogeneous transform from a (3, 3) rotation and a (3,) translation."""
+    transform = np.eye(4)
+    transform[:3, :3] = R
+    transform[:3, 3] = np.asarray(t, dtype=np.float64).reshape(3)
+    return transform
+
+
+def invert_rigid(a2b: np.ndarray) -> np.ndarray:
+    """(4, 4) ``b2a`` of a rigid (4, 4) ``a2b``."""
+    R = a2b[:3, :3]
+    return rigid(R.T, -R.T @ a2b[:3, 3])
+
+
+def transform_points(a2b: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """(N, 3) points of frame a to (N, 3) points of frame b with the (4, 4) ``a2b``."""
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    return points @ a2b[:3, :3].T + a2b[:3, 3]
+
+
+def fundamental_from_projections(P1: np.ndarray, P2: np.ndarray) -> np.ndarray:
+    """(3, 3) F with ``x2^T F x1 = 0`` for two (3, 4) projection matrices (HZ eq. 9.1).
+
+    ``F = [e2]_x P2 P1^+`` with ``e2 = P2 C1``, ``C1`` the first camera's centre.
+    """
+    _, _, vt = np.linalg.svd(P1)
+    C1 = vt[-1]  # (4,) null vector of P1
+    e2 = P2 @ C1
+    e2_cross = np.array([[0.0, -e2[2], e2[1]], [e2[2], 0.0, -e2[0]], [-e2[1], e2[0], 0.0]])
+    F = e2_cross @ P2 @ np.linalg.pinv(P1)
+    return F / np.linalg.norm(F)
+
+
+@dataclass(frozen=True, eq=False)
+class PairGeometry:
+    """A stereo pair's rectification and the transforms around it.
+
+    Attributes:
+        pair: 1 or 2.
+        left_camera, right_camera: camera numbers (pair 1: 1 and 2; pair 2: 2 and 3).
+        calibration: the pair's calibration.
+        R1, R2: (3, 3) ``left -> rect_left`` and ``right -> rect_right`` rotations.
+        P1, P2: (3, 4) projection matrices of the rectified cameras, in ``rect_left``.
+        F: (3, 3) fundamental matrix of the rectified pair, ``x_r^T F x_l = 0``.
+        left2ref: (4, 4) the pair's left camera frame to the reference frame.
+        rect_left2ref: (4, 4) the rectified left frame to the reference frame.
+    """
+
+    pair: int
+    left_camera: int
+    right_camera: int
+    calibration: StereoCalibration
+    R1: np.ndarray
+    R2: np.ndarray
+    P1: np.ndarray
+    P2: np.ndarray
+    F: np.ndarray
+    left2ref: np.ndarray
+    rect_left2ref: np.ndarray
+
+    @classmethod
+    def from_calibration(cls, pair: int, calibration: StereoCalibration) -> PairGeometry:
+        """Rectify pair ``pair`` (1 or 2) with ``cv2.stereoRectify``.
+
+        Raises:
+            CalibrationError: ``pair`` is not 1 or 2, or the baseline is not mainly
+                horizontal (the rig's cameras stand side by side).
+        """
+        if pair not in PAIR_CAMERAS:
+            raise CalibrationError(f"there is no stereo pair {pair}; pairs are 1 and 2")
+        left_camera, right_camera = PAIR_CAMERAS[pair]
+        c = calibration
+        try:
+            R1, R2, P1, P2, _Q, _roi1, _roi2 = cv2.stereoRectify(
+                c.K_left,
+                c.D_left,
+                c.K_right,
+                c.D_right,
+                c.image_size,
+                c.R,
+                c.T.reshape(3, 1),
+                flags=cv2.CALIB_ZERO_DISPARITY,
+                alpha=-1,
+            )
+        except cv2.error as exc:
+            raise CalibrationError(f"stereo pair {pair}: OpenCV cannot rectify it ({exc})") from None
+        R1, R2, P1, P2 = (np.asarray(m, dtype=np.float64) for m in (R1, R2, P1, P2))
+        if not (np.all(np.isfinite(P1)) and np.all(np.isfinite(P2))):
+            raise CalibrationError(f"stereo pair {pair}: rectification is degenerate; recalibrate the pair")
+        if abs(P2[1, 3]) > HORIZONTAL_BASELINE_RATIO * abs(P2[0, 3]):
+            raise CalibrationError(
+                f"stereo pair {pair}: the cameras stand one above the other "
+                f"(T = {c.T.round(1).tolist()} mm); "
+                "handle-app needs side-by-side pairs, left camera first"
+            )
+        # Pair 1: camera 1 -> camera 2 is the pair's own transform; pair 2's left is camera 2.
+        left2ref = c.left2right if pair == 1 else np.eye(4)
+        rect_left2left = rigid(R1.T, np.zeros(3))
+        return cls(
+            pair=pair,
+            left_camera=left_camera,
+            right_camera=right_camera,
+            calibration=c,
+            R1=R1,
+            R2=R2,
+            P1=P1,
+            P2=P2,
+            F=fundamental_from_projections(P1, P2),
+            left2ref=left2ref,
+            rect_left2ref=left2ref @ rect_left2left,
+        )
+
+    @property
+    def focal(self) -> float:
+        """Rectified focal length in pixels (x)."""
+        return float(self.P1[0, 0])
+
+    @property
+    def baseline_term(self) -> float:
+        """``P2[0, 3] = f b`` (pixels times mm; negative for a right camera on the right)."""
+        return float(self.P2[0, 3])
+
+    @property
+    def image_size(self) -> tuple[int, int]:
+        """(width, height) of the images the calibration belongs to."""
+        return self.calibration.image_size
+
+    def camera(self, side: Side) -> int:
+        """The camera number of ``side``."""
+        return self.left_camera if side is Side.LEFT else self.right_camera
+
+    def rectify(self, side: Side, pixels: np.ndarray) -> np.ndarray:
+        """Distorted pixel coordinates of one camera to rectified pixel coordinates.
+
+        Args:
+            side: which camera of the pair the pixels belong to.
+            pixels: (N, 2) distorted image coordinates (as recorded).
+
+        Returns:
+            (N, 2) rectified pixel coordinates (``P1``/``P2`` images).
+        """
+        pixels = np.asarray(pixels, dtype=np.float64).reshape(-1, 2)
+        if len(pixels) == 0:
+            return np.zeros((0, 2))
+        c = self.calibration
+        if side is Side.LEFT:
+            K, D, R, P = c.K_left, c.D_left, self.R1, self.P1
+        else:
+            K, D, R, P = c.K_right, c.D_right, self.R2, self.P2
+        criteria = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 50, 1e-12)
+        out = cv2.undistortPoints(pixels.reshape(-1, 1, 2), K, D, R=R, P=P, criteria=criteria)
+        return np.asarray(out, dtype=np.float64).reshape(-1, 2)
+
+    def disparity(self, rect_left: np.ndarray, rect_right: np.ndarray) -> np.ndarray:
+        """(N,) disparities ``(u_l - cx_l) - (u_r - cx_r)`` of (N, 2) rectified point pairs."""
+        return (rect_left[..., 0] - self.P1[0, 2]) - (rect_right[..., 0] - self.P2[0, 2])
+
+    def disparity_bounds(self, depth_range: tuple[float, float]) -> tuple[float, float]:
+        """The disparities (px) of points with rectified depth ``z`` in ``depth_range`` (mm).
+
+        ``d = -f b / z`` (``b = P2[0, 3] / f``): the far end gives the smaller bound.
+        """
+        near, far = depth_range
+        fb = -self.baseline_term
+        return (fb / far, fb / near) if fb > 0 else (fb / near, fb / far)
+
+    def triangulate(self, rect_left: np.ndarray, rect_right: np.ndarray) -> Triangulation:
+        """Hartley-Sturm correction, then linear triangulation (thesis 3.5, 3.6).
+
+        Args:
+            rect_left, rect_right: (N, 2) corresponding rectified pixel coordinates.
+
+        Returns:
+            The corrected points, the 3D points in ``rect_left`` and ``ref`` and each
+            point's rectified reprojection error.
+        """
+        rect_left = np.asarray(rect_left, dtype=np.float64).reshape(-1, 2)
+        rect_right = np.asarray(rect_right, dtype=np.float64).reshape(-1, 2)
+        n = len(rect_left)
+        if n == 0:
+            empty = np.zeros((0, 3))
+            return Triangulation(np.zeros((0, 2)), np.zeros((0, 2)), empty, empty, np.zeros(0))
+        corrected_left, corrected_right = cv2.correctMatches(
+            self.F, rect_left.reshape(1, -1, 2), rect_right.reshape(1, -1, 2)
+        )
+        corrected_left = np.asarray(corrected_left, dtype=np.float64).reshape(-1, 2)
+        corrected_right = np.asarray(corrected_right, dtype=np.float64).reshape(-1, 2)
+        homogeneous = cv2.triangulatePoints(self.P1, self.P2, corrected_left.T, corrected_right.T)  # (4, N)
+        homogeneous = np.asarray(homogeneous, dtype=np.float64)
+        points_rect = (homogeneous[:3] / homogeneous[3]).T  # (N, 3)
+        errors = np.zeros(n)
+        for P, observed in ((self.P1, rect_left), (self.P2, rect_right)):
+            projected = homogeneous.T @ P.T  # (N, 3)
+            projected = projected[:, :2] / projected[:, 2:3]
+            errors += np.sum((projected - observed) ** 2, axis=1)
+        return Triangulation(
+            corrected_left=corrected_left,
+            corrected_right=corrected_right,
+            points_rect_left=points_rect,
+            points_ref=transform_points(self.rect_left2ref, points_rect),
+            reprojection_error=np.sqrt(errors / 2.0),
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class Triangulation:
+    """Triangulated correspondences of one pair.
+
+    Attributes:
+        corrected_left, corrected_right: (N, 2) rectified points after the
+            Hartley-Sturm correction (exactly on one row each).
+        points_rect_left: (N, 3) mm in the rectified left frame.
+        points_ref: (N, 3) mm in the reference frame (camera 2).
+        reprojection_error: (N,) RMS over both rectified images of the distance (px)
+            between the observed points and the 3D point's projections.
+    """
+
+    corrected_left: np.ndarray
+    corrected_right: np.ndarray
+    points_rect_left: np.ndarray
+    points_ref: np.ndarray
+    reprojection_error: np.ndarray

@@ -1,0 +1,208 @@
+"""The whole stereo stage: both pairs, merging, missing cameras, bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from conftest import SessionFactory
+from handle_app.core.errors import CalibrationError, ProcessingError
+from handle_app.core.imaging.blobs import Blob, CameraDetections
+from handle_app.core.session import CalibrationSet, StereoCalibration
+from handle_app.core.stereo.parameters import StereoParameters
+from handle_app.core.stereo.reconstruct import reconstruct
+from handle_app.core.stereo.rig import StereoRig
+from handle_app.core.synth.rig import thesis_rig
+from helpers.sessions import thesis_calibration
+from helpers.stereo_scenes import ScenePoint, film, synth_stereo_rig, working_volume_points
+
+COLORS = ("red", "blue", "green", "orange", "yellow")
+
+
+@pytest.fixture(scope="module")
+def rig() -> StereoRig:
+    return synth_stereo_rig()
+
+
+def scene(rng: np.random.Generator, n: int = 5) -> list[ScenePoint]:
+    return [ScenePoint(c, COLORS[k % len(COLORS)]) for k, c in enumerate(working_volume_points(n, rng))]
+
+
+def marker_of(point_blobs: dict[int, int], color: str, truth: dict[tuple[int, str, int], int]) -> int:
+    markers = {truth[(camera, color, index)] for camera, index in point_blobs.items()}
+    assert len(markers) == 1, "a point made of blobs of different markers"
+    return markers.pop()
+
+
+def test_all_three_cameras_merge_both_pairs(rig: StereoRig) -> None:
+    points = scene(np.random.default_rng(1))
+    detections, truth = film(points)
+    result = reconstruct(detections, rig)
+    assert len(result.per_pair[1]) == len(result.per_pair[2]) == len(points)
+    assert len(result.points) == len(points)
+    for p in result.points:
+        assert p.pairs == frozenset({1, 2})
+        assert sorted(p.blobs) == [1, 2, 3]
+        np.testing.assert_allclose(p.position, points[marker_of(p.blobs, p.color, truth)].centre, atol=1e-6)
+        assert p.reprojection_error < 1e-6
+
+
+def test_noisy_centroids_merged_median_error(rig: StereoRig) -> None:
+    rng = np.random.default_rng(2)
+    errors, reprojection = [], []
+    for _ in range(40):
+        points = scene(rng)
+        detections, truth = film(points, noise_px=0.15, rng=rng)
+        for p in reconstruct(detections, rig).points:
+            errors.append(np.linalg.norm(p.position - points[marker_of(p.blobs, p.color, truth)].centre))
+            reprojection.append(p.reprojection_error)
+    assert len(errors) == 200
+    assert np.median(errors) <= 0.3
+    assert 0.0 < np.median(reprojection) < 0.5
+
+
+@pytest.mark.parametrize(("cameras", "pairs"), [((2, 3), [2]), ((1, 2), [1]), ((1, 3), [])])
+def test_a_missing_camera_leaves_the_pair_that_has_both(
+    rig: StereoRig, cameras: tuple[int, ...], pairs: list[int]
+) -> None:
+    points = scene(np.random.default_rng(3))
+    detections, truth = film(points, cameras=cameras)
+    result = reconstruct(detections, rig)
+    assert sorted(result.per_pair) == pairs
+    assert len(result.points) == (len(points) if pairs else 0)
+    for p in result.points:
+        assert p.pairs == frozenset(pairs)
+        np.testing.assert_allclose(p.position, points[marker_of(p.blobs, p.color, truth)].centre, atol=1e-6)
+
+
+def test_a_marker_seen_by_one_pair_only_is_kept(rig: StereoRig) -> None:
+    rng = np.random.default_rng(4)
+    points = scene(rng, 3)
+    points[0] = ScenePoint(points[0].centre, points[0].color, cameras=(1, 2))  # hidden from camera 3
+    points[1] = ScenePoint(points[1].centre, points[1].color, cameras=(2, 3))  # hidden from camera 1
+    detections, truth = film(points)
+    result = reconstruct(detections, rig)
+    pairs = {marker_of(p.blobs, p.color, truth): p.pairs for p in result.points}
+    assert pairs == {0: frozenset({1}), 1: frozenset({2}), 2: frozenset({1, 2})}
+
+
+def test_no_blobs_give_an_empty_result(rig: StereoRig) -> None:
+    result = reconstruct({c: CameraDetections(c) for c in (1, 2, 3)}, rig)
+    assert result.points == []
+    assert result.per_pair == {1: [], 2: []}
+    assert reconstruct({}, rig).points == []
+
+
+def test_merge_thresholds_come_from_the_calibration(rig: StereoRig) -> None:
+    calibration = thesis_calibration()
+    calibration.index.merge_thresholds = (1.0, 2.0, 3.0)
+    assert StereoRig.from_calibration(calibration).merge_thresholds == (1.0, 2.0, 3.0)
+    # tiny thresholds: the (exact) points still merge, noisy ones stop merging
+    points = scene(np.random.default_rng(5))
+    detections, _ = film(points, noise_px=0.3, rng=np.random.default_rng(6))
+    tight = reconstruct(detections, rig, parameters=StereoParameters(merge_thresholds_mm=(1e-3, 1e-3, 1e-3)))
+    assert all(len(p.pairs) == 1 for p in tight.points)
+    assert len(tight.points) == 2 * len(points)
+
+
+def test_matching_survives_the_thesis_calibrations_disagreement() -> None:
+    """The thesis's two pair files hold two estimates of camera 2 (cx differs by 3 px).
+
+    Filmed with one camera 2, pair 1's points come out a few millimetres off (as in
+    thesis tables 6.10/6.11); every marker must still be matched in both pairs.
+    """
+    rig = StereoRig.from_calibration(thesis_calibration())
+    points = scene(np.random.default_rng(7))
+    detections, truth = film(points, rig=thesis_rig())
+    result = reconstruct(detections, rig)
+    for pair in (1, 2):
+        assert len(result.per_pair[pair]) == len(points)
+        for p in result.per_pair[pair]:
+            error = np.linalg.norm(p.position - points[marker_of(p.blobs, p.color, truth)].centre)
+            assert error < (1e-6 if pair == 2 else 15.0)
+
+
+def test_calibration_for_another_image_size_is_refused() -> None:
+    calibration = thesis_calibration()
+    with pytest.raises(CalibrationError, match=r"p1_stereo\.xml.*640x480.*camera 1 records 320x240"):
+        StereoRig.from_calibration(calibration, image_sizes={1: (320, 240), 2: (640, 480), 3: (640, 480)})
+
+
+def test_rig_of_a_session(make_session: SessionFactory) -> None:
+    session = make_session()
+    rig = StereoRig.from_session(session)
+    assert rig.merge_thresholds == session.calibration.index.merge_thresholds
+    assert rig.third_camera(1) == 3 and rig.third_camera(2) == 1
+
+
+def test_a_missing_pair_is_refused() -> None:
+    calibration = thesis_calibration()
+    only_one = CalibrationSet(
+        calibration.hand_dimensions, calibration.color_thresholds, {1: calibration.stereo[1]}
+    )
+    with pytest.raises(CalibrationError, match="no stereo pair 2"):
+        StereoRig.from_calibration(only_one)
+
+
+def small_calibration_rig() -> StereoRig:
+    """A rig calibrated for 320x240 images (the thesis rig scaled by one half)."""
+    pairs = {}
+    for pair_id, c in thesis_calibration().stereo.items():
+        half = np.diag([0.5, 0.5, 1.0])
+        pairs[pair_id] = StereoCalibration(
+            (320, 240), half @ c.K_left, c.D_left, half @ c.K_right, c.D_right, c.R, c.T
+        )
+    return StereoRig.from_pairs(pairs)
+
+
+def test_blobs_outside_the_calibrated_image_are_refused() -> None:
+    detections, _ = film(scene(np.random.default_rng(8)))
+    with pytest.raises(ProcessingError, match=r"outside the 320x240 images.*does not fit"):
+        reconstruct(detections, small_calibration_rig())
+
+
+@pytest.mark.parametrize(
+    ("detections", "message"),
+    [
+        ({4: CameraDetections(4)}, "cameras 1, 2 and 3 only"),
+        ({1: CameraDetections(2)}, "filed as camera 1 say they are camera 2"),
+        (
+            {1: CameraDetections(1, {"red": [Blob(np.array([np.nan, 3.0]), 30.0, 1.0, "red")]})},
+            "not two finite",
+        ),
+        (
+            {1: CameraDetections(1, {"red": [Blob(np.array([1.0, 2.0, 3.0]), 30.0, 1.0, "red")]})},
+            "not two finite",
+        ),
+        (
+            {1: CameraDetections(1, {"red": [Blob(np.array([1.0, 2.0]), 30.0, 1.0, "blue")]})},
+            "filed under red",
+        ),
+    ],
+)
+def test_bad_detections_are_refused(
+    rig: StereoRig, detections: dict[int, CameraDetections], message: str
+) -> None:
+    with pytest.raises(ProcessingError, match=message):
+        reconstruct(detections, rig)
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"row_tolerance_px": 0.0},
+        {"depth_range_mm": (900.0, 300.0)},
+        {"third_view_tolerance_px": -1.0},
+        {"merge_thresholds_mm": (6.0, 0.0, 7.0)},
+    ],
+)
+def test_bad_parameters_are_refused(kwargs: dict[str, object]) -> None:
+    with pytest.raises(ProcessingError):
+        StereoParameters(**kwargs)  # type: ignore[arg-type]
+
+
+def test_row_tolerance_follows_the_calibration_rms() -> None:
+    parameters = StereoParameters()
+    assert parameters.row_tolerance(None) == 2.0
+    assert parameters.row_tolerance(0.5) == 5.0
+    assert StereoParameters(row_tolerance_px=1.0).row_tolerance(0.5) == 1.0
