@@ -1,0 +1,70 @@
+"""Images in: JPEG files of a recorded session and YUYV frames of a live camera.
+
+Every function returns OpenCV's BGR channel order, (H, W, 3) uint8. ``label`` names the
+image in error messages (for example ``"cam_2/000002.jpg"``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from handle_app.core.errors import ImageError
+
+_SOI = b"\xff\xd8"
+_EOI = b"\xff\xd9"
+
+
+def decode_jpeg(data: bytes, *, label: str) -> np.ndarray:
+    """Decode JPEG ``data`` to a (H, W, 3) uint8 BGR image.
+
+    Raises:
+        ImageError: ``data`` is empty, not a JPEG image, truncated (no end-of-image
+            marker FFD9 at its end) or cannot be decoded.
+    """
+    if not data:
+        raise ImageError(f"{label}: image file is empty; the recording of this frame was lost")
+    if not data.startswith(_SOI):
+        raise ImageError(f"{label}: not a JPEG image (it does not start with the JPEG marker FFD8)")
+    if not data.rstrip(b"\x00").endswith(_EOI):
+        raise ImageError(f"{label}: truncated JPEG (no end-of-image marker); the file was cut short")
+    image = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_COLOR)
+    if image is None or image.ndim != 3 or image.shape[2] != 3:
+        raise ImageError(f"{label}: corrupt JPEG, it cannot be decoded")
+    return image
+
+
+def read_image(path: Path, *, label: str) -> np.ndarray:
+    """Read and decode the JPEG file at ``path`` (see :func:`decode_jpeg`).
+
+    Raises:
+        ImageError: the file is missing or unreadable, or :func:`decode_jpeg` fails.
+    """
+    try:
+        data = Path(path).read_bytes()
+    except FileNotFoundError:
+        raise ImageError(f"{label}: image file is missing") from None
+    except OSError as exc:
+        raise ImageError(f"{label}: image file cannot be read ({exc.strerror or exc})") from None
+    return decode_jpeg(data, label=label)
+
+
+def yuyv_to_bgr(frame: np.ndarray, *, label: str = "YUYV frame") -> np.ndarray:
+    """Packed YUYV (H, 2 W) uint8 (``Y0 U Y1 V`` per pixel pair) to (H, W, 3) uint8 BGR.
+
+    OpenCV's BT.601 conversion (``COLOR_YUV2BGR_YUY2``), the studio-range equations of
+    thesis eq. 2.5 up to rounding (within 2 levels).
+
+    Raises:
+        ImageError: ``frame`` is not (H, 2 W) uint8 with an even W.
+    """
+    packed = np.asarray(frame)
+    if packed.ndim != 2 or packed.dtype != np.uint8 or packed.shape[1] % 4 or packed.size == 0:
+        raise ImageError(
+            f"{label}: expected an (H, 2 W) uint8 YUYV frame with even W, got {packed.dtype} {packed.shape}"
+        )
+    height, width2 = packed.shape
+    pairs = np.ascontiguousarray(packed).reshape(height, width2 // 2, 2)
+    return cv2.cvtColor(pairs, cv2.COLOR_YUV2BGR_YUY2)

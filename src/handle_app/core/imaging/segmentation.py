@@ -1,0 +1,330 @@
+"""Find the markers in one camera image (thesis 2.2-2.5, 5.2.6).
+
+Per image: two passes of a 3 x 3 median filter (per BGR channel, as OpenCV does), the
+conversion to HSV (OpenCV's 0-180 hue), per colour the union of its lower/upper
+threshold pairs (:mod:`~handle_app.core.imaging.thresholding`), one morphological
+closing, the outer contours (``cv2.findContours`` ``RETR_EXTERNAL``, Suzuki and Abe),
+and for each the moments of the region inside it (holes filled,
+:mod:`~handle_app.core.imaging.moments`). Regions smaller than a finger marker, more
+eccentric than ``max_eccentricity`` (thesis: 3), hollow (less than ``min_solidity`` of
+the filled region in the mask: a ring) or bigger than their kind allows are rejected
+with the reason; this removes the red slivers and rings on an orange marker's
+perimeter (thesis 5.2.6). Blobs of the wrist colour are split into wrist and thumb
+markers by size (:mod:`~handle_app.core.imaging.parameters`).
+
+All of this runs only inside regions of interest (:mod:`~handle_app.core.imaging.roi`),
+which gives exactly the full-image result at a fraction of the time.
+
+Centroids (``ImagingParameters.centroid``). The binary region's centroid (thesis eq.
+2.14, 2.15) is pulled towards the light: the markers' shaded side loses more edge
+pixels below the value threshold. The default, ``COVERAGE_WEIGHTED``, weighs every
+pixel of the region and of a one-pixel ring around it by its estimated coverage
+(:func:`_coverage_centroid`), so edge pixels count in proportion to how much marker
+they show. On the synthetic rig (tip-to-tip, noise 2, JPEG 90, markers at least 95 %
+visible) the median error against the projected centres is 0.16 px for it, 0.23 px
+for the binary centroid and 0.25 px for the plain value-weighted one; it costs
+~1 ms more per image (``benchmarks/bench_imaging.py`` prints all three).
+"""
+
+from __future__ import annotations
+
+import functools
+import itertools
+import math
+from dataclasses import dataclass, replace
+from enum import StrEnum
+
+import cv2
+import numpy as np
+
+from handle_app.core.errors import HandleError, ImageError
+from handle_app.core.imaging.blobs import Blob, CameraDetections, MarkerKind, RejectedRegion
+from handle_app.core.imaging.moments import RegionMoments, region_moments
+from handle_app.core.imaging.parameters import (
+    CentroidMethod,
+    ClosingElement,
+    ImagingParameters,
+    WristSplit,
+)
+from handle_app.core.imaging.roi import Box, regions_of_interest
+from handle_app.core.imaging.thresholding import ColorMatcher
+from handle_app.core.session.color_thresholds import ColorThresholds
+
+__all__ = [
+    "DEFAULT_PARAMETERS",
+    "ImagingParameters",
+    "RejectionReason",
+    "detect_markers",
+    "init_worker_process",
+]
+
+DEFAULT_PARAMETERS = ImagingParameters()
+COVERAGE_GAMMA = 2.2
+"""Encoded value to linear light: a pixel's coverage is about ``(V / V_neighbour) ** 2.2``."""
+_RING = np.ones((3, 3), dtype=np.uint8)
+
+
+class RejectionReason(StrEnum):
+    """Why a region was not taken for a marker (``RejectedRegion.reason``)."""
+
+    TOO_SMALL = "too small"
+    TOO_ECCENTRIC = "too eccentric"
+    TOO_BIG = "too big"
+    HOLLOW = "hollow"  # a ring: mostly hole inside its outer contour (red around an orange marker)
+
+
+def init_worker_process() -> None:
+    """Call once in each worker process: one OpenCV thread per process (the processes share the cores)."""
+    cv2.setNumThreads(1)
+
+
+def _kernel(element: ClosingElement) -> np.ndarray:
+    if element is ClosingElement.ELLIPSE_5:
+        return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5))
+    return cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
+
+
+@dataclass(frozen=True)
+class _Region:
+    color: str
+    moments: RegionMoments
+    solidity: float  # the mask's share of the filled region (1: no holes)
+
+
+@functools.cache
+def _coverage_table() -> np.ndarray:
+    """(256, 256) float32: ``[v, v_ref] -> min(1, v / v_ref) ** COVERAGE_GAMMA``, 0 where ``v_ref`` is 0."""
+    v = np.arange(256, dtype=np.float64)[:, None]
+    ref = np.arange(256, dtype=np.float64)[None, :]
+    ratio = np.divide(v, ref, out=np.zeros((256, 256)), where=ref > 0)
+    return (np.clip(ratio, 0.0, 1.0) ** COVERAGE_GAMMA).astype(np.float32)
+
+
+def _coverage_centroid(region: np.ndarray, value: np.ndarray) -> tuple[float, float] | None:
+    """Coverage-weighted centroid (x, y) of ``region``, relative to its window.
+
+    Args:
+        region: (h, w) uint8, the filled region with a border of one empty pixel.
+        value: (h, w) uint8, the V channel of the same window.
+
+    Each pixel of the region and of the one-pixel ring around it weighs its estimated
+    coverage by the marker, ``min(1, V / V_ref) ** COVERAGE_GAMMA`` (gamma-encoded value
+    back to linear light), ``V_ref`` the brightest V of the region in its 3 x 3
+    neighbourhood: edge pixels mixed with the dark background count in proportion.
+    """
+    reference = cv2.dilate(cv2.bitwise_and(value, value, mask=region), _RING)
+    weights = _coverage_table()[value, reference]
+    m = cv2.moments(weights)
+    if m["m00"] <= 0:
+        return None
+    return (m["m10"] / m["m00"], m["m01"] / m["m00"])
+
+
+def _regions_in_mask(
+    mask: np.ndarray,
+    *,
+    unclosed: np.ndarray,
+    color: str,
+    origin: tuple[int, int],
+    value: np.ndarray,
+    padded_value: np.ndarray | None,
+    parameters: ImagingParameters,
+    split_fused: bool = True,
+) -> list[_Region]:
+    """Regions inside the outer contours of the (h, w) uint8 ``mask``; ``origin`` (x, y) of mask[0, 0].
+
+    A region too eccentric whose unclosed mask ``unclosed`` falls apart into several
+    pieces (markers the closing fused) is replaced by those pieces.
+    """
+    contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    weighted = parameters.centroid is CentroidMethod.VALUE_WEIGHTED
+    regions = []
+    for contour in contours:
+        x, y, w, h = cv2.boundingRect(contour)
+        local = np.zeros((h, w), dtype=np.uint8)
+        cv2.drawContours(local, [contour], -1, 1, thickness=cv2.FILLED, offset=(-x, -y))
+        local_weights = value[y : y + h, x : x + w] if weighted else None
+        moments = region_moments(local, origin=(origin[0] + x, origin[1] + y), weights=local_weights)
+        if split_fused and moments.eccentricity > parameters.max_eccentricity and mask is not unclosed:
+            pieces = cv2.bitwise_and(
+                unclosed[y : y + h, x : x + w], unclosed[y : y + h, x : x + w], mask=local
+            )
+            count = len(cv2.findContours(pieces, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)[0])
+            if count > 1:
+                padded = np.zeros_like(mask)
+                padded[y : y + h, x : x + w] = pieces
+                regions.extend(
+                    _regions_in_mask(
+                        padded,
+                        unclosed=padded,
+                        color=color,
+                        origin=origin,
+                        value=value,
+                        padded_value=padded_value,
+                        parameters=parameters,
+                        split_fused=False,
+                    )
+                )
+                continue
+        if padded_value is not None:
+            region = cv2.copyMakeBorder(local, 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=0)
+            centre = _coverage_centroid(region, padded_value[y : y + h + 2, x : x + w + 2])
+            if centre is not None:
+                moments = replace(
+                    moments, centroid=(origin[0] + x - 1 + centre[0], origin[1] + y - 1 + centre[1])
+                )
+        window = unclosed[y : y + h, x : x + w]
+        inside = cv2.countNonZero(cv2.bitwise_and(window, window, mask=local))
+        regions.append(_Region(color, moments, inside / moments.area))
+    return regions
+
+
+def _segment_box(
+    image: np.ndarray, box: Box, matchers: list[ColorMatcher], parameters: ImagingParameters
+) -> list[_Region]:
+    """Every colour's regions inside ``box`` of the (H, W, 3) BGR ``image``."""
+    rows, cols = box.slices()
+    filtered = image[rows, cols]
+    for _ in range(parameters.median_passes):
+        filtered = cv2.medianBlur(filtered, parameters.median_size)
+    hsv = cv2.cvtColor(filtered, cv2.COLOR_BGR2HSV)
+    value = np.ascontiguousarray(hsv[..., 2])
+    padded_value = None
+    if parameters.centroid is CentroidMethod.COVERAGE_WEIGHTED:
+        padded_value = cv2.copyMakeBorder(value, 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=0)
+    kernel = _kernel(parameters.closing)
+    regions: list[_Region] = []
+    for matcher in matchers:
+        unclosed = matcher.mask(hsv)
+        mask = unclosed
+        if parameters.closing_iterations:
+            mask = cv2.morphologyEx(
+                unclosed, cv2.MORPH_CLOSE, kernel, iterations=parameters.closing_iterations
+            )
+        if cv2.countNonZero(mask):
+            regions.extend(
+                _regions_in_mask(
+                    mask,
+                    unclosed=unclosed,
+                    color=matcher.name,
+                    origin=(box.x0, box.y0),
+                    value=value,
+                    padded_value=padded_value,
+                    parameters=parameters,
+                )
+            )
+    return regions
+
+
+def _wrist_radius(radii: list[float], parameters: ImagingParameters) -> float:
+    """The equivalent radius from which a blob of the wrist colour is a wrist marker."""
+    if parameters.wrist_split is WristSplit.LARGEST_GAP and len(radii) >= 2:
+        ordered = sorted(radii)
+        ratios = [b / a for a, b in itertools.pairwise(ordered)]
+        k = int(np.argmax(ratios))
+        split = math.sqrt(ordered[k] * ordered[k + 1])
+        if (
+            ratios[k] >= parameters.min_gap_ratio
+            and parameters.gap_split_min_px <= split <= parameters.gap_split_max_px
+        ):
+            return split
+    return parameters.wrist_radius_px
+
+
+def _rejected(region: _Region, reason: RejectionReason) -> RejectedRegion:
+    m = region.moments
+    return RejectedRegion(
+        centroid=m.centroid, area=m.area, eccentricity=m.eccentricity, color=region.color, reason=reason
+    )
+
+
+def _classify(
+    regions: list[_Region], thresholds: ColorThresholds, camera: int, parameters: ImagingParameters
+) -> CameraDetections:
+    detections = CameraDetections(camera=camera, blobs={c.name: [] for c in thresholds.colors})
+    wrist_name = next((c.name for c in thresholds.colors if c.wrist), None)
+    by_color: dict[str, list[_Region]] = {c.name: [] for c in thresholds.colors}
+    for region in regions:
+        m = region.moments
+        if m.area < parameters.min_finger_area:
+            detections.rejected.append(_rejected(region, RejectionReason.TOO_SMALL))
+        elif m.eccentricity > parameters.max_eccentricity:
+            detections.rejected.append(_rejected(region, RejectionReason.TOO_ECCENTRIC))
+        elif region.solidity < parameters.min_solidity:
+            detections.rejected.append(_rejected(region, RejectionReason.HOLLOW))
+        else:
+            by_color[region.color].append(region)
+    for name, candidates in by_color.items():
+        split = math.inf
+        if name == wrist_name:
+            split = _wrist_radius([r.moments.equivalent_radius for r in candidates], parameters)
+        for region in sorted(candidates, key=lambda r: (r.moments.centroid[1], r.moments.centroid[0])):
+            m = region.moments
+            kind = MarkerKind.WRIST if m.equivalent_radius >= split else MarkerKind.FINGER
+            limit = parameters.max_wrist_area if kind is MarkerKind.WRIST else parameters.max_finger_area
+            if m.area > limit:
+                detections.rejected.append(_rejected(region, RejectionReason.TOO_BIG))
+                continue
+            detections.blobs[name].append(
+                Blob(
+                    centroid=np.array(m.centroid, dtype=np.float64),
+                    area=m.area,
+                    eccentricity=m.eccentricity,
+                    color=name,
+                    kind=kind,
+                )
+            )
+    return detections
+
+
+def _check_image(image: np.ndarray, camera: int) -> np.ndarray:
+    array = np.asarray(image)
+    if array.ndim != 3 or array.shape[2] != 3 or array.dtype != np.uint8 or array.size == 0:
+        raise ImageError(
+            f"camera {camera}: expected an (H, W, 3) uint8 BGR image, got {array.dtype} {array.shape}"
+        )
+    return array
+
+
+def detect_markers(
+    image: np.ndarray,
+    thresholds: ColorThresholds,
+    *,
+    camera: int,
+    parameters: ImagingParameters = DEFAULT_PARAMETERS,
+    regions_of_interest_only: bool = True,
+) -> CameraDetections:
+    """The marker blobs of every colour in one camera image.
+
+    Args:
+        image: (H, W, 3) uint8 BGR, the distorted image as recorded.
+        thresholds: the session's colours.
+        camera: 1, 2 or 3 (recorded in the result and named in errors).
+        parameters: the image stage's settings.
+        regions_of_interest_only: False processes the whole image (the reference the
+            region-of-interest path equals; slower).
+
+    Returns:
+        Accepted blobs per colour (every colour has a list, maybe empty; blobs ordered
+        top to bottom) and the rejected regions with their reasons.
+
+    Raises:
+        ImageError: ``image`` is not a BGR image.
+    """
+    if camera not in (1, 2, 3):
+        raise HandleError(f"camera must be 1, 2 or 3, is {camera}")
+    array = _check_image(image, camera)
+    matchers = [ColorMatcher.of(c) for c in thresholds.colors]
+    height, width = array.shape[:2]
+    if regions_of_interest_only:
+        reach = parameters.median_passes * (parameters.median_size // 2) + (
+            parameters.closing_iterations * parameters.closing.radius
+        )
+        v_min = min((m.min_value for m in matchers), default=256)
+        boxes = regions_of_interest(array, v_min=v_min, padding=reach + parameters.influence_radius)
+    else:
+        boxes = [Box(0, 0, width, height)]
+    regions: list[_Region] = []
+    for box in boxes:
+        regions.extend(_segment_box(array, box, matchers, parameters))
+    return _classify(regions, thresholds, camera, parameters)

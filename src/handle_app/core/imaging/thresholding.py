@@ -1,0 +1,76 @@
+"""Multiple thresholding of an HSV image by a colour's lower/upper pairs (thesis 2.4.1).
+
+The session format's bounds are real numbers, lower inclusive and upper exclusive, hue
+on 0-180 and saturation/value on 0-256 (so an upper bound of 256 means "no upper
+bound"). An 8-bit HSV image holds integers (hue 0-179), so a pixel value ``p`` lies in
+``[lower, upper)`` exactly when ``ceil(lower) <= p <= ceil(upper) - 1``: those
+inclusive integer bounds are what ``cv2.inRange`` gets. A hue range across 0 is
+written as two pairs (red: 173-180 and 0-8); the colour's mask is the union of its pairs.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from handle_app.core.session.color_thresholds import HsvRange, MarkerColor
+
+_CHANNEL_MAX = (179, 255, 255)  # OpenCV 8-bit HSV: hue 0-179, saturation and value 0-255
+
+
+@dataclass(frozen=True)
+class IntegerRange:
+    """Inclusive 8-bit bounds (hue, saturation, value) of one lower/upper pair."""
+
+    lower: tuple[int, int, int]
+    upper: tuple[int, int, int]
+
+    @property
+    def empty(self) -> bool:
+        """True where no 8-bit pixel can lie in the range."""
+        return any(lo > hi for lo, hi in zip(self.lower, self.upper, strict=True))
+
+
+def integer_range(hsv_range: HsvRange) -> IntegerRange:
+    """The inclusive 8-bit bounds equal to ``[lower, upper)`` on integer pixel values."""
+    lower = tuple(max(0, math.ceil(v)) for v in hsv_range.lower.as_tuple())
+    upper = tuple(
+        min(top, math.ceil(v) - 1) for v, top in zip(hsv_range.upper.as_tuple(), _CHANNEL_MAX, strict=True)
+    )
+    return IntegerRange(lower=lower, upper=upper)  # type: ignore[arg-type]
+
+
+@dataclass(frozen=True)
+class ColorMatcher:
+    """A colour's thresholds prepared for 8-bit HSV images."""
+
+    name: str
+    ranges: tuple[IntegerRange, ...]
+
+    @classmethod
+    def of(cls, color: MarkerColor) -> ColorMatcher:
+        """The matcher of ``color`` (ranges no 8-bit pixel can meet are dropped)."""
+        ranges = tuple(r for r in (integer_range(h) for h in color.ranges) if not r.empty)
+        return cls(name=color.name, ranges=ranges)
+
+    @property
+    def min_value(self) -> int:
+        """The lowest value (V) any of its ranges accepts; 256 when it accepts nothing."""
+        return min((r.lower[2] for r in self.ranges), default=256)
+
+    def mask(self, hsv: np.ndarray) -> np.ndarray:
+        """(H, W) uint8 mask, 255 where the (H, W, 3) uint8 HSV pixel is of this colour."""
+        if not self.ranges:
+            return np.zeros(hsv.shape[:2], dtype=np.uint8)
+        out = cv2.inRange(hsv, self.ranges[0].lower, self.ranges[0].upper)
+        for r in self.ranges[1:]:
+            cv2.bitwise_or(out, cv2.inRange(hsv, r.lower, r.upper), dst=out)
+        return out
+
+
+def color_mask(hsv: np.ndarray, color: MarkerColor) -> np.ndarray:
+    """(H, W) uint8 mask, 255 where the (H, W, 3) uint8 OpenCV HSV pixel is of ``color``."""
+    return ColorMatcher.of(color).mask(hsv)

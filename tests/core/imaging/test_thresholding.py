@@ -1,0 +1,63 @@
+"""Multiple thresholding against a per-pixel oracle: lower inclusive, upper exclusive, hue wrap."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from handle_app.core.imaging.thresholding import color_mask, integer_range
+from handle_app.core.session.color_thresholds import HsvBound, HsvRange, MarkerColor
+
+
+def _pair(lo: tuple[float, float, float], hi: tuple[float, float, float]) -> HsvRange:
+    return HsvRange(HsvBound(*lo), HsvBound(*hi))
+
+
+def oracle(hsv: np.ndarray, color: MarkerColor) -> np.ndarray:
+    """The format's rule, pixel by pixel in plain Python."""
+    out = np.zeros(hsv.shape[:2], dtype=bool)
+    for (i, j), _ in np.ndenumerate(out):
+        pixel = [float(v) for v in hsv[i, j]]
+        out[i, j] = any(
+            all(lo <= p < hi for p, lo, hi in zip(pixel, r.lower.as_tuple(), r.upper.as_tuple(), strict=True))
+            for r in color.ranges
+        )
+    return out
+
+
+COLORS = [
+    MarkerColor("red", None, [_pair((173, 118, 85), (180, 256, 256)), _pair((0, 118, 85), (8, 256, 256))]),
+    MarkerColor("blue", None, [_pair((107, 200, 50), (118, 256, 256))]),
+    MarkerColor("fractional", None, [_pair((20.5, 100.2, 60.7), (30.5, 200.5, 250.0))]),
+    MarkerColor("exact", None, [_pair((20, 100, 60), (30, 200, 250))]),
+    MarkerColor("nothing", None, [_pair((50.2, 0, 0), (50.9, 256, 256))]),
+]
+
+
+@pytest.mark.parametrize("color", COLORS, ids=lambda c: c.name)
+def test_mask_matches_oracle(color: MarkerColor) -> None:
+    rng = np.random.default_rng(11)
+    hsv = np.stack(
+        [rng.integers(0, 180, (60, 60)), rng.integers(0, 256, (60, 60)), rng.integers(0, 256, (60, 60))],
+        axis=-1,
+    ).astype(np.uint8)
+    # the bounds themselves and their neighbours, where off-by-one errors live
+    for r in color.ranges:
+        for k, (lo, hi) in enumerate(zip(r.lower.as_tuple(), r.upper.as_tuple(), strict=True)):
+            edges = np.array([np.floor(lo), np.ceil(lo), np.floor(hi) - 1, np.floor(hi), np.ceil(hi)])
+            top = 179 if k == 0 else 255
+            hsv[: len(edges) * 4 : 4, :, k] = np.clip(edges, 0, top)[:, None]
+    mask = color_mask(hsv, color)
+    assert mask.dtype == np.uint8 and set(np.unique(mask)) <= {0, 255}
+    np.testing.assert_array_equal(mask > 0, oracle(hsv, color))
+
+
+def test_upper_256_means_no_upper_bound() -> None:
+    bounds = integer_range(_pair((0, 118, 85), (8, 256, 256)))
+    assert bounds.upper == (7, 255, 255)
+    assert integer_range(_pair((173, 0, 0), (180, 10, 10))).upper == (179, 9, 9)
+
+
+def test_empty_range_matches_nothing() -> None:
+    hsv = np.full((5, 5, 3), 50, dtype=np.uint8)
+    assert not color_mask(hsv, COLORS[-1]).any()
