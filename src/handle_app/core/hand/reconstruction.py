@@ -1,0 +1,286 @@
+"""The hand stage: labelled 3D marker points to a labelled, DH-described hand (thesis ch. 4).
+
+Per frame set, :meth:`HandReconstructor.reconstruct`
+
+1. identifies the wrist fixture among the wrist-kind points and builds the base frame
+   and the RU centre (:mod:`~handle_app.core.hand.wrist`); without it nothing else can
+   be placed and the frame set is reported failed (a :class:`Problem`, no exception);
+2. assigns each finger colour's points to the finger's joints
+   (:mod:`~handle_app.core.hand.assignment`) with distance bands from the tracked bone
+   lengths (:mod:`~handle_app.core.hand.bone_lengths`);
+3. approximates the joint centres (:mod:`~handle_app.core.hand.joint_centres`);
+4. describes the hand in DH parameters (:mod:`~handle_app.core.hand.dh`): ``frame_1``
+   from the middle MCP (or, with the middle finger missing, the mean direction of the
+   MCPs reached, reported as a problem); a finger without markers gets an empty chain;
+5. offers the bone lengths of every complete, unambiguous finger to the tracker.
+
+The reconstructor's only state is the bone-length tracker: frame sets are processed in
+order. ``model_complete`` is set when the base frame and all five chains are complete.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from handle_app.core.errors import ProcessingError
+from handle_app.core.hand.anatomy import FINGERS, WRIST, WRIST_JOINT, WRIST_MARKERS, Finger
+from handle_app.core.hand.assignment import (
+    AssignmentOptions,
+    ChainAssignment,
+    assign_finger,
+    distance_bands,
+    marker_offsets,
+)
+from handle_app.core.hand.bone_lengths import BoneLengthTracker
+from handle_app.core.hand.dh import finger_chain, wrist_frame
+from handle_app.core.hand.joint_centres import finger_joint_centres, neutral_thumb_axis_base
+from handle_app.core.hand.wrist import identify_wrist_fixture
+from handle_app.core.imaging.blobs import MarkerKind
+from handle_app.core.session.color_thresholds import ColorThresholds
+from handle_app.core.session.hand_dimensions import HandDimensions
+from handle_app.core.session.output import BaseFrame, DHFrame, HandConfiguration, LabelledPoint, Problem
+from handle_app.core.stereo.points import MarkerPoint
+
+STAGE = "hand"
+
+
+@dataclass(frozen=True)
+class ReconstructionParameters:
+    """Thresholds of the hand stage.
+
+    Attributes:
+        wrist_side_tolerance: mm a fixture triangle side may deviate from the glove's.
+        assignment: the finger assignment's thresholds (thesis: 5 mm distance tolerance).
+        min_plane_spread: mm RMS off a line under which a finger's markers do not fit
+            its flexion plane (the prior axis is used).
+        thumb_prior_base: (3,) the thumb's neutral flexion axis in the base frame.
+        tracker_window, tracker_min_samples, tracker_max_deviation: the bone-length
+            tracker's running-median window, samples before it is used, and the
+            relative window around the measured lengths it may never leave.
+    """
+
+    wrist_side_tolerance: float = 4.0
+    assignment: AssignmentOptions = field(default_factory=AssignmentOptions)
+    min_plane_spread: float = 1.5
+    thumb_prior_base: tuple[float, float, float] = tuple(float(v) for v in neutral_thumb_axis_base())  # type: ignore[assignment]
+    tracker_window: int = 60
+    tracker_min_samples: int = 5
+    tracker_max_deviation: float = 0.15
+
+
+@dataclass(frozen=True, eq=False)
+class FingerResult:
+    """One finger of one frame set (for evaluation and the GUI).
+
+    Attributes:
+        assignment: which candidate points were labelled, and why not more.
+        points: (n, 3) the finger colour's candidate points.
+        centres: (m, 3) joint centres of the labelled prefix.
+        chain: its DH frames.
+    """
+
+    assignment: ChainAssignment
+    points: np.ndarray
+    centres: np.ndarray
+    chain: list[DHFrame] = field(default_factory=list)
+
+
+class HandReconstructor:
+    """Reconstructs the hand of each frame set in order (module doc).
+
+    Args:
+        dims: the subject's hand (complete: every bone, joint, fingertip and markers).
+        thresholds: the colours; each finger colour's ``finger``, the ``wrist`` colour.
+        parameters: thresholds of the stage.
+
+    Raises:
+        ProcessingError: incomplete hand dimensions or colours without fingers.
+    """
+
+    def __init__(
+        self,
+        dims: HandDimensions,
+        thresholds: ColorThresholds,
+        *,
+        parameters: ReconstructionParameters = ReconstructionParameters(),
+    ) -> None:
+        gaps = dims.missing()
+        if gaps:
+            raise ProcessingError(
+                f"hand_dimensions.xml: {gaps[0]} is missing; the hand stage needs complete dimensions"
+            )
+        problems = thresholds.problems_for_session()
+        if problems:
+            raise ProcessingError(f"color_thresholds.xml: {problems[0]}")
+        self.dims = dims
+        self.parameters = parameters
+        self.finger_of_color: dict[str, Finger] = {
+            c.name: c.finger for c in thresholds.colors if c.finger is not None
+        }
+        self.wrist_color = thresholds.wrist_color.name
+        self.tracker = BoneLengthTracker.from_dimensions(
+            dims,
+            window=parameters.tracker_window,
+            min_samples=parameters.tracker_min_samples,
+            max_relative_deviation=parameters.tracker_max_deviation,
+        )
+        self._offsets = {f: marker_offsets(f, dims) for f in FINGERS}
+        self.last_fingers: dict[Finger, FingerResult] = {}
+
+    # -----------------------------------------------------------------------------
+    def reconstruct(
+        self, points: list[MarkerPoint], *, frame: int, timestamp: float | None = None
+    ) -> HandConfiguration:
+        """The hand configuration of one frame set from its marker points."""
+        problems: list[Problem] = []
+        unassigned: list[np.ndarray] = []
+        wrist_points: list[np.ndarray] = []
+        by_finger: dict[Finger, list[np.ndarray]] = {f: [] for f in FINGERS}
+        dropped = 0
+        for point in points:
+            position = np.asarray(point.position, dtype=np.float64).reshape(-1)
+            if position.shape != (3,) or not np.all(np.isfinite(position)):
+                dropped += 1
+                continue
+            if point.kind is MarkerKind.WRIST:
+                if point.color == self.wrist_color:
+                    wrist_points.append(position)
+                else:
+                    unassigned.append(position)
+                continue
+            finger = self.finger_of_color.get(point.color)
+            if finger is None:
+                unassigned.append(position)
+                problems.append(
+                    Problem(STAGE, f"frame {frame}: a point has the unknown colour '{point.color}'")
+                )
+                continue
+            by_finger[finger].append(position)
+        if dropped:
+            problems.append(
+                Problem(STAGE, f"frame {frame}: {dropped} point(s) without a finite 3D position were ignored")
+            )
+
+        fixture = identify_wrist_fixture(
+            np.array(wrist_points).reshape(-1, 3), self.dims, tolerance=self.parameters.wrist_side_tolerance
+        )
+        self.last_fingers = {}
+        if not fixture.ok or fixture.base2ref is None:
+            problems.append(Problem(STAGE, f"frame {frame}: no base frame: {fixture.reason}"))
+            unassigned.extend(wrist_points)
+            for finger in FINGERS:
+                unassigned.extend(by_finger[finger])
+            return HandConfiguration(
+                model_complete=False,
+                frame=frame,
+                timestamp=timestamp,
+                chains={f: [] for f in FINGERS},
+                unassigned=unassigned,
+                problems=problems,
+            )
+
+        base2ref = fixture.base2ref
+        ru = fixture.ru_centre
+        markers = [LabelledPoint(WRIST, name, fixture.markers[name].copy()) for name in WRIST_MARKERS]
+        unassigned.extend(wrist_points[i] for i in fixture.unused)
+        joint_centres = [LabelledPoint(WRIST, WRIST_JOINT, ru.copy())]
+
+        centres_of: dict[Finger, np.ndarray] = {}
+        assignments: dict[Finger, ChainAssignment] = {}
+        for finger in FINGERS:
+            candidates = np.array(by_finger[finger]).reshape(-1, 3)
+            bands = distance_bands(
+                finger, self.tracker.lengths(finger), self.dims, options=self.parameters.assignment
+            )
+            assignment = assign_finger(finger, candidates, ru, bands, options=self.parameters.assignment)
+            assignments[finger] = assignment
+            chosen = set(assignment.indices)
+            unassigned.extend(candidates[i] for i in range(len(candidates)) if i not in chosen)
+            if not assignment.complete:
+                problems.append(
+                    Problem(
+                        STAGE,
+                        f"frame {frame}: {finger.value}: {len(assignment.indices)} of 4 markers labelled: "
+                        f"{assignment.reason}",
+                    )
+                )
+            if not assignment.indices:
+                centres_of[finger] = np.empty((0, 3))
+                continue
+            labelled = candidates[list(assignment.indices)]
+            for name, position in zip(assignment.joints, labelled, strict=True):
+                markers.append(LabelledPoint(finger.value, name, position.copy()))
+            result = finger_joint_centres(
+                finger,
+                labelled,
+                self._offsets[finger],
+                ru,
+                base2ref,
+                min_plane_spread=self.parameters.min_plane_spread,
+                thumb_prior_base=np.array(self.parameters.thumb_prior_base),
+            )
+            centres_of[finger] = result.centres
+            for name, centre in zip(assignment.joints, result.centres, strict=True):
+                joint_centres.append(LabelledPoint(finger.value, name, centre.copy()))
+
+        wrist_chain, reference_problem = self._wrist_chain(base2ref, centres_of)
+        if reference_problem:
+            problems.append(Problem(STAGE, f"frame {frame}: {reference_problem}"))
+        chains: dict[Finger, list[DHFrame]] = {}
+        for finger in FINGERS:
+            centres = centres_of[finger]
+            if wrist_chain and len(centres):
+                frame1 = base2ref @ wrist_chain[0].matrix()
+                chains[finger] = finger_chain(finger, frame1, centres)
+            else:
+                chains[finger] = []
+            self.last_fingers[finger] = FingerResult(
+                assignments[finger], np.array(by_finger[finger]).reshape(-1, 3), centres, chains[finger]
+            )
+            if assignments[finger].complete and not assignments[finger].ambiguous:
+                chain_points = np.vstack([ru[None, :], centres])
+                self.tracker.update(finger, np.linalg.norm(np.diff(chain_points, axis=0), axis=1))
+
+        complete = all(assignments[f].complete for f in FINGERS) and bool(wrist_chain)
+        return HandConfiguration(
+            model_complete=complete,
+            frame=frame,
+            timestamp=timestamp,
+            base_frame=BaseFrame(
+                origin=base2ref[:3, 3].copy(),
+                x_axis=base2ref[:3, 0].copy(),
+                y_axis=base2ref[:3, 1].copy(),
+                z_axis=base2ref[:3, 2].copy(),
+            ),
+            wrist_chain=wrist_chain,
+            chains=chains,
+            markers=markers,
+            unassigned=unassigned,
+            joint_centres=joint_centres,
+            problems=problems,
+        )
+
+    def _wrist_chain(
+        self, base2ref: np.ndarray, centres_of: dict[Finger, np.ndarray]
+    ) -> tuple[list[DHFrame], str]:
+        """``frame_1`` from the middle MCP (thesis 4.6.2), else from the mean MCP direction."""
+        middle = centres_of[Finger.MIDDLE]
+        if len(middle):
+            return [wrist_frame(base2ref, middle[0])], ""
+        ru = base2ref[:3, 3]
+        mcps = [centres_of[f][0] for f in FINGERS[1:] if len(centres_of[f])]
+        if not mcps:
+            if len(centres_of[Finger.THUMB]):
+                return [wrist_frame(base2ref, base2ref[:3, :3] @ np.array([1.0, 0.0, 0.0]) + ru)], (
+                    "no MCP of index to little reached: the wrist's frame_1 has theta 0"
+                )
+            return [], ""
+        directions = np.array([(p - ru) / np.linalg.norm(p - ru) for p in mcps])
+        return [wrist_frame(base2ref, ru + directions.mean(axis=0))], (
+            "the middle MCP was not reached: the wrist's frame_1 aims at the mean direction of the other MCPs"
+        )
+
+
+__all__ = ["FingerResult", "HandReconstructor", "ReconstructionParameters"]

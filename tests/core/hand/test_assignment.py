@@ -1,0 +1,142 @@
+"""Marker assignment: labels against synthetic ground truth, drops, spurious points, tracker."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from handle_app.core.hand.anatomy import FINGERS, Finger
+from handle_app.core.hand.assignment import assign_finger, distance_bands
+from handle_app.core.hand.bone_lengths import BoneLengthTracker
+from handle_app.core.hand.glove import finger_marker_positions
+from handle_app.core.hand.reconstruction import HandReconstructor
+from handle_app.core.hand.skeleton import hand_skeleton
+from handle_app.core.session.hand_dimensions import HandDimensions
+from handle_app.core.synth.glove_thresholds import glove_color_thresholds
+from handle_app.core.synth.motions import HAND_MOTIONS, Motion, motion_frames
+from helpers.hand_markers import glove_points, true_name
+
+DIMS = HandDimensions.thesis()
+THRESHOLDS = glove_color_thresholds()
+
+
+@pytest.fixture(scope="module")
+def poses():
+    return {m: [f.pose for f in motion_frames(m, 30, seed=5)] for m in sorted(HAND_MOTIONS)}
+
+
+@pytest.mark.parametrize("motion", sorted(HAND_MOTIONS))
+def test_complete_frames_are_all_labelled_right(poses, motion: Motion) -> None:
+    rng = np.random.default_rng(11)
+    reconstructor = HandReconstructor(DIMS, THRESHOLDS)
+    for index, pose in enumerate(poses[motion]):
+        points, names, _ = glove_points(pose, DIMS, rng)
+        config = reconstructor.reconstruct(points, frame=index)
+        assert config.model_complete, config.problems
+        assert len(config.markers) == 23 and not config.unassigned
+        for marker in config.markers:
+            assert true_name(marker.position, points, names) == (marker.finger, marker.name)
+
+
+@pytest.mark.parametrize("motion", sorted(HAND_MOTIONS))
+def test_dropped_markers_are_never_labelled_and_labels_stay_right(poses, motion: Motion) -> None:
+    rng = np.random.default_rng(12)
+    reconstructor = HandReconstructor(DIMS, THRESHOLDS)
+    finger_names = [(f.value, j) for f in FINGERS for j in f.marker_joints]
+    labelled = 0
+    for index, pose in enumerate(poses[motion]):
+        drop = [finger_names[i] for i in rng.choice(20, size=int(rng.integers(1, 7)), replace=False)]
+        points, names, _ = glove_points(pose, DIMS, rng, drop=drop)
+        config = reconstructor.reconstruct(points, frame=index)
+        assert not config.model_complete
+        for marker in config.markers:
+            name = (marker.finger, marker.name)
+            assert name not in drop
+            assert true_name(marker.position, points, names) == name
+        labelled += len(config.markers)
+        assert len(config.markers) + len(config.unassigned) == len(points)
+        # a finger's labels are a prefix of its chain, ending before its first drop
+        for finger in FINGERS:
+            got = [m.name for m in config.markers if m.finger == finger.value]
+            assert tuple(got) == finger.marker_joints[: len(got)]
+            first_drop = min((finger.marker_joints.index(j) for f, j in drop if f == finger.value), default=4)
+            assert len(got) <= first_drop
+    assert labelled > 0
+
+
+def test_spurious_points_of_a_colour_stay_unassigned(poses) -> None:
+    rng = np.random.default_rng(13)
+    reconstructor = HandReconstructor(DIMS, THRESHOLDS)
+    for index, pose in enumerate(poses[Motion.TIP_TO_TIP][:15]):
+        points, names, skeleton = glove_points(pose, DIMS, rng)
+        extra = []
+        for finger in (Finger.INDEX, Finger.LITTLE, Finger.THUMB):
+            template = next(p for p, n in zip(points, names, strict=True) if n == (finger.value, "tip"))
+            far = skeleton.wrist_centre + rng.normal(0.0, 1.0, 3) * 5.0 + np.array([0.0, 0.0, 160.0])
+            extra.append(type(template)(far, template.color, template.kind, template.pairs))
+        config = reconstructor.reconstruct(points + extra, frame=index)
+        for marker in config.markers:
+            assert true_name(marker.position, points, names) == (marker.finger, marker.name)
+        assert config.model_complete
+        assert len(config.unassigned) == len(extra)
+
+
+def test_near_duplicate_tip_is_left_unlabelled_not_guessed(poses) -> None:
+    skeleton = hand_skeleton(poses[Motion.FIST][10], DIMS)
+    truth = {k.joint: v for k, v in finger_marker_positions(skeleton, DIMS).items() if k.finger == "index"}
+    points = np.array(
+        [truth["mcp"], truth["pip"], truth["dip"], truth["tip"], truth["tip"] + [0.4, 0.0, 0.0]]
+    )
+    bands = distance_bands(Finger.INDEX, BoneLengthTracker.from_dimensions(DIMS).lengths(Finger.INDEX), DIMS)
+    result = assign_finger(Finger.INDEX, points, skeleton.wrist_centre, bands)
+    assert result.ambiguous
+    assert result.indices == (0, 1, 2)
+    assert "labellings" in result.reason
+
+
+def test_no_candidates_and_too_many_candidates() -> None:
+    bands = distance_bands(Finger.RING, BoneLengthTracker.from_dimensions(DIMS).lengths(Finger.RING), DIMS)
+    empty = assign_finger(Finger.RING, np.empty((0, 3)), np.zeros(3), bands)
+    assert empty.indices == () and "no marker" in empty.reason
+    crowd = assign_finger(Finger.RING, np.random.default_rng(0).normal(size=(9, 3)), np.zeros(3), bands)
+    assert crowd.indices == () and "9 points" in crowd.reason
+
+
+def test_flexed_marker_distances_lie_in_their_bands(poses) -> None:
+    tracker = BoneLengthTracker.from_dimensions(DIMS)
+    for pose in poses[Motion.FIST] + poses[Motion.FINGER_FLEX]:
+        skeleton = hand_skeleton(pose, DIMS)
+        markers = finger_marker_positions(skeleton, DIMS)
+        for finger in FINGERS:
+            chain = [skeleton.wrist_centre] + [markers[k] for k in markers if k.finger == finger.value]
+            bands = distance_bands(finger, tracker.lengths(finger), DIMS)
+            for k in range(4):
+                band = bands[(k - 1, k)]
+                d = float(np.linalg.norm(chain[k + 1] - chain[k]))
+                # inside the band even without the 5 mm tolerance
+                assert band.low + 5.0 - 1.0 <= d <= band.high - 5.0 + 1.0, (finger, k, d, band)
+
+
+def test_tracker_follows_consistent_lengths_by_running_median() -> None:
+    tracker = BoneLengthTracker.from_dimensions(DIMS, window=9, min_samples=3)
+    anchor = tracker.lengths(Finger.INDEX)
+    measured = anchor * 1.05
+    tracker.update(Finger.INDEX, measured)
+    tracker.update(Finger.INDEX, measured)
+    np.testing.assert_array_equal(tracker.lengths(Finger.INDEX), anchor)  # too few samples yet
+    tracker.update(Finger.INDEX, measured * 1.01)
+    np.testing.assert_allclose(tracker.lengths(Finger.INDEX), measured)  # the median, not the last
+    np.testing.assert_array_equal(tracker.lengths(Finger.RING), tracker.lengths(Finger.RING))
+
+
+def test_tracker_rejects_outliers_and_cannot_drift_out_of_its_window() -> None:
+    tracker = BoneLengthTracker.from_dimensions(DIMS, window=5, min_samples=1, max_relative_deviation=0.1)
+    anchor = tracker.lengths(Finger.MIDDLE)
+    assert tracker.update(Finger.MIDDLE, anchor * 1.5) == 0
+    assert tracker.update(Finger.MIDDLE, np.full(4, np.nan)) == 0
+    np.testing.assert_array_equal(tracker.lengths(Finger.MIDDLE), anchor)
+    # a slow creep upwards saturates at the edge of the window around the anchor
+    for step in range(40):
+        tracker.update(Finger.MIDDLE, anchor * (1.0 + 0.005 * step))
+    assert np.all(tracker.lengths(Finger.MIDDLE) <= anchor * 1.1 + 1e-9)
+    assert tracker.rejected > 0

@@ -1,0 +1,54 @@
+"""Marker points of the synthetic glove for the hand stage's tests (no rendering)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+
+from handle_app.core.hand.anatomy import WRIST, Finger
+from handle_app.core.hand.glove import FINGER_COLORS, WRIST_COLOR, glove_marker_positions
+from handle_app.core.hand.pose import HandPose
+from handle_app.core.hand.skeleton import HandSkeleton, hand_skeleton
+from handle_app.core.imaging.blobs import MarkerKind
+from handle_app.core.session.hand_dimensions import HandDimensions
+from handle_app.core.stereo.points import MarkerPoint
+
+MarkerName = tuple[str, str]
+
+
+def glove_points(
+    pose: HandPose,
+    dims: HandDimensions,
+    rng: np.random.Generator,
+    *,
+    sigma: float = 0.3,
+    drop: Iterable[MarkerName] = (),
+) -> tuple[list[MarkerPoint], list[MarkerName], HandSkeleton]:
+    """The glove's markers of ``pose`` as stereo points with Gaussian noise ``sigma`` mm,
+    without those named in ``drop``, shuffled; plus each point's true name and the skeleton."""
+    skeleton = hand_skeleton(pose, dims)
+    dropped = set(drop)
+    points: list[MarkerPoint] = []
+    names: list[MarkerName] = []
+    for marker, position in glove_marker_positions(skeleton, dims).items():
+        name = (marker.finger, marker.joint)
+        if name in dropped:
+            continue
+        noisy = position + rng.normal(0.0, sigma, 3)
+        if marker.finger == WRIST:
+            points.append(MarkerPoint(noisy, WRIST_COLOR.name, MarkerKind.WRIST, frozenset({1, 2})))
+        else:
+            color = FINGER_COLORS[Finger(marker.finger)].name
+            points.append(MarkerPoint(noisy, color, MarkerKind.FINGER, frozenset({1, 2})))
+        names.append(name)
+    order = rng.permutation(len(points))
+    return [points[i] for i in order], [names[i] for i in order], skeleton
+
+
+def true_name(position: np.ndarray, points: list[MarkerPoint], names: list[MarkerName]) -> MarkerName | None:
+    """The true name of the input point at ``position`` (None: not an input marker)."""
+    for point, name in zip(points, names, strict=True):
+        if np.array_equal(point.position, position):
+            return name
+    return None
