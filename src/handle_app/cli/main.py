@@ -12,7 +12,7 @@ import traceback
 from collections.abc import Sequence
 
 from handle_app import __version__
-from handle_app.cli import session_commands, synth_command
+from handle_app.cli import record_command, session_commands, synth_command
 from handle_app.cli.exit_codes import ExitCode
 from handle_app.core.errors import HandleError
 
@@ -24,7 +24,6 @@ PLANNED: dict[str, str] = {
     "calibrate-rig": "calibrate both stereo pairs of the rig",
     "calibrate-thresholds": "compute colour thresholds from sample plates",
     "evaluate-rod": "evaluate the rig with the 100 mm test object",
-    "record": "record three cameras into a new session",
     "export": "export joint angles of a processed session",
     "gui": "open the application window",
 }
@@ -46,6 +45,7 @@ def build_parser() -> argparse.ArgumentParser:
     session_commands.add_check(subparsers)
     session_commands.add_process(subparsers)
     synth_command.add_synth(subparsers)
+    record_command.add_record(subparsers)
     for name, help_text in PLANNED.items():
         planned = subparsers.add_parser(name, help=f"{help_text} (not in this build yet)")
         planned.add_argument("rest", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)

@@ -1,0 +1,86 @@
+"""``recording.xml``: what happened while a session was recorded (drops, discards, rates).
+
+Not part of the session contract (readers of the contract ignore files they do not
+know); written beside root.xml at every flush of the frame lists and at the end::
+
+    <recording version="1">
+      <started>2026-12-13T10:00:00.000000+00:00</started>
+      <stopped>...</stopped>                  <!-- absent while recording -->
+      <fps>60</fps>
+      <stopped_by>request</stopped_by>        <!-- or the fault, in words -->
+      <camera id="1" device="/dev/video0" frames="3598" recorded="3598" written="3598"
+              dropped="2" dropped_sequence="1" dropped_timestamp="1" discarded="0"
+              collisions="0" measured_fps="59.940" max_deviation_ms="4.210">
+        <drop index="120" count="1" kind="sequence"/>   <!-- frame sets 120.. lack this camera -->
+        <discard index="300"/>                           <!-- recorder threw frame 300 away -->
+      </camera>
+      ...
+    </recording>
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from datetime import datetime
+
+from lxml import etree
+
+from handle_app.core.capture.drops import DropKind
+from handle_app.core.capture.stats import CameraStats
+from handle_app.core.session.xmlio import sub, xml_bytes
+
+VERSION = 1
+
+
+@dataclass(frozen=True, slots=True)
+class DropRecord:
+    """Frame sets ``index .. index + count - 1`` lack this camera's frame (it lost them)."""
+
+    index: int
+    count: int
+    kind: DropKind
+
+
+def recording_report_bytes(
+    *,
+    started: datetime,
+    stopped: datetime | None,
+    fps: float,
+    stopped_by: str | None,
+    cameras: Mapping[int, CameraStats],
+    drops: Mapping[int, Sequence[DropRecord]],
+    discards: Mapping[int, Sequence[int]],
+) -> bytes:
+    """The document of recording.xml."""
+    root = etree.Element("recording", version=str(VERSION))
+    sub(root, "started", started.isoformat(timespec="microseconds"))
+    if stopped is not None:
+        sub(root, "stopped", stopped.isoformat(timespec="microseconds"))
+    sub(root, "fps", f"{fps:g}")
+    if stopped_by is not None:
+        sub(root, "stopped_by", stopped_by)
+    for camera_id, stats in sorted(cameras.items()):
+        node = sub(
+            root,
+            "camera",
+            id=str(camera_id),
+            device=stats.device,
+            frames=str(stats.frames),
+            recorded=str(stats.recorded),
+            written=str(stats.written),
+            dropped=str(stats.dropped),
+            dropped_sequence=str(stats.dropped_sequence),
+            dropped_timestamp=str(stats.dropped_timestamp),
+            discarded=str(stats.discarded),
+            collisions=str(stats.collisions),
+            measured_fps=f"{stats.measured_fps:.3f}",
+            max_deviation_ms=f"{stats.max_deviation_ms:.3f}",
+        )
+        if stats.error:
+            sub(node, "error", stats.error)
+        for drop in drops.get(camera_id, ()):
+            sub(node, "drop", index=str(drop.index), count=str(drop.count), kind=drop.kind.value)
+        for index in discards.get(camera_id, ()):
+            sub(node, "discard", index=str(index))
+    return xml_bytes(root)
