@@ -1,0 +1,73 @@
+"""The rod's sphere centres from a recorded session, through the image and stereo stages.
+
+Every frame set's images are segmented (:func:`handle_app.core.imaging.segmentation.detect_markers`)
+with the session's colour thresholds and reconstructed
+(:func:`handle_app.core.stereo.reconstruct.reconstruct`) with its calibration. The
+rod's two 15 mm spheres have the wrist fixture's colour and size, so they are the
+points of the wrist colour and the wrist kind; a pair (or the merged result) counts
+for a frame set only when it holds exactly two of them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from handle_app.core.calibration.rod import RodFrame
+from handle_app.core.errors import ImageError
+from handle_app.core.imaging.blobs import CameraDetections, MarkerKind
+from handle_app.core.imaging.decode import read_image
+from handle_app.core.imaging.segmentation import detect_markers
+from handle_app.core.session import Session
+from handle_app.core.stereo.points import MarkerPoint
+from handle_app.core.stereo.reconstruct import reconstruct
+from handle_app.core.stereo.rig import StereoRig
+
+ProgressCallback = Callable[[int, int], None]
+
+
+def _spheres(points: list[MarkerPoint], color: str) -> np.ndarray | None:
+    """(2, 3) the two wrist-kind points of ``color``, or None unless there are exactly two."""
+    found = [p.position for p in points if p.kind is MarkerKind.WRIST and p.color == color]
+    return np.asarray(found, dtype=np.float64).reshape(2, 3) if len(found) == 2 else None
+
+
+def rod_frames(
+    session: Session, *, progress: ProgressCallback | None = None
+) -> tuple[list[RodFrame], list[str]]:
+    """Every frame set's sphere centres, and the problems met (unreadable images).
+
+    Returns:
+        One :class:`RodFrame` per frame set (pairs that did not find both spheres
+        left out) and messages naming images that could not be read.
+    """
+    calibration = session.calibration
+    thresholds = calibration.color_thresholds
+    color = thresholds.wrist_color.name
+    rig = StereoRig.from_calibration(calibration)
+    frames: list[RodFrame] = []
+    problems: list[str] = []
+    indices = session.frame_set_indices()
+    for done, frame_set in enumerate(session.frame_sets(), start=1):
+        detections: dict[int, CameraDetections] = {}
+        for camera, record in frame_set.frames.items():
+            if record is None:
+                continue
+            label = session.image_label(camera, record)
+            try:
+                image = read_image(session.image_path(camera, record), label=label)
+            except ImageError as error:
+                problems.append(str(error))
+                continue
+            detections[camera] = detect_markers(image, thresholds, camera=camera)
+        result = reconstruct(detections, rig)
+        pairs = {}
+        for pair, points in result.per_pair.items():
+            spheres = _spheres(points, color)
+            if spheres is not None:
+                pairs[pair] = spheres
+        frames.append(RodFrame(frame_set.index, pairs, _spheres(result.points, color)))
+        if progress is not None:
+            progress(done, len(indices))
+    return frames, problems
