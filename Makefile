@@ -8,7 +8,7 @@ setup:
 	@bash scripts/setup
 
 demo: setup
-	.venv/bin/handle-app check $(SAMPLE)
+	.venv/bin/handle-app process --overwrite $(SAMPLE)
 
 test: setup
 	.venv/bin/python -m pytest

@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from handle_app.cli.exit_codes import ExitCode
-from handle_app.core.errors import HandleError
+from handle_app.cli.progress import ProgressBar
 from handle_app.core.session import Session, Severity
 
 
@@ -38,6 +38,33 @@ def add_process(subparsers: argparse._SubParsersAction) -> None:
     parser.set_defaults(run=run_process)
 
 
+def add_export(subparsers: argparse._SubParsersAction) -> None:
+    """Register ``export``."""
+    parser = subparsers.add_parser(
+        "export",
+        help="export joint angles and joint centres of a processed session",
+        description="Write one CSV row per frame set: joint angles (degrees), thumb-tip distances "
+        "and joint centres (mm) from the session's output/ files.",
+    )
+    parser.add_argument("session", type=Path, metavar="SESSION", help="a processed session folder")
+    parser.add_argument("--format", choices=["csv"], default="csv", help="output format (csv)")
+    parser.add_argument(
+        "--output", type=Path, default=None, metavar="FILE", help="default: SESSION/export/joint_angles.csv"
+    )
+    parser.set_defaults(run=run_export)
+
+
+def run_export(args: argparse.Namespace) -> int:
+    """Run ``export``."""
+    from handle_app.core.pipeline.export import export_csv  # noqa: PLC0415
+
+    session = Session.open(args.session)
+    output = args.output or session.path / "export" / "joint_angles.csv"
+    summary = export_csv(session, output)
+    print(f"{summary.path}: {summary.rows} frame sets ({summary.processed} processed)")
+    return ExitCode.OK if summary.processed == summary.rows else ExitCode.PROBLEMS
+
+
 def open_and_report(path: Path) -> tuple[Session, bool]:
     """Open the session, print its summary and findings; True where there are findings."""
     session = Session.open(path)
@@ -58,8 +85,23 @@ def run_check(args: argparse.Namespace) -> int:
 
 
 def run_process(args: argparse.Namespace) -> int:
-    """Run ``process``: the session is opened and validated; the pipeline comes with issue 4."""
-    open_and_report(args.session)
-    raise HandleError(
-        "the processing pipeline is not part of this build yet; `handle-app check` validates a session"
+    """Run ``process``: validate, process every frame set, print the summary."""
+    from handle_app.core.pipeline.runner import (  # noqa: PLC0415  (keeps `check` light)
+        FrameRange,
+        ProcessingOptions,
+        process_session,
     )
+
+    session, _has_findings = open_and_report(args.session)
+    options = ProcessingOptions(
+        workers=args.workers,
+        frames=FrameRange.parse(args.frames) if args.frames else FrameRange(),
+        overwrite=args.overwrite,
+    )
+    bar = ProgressBar(f"processing {session.description.name}")
+    try:
+        summary = process_session(session, options, progress=bar)
+    finally:
+        bar.close()
+    print(summary.report())
+    return ExitCode.PROBLEMS if summary.finished_with_problems else ExitCode.OK

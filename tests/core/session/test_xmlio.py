@@ -42,3 +42,14 @@ def test_crash_mid_write_leaves_old_file(tmp_path: Path) -> None:
         raise SimulatedCrashError
     assert path.read_bytes() == b"old content"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file.xml"]
+
+
+def test_written_files_get_ordinary_permissions(tmp_path: Path) -> None:
+    import os
+    import stat
+
+    path = tmp_path / "file.xml"
+    write_bytes_atomic(path, b"data")
+    umask = os.umask(0o022)
+    os.umask(umask)
+    assert stat.S_IMODE(path.stat().st_mode) == 0o666 & ~umask

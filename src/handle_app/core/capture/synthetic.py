@@ -16,7 +16,6 @@ import os
 import threading
 import time
 from collections.abc import Collection, Mapping
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -34,6 +33,7 @@ from handle_app.core.capture.source import (
     wait_until,
 )
 from handle_app.core.errors import CaptureError, SynthError
+from handle_app.core.processes import process_pool
 from handle_app.core.synth.motions import FrameContent, Motion, motion_frames
 from handle_app.core.synth.render import render_rig
 from handle_app.core.synth.rig import Rig, thesis_rig
@@ -151,7 +151,7 @@ def prerender_loop(
                 cache_file.unlink(missing_ok=True)  # a damaged cache entry: render again
     contents = motion_frames(motion, n_frames, fps=fps, seed=seed, rig=_rig())
     if workers > 1 and n_frames >= 4:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
+        with process_pool(workers) as pool:
             sets = list(pool.map(_render_task, [(c, seed, noise_sigma) for c in contents], chunksize=2))
     else:
         sets = [render_yuyv_frame_set(c, seed=seed, noise_sigma=noise_sigma) for c in contents]

@@ -151,6 +151,98 @@ def _mid_angles(finger: Finger, joint: str, limits: JointLimits, margin: float) 
     return np.linspace(r.lower - margin, r.upper + margin, _GRID)
 
 
+class DistanceBandModel:
+    """:func:`distance_bands` of one finger for any bone lengths, its trigonometry done once.
+
+    The bands depend on the bone lengths (tracked, so they change from frame set to
+    frame set) and on the joint limits and marker offsets (fixed). The fixed terms of
+    every segment's grid (proximal tilt ``B1`` x skipped flexion ``P`` x distal tilt
+    ``B2``, module doc) are computed here once and all segments' grids are flattened
+    into one array, so the bands for new lengths are a dozen numpy operations on a
+    few thousand values, their minima and maxima per segment by ``reduceat`` (one
+    small grid per segment would cost ten times as much in call overhead). The bands
+    of the last lengths asked for are kept, so an unchanged estimate costs nothing.
+    Each grid value is computed by the same operations as a segment-by-segment
+    evaluation, so the bands are the same to the last bit.
+    """
+
+    def __init__(
+        self,
+        finger: Finger,
+        dims: HandDimensions,
+        *,
+        options: AssignmentOptions = AssignmentOptions(),
+        limits: JointLimits = THESIS_LIMITS,
+    ) -> None:
+        self.finger = finger
+        self.tolerance = options.distance_tolerance
+        margin = np.radians(options.angle_margin_deg)
+        radii = marker_offsets(finger, dims)
+        joints = finger.marker_joints
+        no_length = len(joints)  # index of the 0.0 appended to the lengths
+        self._keys: list[tuple[int, int]] = []
+        starts: list[int] = []
+        terms: dict[str, list[np.ndarray]] = {
+            k: [] for k in ("first", "second", "cos_p", "sin_p", "m2x", "m2z", "m1x", "m1z")
+        }
+        size = 0
+        for i in range(-1, len(joints) - 1):
+            for j in (i + 1, i + 2):
+                if j >= len(joints):
+                    continue
+                if i < 0:
+                    r1, b1 = 0.0, np.zeros(1)
+                else:
+                    r1, b1 = (
+                        float(radii[i]),
+                        _joint_half_angles(finger, joints[i], limits, margin, distal=False),
+                    )
+                r2 = float(radii[j])
+                b2 = _joint_half_angles(finger, joints[j], limits, margin, distal=True)
+                mids = np.zeros(1) if j == i + 1 else _mid_angles(finger, joints[i + 1], limits, margin)
+                B1, P, B2 = np.meshgrid(b1, mids, b2, indexing="ij")
+                along_x, along_z = np.cos(P), -np.sin(P)
+                dorsal_x, dorsal_z = np.sin(P), np.cos(P)
+                # the first bone (lengths[i + 1]) along x; the second (lengths[j] for a
+                # span, none for one bone) turned palmar (-z) by the skipped joint's flexion
+                terms["first"].append(np.full(B1.size, i + 1))
+                terms["second"].append(np.full(B1.size, j if j == i + 2 else no_length))
+                terms["cos_p"].append(np.cos(P).ravel())
+                terms["sin_p"].append(np.sin(P).ravel())
+                terms["m2x"].append((r2 * (np.sin(B2) * along_x + np.cos(B2) * dorsal_x)).ravel())
+                terms["m2z"].append((r2 * (np.sin(B2) * along_z + np.cos(B2) * dorsal_z)).ravel())
+                terms["m1x"].append((r1 * np.sin(B1)).ravel())
+                terms["m1z"].append((r1 * np.cos(B1)).ravel())
+                self._keys.append((i, j))
+                starts.append(size)
+                size += B1.size
+        flat = {k: np.concatenate(v) for k, v in terms.items()}
+        self._first, self._second = flat["first"], flat["second"]
+        self._cos_p, self._sin_p = flat["cos_p"], flat["sin_p"]
+        self._marker2_x, self._marker2_z = flat["m2x"], flat["m2z"]
+        self._marker1_x, self._marker1_z = flat["m1x"], flat["m1z"]
+        self._starts = np.array(starts)
+        self._last: tuple[tuple[float, ...], dict[tuple[int, int], DistanceBand]] | None = None
+
+    def bands(self, lengths: np.ndarray) -> dict[tuple[int, int], DistanceBand]:
+        """The finger's bands for its (4,) bone ``lengths``, mm (see :func:`distance_bands`)."""
+        key = tuple(float(v) for v in np.asarray(lengths, dtype=np.float64).reshape(-1))
+        if self._last is not None and self._last[0] == key:
+            return dict(self._last[1])
+        padded = np.array((*key, 0.0))
+        l1, l2 = padded[self._first], padded[self._second]
+        mx = (l1 + l2 * self._cos_p) + self._marker2_x
+        mz = (-l2 * self._sin_p) + self._marker2_z
+        d = np.hypot(mx + self._marker1_x, mz - self._marker1_z)
+        low = np.minimum.reduceat(d, self._starts) - self.tolerance
+        high = np.maximum.reduceat(d, self._starts) + self.tolerance
+        out = {
+            k: DistanceBand(lo, hi) for k, lo, hi in zip(self._keys, low.tolist(), high.tolist(), strict=True)
+        }
+        self._last = (key, out)
+        return dict(out)
+
+
 def distance_bands(
     finger: Finger,
     lengths: np.ndarray,
@@ -163,37 +255,10 @@ def distance_bands(
 
     Keys ``(i, j)``: slot ``i`` (-1: the RU centre; 0..3: ``Finger.marker_joints``) to slot
     ``j``, for ``j = i + 1`` (one bone) and ``j = i + 2`` (a span over one missing
-    marker, the skipped joint anywhere in its flexion range); module doc.
+    marker, the skipped joint anywhere in its flexion range); module doc. Per frame set,
+    use a :class:`DistanceBandModel` (same bands, trigonometry once).
     """
-    margin = np.radians(options.angle_margin_deg)
-    radii = marker_offsets(finger, dims)
-    joints = finger.marker_joints
-    tol = options.distance_tolerance
-    bands: dict[tuple[int, int], DistanceBand] = {}
-    for i in range(-1, len(joints) - 1):
-        for j in (i + 1, i + 2):
-            if j >= len(joints):
-                continue
-            if i < 0:
-                r1, b1 = 0.0, np.zeros(1)
-            else:
-                r1, b1 = float(radii[i]), _joint_half_angles(finger, joints[i], limits, margin, distal=False)
-            r2 = float(radii[j])
-            b2 = _joint_half_angles(finger, joints[j], limits, margin, distal=True)
-            mids = np.zeros(1) if j == i + 1 else _mid_angles(finger, joints[i + 1], limits, margin)
-            B1, P, B2 = np.meshgrid(b1, mids, b2, indexing="ij")
-            l1 = lengths[i + 1]
-            l2 = lengths[j] if j == i + 2 else 0.0
-            # first bone along x; the second turned palmar (-z) by the skipped joint's flexion
-            jx = l1 + l2 * np.cos(P)
-            jz = -l2 * np.sin(P)
-            along_x, along_z = np.cos(P), -np.sin(P)
-            dorsal_x, dorsal_z = np.sin(P), np.cos(P)
-            mx = jx + r2 * (np.sin(B2) * along_x + np.cos(B2) * dorsal_x)
-            mz = jz + r2 * (np.sin(B2) * along_z + np.cos(B2) * dorsal_z)
-            d = np.hypot(mx + r1 * np.sin(B1), mz - r1 * np.cos(B1))
-            bands[(i, j)] = DistanceBand(float(d.min()) - tol, float(d.max()) + tol)
-    return bands
+    return DistanceBandModel(finger, dims, options=options, limits=limits).bands(lengths)
 
 
 def assign_finger(
@@ -232,8 +297,22 @@ def assign_finger(
     root = np.asarray(ru_centre, dtype=np.float64).reshape(3)
     cos_max_turn = float(np.cos(np.radians(options.max_turn_deg)))
     n_slots = len(finger.marker_joints)
-    nodes = np.vstack([pts, root[None, :]])  # row n is the RU centre
-    dist = np.linalg.norm(nodes[:, None, :] - nodes[None, :, :], axis=2)
+    nodes_array = np.vstack([pts, root[None, :]])  # row n is the RU centre
+    # the search visits a few dozen hypotheses of at most nine 3-vectors: plain floats
+    # (lists) are several times faster here than numpy calls on 3-vectors
+    nodes: list[list[float]] = nodes_array.tolist()
+    dist: list[list[float]] = np.linalg.norm(
+        nodes_array[:, None, :] - nodes_array[None, :, :], axis=2
+    ).tolist()
+    # band key -> (low, high, centre, half width)
+    limits = {key: (b.low, b.high, b.centre, b.half_width) for key, b in bands.items()}
+
+    def turn_ok(before: int, last: int, j: int) -> bool:
+        """Whether the chain ``before -> last -> j`` turns by at most ``max_turn_deg``."""
+        a, b, c = nodes[before], nodes[last], nodes[j]
+        dot = (b[0] - a[0]) * (c[0] - b[0]) + (b[1] - a[1]) * (c[1] - b[1]) + (b[2] - a[2]) * (c[2] - b[2])
+        denom = dist[before][last] * dist[last][j]
+        return denom > 0.0 and dot / denom >= cos_max_turn
 
     # a hypothesis: tuple over slots of point index or -1 (missing), trailing slots cut
     found: list[tuple[tuple[int, ...], float]] = []
@@ -245,23 +324,20 @@ def assign_finger(
             return
         assigned = [(k, p) for k, p in enumerate(slots) if p >= 0]
         last_slot, last = assigned[-1] if assigned else (-1, n)
-        band = bands.get((last_slot, s))
+        band = limits.get((last_slot, s))
         if band is not None:
+            low, high, centre, half_width = band
             used = {p for _, p in assigned}
+            before = assigned[-2][1] if len(assigned) >= 2 else n
             for j in range(n):
                 if j in used:
                     continue
-                d = float(dist[last, j])
-                if not band.contains(d):
+                d = dist[last][j]
+                if not low <= d <= high:
                     continue
-                if assigned:
-                    before = assigned[-2][1] if len(assigned) >= 2 else n
-                    v_in = nodes[last] - nodes[before]
-                    v_out = nodes[j] - nodes[last]
-                    denom = float(np.linalg.norm(v_in) * np.linalg.norm(v_out))
-                    if denom <= 0.0 or float(np.dot(v_in, v_out)) / denom < cos_max_turn:
-                        continue
-                extend((*slots, j), cost + ((d - band.centre) / band.half_width) ** 2, gap)
+                if assigned and not turn_ok(before, last, j):
+                    continue
+                extend((*slots, j), cost + ((d - centre) / half_width) ** 2, gap)
         if not gap and s < n_slots - 1:
             extend((*slots, -1), cost, True)
 
@@ -317,6 +393,7 @@ __all__ = [
     "AssignmentOptions",
     "ChainAssignment",
     "DistanceBand",
+    "DistanceBandModel",
     "assign_finger",
     "distance_bands",
     "marker_offsets",

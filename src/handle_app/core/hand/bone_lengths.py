@@ -20,6 +20,7 @@ first bone is "segment 1", wrist joint to the CMC/MCP joint.
 
 from __future__ import annotations
 
+import statistics
 from collections import deque
 from dataclasses import dataclass, field
 
@@ -49,6 +50,9 @@ class BoneLengthTracker:
     max_relative_deviation: float = 0.15
     _history: dict[BoneKey, deque[float]] = field(default_factory=dict, repr=False)
     rejected: int = 0
+    # estimates are asked for every frame set but change only when a sample arrives:
+    # (finger -> (4,) lengths) computed since the last update of that finger
+    _estimates: dict[Finger, np.ndarray] = field(default_factory=dict, repr=False)
 
     @classmethod
     def from_dimensions(
@@ -72,13 +76,18 @@ class BoneLengthTracker:
         history = self._history.get(key)
         if history is None or len(history) < self.min_samples:
             return anchor
-        estimate = float(np.median(np.fromiter(history, dtype=np.float64)))
+        # statistics.median of a few dozen floats is several times cheaper than
+        # np.median and gives the same value (the middle one, or the mean of two)
+        estimate = float(statistics.median(history))
         low, high = anchor * (1.0 - self.max_relative_deviation), anchor * (1.0 + self.max_relative_deviation)
-        return float(np.clip(estimate, low, high))
+        return min(max(estimate, low), high)
 
     def lengths(self, finger: Finger) -> np.ndarray:
-        """(4,) current estimates of the finger's bones, wrist outwards."""
-        return np.array([self.length(finger, b) for b in finger.bones])
+        """(4,) current estimates of the finger's bones, wrist outwards (a new array)."""
+        cached = self._estimates.get(finger)
+        if cached is None:
+            cached = self._estimates[finger] = np.array([self.length(finger, b) for b in finger.bones])
+        return cached.copy()
 
     def samples(self, finger: Finger, bone: str) -> int:
         """How many accepted measurements the estimate of this bone holds."""
@@ -97,6 +106,8 @@ class BoneLengthTracker:
                 continue
             self._history.setdefault(key, deque(maxlen=self.window)).append(float(value))
             accepted += 1
+        if accepted:
+            self._estimates.pop(finger, None)
         return accepted
 
 

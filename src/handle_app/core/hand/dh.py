@@ -114,10 +114,11 @@ def finger_chain(finger: Finger, frame1_to_ref: np.ndarray, centres: np.ndarray)
     for spec in frame_specs(finger):
         if spec.target >= len(pts):
             break
-        p = _inverse(T) @ np.append(pts[spec.target], 1.0)
-        theta = math.atan2(p[1], p[0])
+        # the target in the current frame, R^T (p - t): cheaper than inverting T
+        x, y, z = ((pts[spec.target] - T[:3, 3]) @ T[:3, :3]).tolist()
+        theta = math.atan2(y, x)
         if spec.kind is FrameKind.REACH:
-            frame = DHFrame(spec.number, theta, float(p[2]), math.hypot(p[0], p[1]), spec.alpha)
+            frame = DHFrame(spec.number, theta, z, math.hypot(x, y), spec.alpha)
         else:
             frame = DHFrame(spec.number, theta, 0.0, 0.0, spec.alpha)
         out.append(frame)

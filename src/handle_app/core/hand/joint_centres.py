@@ -24,6 +24,7 @@ thumb's neutral flexion axis, made perpendicular to the chain.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from itertools import pairwise
 
@@ -32,6 +33,7 @@ import numpy as np
 from handle_app.core.hand.anatomy import Finger
 from handle_app.core.hand.pose import rotation_x, rotation_y, rotation_z
 from handle_app.core.hand.skeleton import THUMB_BASE_DEG
+from handle_app.core.hand.vec3 import Vec3, add, cross, dot, norm, rows, scale, sub, unit, vec3
 
 MAX_ITERATIONS = 100
 CONVERGED_MM = 1e-6
@@ -85,50 +87,56 @@ def flexion_axis(
     """
     m = np.asarray(markers, dtype=np.float64).reshape(-1, 3)
     R = base2ref[:3, :3]
+    points = rows(m)  # a few 3-vectors: plain floats (vec3) beat numpy calls
     if finger is Finger.THUMB:
         prior_base = neutral_thumb_axis_base() if thumb_prior_base is None else thumb_prior_base
-        prior = R @ _unit(np.asarray(prior_base, dtype=np.float64))
-        plane_points = m[1:] if len(m) == 4 else m
+        prior = vec3(R @ _unit(np.asarray(prior_base, dtype=np.float64)))
+        plane_points = points[1:] if len(points) == 4 else points
     else:
-        prior = R[:, 1]
-        plane_points = m
-    chain = np.vstack([np.asarray(ru_centre, dtype=np.float64)[None, :], m])
-    direction = _unit(chain[-1] - chain[0])
+        prior = vec3(R[:, 1])
+        plane_points = points
+    direction = unit(sub(points[-1], vec3(np.asarray(ru_centre, dtype=np.float64).reshape(3))))
     if len(plane_points) >= 3:
-        centred = plane_points - plane_points.mean(axis=0)
-        _, s, vt = np.linalg.svd(centred)
-        spread = float(s[1]) / np.sqrt(len(plane_points))
+        k = len(plane_points)
+        mean = vec3(sum(c) / k for c in zip(*plane_points, strict=True))
+        _, s, vt = np.linalg.svd(np.array([sub(p, mean) for p in plane_points]))
+        spread = float(s[1]) / math.sqrt(k)
         if spread >= min_plane_spread:
             axis = vt[2]
-            sign = float(np.dot(axis, prior))
+            axis_v = vec3(axis)
+            sign = dot(axis_v, prior)
             if finger is Finger.THUMB:
-                segments = np.diff(plane_points, axis=0)
-                bend = sum(float(np.dot(np.cross(_unit(u), _unit(v)), axis)) for u, v in pairwise(segments))
+                segments = [sub(b, a) for a, b in pairwise(plane_points)]
+                bend = sum(dot(cross(unit(u), unit(v)), axis_v) for u, v in pairwise(segments))
                 if abs(bend) > 0.1:
                     sign = bend
             return (axis if sign >= 0.0 else -axis), True
-    axis = prior - float(np.dot(prior, direction)) * direction
-    return _unit(axis), False
+    return np.array(unit(sub(prior, scale(direction, dot(prior, direction))))), False
 
 
-def _normals(finger: Finger, centres: np.ndarray, root: np.ndarray, axis: np.ndarray) -> np.ndarray:
-    """(m, 3) dorsal normals at the centres (skeleton's rule) for the current centres."""
+def _normals(finger: Finger, centres: list[Vec3], root: Vec3, axis: Vec3) -> list[Vec3]:
+    """The m dorsal unit normals at the m ``centres`` (skeleton's rule), for the current centres.
+
+    At joint ``k`` the normal is ``direction x axis``, the direction the bisector of
+    the incoming and outgoing bone; the fingertip and a chain's last centre (no
+    outgoing bone known) use the incoming bone, the thumb's CMC its outgoing bone (the
+    metacarpal). Plain floats (:mod:`~handle_app.core.hand.vec3`): this runs a few
+    dozen times per frame set on at most five vectors.
+    """
     m = len(centres)
-    chain = np.vstack([root[None, :], centres])
-    bones = [_unit(chain[k + 1] - chain[k]) for k in range(m)]  # bone k arrives at centre k
-    out = np.empty((m, 3))
+    chain = [root, *centres]
+    bones = [unit(sub(chain[k + 1], chain[k])) for k in range(m)]  # bone k arrives at centre k
+    out: list[Vec3] = []
     for k in range(m):
         u_in = bones[k]
         u_out = bones[k + 1] if k + 1 < m else None
-        is_tip = k == 3
-        if is_tip:
-            n = np.cross(u_in, axis)
+        if k == 3:  # the fingertip
+            direction = u_in
         elif finger is Finger.THUMB and k == 0:
-            n = np.cross(u_out if u_out is not None else u_in, axis)
+            direction = u_out if u_out is not None else u_in
         else:
-            b = u_in if u_out is None else _unit(u_in + u_out)
-            n = np.cross(b, axis)
-        out[k] = _unit(n)
+            direction = u_in if u_out is None else unit(add(u_in, u_out))
+        out.append(unit(cross(direction, axis)))
     return out
 
 
@@ -163,16 +171,24 @@ def finger_joint_centres(
     axis, fitted = flexion_axis(
         finger, m, root, base2ref, min_plane_spread=min_plane_spread, thumb_prior_base=thumb_prior_base
     )
+    markers_v = rows(m)
+    root_v, axis_v = vec3(root), vec3(axis)
+    offsets_v = [float(v) for v in r]
+
+    def centres_for(normals: list[Vec3]) -> list[Vec3]:
+        return [sub(p, scale(n, o)) for p, n, o in zip(markers_v, normals, offsets_v, strict=True)]
+
     # thesis 4.4 start: normals from the marker chain itself
-    centres = m - r[:, None] * _normals(finger, m, root, axis)
+    centres = centres_for(_normals(finger, markers_v, root_v, axis_v))
     iterations = 0
     for iterations in range(1, MAX_ITERATIONS + 1):  # noqa: B007
-        updated = m - r[:, None] * _normals(finger, centres, root, axis)
-        change = float(np.max(np.linalg.norm(updated - centres, axis=1)))
+        updated = centres_for(_normals(finger, centres, root_v, axis_v))
+        steps = [norm(sub(a, b)) for a, b in zip(updated, centres, strict=True)]
+        change = math.inf if any(math.isnan(v) for v in steps) else max(steps)  # NaN never converges
         centres = updated
         if change < CONVERGED_MM:
             break
-    return FingerCentres(finger, centres, axis, fitted, iterations)
+    return FingerCentres(finger, np.array(centres).reshape(-1, 3), axis, fitted, iterations)
 
 
 __all__ = ["FingerCentres", "finger_joint_centres", "flexion_axis", "neutral_thumb_axis_base"]

@@ -29,8 +29,8 @@ from handle_app.core.hand.anatomy import FINGERS, WRIST, WRIST_JOINT, WRIST_MARK
 from handle_app.core.hand.assignment import (
     AssignmentOptions,
     ChainAssignment,
+    DistanceBandModel,
     assign_finger,
-    distance_bands,
     marker_offsets,
 )
 from handle_app.core.hand.bone_lengths import BoneLengthTracker
@@ -127,6 +127,8 @@ class HandReconstructor:
             max_relative_deviation=parameters.tracker_max_deviation,
         )
         self._offsets = {f: marker_offsets(f, dims) for f in FINGERS}
+        self._band_models = {f: DistanceBandModel(f, dims, options=parameters.assignment) for f in FINGERS}
+        self._thumb_prior_base = np.array(parameters.thumb_prior_base)
         self.last_fingers: dict[Finger, FingerResult] = {}
 
     # -----------------------------------------------------------------------------
@@ -189,11 +191,10 @@ class HandReconstructor:
 
         centres_of: dict[Finger, np.ndarray] = {}
         assignments: dict[Finger, ChainAssignment] = {}
+        candidates_of: dict[Finger, np.ndarray] = {}
         for finger in FINGERS:
-            candidates = np.array(by_finger[finger]).reshape(-1, 3)
-            bands = distance_bands(
-                finger, self.tracker.lengths(finger), self.dims, options=self.parameters.assignment
-            )
+            candidates = candidates_of[finger] = np.array(by_finger[finger]).reshape(-1, 3)
+            bands = self._band_models[finger].bands(self.tracker.lengths(finger))
             assignment = assign_finger(finger, candidates, ru, bands, options=self.parameters.assignment)
             assignments[finger] = assignment
             chosen = set(assignment.indices)
@@ -219,7 +220,7 @@ class HandReconstructor:
                 ru,
                 base2ref,
                 min_plane_spread=self.parameters.min_plane_spread,
-                thumb_prior_base=np.array(self.parameters.thumb_prior_base),
+                thumb_prior_base=self._thumb_prior_base,
             )
             centres_of[finger] = result.centres
             for name, centre in zip(assignment.joints, result.centres, strict=True):
@@ -229,15 +230,15 @@ class HandReconstructor:
         if reference_problem:
             problems.append(Problem(STAGE, f"frame {frame}: {reference_problem}"))
         chains: dict[Finger, list[DHFrame]] = {}
+        frame1 = base2ref @ wrist_chain[0].matrix() if wrist_chain else None
         for finger in FINGERS:
             centres = centres_of[finger]
-            if wrist_chain and len(centres):
-                frame1 = base2ref @ wrist_chain[0].matrix()
+            if frame1 is not None and len(centres):
                 chains[finger] = finger_chain(finger, frame1, centres)
             else:
                 chains[finger] = []
             self.last_fingers[finger] = FingerResult(
-                assignments[finger], np.array(by_finger[finger]).reshape(-1, 3), centres, chains[finger]
+                assignments[finger], candidates_of[finger].copy(), centres, chains[finger]
             )
             if assignments[finger].complete and not assignments[finger].ambiguous:
                 chain_points = np.vstack([ru[None, :], centres])

@@ -92,14 +92,15 @@ def identify_wrist_fixture(
             False, f"{n} wrist-sized points reconstructed (at most {MAX_WRIST_CANDIDATES} are searched)"
         )
     expected = fixture_sides() if sides is None else sides
+    # (N, N) distances once: up to 336 labellings of three sides each would otherwise
+    # cost a norm call per side
+    dist: list[list[float]] = np.linalg.norm(pts[:, None, :] - pts[None, :, :], axis=2).tolist()
+    slot = {name: k for k, name in enumerate(WRIST_MARKERS)}
+    side_slots = [(slot[a], slot[b], length) for (a, b), length in expected.items()]
     scored: list[tuple[float, tuple[int, int, int]]] = []
     for triple in combinations(range(n), 3):
         for order in permutations(triple):
-            labelled = dict(zip(WRIST_MARKERS, order, strict=True))
-            error = max(
-                abs(float(np.linalg.norm(pts[labelled[a]] - pts[labelled[b]])) - length)
-                for (a, b), length in expected.items()
-            )
+            error = max(abs(dist[order[a]][order[b]] - length) for a, b, length in side_slots)
             if error <= tolerance:
                 scored.append((error, order))  # type: ignore[arg-type]
     if not scored:

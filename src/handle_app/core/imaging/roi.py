@@ -11,8 +11,8 @@ dilation reach`` of a raw "bright" pixel (max channel >= v_min), and its mask va
 depends only on raw pixels within ``dependency = median reach + 2 * closing reach``.
 Boxes that hold every bright pixel grown by ``reach + dependency``, merged until
 disjoint, therefore give exactly the full-image result, each region whole in one box
-(``test_roi`` checks this on synthetic images). The bright mask is one
-``cv2.inRange`` over the image; boxes come from 8 x 8 pixel blocks.
+(``test_roi`` checks this on synthetic images). Boxes come from 8 x 8 pixel blocks
+that hold a bright pixel (:func:`bright_blocks`).
 """
 
 from __future__ import annotations
@@ -70,6 +70,47 @@ def bright_mask(image: np.ndarray, v_min: int) -> np.ndarray:
     return cv2.bitwise_not(dark)
 
 
+def bright_blocks(image: np.ndarray, v_min: int) -> np.ndarray:
+    """(rows, cols) bool: which ``BLOCK_PX`` blocks of the (H, W, 3) uint8 image hold a
+    bright pixel (a channel >= ``v_min``), blocks past the image's edge padded dark.
+
+    The same as block means of :func:`bright_mask` being nonzero, at a quarter of the
+    cost (``cv2.inRange`` on three channels and ``cv2.resize``'s area mean dominate the
+    region-of-interest search): every byte is thresholded as one channel (a pixel is
+    bright when any of its three bytes is), and a block row's ``3 * BLOCK_PX`` bytes are
+    read as 64-bit words and OR-ed together, so a block is bright when any word is
+    nonzero.
+    """
+    height, width = image.shape[:2]
+    rows, cols = math.ceil(height / BLOCK_PX), math.ceil(width / BLOCK_PX)
+    if v_min <= 0 or v_min > 255:
+        return np.full((rows, cols), v_min <= 0)
+    padded = image
+    if (rows * BLOCK_PX, cols * BLOCK_PX) != (height, width) or not image.flags.c_contiguous:
+        padded = cv2.copyMakeBorder(
+            np.ascontiguousarray(image),
+            0,
+            rows * BLOCK_PX - height,
+            0,
+            cols * BLOCK_PX - width,
+            cv2.BORDER_CONSTANT,
+            value=0,
+        )
+    if (3 * BLOCK_PX) % 8:  # a block row is not whole 64-bit words: block means of the mask
+        means = cv2.resize(bright_mask(padded, v_min), (cols, rows), interpolation=cv2.INTER_AREA)
+        return means > 0
+    _, flags = cv2.threshold(padded.reshape(rows * BLOCK_PX, -1), v_min - 1, 255, cv2.THRESH_BINARY)
+    words = flags.view(np.uint64).reshape(rows, BLOCK_PX, cols * 3 * BLOCK_PX // 8)
+    any_row = words[:, 0]
+    for k in range(1, BLOCK_PX):  # OR over the block's pixel rows
+        any_row = any_row | words[:, k]
+    per_block = any_row.reshape(rows, cols, 3 * BLOCK_PX // 8)
+    any_word = per_block[..., 0]
+    for k in range(1, per_block.shape[2]):  # OR over the words of a block row
+        any_word = any_word | per_block[..., k]
+    return any_word != 0
+
+
 def merge_boxes(boxes: list[Box], *, slack: int = MERGE_SLACK_PX) -> list[Box]:
     """Merge overlapping boxes, and boxes whose union costs at most ``slack`` more pixels, until none
     is left."""
@@ -102,16 +143,11 @@ def regions_of_interest(
         padding: pixels by which the bright pixels are grown (reach + dependency).
     """
     height, width = image.shape[:2]
-    bright = bright_mask(image, v_min)
-    rows, cols = math.ceil(height / BLOCK_PX), math.ceil(width / BLOCK_PX)
-    padded = cv2.copyMakeBorder(
-        bright, 0, rows * BLOCK_PX - height, 0, cols * BLOCK_PX - width, cv2.BORDER_CONSTANT, value=0
-    )
-    blocks = cv2.resize(padded, (cols, rows), interpolation=cv2.INTER_AREA)  # block means
+    blocks = bright_blocks(image, v_min)
     if not blocks.any():
         return []
     grow = math.ceil(padding / BLOCK_PX)
-    blocks = (blocks > 0).astype(np.uint8)
+    blocks = blocks.astype(np.uint8)
     blocks = cv2.dilate(blocks, np.ones((2 * grow + 1, 2 * grow + 1), np.uint8))
     count, _, stats, _ = cv2.connectedComponentsWithStats(blocks, connectivity=8)
     boxes = []

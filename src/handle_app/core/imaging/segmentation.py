@@ -141,8 +141,11 @@ def _regions_in_mask(
     regions = []
     for contour in contours:
         x, y, w, h = cv2.boundingRect(contour)
-        local = np.zeros((h, w), dtype=np.uint8)
-        cv2.drawContours(local, [contour], -1, 1, thickness=cv2.FILLED, offset=(-x, -y))
+        # the filled region with a border of one empty pixel (the coverage centroid's
+        # window), drawn in place: ``local`` is its inside, (h, w)
+        region = np.zeros((h + 2, w + 2), dtype=np.uint8)
+        cv2.drawContours(region, [contour], -1, 1, thickness=cv2.FILLED, offset=(1 - x, 1 - y))
+        local = region[1:-1, 1:-1]
         local_weights = value[y : y + h, x : x + w] if weighted else None
         moments = region_moments(local, origin=(origin[0] + x, origin[1] + y), weights=local_weights)
         if split_fused and moments.eccentricity > parameters.max_eccentricity and mask is not unclosed:
@@ -167,7 +170,6 @@ def _regions_in_mask(
                 )
                 continue
         if padded_value is not None:
-            region = cv2.copyMakeBorder(local, 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=0)
             centre = _coverage_centroid(region, padded_value[y : y + h + 2, x : x + w + 2])
             if centre is not None:
                 moments = replace(

@@ -11,7 +11,9 @@ One extension the contract's "readers ignore what they do not know" rule allows:
 
 from __future__ import annotations
 
+import functools
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -22,13 +24,15 @@ from handle_app.core.errors import SessionFormatError
 from handle_app.core.hand.anatomy import FINGERS, WRIST, WRIST_JOINT, WRIST_MARKERS, Finger
 from handle_app.core.session.xmlio import (
     NO_EXTRAS,
+    XML_DECLARATION,
     Node,
     XmlExtras,
     fmt_fixed,
     read_root,
     sub,
     sub_xyz,
-    write_xml_atomic,
+    write_bytes_atomic,
+    xml_bytes,
 )
 
 OUTPUT_FOLDER = "output"
@@ -396,6 +400,180 @@ def hand_configuration_tree(config: HandConfiguration) -> etree._Element:
     return root
 
 
-def write_hand_configuration(path: Path, config: HandConfiguration) -> None:
-    """Write one output file atomically."""
-    write_xml_atomic(Path(path), hand_configuration_tree(config))
+# The processing pipeline writes one file per frame set, so the writer is on its
+# critical path. Building the lxml tree (some 300 elements), indenting and
+# serialising it costs several times what formatting the same text from templates
+# does; :func:`hand_configuration_bytes` does the latter for configurations without
+# kept extras, producing the same bytes as the tree (the tests compare both paths):
+# two-space indentation, one element per line, ``<tag/>`` for an empty element,
+# six-decimal numbers (``fmt_fixed``), lxml's escaping.
+
+_XML_COMPATIBLE = re.compile("[\t\n\r\x20-\ud7ff\ue000-\ufffd\U00010000-\U0010ffff]*")
+_TEXT_ESCAPES = str.maketrans({"&": "&amp;", "<": "&lt;", ">": "&gt;", "\r": "&#13;"})
+_ATTRIBUTE_ESCAPES = str.maketrans(
+    {"&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;", "\n": "&#10;", "\t": "&#9;", "\r": "&#13;"}
+)
+
+
+def _attributes(**values: str | None) -> str:
+    """`` name="value"`` for every value that is not None, escaped."""
+    return "".join(
+        f' {name}="{value.translate(_ATTRIBUTE_ESCAPES)}"'
+        for name, value in values.items()
+        if value is not None
+    )
+
+
+@functools.lru_cache(maxsize=256)
+def _point_attributes(finger: str, name_attribute: str, name: str) -> str:
+    """`` finger=".." joint=".."`` of a marker (``name_attribute`` "joint") or joint centre ("name")."""
+    return _attributes(finger=finger, **{name_attribute: name})
+
+
+def _xyz_text(indent: str, tag: str, xyz: np.ndarray, scale: float = 1.0, attributes: str = "") -> str:
+    """``<tag><x/><y/><z/></tag>`` of ``xyz * scale`` as :func:`sub_xyz` writes it, at ``indent``.
+
+    Formats ``f"{value:.6f}"`` inline: the same text as ``fmt_fixed`` of a float, a
+    function call less for each of the file's 200-odd numbers.
+    """
+    x, y, z = np.asarray(xyz, dtype=np.float64).reshape(3).tolist()
+    inner = indent + "  "
+    return (
+        f"{indent}<{tag}{attributes}>\n{inner}<x>{x * scale:.6f}</x>\n{inner}<y>{y * scale:.6f}</y>\n"
+        f"{inner}<z>{z * scale:.6f}</z>\n{indent}</{tag}>\n"
+    )
+
+
+def _chain_text(indent: str, tag: str, attributes: str, frames: list[DHFrame], scale: float) -> str:
+    """A DH chain element (as :func:`_write_chain` writes it) at ``indent``."""
+    if not frames:
+        return f"{indent}<{tag}{attributes}/>\n"
+    inner, leaf = indent + "  ", indent + "    "
+    parts = [f"{indent}<{tag}{attributes}>\n"]
+    for f in frames:
+        parts.append(
+            f"{inner}<frame_{f.number}>\n"
+            f"{leaf}<theta>{math.degrees(f.theta):.6f}</theta>\n"
+            f"{leaf}<d>{float(f.d) * scale:.6f}</d>\n"
+            f"{leaf}<a>{float(f.a) * scale:.6f}</a>\n"
+            f"{leaf}<alpha>{math.degrees(f.alpha):.6f}</alpha>\n"
+            f"{inner}</frame_{f.number}>\n"
+        )
+    parts.append(f"{indent}</{tag}>\n")
+    return "".join(parts)
+
+
+def _has_extras(config: HandConfiguration) -> bool:
+    if config.extras or config.dh_extras or config.markers_extras or config.joint_centres_extras:
+        return True
+    if config.base_frame is not None and config.base_frame.extras:
+        return True
+    frames = [*config.wrist_chain, *(f for chain in config.chains.values() for f in chain)]
+    return any(f.extras for f in frames) or any(p.extras for p in (*config.markers, *config.joint_centres))
+
+
+def _configuration_text(config: HandConfiguration) -> str | None:
+    """The document after the declaration, or None where only the lxml tree can write
+    it (kept extras, or text lxml refuses)."""
+    if _has_extras(config):
+        return None
+    texts = [t for p in config.problems for t in (p.stage, p.message, p.file) if t is not None]
+    if not all(_XML_COMPATIBLE.fullmatch(t) for t in texts):
+        return None
+    scale = config.scale_factor
+    root_attributes = _attributes(
+        frame=None if config.frame is None else str(config.frame),
+        timestamp=None if config.timestamp is None else f"{config.timestamp:.6f}",
+    )
+    parts = [
+        f"<hand_configuration{root_attributes}>\n",
+        f"  <model_complete>{'1' if config.model_complete else '0'}</model_complete>\n",
+        f"  <scale_factor>{fmt_fixed(scale)}</scale_factor>\n",
+    ]
+    if config.base_frame is not None:
+        base = config.base_frame
+        parts += [
+            "  <base_frame>\n",
+            _xyz_text("    ", "origin", base.origin, scale),
+            _xyz_text("    ", "x_axis", base.x_axis),
+            _xyz_text("    ", "y_axis", base.y_axis),
+            _xyz_text("    ", "z_axis", base.z_axis),
+            "  </base_frame>\n",
+        ]
+    if config.has_dh_parameters:
+        dh = []
+        if config.wrist_chain:
+            dh.append(_chain_text("    ", "wrist", "", config.wrist_chain, scale))
+        for finger in FINGERS:
+            if finger in config.chains:
+                dh.append(
+                    _chain_text(
+                        "    ",
+                        f"finger_{finger.number}",
+                        _attributes(name=finger.value),
+                        config.chains[finger],
+                        scale,
+                    )
+                )
+        parts += ["  <dh_parameters>\n", *dh, "  </dh_parameters>\n"] if dh else ["  <dh_parameters/>\n"]
+    if config.markers or config.unassigned:
+        parts.append("  <markers>\n")
+        parts += [
+            _xyz_text("    ", "marker", m.position, scale, _point_attributes(m.finger, "joint", m.name))
+            for m in config.markers
+        ]
+        parts += [_xyz_text("    ", "unassigned", p, scale) for p in config.unassigned]
+        parts.append("  </markers>\n")
+    if config.joint_centres:
+        parts.append("  <joint_centers>\n")
+        parts += [
+            _xyz_text("    ", "joint", j.position, scale, _point_attributes(j.finger, "name", j.name))
+            for j in config.joint_centres
+        ]
+        parts.append("  </joint_centers>\n")
+    if config.problems:
+        parts.append("  <problems>\n")
+        for p in config.problems:
+            attributes = _attributes(
+                stage=p.stage, camera=None if p.camera is None else str(p.camera), file=p.file
+            )
+            parts.append(f"    <problem{attributes}>{p.message.translate(_TEXT_ESCAPES)}</problem>\n")
+        parts.append("  </problems>\n")
+    parts.append("</hand_configuration>\n")
+    return "".join(parts)
+
+
+def hand_configuration_bytes(config: HandConfiguration) -> bytes:
+    """The bytes of one output file (declaration, indented tree, final newline).
+
+    The same bytes as serialising :func:`hand_configuration_tree`, formatted directly
+    where the configuration allows it (see the note above).
+
+    Raises:
+        SessionFormatError: a scale factor that is not positive.
+    """
+    if config.scale_factor <= 0:
+        raise SessionFormatError("output", f"scale_factor must be positive, is {config.scale_factor}")
+    text = _configuration_text(config)
+    if text is None:
+        return xml_bytes(hand_configuration_tree(config))
+    return XML_DECLARATION + text.encode("utf-8")
+
+
+def write_hand_configuration(path: Path, config: HandConfiguration, *, durable: bool = True) -> None:
+    """Write one output file.
+
+    Args:
+        path: the file.
+        config: its content.
+        durable: write atomically and fsync the file and its folder (a crash leaves
+            the old file or the new one). False writes the file directly, for a
+            private staging folder that is made durable and moved into place as a
+            whole (the pipeline's runner): an fsync per file costs more than
+            everything else the writer does.
+    """
+    data = hand_configuration_bytes(config)
+    if durable:
+        write_bytes_atomic(Path(path), data)
+    else:
+        Path(path).write_bytes(data)

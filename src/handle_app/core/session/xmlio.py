@@ -28,6 +28,16 @@ from handle_app.core.errors import SessionFormatError, SessionMissingFileError
 XML_DECLARATION = b'<?xml version="1.0" encoding="UTF-8"?>\n'
 
 
+def _read_umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+FILE_MODE = 0o666 & ~_read_umask()
+"""Mode of files written atomically: what ``open()`` would give (mkstemp's 0600 is not)."""
+
+
 @dataclass(frozen=True)
 class XmlExtras:
     """Attributes and child elements of one element that the reader did not know.
@@ -283,6 +293,7 @@ def atomic_output(path: Path, *, suffix: str | None = None) -> Iterator[tuple[IO
     )
     tmp = Path(tmp_name)
     try:
+        os.fchmod(fd, FILE_MODE)
         with os.fdopen(fd, "r+b") as handle:
             yield handle, tmp
             handle.flush()

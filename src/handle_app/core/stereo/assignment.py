@@ -22,6 +22,7 @@ are then equally good, and the match is left out rather than guessed.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -171,6 +172,29 @@ def _greedy(candidates: list[Candidate]) -> list[Candidate]:
     return chosen
 
 
+def _solve_single(
+    candidate: Candidate, options: AssignmentOptions
+) -> tuple[float, list[Candidate], list[Candidate]]:
+    """A one-candidate component solved in closed form: (cost, matches, ambiguous).
+
+    What :class:`_Search` finds for it, without building the search: the candidate
+    costs ``c``, leaving both blobs unmatched ``2 * unmatched_cost``; the search tries
+    the candidate first and keeps it unless leaving it is cheaper (ties keep it); a
+    kept match is ambiguous when leaving it costs at most ``ambiguity_margin`` more.
+    """
+    unmatched = options.unmatched_cost
+    best_cost, best = math.inf, False
+    if candidate.cost < best_cost:  # the search's first leaf: the candidate taken
+        best_cost, best = candidate.cost, True
+    if unmatched < best_cost and 2.0 * unmatched < best_cost:  # its second: both blobs left
+        return 2.0 * unmatched, [], []
+    if not best:
+        return best_cost, [], []
+    if 2.0 * unmatched <= best_cost + options.ambiguity_margin:  # the best without it
+        return best_cost, [], [candidate]
+    return best_cost, [candidate], []
+
+
 def solve_assignment(
     candidates: Sequence[Candidate],
     *,
@@ -196,6 +220,12 @@ def solve_assignment(
     total = 0.0
     exact = True
     for component in _components(candidates):
+        if len(component) == 1:  # the usual case: a blob with a single partner
+            single_cost, single_matches, single_ambiguous = _solve_single(component[0], options)
+            total += single_cost
+            matches.extend(single_matches)
+            ambiguous.extend(single_ambiguous)
+            continue
         search = _Search(component, crossing, options)
         solved = search.run()
         if solved is None:

@@ -27,7 +27,6 @@ tell. Matches that stay ambiguous are left out, not guessed.
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -119,7 +118,7 @@ def reprojection_rms(
         if not rows:
             continue
         view = rig.pair_view(pair, camera) if pair is not None else rig.view(camera)
-        pixels, _ = view.project(positions[rows])
+        pixels = view.pixels(positions[rows])
         centroids = np.array([observations[n][camera] for n in rows])
         squares[rows] += np.sum((pixels - centroids) ** 2, axis=1)
         counts[rows] += 1
@@ -157,9 +156,6 @@ def match_pair(
     keys: list[GroupKey] = [k for k in left_groups if k in right_groups]
     group_candidates: dict[GroupKey, list[Candidate]] = {}
     rect: dict[GroupKey, tuple[np.ndarray, np.ndarray]] = {}
-    pairs_left: list[np.ndarray] = []
-    pairs_right: list[np.ndarray] = []
-    owners: list[tuple[GroupKey, int, int]] = []  # (group, left position, right position)
     empty = np.zeros((0, 2))
     all_left = geometry.rectify(
         Side.LEFT, np.concatenate([empty, *(_centroids(left_groups[k]) for k in keys)])
@@ -167,25 +163,45 @@ def match_pair(
     all_right = geometry.rectify(
         Side.RIGHT, np.concatenate([empty, *(_centroids(right_groups[k]) for k in keys)])
     )
-    start_left = start_right = 0
-    for key in keys:
-        n_left, n_right = len(left_groups[key]), len(right_groups[key])
-        rect_left = all_left[start_left : start_left + n_left]
-        rect_right = all_right[start_right : start_right + n_right]
-        start_left, start_right = start_left + n_left, start_right + n_right
-        rect[key] = (rect_left, rect_right)
-        rows = np.abs(rect_left[:, None, 1] - rect_right[None, :, 1])  # (L, R)
-        disparity = (rect_left[:, None, 0] - geometry.P1[0, 2]) - (rect_right[None, :, 0] - geometry.P2[0, 2])
-        ok = (rows <= row_tolerance) & (disparity >= d_min) & (disparity <= d_max)
-        for i, j in zip(*np.nonzero(ok), strict=True):
-            owners.append((key, int(i), int(j)))
-            pairs_left.append(rect_left[i])
-            pairs_right.append(rect_right[j])
+    # The epipolar and disparity tests of all left against all right blobs at once,
+    # limited to pairs of one group (a frame set's ~20 x 20 blobs: one small array
+    # instead of a dozen numpy calls per group). ``np.nonzero`` walks the (L, R) array
+    # row by row, and each group's rows and columns are contiguous in key order, so the
+    # candidates come group by group, in each group by left then right blob, as a loop
+    # over the groups would list them.
+    left_sizes = [len(left_groups[k]) for k in keys]
+    right_sizes = [len(right_groups[k]) for k in keys]
+    left_group = np.repeat(np.arange(len(keys)), left_sizes)  # (L,) group of each left blob
+    right_group = np.repeat(np.arange(len(keys)), right_sizes)
+    left_start = np.cumsum([0, *left_sizes]).tolist()
+    right_start = np.cumsum([0, *right_sizes]).tolist()
+    for g, key in enumerate(keys):
+        rect[key] = (
+            all_left[left_start[g] : left_start[g + 1]],
+            all_right[right_start[g] : right_start[g + 1]],
+        )
+    rows = np.abs(all_left[:, None, 1] - all_right[None, :, 1])  # (L, R)
+    disparity = (all_left[:, None, 0] - geometry.P1[0, 2]) - (all_right[None, :, 0] - geometry.P2[0, 2])
+    ok = (left_group[:, None] == right_group[None, :]) & (rows <= row_tolerance)
+    ok &= (disparity >= d_min) & (disparity <= d_max)
+    candidate_left, candidate_right = np.nonzero(ok)
+    owners = [
+        (keys[g], i - left_start[g], j - right_start[g])
+        for g, i, j in zip(
+            left_group[candidate_left].tolist(),
+            candidate_left.tolist(),
+            candidate_right.tolist(),
+            strict=True,
+        )
+    ]
     result = PairMatches(pair=pair_id, candidates=len(owners))
     if not owners:
         return result
 
-    triangulation = geometry.triangulate(np.array(pairs_left), np.array(pairs_right))
+    # every candidate of every group triangulated and judged at once (numpy, not per candidate)
+    pairs_left = all_left[candidate_left]
+    pairs_right = all_right[candidate_right]
+    triangulation = geometry.triangulate(pairs_left, pairs_right)
     third_costs = _third_view_costs(
         rig,
         pair_id,
@@ -195,14 +211,16 @@ def match_pair(
         third_groups=third_groups,
         parameters=parameters,
     )
+    row = np.abs(pairs_left[:, 1] - pairs_right[:, 1]) / row_tolerance
+    costs = (row * row + third_costs).tolist()
     index_of: dict[tuple[GroupKey, int, int], int] = {}
     for n, (key, i, j) in enumerate(owners):
-        row = abs(pairs_left[n][1] - pairs_right[n][1]) / row_tolerance
-        group_candidates.setdefault(key, []).append(Candidate(i, j, float(row * row + third_costs[n])))
+        group_candidates.setdefault(key, []).append(Candidate(i, j, costs[n]))
         index_of[(key, i, j)] = n
 
     chosen: list[int] = []
     observations: list[dict[int, np.ndarray]] = []
+    found: list[tuple[str, MarkerKind, int, int]] = []  # colour, kind, left and right blob index
     for key in keys:
         candidates = group_candidates.get(key, [])
         if not candidates:
@@ -214,29 +232,29 @@ def match_pair(
         result.exact = result.exact and assignment.exact
         color, kind = key
         for match in sorted(assignment.matches, key=lambda c: c.left):
-            n = index_of[(key, match.left, match.right)]
             left_index, left_blob = left_groups[key][match.left]
             right_index, right_blob = right_groups[key][match.right]
-            chosen.append(n)
+            chosen.append(index_of[(key, match.left, match.right)])
             observations.append(
                 {
                     geometry.left_camera: np.asarray(left_blob.centroid, dtype=np.float64).reshape(2),
                     geometry.right_camera: np.asarray(right_blob.centroid, dtype=np.float64).reshape(2),
                 }
             )
-            result.points.append(
-                MarkerPoint(
-                    position=triangulation.points_ref[n],
-                    color=color,
-                    kind=kind,
-                    pairs=frozenset({pair_id}),
-                    blobs={geometry.left_camera: left_index, geometry.right_camera: right_index},
-                )
-            )
+            found.append((color, kind, left_index, right_index))
     errors = reprojection_rms(rig, triangulation.points_ref[chosen], observations, pair=pair_id)
     result.points = [
-        dataclasses.replace(point, reprojection_error=float(error))
-        for point, error in zip(result.points, errors, strict=True)
+        MarkerPoint(
+            position=triangulation.points_ref[n],
+            color=color,
+            kind=kind,
+            pairs=frozenset({pair_id}),
+            reprojection_error=error,
+            blobs={geometry.left_camera: left_index, geometry.right_camera: right_index},
+        )
+        for n, (color, kind, left_index, right_index), error in zip(
+            chosen, found, errors.tolist(), strict=True
+        )
     ]
     return result
 
@@ -257,14 +275,22 @@ def _third_view_costs(
         return costs
     view = rig.view(rig.third_camera(pair_id))
     pixels, in_view = view.project(points_ref)
-    judged = in_view & view.inside_image(pixels, margin=parameters.third_view_margin_px)
+    judged = (in_view & view.inside_image(pixels, margin=parameters.third_view_margin_px)).tolist()
     tolerance = parameters.third_view_tolerance_px
+    by_group: dict[GroupKey, list[int]] = {}
     for n, (key, _, _) in enumerate(owners):
-        if not judged[n]:
-            continue
+        if judged[n]:
+            by_group.setdefault(key, []).append(n)
+    for key, rows in by_group.items():
         blobs = _centroids(third_groups.get(key, []))
-        distance = float(np.min(np.linalg.norm(blobs - pixels[n], axis=1))) if len(blobs) else np.inf
-        costs[n] = (distance / tolerance) ** 2 if distance <= tolerance else MISS_COST
+        if not len(blobs):
+            distances = [np.inf] * len(rows)
+        else:  # (candidates, blobs) distances, nearest blob per candidate
+            distances = np.min(
+                np.linalg.norm(blobs[None, :, :] - pixels[rows][:, None, :], axis=2), axis=1
+            ).tolist()
+        for n, distance in zip(rows, distances, strict=True):
+            costs[n] = (distance / tolerance) ** 2 if distance <= tolerance else MISS_COST
     return costs
 
 
@@ -273,13 +299,14 @@ def _crossings(
 ) -> dict[tuple[Candidate, Candidate], bool]:
     """Pairs of candidates on one row whose left-to-right order differs between the images."""
     crossing: dict[tuple[Candidate, Candidate], bool] = {}
+    left, right = rect_left.tolist(), rect_right.tolist()  # plain floats: a double loop of scalar reads
     for a in candidates:
         for b in candidates:
             if a.left == b.left or a.right == b.right:
                 continue
-            same_row = abs(rect_left[a.left, 1] - rect_left[b.left, 1]) <= 2.0 * row_tolerance
-            du_left = rect_left[a.left, 0] - rect_left[b.left, 0]
-            du_right = rect_right[a.right, 0] - rect_right[b.right, 0]
+            same_row = abs(left[a.left][1] - left[b.left][1]) <= 2.0 * row_tolerance
+            du_left = left[a.left][0] - left[b.left][0]
+            du_right = right[a.right][0] - right[b.right][0]
             if same_row and du_left * du_right < 0:
                 crossing[(a, b)] = True
     return crossing

@@ -34,6 +34,40 @@ def mergeable(a: MarkerPoint, b: MarkerPoint, thresholds: tuple[float, float, fl
     return bool(np.all(difference <= np.asarray(thresholds, dtype=np.float64)))
 
 
+def _merge_options(
+    first: Sequence[MarkerPoint], second: Sequence[MarkerPoint], thresholds: tuple[float, float, float]
+) -> list[tuple[float, int, int]]:
+    """``(distance, i, j)`` of every :func:`mergeable` pair ``first[i]``, ``second[j]``.
+
+    The same test as :func:`mergeable`, on all (len(first), len(second)) pairs at once:
+    a frame set's 20-odd points per pair make some 500 pairs, too many for numpy calls
+    on each.
+    """
+    if not first or not second:
+        return []
+
+    def positions(points: Sequence[MarkerPoint]) -> np.ndarray:
+        return np.array([np.asarray(p.position, dtype=np.float64).reshape(3) for p in points])
+
+    def shared_blob(points: Sequence[MarkerPoint]) -> np.ndarray:
+        return np.array([p.blobs.get(SHARED_CAMERA, -1) for p in points])
+
+    a_positions, b_positions = positions(first), positions(second)
+    a_groups = [(p.color, p.kind) for p in first]
+    b_groups = [(p.color, p.kind) for p in second]
+    same_group = np.array([[ga == gb for gb in b_groups] for ga in a_groups], dtype=bool)  # (A, B)
+    a_shared, b_shared = shared_blob(first), shared_blob(second)
+    same_shared_blob = (
+        (a_shared[:, None] < 0) | (b_shared[None, :] < 0) | (a_shared[:, None] == b_shared[None, :])
+    )
+    difference = np.abs(a_positions[:, None, :] - b_positions[None, :, :])  # (A, B, 3)
+    close = np.all(difference <= np.asarray(thresholds, dtype=np.float64), axis=2)
+    pairs = np.argwhere(same_group & same_shared_blob & close)
+    return [
+        (float(np.linalg.norm(a_positions[i] - b_positions[j])), int(i), int(j)) for i, j in pairs.tolist()
+    ]
+
+
 def merge_points(
     first: Sequence[MarkerPoint],
     second: Sequence[MarkerPoint],
@@ -52,12 +86,7 @@ def merge_points(
         ``reprojection_error`` is the RMS of the two; recompute it over all its
         cameras where the blobs are at hand.
     """
-    options: list[tuple[float, int, int]] = []
-    for i, a in enumerate(first):
-        for j, b in enumerate(second):
-            if mergeable(a, b, thresholds):
-                distance = float(np.linalg.norm(np.asarray(a.position) - np.asarray(b.position)))
-                options.append((distance, i, j))
+    options = _merge_options(first, second, thresholds)
     partner: dict[int, int] = {}
     taken: set[int] = set()
     for _, i, j in sorted(options):

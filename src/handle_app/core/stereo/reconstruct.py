@@ -40,6 +40,9 @@ def check_detections(detections: Mapping[int, CameraDetections], rig: StereoRig)
         if found.camera != camera:
             raise ProcessingError(f"detections filed as camera {camera} say they are camera {found.camera}")
         width, height = rig.view(camera).image_size
+        if _blobs_plausible(found, width, height):
+            continue
+        # something is wrong: find the first offending blob to name it
         for color, blobs in found.blobs.items():
             for index, blob in enumerate(blobs):
                 where = f"camera {camera}, {color} blob {index}"
@@ -58,6 +61,24 @@ def check_detections(detections: Mapping[int, CameraDetections], rig: StereoRig)
                         f"{where}: centroid ({u:.1f}, {v:.1f}) lies outside the {width}x{height} images the "
                         "stereo calibration belongs to; the calibration does not fit these images"
                     )
+
+
+def _blobs_plausible(found: CameraDetections, width: int, height: int) -> bool:
+    """Whether every blob passes :func:`check_detections`'s checks, tested for all blobs
+    at once (one array of centroids instead of numpy calls per blob)."""
+    blobs = [(color, blob) for color, listed in found.blobs.items() for blob in listed]
+    if not blobs:
+        return True
+    if any(blob.color != color or not isinstance(blob.kind, MarkerKind) for color, blob in blobs):
+        return False
+    try:
+        centroids = np.array([blob.centroid for _, blob in blobs], dtype=np.float64)
+    except (TypeError, ValueError):
+        return False
+    if centroids.shape != (len(blobs), 2) or not np.all(np.isfinite(centroids)):
+        return False
+    u, v = centroids[:, 0], centroids[:, 1]
+    return bool(np.all((u >= -0.5) & (u <= width - 0.5) & (v >= -0.5) & (v <= height - 0.5)))
 
 
 def reconstruct(

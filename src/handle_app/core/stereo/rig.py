@@ -95,6 +95,17 @@ class CameraView:
         )
         return np.asarray(pixels, dtype=np.float64).reshape(-1, 2), in_view
 
+    def pixels(self, points_ref: np.ndarray) -> np.ndarray:
+        """(N, 2) distorted pixel coordinates of (N, 3) mm reference-frame points: the
+        pixels of :meth:`project` without its field-of-view test."""
+        points_ref = np.asarray(points_ref, dtype=np.float64).reshape(-1, 3)
+        if len(points_ref) == 0:
+            return np.zeros((0, 2))
+        pixels, _ = cv2.projectPoints(
+            points_ref.reshape(-1, 1, 3), self._rvec, self.ref2cam[:3, 3], self.K, self.D
+        )
+        return np.asarray(pixels, dtype=np.float64).reshape(-1, 2)
+
     def inside_image(self, pixels: np.ndarray, *, margin: float = 0.0) -> np.ndarray:
         """(N,) whether (N, 2) pixel coordinates lie ``margin`` pixels or more inside the image."""
         width, height = self.image_size

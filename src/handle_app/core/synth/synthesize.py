@@ -16,7 +16,6 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable, Iterator
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
@@ -26,6 +25,7 @@ import numpy as np
 from handle_app.core.errors import SessionExistsError, SynthError
 from handle_app.core.hand.anatomy import FINGERS
 from handle_app.core.hand.skeleton import hand_skeleton
+from handle_app.core.processes import process_pool
 from handle_app.core.session import (
     CalibrationSet,
     CameraDescription,
@@ -195,7 +195,7 @@ def _rendered(contents: list[FrameContent], options: SynthOptions) -> Iterator[R
         for content in contents:
             yield render_frame_set(content, options, rig=rig)
         return
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    with process_pool(workers) as pool:
         yield from pool.map(_render_task, [(c, options) for c in contents], chunksize=2)
 
 

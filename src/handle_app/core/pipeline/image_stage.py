@@ -1,0 +1,108 @@
+"""The stateless stages of one frame set: decode and segment each camera's image,
+then reconstruct the markers in 3D.
+
+This runs in worker processes; its task names image files (never pixels), and its
+result is small (blob counts and 3D points), so a frame set crosses the process
+boundary cheaply. The stateful hand stage runs afterwards, in frame order.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import cv2
+
+from handle_app.core.errors import ImageError
+from handle_app.core.imaging.blobs import CameraDetections
+from handle_app.core.imaging.decode import read_image
+from handle_app.core.imaging.segmentation import ImagingParameters, detect_markers
+from handle_app.core.pipeline.timing import Stage, StageTimes
+from handle_app.core.session import CalibrationSet, Problem
+from handle_app.core.stereo.points import StereoResult
+from handle_app.core.stereo.reconstruct import reconstruct
+from handle_app.core.stereo.rig import StereoRig
+
+
+@dataclass(frozen=True)
+class ImageTask:
+    """One frame set's images: camera -> (path, label such as ``cam_2/000002.jpg``)."""
+
+    index: int
+    images: dict[int, tuple[str, str]]
+
+
+@dataclass
+class FrameStageResult:
+    """What the stateless stages made of one frame set."""
+
+    index: int
+    stereo: StereoResult
+    markers_per_camera: dict[int, int] = field(default_factory=dict)
+    problems: list[Problem] = field(default_factory=list)
+    times: StageTimes = field(default_factory=StageTimes)
+    detections: dict[int, CameraDetections] | None = None
+
+
+@dataclass
+class FrameStage:
+    """The image and stereo stages, set up once per process."""
+
+    calibration: CalibrationSet
+    parameters: ImagingParameters
+    rig: StereoRig
+    keep_detections: bool = False
+
+    @classmethod
+    def create(
+        cls, calibration: CalibrationSet, parameters: ImagingParameters, *, keep_detections: bool = False
+    ) -> FrameStage:
+        """Build the stereo rig of ``calibration``."""
+        return cls(calibration, parameters, StereoRig.from_calibration(calibration), keep_detections)
+
+    def run(self, task: ImageTask) -> FrameStageResult:
+        """Decode, segment and reconstruct ``task``; a bad image becomes a Problem."""
+        times = StageTimes()
+        problems: list[Problem] = []
+        detections: dict[int, CameraDetections] = {}
+        thresholds = self.calibration.color_thresholds
+        for camera, (path, label) in sorted(task.images.items()):
+            try:
+                with times.measure(Stage.DECODE):
+                    image = read_image(Path(path), label=label)
+            except ImageError as error:
+                problems.append(Problem("image", str(error), camera=camera, file=label))
+                continue
+            with times.measure(Stage.IMAGE):
+                detections[camera] = detect_markers(
+                    image, thresholds, camera=camera, parameters=self.parameters
+                )
+        with times.measure(Stage.STEREO):
+            stereo = reconstruct(detections, self.rig)
+        return FrameStageResult(
+            index=task.index,
+            stereo=stereo,
+            markers_per_camera={c: d.count() for c, d in detections.items()},
+            problems=problems,
+            times=times,
+            detections=detections if self.keep_detections else None,
+        )
+
+
+# worker process state ----------------------------------------------------------------
+
+_STAGE: FrameStage | None = None
+
+
+def init_worker(calibration: CalibrationSet, parameters: ImagingParameters) -> None:
+    """Worker initializer: set the stages up once, one OpenCV thread per worker."""
+    global _STAGE  # noqa: PLW0603  (per-process state of a worker)
+    cv2.setNumThreads(1)
+    _STAGE = FrameStage.create(calibration, parameters)
+
+
+def run_in_worker(task: ImageTask) -> FrameStageResult:
+    """Run the frame stage set up by :func:`init_worker`."""
+    if _STAGE is None:
+        raise RuntimeError("init_worker was not called in this process")
+    return _STAGE.run(task)
