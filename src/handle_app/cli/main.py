@@ -12,21 +12,14 @@ import traceback
 from collections.abc import Sequence
 
 from handle_app import __version__
-from handle_app.cli import record_command, session_commands, synth_command
+from handle_app.cli import calibration_commands, gui_command, record_command, session_commands, synth_command
 from handle_app.cli.exit_codes import ExitCode
 from handle_app.core.errors import HandleError
 
 PROG = "handle-app"
 
 # Subcommands whose implementation is not in this build yet: name -> help.
-PLANNED: dict[str, str] = {
-    "calibrate-pair": "calibrate one stereo pair from checkerboard images",
-    "calibrate-rig": "calibrate both stereo pairs of the rig",
-    "calibrate-thresholds": "compute colour thresholds from sample plates",
-    "evaluate-rod": "evaluate the rig with the 100 mm test object",
-    "export": "export joint angles of a processed session",
-    "gui": "open the application window",
-}
+PLANNED: dict[str, str] = {}
 
 
 def _planned(name: str) -> None:
@@ -44,7 +37,10 @@ def build_parser() -> argparse.ArgumentParser:
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     session_commands.add_check(subparsers)
     session_commands.add_process(subparsers)
+    session_commands.add_export(subparsers)
     synth_command.add_synth(subparsers)
+    calibration_commands.add_calibration_commands(subparsers)
+    gui_command.add_gui(subparsers)
     record_command.add_record(subparsers)
     for name, help_text in PLANNED.items():
         planned = subparsers.add_parser(name, help=f"{help_text} (not in this build yet)")
@@ -57,6 +53,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run ``handle-app`` with ``argv``; return the exit code."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    if (
+        not getattr(args, "run", None)
+        and argv is None
+        and len(sys.argv) == 1
+        and gui_command.display_available()
+    ):
+        args = parser.parse_args(["gui"])  # plain `handle-app` on a desktop opens the window
     if not getattr(args, "run", None):
         parser.print_help()
         return ExitCode.ERROR

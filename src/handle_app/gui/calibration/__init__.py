@@ -1,0 +1,1 @@
+"""calibration module of the application."""

@@ -1,0 +1,1 @@
+"""live module of the application."""

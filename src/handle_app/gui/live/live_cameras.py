@@ -1,0 +1,248 @@
+"""The live cameras of one tab: a source choice, the recorder reading it, the latest images.
+
+A ``QObject`` around the core :class:`~handle_app.core.capture.recorder.Recorder`
+(which owns the capture threads). Opening builds the sources in a worker (the
+synthetic cameras pre-render a loop first, cached on disk) and opens the recorder
+there; the GUI thread then only reads ``latest(camera)`` frames and converts the
+ones that changed for display. Signals:
+
+- ``opened``: the cameras run (``recorder`` is set).
+- ``closed``: they stopped (or failed to open).
+- ``status_changed(str)``: a line for the user (preparing, running, why not).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from dataclasses import dataclass
+from enum import StrEnum
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from PySide6.QtCore import QObject, Signal
+
+from handle_app.core.capture.recorder import Recorder, RecorderOptions
+from handle_app.core.capture.replay import replay_cameras
+from handle_app.core.capture.source import FrameSource
+from handle_app.core.capture.synthetic import (
+    SyntheticLoop,
+    default_cache_dir,
+    prerender_loop,
+    synthetic_cameras,
+)
+from handle_app.core.capture.v4l2 import V4L2Camera, list_cameras
+from handle_app.core.errors import CaptureError, HandleError
+from handle_app.core.imaging.decode import yuyv_to_bgr
+from handle_app.core.session import Session
+from handle_app.core.synth.motions import Motion
+from handle_app.gui.workers import WorkContext, Worker, WorkerPool
+
+CAMERAS = (1, 2, 3)
+
+
+class SourceKind(StrEnum):
+    """Where the live frames come from."""
+
+    SYNTHETIC = "synthetic"
+    V4L2 = "v4l2"
+    REPLAY = "replay"
+
+
+@dataclass(frozen=True)
+class SourceChoice:
+    """One entry of the camera-source selector.
+
+    Attributes:
+        kind: synthetic, V4L2 or replay.
+        label: what the selector shows.
+        devices: the three ``/dev/videoN`` paths (cameras 1, 2, 3) for V4L2.
+        session: the session folder replayed.
+    """
+
+    kind: SourceKind
+    label: str
+    devices: tuple[str, ...] = ()
+    session: Path | None = None
+
+
+@dataclass(frozen=True)
+class SyntheticSpec:
+    """The synthetic loop a tab shows: ``frames`` frame sets of ``motion`` played at ``fps``."""
+
+    motion: Motion
+    frames: int
+    fps: float = 60.0
+
+    @property
+    def label(self) -> str:
+        """``synthetic cameras (tip-to-tip loop)``."""
+        return f"synthetic cameras ({self.motion.value} loop)"
+
+
+def available_sources(spec: SyntheticSpec, session: Session | None) -> list[SourceChoice]:
+    """Synthetic first, then three V4L2 cameras if found, then a replay of ``session``."""
+    choices = [SourceChoice(SourceKind.SYNTHETIC, spec.label)]
+    try:
+        found = [c.path for c in list_cameras() if c.yuyv and c.problem is None]
+    except OSError:
+        found = []
+    if len(found) >= 3:
+        devices = tuple(found[:3])
+        choices.append(SourceChoice(SourceKind.V4L2, f"V4L2 cameras {', '.join(devices)}", devices=devices))
+    if session is not None and any(f.frames for f in session.frames.values()):
+        choices.append(
+            SourceChoice(SourceKind.REPLAY, f"replay of {session.description.name}", session=session.path)
+        )
+    return choices
+
+
+@dataclass(frozen=True)
+class LiveImage:
+    """One camera's newest frame for display.
+
+    Attributes:
+        camera: 1, 2 or 3. bgr: (H, W, 3) uint8. timestamp: capture time (Unix s).
+        sequence: the driver's frame counter.
+    """
+
+    camera: int
+    bgr: np.ndarray
+    timestamp: float
+    sequence: int
+
+
+LoopProvider = Callable[[SyntheticSpec], SyntheticLoop]
+
+
+def prerendered_loop(spec: SyntheticSpec) -> SyntheticLoop:
+    """The spec's loop from the on-disk cache (rendered with every core the first time)."""
+    return prerender_loop(
+        spec.motion, spec.frames, cache_dir=default_cache_dir(), workers=os.cpu_count() or 1
+    )
+
+
+class LiveCameras(QObject):
+    """The three cameras one tab shows (see the module docstring)."""
+
+    opened = Signal()
+    closed = Signal()
+    status_changed = Signal(str)
+
+    def __init__(
+        self,
+        workers: WorkerPool,
+        spec: SyntheticSpec,
+        *,
+        loop_provider: LoopProvider = prerendered_loop,
+        parent: QObject | None = None,
+    ) -> None:
+        super().__init__(parent)
+        self.workers = workers
+        self.spec = spec
+        self.loop_provider = loop_provider
+        self.choice: SourceChoice | None = None
+        self.recorder: Recorder | None = None
+        self.sources: dict[int, FrameSource] = {}
+        self.status = "cameras off"
+        self._opening: Worker | None = None
+        self._images: dict[int, LiveImage] = {}
+        self._loop: SyntheticLoop | None = None
+
+    @property
+    def running(self) -> bool:
+        """The cameras deliver frames."""
+        return self.recorder is not None
+
+    @property
+    def opening(self) -> bool:
+        """A worker is preparing the sources."""
+        return self._opening is not None
+
+    @property
+    def fps(self) -> float:
+        """The rate of the timeline (the synthetic spec's for synthetic cameras)."""
+        return self.spec.fps if self.choice is None or self.choice.kind is SourceKind.SYNTHETIC else 60.0
+
+    def _set_status(self, text: str) -> None:
+        self.status = text
+        self.status_changed.emit(text)
+
+    def _build(self, choice: SourceChoice, context: WorkContext) -> tuple[dict[int, FrameSource], Recorder]:
+        sources: dict[int, FrameSource]
+        fps = 60.0
+        if choice.kind is SourceKind.SYNTHETIC:
+            if self._loop is None:
+                context.progress(0, 0)
+                self._loop = self.loop_provider(self.spec)
+            sources = dict(synthetic_cameras(self._loop, fps=self.spec.fps))
+            fps = self.spec.fps
+        elif choice.kind is SourceKind.V4L2:
+            if len(choice.devices) != 3:
+                raise CaptureError(f"three cameras are needed, {len(choice.devices)} were chosen")
+            sources = {c: V4L2Camera(p) for c, p in zip(CAMERAS, choice.devices, strict=True)}
+        else:
+            if choice.session is None:
+                raise CaptureError("replay: no session chosen")
+            sources = dict(replay_cameras(Session.open(choice.session)))
+        recorder = Recorder(sources, options=RecorderOptions(fps=fps))
+        recorder.open()
+        return sources, recorder
+
+    def open(self, choice: SourceChoice) -> Worker | None:
+        """Start the cameras of ``choice`` (closing any running ones) in a worker."""
+        if self._opening is not None:
+            return None
+        self.close()
+        self.choice = choice
+        self._set_status(
+            f"preparing the {choice.label} (the first time renders the loop; it is cached)…"
+            if choice.kind is SourceKind.SYNTHETIC and self._loop is None
+            else f"opening the {choice.label}…"
+        )
+
+        def done(result: Any) -> None:
+            self.sources, self.recorder = result
+            self._set_status(f"live: {choice.label}")
+            self.opened.emit()
+
+        def finished() -> None:
+            self._opening = None
+            if self.recorder is None:
+                self._set_status(f"cameras off (the {choice.label} could not be opened)")
+                self.closed.emit()
+
+        worker = Worker(lambda context: self._build(choice, context), title=f"Opening the {choice.label}")
+        self._opening = worker
+        return self.workers.start(worker, on_success=done, on_finished=finished)
+
+    def close(self) -> None:
+        """Stop the cameras (a recording in progress is finished first by the recorder)."""
+        recorder, self.recorder = self.recorder, None
+        self.sources = {}
+        self._images.clear()
+        if recorder is not None:
+            try:
+                recorder.close()
+            finally:
+                self._set_status("cameras off")
+                self.closed.emit()
+
+    def image(self, camera: int) -> LiveImage | None:
+        """Camera ``camera``'s newest frame as BGR (converted once per new frame), or None."""
+        if self.recorder is None:
+            return None
+        frame = self.recorder.latest(camera)
+        if frame is None:
+            return None
+        cached = self._images.get(camera)
+        if cached is not None and cached.sequence == frame.sequence and cached.timestamp == frame.timestamp:
+            return cached
+        try:
+            bgr = yuyv_to_bgr(frame.data, label=f"camera {camera}")
+        except HandleError:
+            return None
+        image = LiveImage(camera, bgr, frame.timestamp, frame.sequence)
+        self._images[camera] = image
+        return image

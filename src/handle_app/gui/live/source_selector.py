@@ -1,0 +1,72 @@
+"""The camera-source selector: synthetic / V4L2 devices found / replay of the open session."""
+
+from __future__ import annotations
+
+from PySide6.QtWidgets import QComboBox, QHBoxLayout, QLabel, QPushButton, QWidget
+
+from handle_app.gui.live.live_cameras import LiveCameras, SourceChoice, available_sources
+from handle_app.gui.session_model import SessionModel
+
+
+class SourceSelector(QWidget):
+    """A combo of the sources available, a start/stop button and the cameras' status line.
+
+    Binds to a :class:`LiveCameras`: choosing a source (re)opens it; the status line
+    and the button follow the model's signals.
+    """
+
+    def __init__(
+        self, cameras: LiveCameras, session_model: SessionModel, parent: QWidget | None = None
+    ) -> None:
+        super().__init__(parent)
+        self.cameras = cameras
+        self.session_model = session_model
+        self.combo = QComboBox()
+        self.combo.setMinimumWidth(280)
+        self.toggle = QPushButton("Start cameras")
+        self.status = QLabel(cameras.status)
+        self.status.setWordWrap(True)
+        layout = QHBoxLayout(self)
+        layout.setContentsMargins(0, 0, 0, 0)
+        layout.addWidget(QLabel("Cameras:"))
+        layout.addWidget(self.combo)
+        layout.addWidget(self.toggle)
+        layout.addWidget(self.status, 1)
+        self.choices: list[SourceChoice] = []
+        self.refresh()
+        self.combo.activated.connect(self._chosen)
+        self.toggle.clicked.connect(self._toggle)
+        cameras.status_changed.connect(self.status.setText)
+        cameras.opened.connect(self._update_button)
+        cameras.closed.connect(self._update_button)
+        session_model.session_changed.connect(self.refresh)
+
+    def refresh(self) -> None:
+        """List the sources available now (keeping the current choice where it still is)."""
+        current = self.cameras.choice
+        self.choices = available_sources(self.cameras.spec, self.session_model.session)
+        self.combo.blockSignals(True)
+        self.combo.clear()
+        for choice in self.choices:
+            self.combo.addItem(choice.label)
+        if current in self.choices:
+            self.combo.setCurrentIndex(self.choices.index(current))
+        self.combo.blockSignals(False)
+
+    @property
+    def selected(self) -> SourceChoice:
+        """The choice the combo shows."""
+        return self.choices[max(self.combo.currentIndex(), 0)]
+
+    def _chosen(self, _index: int) -> None:
+        if self.selected != self.cameras.choice or not self.cameras.running:
+            self.cameras.open(self.selected)
+
+    def _toggle(self) -> None:
+        if self.cameras.running:
+            self.cameras.close()
+        else:
+            self.cameras.open(self.selected)
+
+    def _update_button(self) -> None:
+        self.toggle.setText("Stop cameras" if self.cameras.running else "Start cameras")

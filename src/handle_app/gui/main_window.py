@@ -1,0 +1,332 @@
+"""The main window: four modules as tabs sharing one :class:`SessionModel` (thesis figure 5.6).
+
+File menu: open or create a session, recent sessions (``QSettings``). The status
+bar shows the session's name, frame sets, how many are processed and the problems
+``Session.check()`` found. Long work runs in workers with a progress bar and a
+cancel button; every error reaches the user through one :class:`ErrorSink`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from PySide6.QtCore import QSettings
+from PySide6.QtGui import QAction, QCloseEvent, QKeySequence
+from PySide6.QtWidgets import (
+    QFileDialog,
+    QLabel,
+    QMainWindow,
+    QMessageBox,
+    QProgressBar,
+    QPushButton,
+    QTabWidget,
+    QWidget,
+)
+
+from handle_app.core.errors import HandleError
+from handle_app.core.session import CalibrationSet, Session
+from handle_app.gui import session_actions
+from handle_app.gui.calibration.calibration_tab import CalibrationTab
+from handle_app.gui.live.live_tab import LiveTab
+from handle_app.gui.placeholders import TabName
+from handle_app.gui.recording.recording_tab import RecordingTab
+from handle_app.gui.session_actions import ExportKind
+from handle_app.gui.session_model import SessionModel
+from handle_app.gui.thresholds.thresholds_tab import ThresholdsTab
+from handle_app.gui.viewer.viewer_tab import ViewerTab
+from handle_app.gui.workers import ErrorSink, WorkContext, Worker, WorkerPool
+
+RECENT_KEY = "recent_sessions"
+MAX_RECENT = 8
+TAB_TITLES = {
+    TabName.CALIBRATION: "Calibration",
+    TabName.THRESHOLDS: "Thresholds",
+    TabName.RECORDING: "Recording",
+    TabName.VIEWER: "Processing && visualisation",
+}
+
+
+def default_settings() -> QSettings:
+    """The user's handle-app settings."""
+    return QSettings("handle-app", "handle-app")
+
+
+class MainWindow(QMainWindow):
+    """The application window."""
+
+    def __init__(self, *, settings: QSettings | None = None, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.settings = settings if settings is not None else default_settings()
+        self.model = SessionModel(self)
+        self.errors = ErrorSink(self)
+        self.workers = WorkerPool(self.errors, self)
+        self.setWindowTitle("handle-app")
+        self.resize(1500, 950)
+
+        self.tabs = QTabWidget()
+        self.pages: dict[TabName, QWidget] = {}
+        self.viewer = ViewerTab(self.model)
+        self.calibration = CalibrationTab(self.model, self.workers)
+        self.thresholds = ThresholdsTab(self.model, self.workers)
+        self.recording = RecordingTab(self.model, self.workers)
+        self.recording.open_requested.connect(self._open_recorded)
+        self.live_tabs: list[LiveTab] = [self.calibration, self.thresholds, self.recording]
+        for name in TabName:
+            page = {
+                TabName.CALIBRATION: self.calibration,
+                TabName.THRESHOLDS: self.thresholds,
+                TabName.RECORDING: self.recording,
+                TabName.VIEWER: self.viewer,
+            }[name]
+            self.pages[name] = page
+            self.tabs.addTab(page, TAB_TITLES[name])
+        self.setCentralWidget(self.tabs)
+        self.viewer.process_requested.connect(self.process_session)
+        self.viewer.export_requested.connect(self.export_results)
+
+        self.session_label = QLabel()
+        self.progress = QProgressBar()
+        self.progress.setMaximumWidth(260)
+        self.progress.setFormat("%v / %m")
+        self.cancel_button = QPushButton("Cancel")
+        self.statusBar().addWidget(self.session_label, 1)
+        self.statusBar().addPermanentWidget(self.progress)
+        self.statusBar().addPermanentWidget(self.cancel_button)
+        self.cancel_button.clicked.connect(self.cancel_work)
+        self._set_busy(None)
+        self._current_worker: Worker | None = None
+
+        self._build_menus()
+        self.model.session_changed.connect(self._on_session)
+        self.model.outputs_changed.connect(self._update_status)
+        self._on_session()
+
+    # menus ---------------------------------------------------------------------------
+    def _build_menus(self) -> None:
+        file_menu = self.menuBar().addMenu("&File")
+        self._add_action(file_menu, "&Open session…", self._ask_open, QKeySequence.StandardKey.Open)
+        self._add_action(
+            file_menu, "&New session from a calibration…", self._ask_create, QKeySequence.StandardKey.New
+        )
+        self.recent_menu = file_menu.addMenu("Open &recent")
+        file_menu.addSeparator()
+        self._add_action(file_menu, "&Quit", self.close, QKeySequence.StandardKey.Quit)
+        session_menu = self.menuBar().addMenu("&Session")
+        self._add_action(session_menu, "&Process session", self.process_session, "Ctrl+P")
+        self._add_action(
+            session_menu, "Export joint angles (&CSV)…", lambda: self.export_results(ExportKind.CSV)
+        )
+        self._add_action(
+            session_menu, "Export configurations (&XML)…", lambda: self.export_results(ExportKind.XML)
+        )
+        self._add_action(session_menu, "&Check session", self._show_issues)
+        self._update_recent_menu()
+
+    def _add_action(self, menu: Any, text: str, slot: Any, shortcut: Any = None) -> QAction:
+        action = QAction(text, self)
+        if shortcut is not None:
+            action.setShortcut(QKeySequence(shortcut))
+        action.triggered.connect(lambda _checked=False: slot())
+        menu.addAction(action)
+        return action
+
+    # sessions ------------------------------------------------------------------------
+    def open_session(self, path: str | Path) -> bool:
+        """Open the session at ``path``; on a bad session show why and keep the current one."""
+        try:
+            self.model.open(path)
+        except HandleError as error:
+            self.errors.report(error, title="Cannot open the session")
+            return False
+        self._remember(Path(path))
+        return True
+
+    def create_session(self, path: str | Path, calibration_folder: str | Path) -> bool:
+        """Create an empty session at ``path`` with the calibration files of ``calibration_folder``."""
+        try:
+            calibration = CalibrationSet.load(Path(calibration_folder))
+            session = Session.create(path, calibration)
+        except HandleError as error:
+            self.errors.report(error, title="Cannot create the session")
+            return False
+        self.model.set_session(session)
+        self._remember(Path(path))
+        return True
+
+    def _ask_open(self) -> None:
+        folder = QFileDialog.getExistingDirectory(self, "Open a session folder")
+        if folder:
+            self.open_session(folder)
+
+    def _ask_create(self) -> None:
+        calibration = QFileDialog.getExistingDirectory(self, "Calibration folder (p1/p2_stereo.xml, …)")
+        if not calibration:
+            return
+        target, _ = QFileDialog.getSaveFileName(self, "New session folder")
+        if target:
+            self.create_session(target, calibration)
+
+    def recent_sessions(self) -> list[str]:
+        """Recently opened session folders, newest first."""
+        value = self.settings.value(RECENT_KEY, [])
+        if isinstance(value, str):
+            return [value]
+        return [str(v) for v in value] if isinstance(value, list | tuple) else []
+
+    def _remember(self, path: Path) -> None:
+        entry = str(path.resolve())
+        recent = [entry] + [p for p in self.recent_sessions() if p != entry]
+        self.settings.setValue(RECENT_KEY, recent[:MAX_RECENT])
+        self.settings.sync()
+        self._update_recent_menu()
+
+    def _update_recent_menu(self) -> None:
+        self.recent_menu.clear()
+        recent = self.recent_sessions()
+        for path in recent:
+            action = self.recent_menu.addAction(path)
+            action.triggered.connect(lambda _checked=False, p=path: self.open_session(p))
+        self.recent_menu.setEnabled(bool(recent))
+
+    def show_tab(self, name: TabName) -> None:
+        """Bring tab ``name`` to the front."""
+        self.tabs.setCurrentWidget(self.pages[name])
+        if name is TabName.VIEWER:
+            self.viewer.setFocus()
+
+    # status ------------------------------------------------------------------------------
+    def _on_session(self) -> None:
+        session = self.model.session
+        self.setWindowTitle(f"handle-app — {session.description.name}" if session else "handle-app")
+        self._update_status()
+
+    def _update_status(self) -> None:
+        session = self.model.session
+        if session is None:
+            self.session_label.setText("no session open — File › Open session…")
+            self.session_label.setToolTip("")
+            return
+        frames = len(self.model.frames)
+        processed = self.model.processed_count
+        state = "processed" if frames and processed == frames else f"{processed} of {frames} processed"
+        if processed == 0:
+            state = "not processed"
+        issues = self.model.issues
+        problems = f"{len(issues)} problem{'s' if len(issues) != 1 else ''}" if issues else "no problems"
+        self.session_label.setText(f"{session.description.name} · {frames} frame sets · {state} · {problems}")
+        self.session_label.setToolTip(
+            str(session.path) + ("\n" + "\n".join(str(i) for i in issues) if issues else "")
+        )
+
+    def _show_issues(self) -> None:
+        if self.model.session is None:
+            return
+        issues = self.model.issues
+        text = "\n".join(f"{i.severity.value}: {i}" for i in issues) if issues else "No problems found."
+        QMessageBox.information(self, "Session check", text)
+
+    # work -----------------------------------------------------------------------------------
+    def _set_busy(self, title: str | None) -> None:
+        self.progress.setVisible(title is not None)
+        self.cancel_button.setVisible(title is not None)
+        if title is not None:
+            self.progress.setRange(0, 0)
+            self.statusBar().showMessage(title)
+        for button in (
+            self.viewer.process_button,
+            self.viewer.export_csv_button,
+            self.viewer.export_xml_button,
+        ):
+            button.setEnabled(title is None and self.model.session is not None)
+
+    def _on_progress(self, done: int, total: int) -> None:
+        self.progress.setRange(0, max(total, 1))
+        self.progress.setValue(done)
+
+    def _run(self, title: str, function: Any, on_success: Any) -> Worker | None:
+        if self._current_worker is not None:
+            self.errors.report(
+                HandleError(f"{self._current_worker.title} is still running; wait or cancel it")
+            )
+            return None
+        worker = Worker(function, title=title)
+        self._current_worker = worker
+        self._set_busy(title)
+
+        def finished() -> None:
+            self._current_worker = None
+            self._set_busy(None)
+            self.statusBar().clearMessage()
+
+        return self.workers.start(
+            worker, on_success=on_success, on_progress=self._on_progress, on_finished=finished
+        )
+
+    def cancel_work(self) -> None:
+        """Ask the running worker to stop."""
+        if self._current_worker is not None:
+            self._current_worker.cancel()
+
+    def process_session(self) -> Worker | None:
+        """Process the open session in a worker (asks before replacing existing results)."""
+        session = self.model.session
+        if session is None:
+            return None
+        overwrite = False
+        if self.model.processed_count:
+            answer = QMessageBox.question(
+                self, "Process session", "This session has results. Replace them with a new run?"
+            )
+            if answer != QMessageBox.StandardButton.Yes:
+                return None
+            overwrite = True
+
+        def work(context: WorkContext) -> Any:
+            return session_actions.process(
+                session, overwrite=overwrite, progress=context.progress, stop_requested=context.stop_requested
+            )
+
+        def done(summary: Any) -> None:
+            self.model.reload_outputs()
+            if getattr(summary, "cancelled", False):
+                self.statusBar().showMessage("processing cancelled; results so far were kept", 8000)
+
+        return self._run(f"Processing {session.description.name}", work, done)
+
+    def export_results(self, kind: ExportKind, destination: str | Path | None = None) -> Worker | None:
+        """Export the session's results (asks where unless ``destination`` is given)."""
+        session = self.model.session
+        if session is None:
+            return None
+        if destination is None:
+            if kind is ExportKind.CSV:
+                destination, _ = QFileDialog.getSaveFileName(
+                    self, "Export joint angles", str(session.path / "joint_angles.csv"), "CSV (*.csv)"
+                )
+            else:
+                destination = QFileDialog.getExistingDirectory(self, "Export configurations to a folder")
+            if not destination:
+                return None
+        target = Path(destination)
+
+        def work(_context: WorkContext) -> Any:
+            return session_actions.export(session, target, kind)
+
+        return self._run(
+            f"Exporting {kind.value.upper()}",
+            work,
+            lambda _r: self.statusBar().showMessage(f"exported to {target}", 8000),
+        )
+
+    def _open_recorded(self, path: Path) -> None:
+        if self.open_session(path):
+            self.show_tab(TabName.VIEWER)
+
+    def closeEvent(self, event: QCloseEvent) -> None:
+        for tab in self.live_tabs:
+            tab.shutdown()
+        self.workers.wait()
+        for tab in self.live_tabs:
+            tab.shutdown()  # a source a worker opened meanwhile
+        super().closeEvent(event)

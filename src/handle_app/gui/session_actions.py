@@ -1,0 +1,68 @@
+"""The core calls the GUI's long actions run in workers: processing and export.
+
+Plain Python (no Qt): each function takes the core's callbacks. Where the core
+function is not in this build yet, a :class:`HandleError` says so (the error sink
+shows it), so the button never pretends to work.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+from enum import StrEnum
+from pathlib import Path
+from typing import Any
+
+from handle_app.core.errors import HandleError
+from handle_app.core.session import Session
+
+RUNNER_MODULE = "handle_app.core.pipeline.runner"
+EXPORT_MODULE = "handle_app.core.pipeline.export"
+
+
+class ExportKind(StrEnum):
+    """What to export."""
+
+    CSV = "csv"  # joint angles per frame set
+    XML = "xml"  # the per-frame output/NNNNNN.xml files
+
+
+EXPORT_FUNCTIONS = {ExportKind.CSV: "export_csv", ExportKind.XML: "export_configurations"}
+
+
+def _core_function(module_name: str, function_name: str, what: str) -> Callable[..., Any]:
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise HandleError(f"{what} is not in this build yet ({module_name}: {exc})") from None
+    function = getattr(module, function_name, None)
+    if function is None:
+        raise HandleError(f"{what} is not in this build yet ({module_name} has no {function_name}())")
+    return function
+
+
+def process(
+    session: Session,
+    *,
+    overwrite: bool,
+    progress: Callable[[int, int], None],
+    stop_requested: Callable[[], bool],
+) -> Any:
+    """Process every frame set of ``session`` with the core pipeline; return its summary.
+
+    Raises:
+        HandleError: the pipeline is not in this build, or the core's error.
+    """
+    run = _core_function(RUNNER_MODULE, "process_session", "the processing pipeline")
+    options_type = _core_function(RUNNER_MODULE, "ProcessingOptions", "the processing pipeline")
+    return run(session, options_type(overwrite=overwrite), progress=progress, stop_requested=stop_requested)
+
+
+def export(session: Session, destination: Path, kind: ExportKind) -> Any:
+    """Export ``session``'s results to ``destination`` with the core's export function.
+
+    Raises:
+        HandleError: the export is not in this build, or the core's error.
+    """
+    function = _core_function(EXPORT_MODULE, EXPORT_FUNCTIONS[kind], f"{kind.value.upper()} export")
+    return function(session, destination)

@@ -1,0 +1,1 @@
+"""thresholds module of the application."""

@@ -1,0 +1,56 @@
+"""What the current frame set's output says: completeness, markers, the problems it lists."""
+
+from __future__ import annotations
+
+from datetime import UTC, datetime
+from html import escape
+
+from PySide6.QtCore import Qt
+from PySide6.QtWidgets import QLabel, QWidget
+
+from handle_app.gui.session_model import SessionModel
+
+
+class FrameInfo(QLabel):
+    """A text panel bound to the model's current frame set."""
+
+    def __init__(self, model: SessionModel, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.model = model
+        self.setAlignment(Qt.AlignmentFlag.AlignTop | Qt.AlignmentFlag.AlignLeft)
+        self.setWordWrap(True)
+        self.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
+        self.setStyleSheet("QLabel { background: #f4f4f4; padding: 6px; }")
+        model.session_changed.connect(self.refresh)
+        model.frame_changed.connect(lambda _f: self.refresh())
+        model.outputs_changed.connect(self.refresh)
+        self.refresh()
+
+    def refresh(self) -> None:
+        """Describe the current frame set."""
+        frame = self.model.current_frame
+        if self.model.session is None or frame is None:
+            self.setText("no frame set")
+            return
+        lines = [f"<b>frame set {frame}</b>"]
+        timestamp = self.model.session.frame_set(frame).timestamp
+        if timestamp is not None:
+            lines.append(datetime.fromtimestamp(timestamp, UTC).strftime("%Y-%m-%d %H:%M:%S.%f UTC"))
+        state = self.model.output(frame)
+        if state.config is None:
+            lines.append(f"<span style='color:#b35c00'>{escape(state.problem or '')}</span>")
+        else:
+            config = state.config
+            lines.append("complete hand model" if config.model_complete else "<b>degraded</b> hand model")
+            lines.append(f"{len(config.markers)} labelled markers, {len(config.unassigned)} unassigned")
+            lines.append(f"{len(config.joint_centres)} joint centres")
+            for problem in config.problems:
+                where = f" ({problem.file})" if problem.file else ""
+                lines.append(
+                    f"<span style='color:#b00'>{escape(problem.stage)}: "
+                    f"{escape(problem.message)}{where}</span>"
+                )
+        for image in self.model.images(frame).values():
+            if image.problem:
+                lines.append(f"<span style='color:#b00'>{escape(image.problem)}</span>")
+        self.setText("<br>".join(lines))

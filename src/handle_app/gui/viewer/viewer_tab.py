@@ -1,0 +1,122 @@
+"""The processing and visualisation module (thesis 5.2.6): images, 3D hand, trajectories.
+
+Keyboard scrubbing: ← → one frame set, Page Up/Down ten, Home/End first/last,
+space plays at the session's rate. The tab's actions (process, export) are
+signals; the main window runs them in workers.
+"""
+
+from __future__ import annotations
+
+from PySide6.QtCore import Qt, Signal
+from PySide6.QtGui import QKeyEvent
+from PySide6.QtWidgets import (
+    QCheckBox,
+    QHBoxLayout,
+    QLabel,
+    QPushButton,
+    QSplitter,
+    QVBoxLayout,
+    QWidget,
+)
+
+from handle_app.gui.session_actions import ExportKind
+from handle_app.gui.session_model import SessionModel
+from handle_app.gui.viewer.camera_views import CameraViews
+from handle_app.gui.viewer.frame_slider import PAGE_STEP, FrameSlider
+from handle_app.gui.viewer.hand_gl_view import HandGLView
+from handle_app.gui.viewer.trajectory_panel import TrajectoryPanel
+
+
+class ViewerTab(QWidget):
+    """Camera images and rectified pairs, the 3D hand, the trajectories, the frame slider."""
+
+    process_requested = Signal()
+    export_requested = Signal(object)  # ExportKind
+
+    def __init__(self, model: SessionModel, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.model = model
+        self.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
+        self.process_button = QPushButton("Process session")
+        self.process_button.setToolTip("reconstruct the hand in every frame set (writes output/)")
+        self.export_csv_button = QPushButton("Export joint angles (CSV)…")
+        self.export_xml_button = QPushButton("Export configurations (XML)…")
+        self.markers_box = QCheckBox("marker cloud")
+        self.markers_box.setToolTip("show the reconstructed markers, labelled and unassigned")
+        self.frame_status = QLabel()
+        self.frame_status.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
+        for button in (self.process_button, self.export_csv_button, self.export_xml_button, self.markers_box):
+            button.setFocusPolicy(Qt.FocusPolicy.NoFocus)
+        tools = QHBoxLayout()
+        tools.addWidget(self.process_button)
+        tools.addWidget(self.export_csv_button)
+        tools.addWidget(self.export_xml_button)
+        tools.addWidget(self.markers_box)
+        tools.addWidget(self.frame_status, 1)
+
+        self.camera_views = CameraViews(model)
+        self.gl_view = HandGLView(model)
+        self.trajectories = TrajectoryPanel(model)
+        self.slider = FrameSlider(model)
+        top = QSplitter(Qt.Orientation.Horizontal)
+        top.addWidget(self.camera_views)
+        top.addWidget(self.gl_view)
+        top.setStretchFactor(0, 3)
+        top.setStretchFactor(1, 2)
+        main = QSplitter(Qt.Orientation.Vertical)
+        main.addWidget(top)
+        main.addWidget(self.trajectories)
+        main.setStretchFactor(0, 3)
+        main.setStretchFactor(1, 2)
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(4, 4, 4, 4)
+        layout.addLayout(tools)
+        layout.addWidget(main, 1)
+        layout.addWidget(self.slider)
+
+        self.process_button.clicked.connect(self.process_requested)
+        self.export_csv_button.clicked.connect(lambda: self.export_requested.emit(ExportKind.CSV))
+        self.export_xml_button.clicked.connect(lambda: self.export_requested.emit(ExportKind.XML))
+        self.markers_box.toggled.connect(self.gl_view.set_show_markers)
+        model.session_changed.connect(self._update_status)
+        model.frame_changed.connect(lambda _f: self._update_status())
+        model.outputs_changed.connect(self._update_status)
+        self._update_status()
+
+    def _update_status(self) -> None:
+        has_session = self.model.session is not None
+        for widget in (self.process_button, self.export_csv_button, self.export_xml_button):
+            widget.setEnabled(has_session)
+        if not has_session:
+            self.frame_status.setText("no session is open")
+            return
+        state = self.model.output()
+        if state.config is not None:
+            complete = "complete" if state.config.model_complete else "degraded"
+            self.frame_status.setText(f"frame set {state.frame}: {complete} hand model")
+            self.frame_status.setStyleSheet("")
+        else:
+            hint = " — press “Process session”" if self.model.processed_count == 0 else ""
+            self.frame_status.setText((state.problem or "") + hint)
+            self.frame_status.setStyleSheet("color: #b35c00;")
+
+    def keyPressEvent(self, event: QKeyEvent) -> None:
+        key = Qt.Key(event.key())
+        steps: dict[Qt.Key, int] = {
+            Qt.Key.Key_Left: -1,
+            Qt.Key.Key_Right: 1,
+            Qt.Key.Key_PageUp: -PAGE_STEP,
+            Qt.Key.Key_PageDown: PAGE_STEP,
+        }
+        if key in steps:
+            self.model.step(steps[key])
+        elif key == Qt.Key.Key_Home:
+            self.model.set_position(0)
+        elif key == Qt.Key.Key_End:
+            self.model.set_position(len(self.model.frames) - 1)
+        elif key == Qt.Key.Key_Space:
+            self.slider.toggle_play()
+        else:
+            super().keyPressEvent(event)
+            return
+        event.accept()
