@@ -9,9 +9,9 @@ from handle_app.core.imaging.blobs import Blob, CameraDetections
 from handle_app.core.stereo.correspondence import match_pair
 from handle_app.core.stereo.parameters import StereoParameters
 from handle_app.core.stereo.reconstruct import reconstruct
-from handle_app.core.stereo.rectification import invert_rigid, transform_points
 from handle_app.core.stereo.rig import StereoRig
 from handle_app.core.synth.rig import thesis_rig
+from handle_app.core.transforms import invert_rigid, transform_points
 from helpers.stereo_scenes import ScenePoint, film, synth_stereo_rig
 
 RIG = thesis_rig()

@@ -18,7 +18,8 @@ import numpy as np
 
 from handle_app.core.session.calibration_set import CalibrationSet
 from handle_app.core.session.stereo import StereoCalibration
-from handle_app.core.stereo.rectification import PairGeometry, Side, invert_rigid, transform_points
+from handle_app.core.stereo.rectification import PairGeometry, Side
+from handle_app.core.transforms import invert_rigid, transform_points
 
 MIN_DEPTH_MM = 1.0
 """Points closer to a camera's image plane than this (or behind it) do not project."""

@@ -22,7 +22,8 @@ from handle_app.core.session.calibration_index import PAIR_CAMERAS, THESIS_MERGE
 from handle_app.core.session.calibration_set import CalibrationSet
 from handle_app.core.session.session import Session
 from handle_app.core.session.stereo import StereoCalibration
-from handle_app.core.stereo.rectification import PairGeometry, invert_rigid, transform_points
+from handle_app.core.stereo.rectification import PairGeometry
+from handle_app.core.transforms import invert_rigid, transform_points
 
 CAMERAS = (1, 2, 3)
 

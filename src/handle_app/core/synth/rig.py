@@ -35,6 +35,7 @@ import numpy as np
 
 from handle_app.core.errors import SynthError
 from handle_app.core.session.stereo import StereoCalibration, write_stereo
+from handle_app.core.transforms import invert_rigid, rigid
 
 IMAGE_SIZE = (640, 480)
 """(width, height) of a PlayStation Eye frame in pixels."""
@@ -87,20 +88,6 @@ PAIR2_T = (-320.54696, -1.92223, 85.59715)
 
 CAMERA_2_INTRINSICS = PAIR2_LEFT
 """The one camera 2 of the synthetic rig (see the module docstring)."""
-
-
-def rigid(R: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """(4, 4) homogeneous transform from a (3, 3) rotation and a (3,) translation."""
-    transform = np.eye(4)
-    transform[:3, :3] = R
-    transform[:3, 3] = np.asarray(t, dtype=np.float64).reshape(3)
-    return transform
-
-
-def invert_rigid(a2b: np.ndarray) -> np.ndarray:
-    """(4, 4) ``b2a`` of a rigid (4, 4) ``a2b``."""
-    R = a2b[:3, :3]
-    return rigid(R.T, -R.T @ a2b[:3, 3])
 
 
 def distort_normalized(xy: np.ndarray, D: np.ndarray) -> np.ndarray:
