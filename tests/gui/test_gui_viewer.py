@@ -110,6 +110,9 @@ def test_degraded_finger_is_drawn_as_far_as_reconstructed(tab: ViewerTab) -> Non
     assert "degraded" in tab.frame_status.text()
     assert len(tab.gl_view.scene.spheres) == 19
     assert "degraded" in tab.gl_view.message
+    # the message is a label over the GL picture (QPainter text after raw GL never showed)
+    assert "degraded" in tab.gl_view.message_label.text()
+    assert tab.gl_view.message_label.parent() is tab.gl_view
 
 
 def test_camera_overlay_is_the_projected_output(tab: ViewerTab) -> None:

@@ -16,10 +16,10 @@ from dataclasses import dataclass
 import numpy as np
 from OpenGL import GL
 from OpenGL.error import Error as GLError
-from PySide6.QtCore import QPoint, QRectF, Qt
-from PySide6.QtGui import QColor, QMouseEvent, QPainter, QWheelEvent
+from PySide6.QtCore import QPoint, Qt
+from PySide6.QtGui import QMouseEvent, QResizeEvent, QWheelEvent
 from PySide6.QtOpenGLWidgets import QOpenGLWidget
-from PySide6.QtWidgets import QWidget
+from PySide6.QtWidgets import QLabel, QWidget
 
 from handle_app.core.hand.hand_figure import HandFigure, hand_figure
 from handle_app.gui.colors import BONE_RGB, UNASSIGNED_RGB, finger_rgb
@@ -111,6 +111,17 @@ class _GpuMesh:
             GL.glPopMatrix()
 
 
+HINT = "drag: orbit · right drag: pan · wheel: zoom · double click: reset"
+
+
+def _overlay_label(parent: QWidget, style: str) -> QLabel:
+    label = QLabel(parent)
+    label.setStyleSheet(f"background: transparent; {style}")
+    label.setWordWrap(True)
+    label.setAttribute(Qt.WidgetAttribute.WA_TransparentForMouseEvents)
+    return label
+
+
 class HandGLView(QOpenGLWidget):
     """The 3D hand of the model's current frame set."""
 
@@ -128,6 +139,11 @@ class HandGLView(QOpenGLWidget):
         self._view_set = False
         self.setMinimumSize(240, 200)
         self.setFocusPolicy(Qt.FocusPolicy.ClickFocus)  # unhandled keys reach the viewer tab
+        # Text over the GL picture lives in child labels: painting it with QPainter after
+        # raw GL calls in paintGL does not show (the paint engine's state is clobbered).
+        self.message_label = _overlay_label(self, "color: rgb(230, 230, 230);")
+        self.hint_label = _overlay_label(self, "color: rgb(150, 150, 150);")
+        self.hint_label.setText(HINT)
         model.session_changed.connect(self._on_session)
         model.frame_changed.connect(lambda _f: self.refresh())
         model.outputs_changed.connect(self.refresh)
@@ -159,6 +175,7 @@ class HandGLView(QOpenGLWidget):
                 self.message = f"frame set {state.frame}: no hand was reconstructed"
             if not self._view_set and (centre := figure.centre()) is not None:
                 self.reset_view(centre)
+        self.message_label.setText(self.gl_error or self.message)
         self.update()
 
     def set_show_markers(self, show: bool) -> None:
@@ -188,13 +205,13 @@ class HandGLView(QOpenGLWidget):
             self._cylinder = _GpuMesh(unit_cylinder())
         except (GLError, ValueError) as exc:  # a driver without vertex buffers: say so in the view
             self.gl_error = f"OpenGL cannot draw here: {exc}"
+            self.message_label.setText(self.gl_error)
 
     def paintGL(self) -> None:
         GL.glClearColor(*BACKGROUND)
         GL.glClear(GL.GL_COLOR_BUFFER_BIT | GL.GL_DEPTH_BUFFER_BIT)
         if self._sphere is not None and self._cylinder is not None:
             self._draw_scene(self._sphere, self._cylinder)
-        self._draw_text()
 
     def _draw_scene(self, sphere: _GpuMesh, cylinder: _GpuMesh) -> None:
         ratio = self.devicePixelRatioF()
@@ -237,18 +254,11 @@ class HandGLView(QOpenGLWidget):
             GL.glEnd()
         GL.glDisable(GL.GL_DEPTH_TEST)
 
-    def _draw_text(self) -> None:
-        text = self.gl_error or self.message
-        painter = QPainter(self)
-        painter.setPen(QColor(230, 230, 230))
-        painter.drawText(QRectF(8, 4, self.width() - 16, 40), Qt.TextFlag.TextWordWrap, text)
-        painter.setPen(QColor(150, 150, 150))
-        painter.drawText(
-            QRectF(8, self.height() - 20, self.width() - 16, 16),
-            Qt.AlignmentFlag.AlignLeft,
-            "drag: orbit · right drag: pan · wheel: zoom · double click: reset",
-        )
-        painter.end()
+    def resizeEvent(self, event: QResizeEvent) -> None:
+        """Keep the overlay labels along the top and bottom edges."""
+        super().resizeEvent(event)
+        self.message_label.setGeometry(8, 4, self.width() - 16, 40)
+        self.hint_label.setGeometry(8, self.height() - 22, self.width() - 16, 18)
 
     # mouse ------------------------------------------------------------------------
     def mousePressEvent(self, event: QMouseEvent) -> None:
