@@ -23,12 +23,13 @@ from __future__ import annotations
 
 import shutil
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from handle_app.core.hand.glove import GLOVE_COLORS
 from handle_app.core.synth.ground_truth import FILE_NAME as TRUTH_FILE
-from handle_app.core.synth.ground_truth import read_ground_truth
+from handle_app.core.synth.ground_truth import GroundTruth, read_ground_truth
 from handle_app.core.synth.motions import Motion
 from handle_app.core.synth.rig import thesis_rig
 from handle_app.core.synth.synthesize import SynthOptions, synthesize_session, synthetic_calibration
@@ -45,6 +46,15 @@ def _quiet(_message: str) -> None:
     return None
 
 
+@contextmanager
+def _rendered_session(options: SynthOptions) -> Iterator[tuple[Path, GroundTruth]]:
+    """A synthetic session of ``options`` in a temporary folder, with its truth."""
+    with tempfile.TemporaryDirectory(prefix=f"handle-{options.motion.value}-") as tmp:
+        session_path = Path(tmp) / "session"
+        synthesize_session(session_path, options)
+        yield session_path, read_ground_truth(session_path / TRUTH_FILE)
+
+
 def write_thesis_rig(directory: Path) -> None:
     """A complete calibration set of the synthetic thesis rig into ``directory``."""
     synthetic_calibration(thesis_rig()).save(directory)
@@ -52,12 +62,8 @@ def write_thesis_rig(directory: Path) -> None:
 
 def write_checkerboard_views(directory: Path, *, workers: int | None = None, seed: int = 0) -> None:
     """Checkerboard image pairs for both stereo pairs into ``directory`` (see module doc)."""
-    with tempfile.TemporaryDirectory(prefix="handle-checkerboard-") as tmp:
-        session_path = Path(tmp) / "session"
-        synthesize_session(
-            session_path, SynthOptions(Motion.CHECKERBOARD, CHECKERBOARD_VIEWS, seed=seed, workers=workers)
-        )
-        truth = read_ground_truth(session_path / TRUTH_FILE)
+    options = SynthOptions(Motion.CHECKERBOARD, CHECKERBOARD_VIEWS, seed=seed, workers=workers)
+    with _rendered_session(options) as (session_path, truth):
         for frame in truth.frames:
             name = f"{frame.index:06d}.jpg"
             for pair in frame.objects["checkerboard"]["pairs"]:
@@ -70,12 +76,8 @@ def write_checkerboard_views(directory: Path, *, workers: int | None = None, see
 
 def write_color_plates(directory: Path, *, workers: int | None = None, seed: int = 0) -> None:
     """Five views of each colour's plate, seen by camera 2, into ``directory``."""
-    with tempfile.TemporaryDirectory(prefix="handle-plates-") as tmp:
-        session_path = Path(tmp) / "session"
-        synthesize_session(
-            session_path, SynthOptions(Motion.COLOR_PLATES, PLATE_VIEWS, seed=seed, workers=workers)
-        )
-        truth = read_ground_truth(session_path / TRUTH_FILE)
+    options = SynthOptions(Motion.COLOR_PLATES, PLATE_VIEWS, seed=seed, workers=workers)
+    with _rendered_session(options) as (session_path, truth):
         for frame in truth.frames:
             plate = frame.objects["color_plate"]
             color = GLOVE_COLORS[plate["color"]]
