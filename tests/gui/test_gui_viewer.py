@@ -36,8 +36,8 @@ def _gl_image(tab: ViewerTab, qtbot) -> QImage:
     tab.gl_view.update()
     qtbot.wait(20)
     image = tab.gl_view.grabFramebuffer()
-    if tab.gl_view.gl_error or image.isNull() or not tab.gl_view.context():
-        pytest.skip(f"no usable OpenGL context here: {tab.gl_view.gl_error or 'no context'}")
+    if tab.gl_view.gl_error or image.isNull():
+        pytest.skip(f"no usable OpenGL context here: {tab.gl_view.gl_error or 'no picture'}")
     return image
 
 

@@ -11,22 +11,27 @@ widgets bind to its signals:
 
 from __future__ import annotations
 
+import gc
 from collections import OrderedDict
+from collections.abc import Callable, Hashable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Generic, TypeVar
 
 import numpy as np
 from PySide6.QtCore import QObject, Signal
 
 from handle_app.core.errors import CalibrationError, HandleError, ImageError
 from handle_app.core.imaging.decode import read_image
-from handle_app.core.session import HandConfiguration, Session, SessionIssue, Severity
+from handle_app.core.session import FrameSet, HandConfiguration, Session, SessionIssue, Severity
 from handle_app.core.session.trajectories import SessionTrajectories, load_trajectories, session_frame_rate
 from handle_app.core.stereo.projection import CameraProjection, RectifiedPairView, camera_projections
 
-IMAGE_CACHE_FRAME_SETS = 24  # 3 x 0.9 MB each
+IMAGE_CACHE_MB = 64.0
+"""Decoded images kept by :meth:`SessionModel.images` (a frame set of three is 2.8 MB)."""
 OUTPUT_CACHE_FRAME_SETS = 64
+MB = 1024 * 1024
 DEFAULT_FPS = 60.0
 CAMERAS = (1, 2, 3)
 
@@ -58,20 +63,87 @@ class OutputState:
         return self.config is not None
 
 
-class _Lru(OrderedDict[int, object]):
-    def __init__(self, size: int) -> None:
-        super().__init__()
-        self.size = size
+K = TypeVar("K", bound=Hashable)
+V = TypeVar("V")
 
-    def get_or(self, key: int, make: object) -> object:
-        if key in self:
-            self.move_to_end(key)
-            return self[key]
-        value = make() if callable(make) else make
-        self[key] = value
-        while len(self) > self.size:
-            self.popitem(last=False)
+
+class BoundedLru(Generic[K, V]):
+    """A least-recently-used cache holding at most ``capacity`` units of ``size_of(value)``.
+
+    With ``size_of`` giving bytes the bound is memory, so a long session stays flat;
+    with the default (1 per value) it is a count. A value larger than the whole
+    capacity is not kept.
+    """
+
+    def __init__(self, capacity: float, *, size_of: Callable[[V], float] = lambda _value: 1) -> None:
+        self.capacity = capacity
+        self._size_of = size_of
+        self._items: OrderedDict[K, tuple[V, float]] = OrderedDict()
+        self._total = 0.0
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+    def __contains__(self, key: object) -> bool:
+        return key in self._items
+
+    def __iter__(self) -> Iterator[K]:
+        """Keys, least recently used first."""
+        return iter(list(self._items))
+
+    @property
+    def total(self) -> float:
+        """The units held (bytes for an image cache)."""
+        return self._total
+
+    def keys(self) -> list[K]:
+        """Keys, least recently used first."""
+        return list(self._items)
+
+    def get(self, key: K) -> V | None:
+        """The value of ``key`` (now the most recently used), or None."""
+        item = self._items.get(key)
+        if item is None:
+            return None
+        self._items.move_to_end(key)
+        return item[0]
+
+    def put(self, key: K, value: V) -> None:
+        """Keep ``value`` under ``key``, dropping the least recently used beyond the capacity."""
+        self.pop(key)
+        size = float(self._size_of(value))
+        if size > self.capacity:
+            return
+        self._items[key] = (value, size)
+        self._total += size
+        while self._total > self.capacity:
+            _key, (_value, dropped) = self._items.popitem(last=False)
+            self._total -= dropped
+
+    def pop(self, key: K) -> V | None:
+        """Forget ``key``; its value, or None."""
+        item = self._items.pop(key, None)
+        if item is None:
+            return None
+        self._total -= item[1]
+        return item[0]
+
+    def get_or(self, key: K, make: Callable[[], V]) -> V:
+        """The value of ``key``, made with ``make()`` and kept if it is not held."""
+        value = self.get(key)
+        if value is None:
+            value = make()
+            self.put(key, value)
         return value
+
+    def clear(self) -> None:
+        """Forget everything."""
+        self._items.clear()
+        self._total = 0.0
+
+
+def _images_nbytes(images: dict[int, CameraImage]) -> int:
+    return sum(image.image.nbytes for image in images.values() if image.image is not None)
 
 
 class SessionModel(QObject):
@@ -81,17 +153,20 @@ class SessionModel(QObject):
     frame_changed = Signal(int)
     outputs_changed = Signal()
 
-    def __init__(self, parent: QObject | None = None, *, image_cache: int = IMAGE_CACHE_FRAME_SETS) -> None:
+    def __init__(self, parent: QObject | None = None, *, image_cache_mb: float = IMAGE_CACHE_MB) -> None:
         super().__init__(parent)
         self._session: Session | None = None
         self._frames: list[int] = []
         self._current: int | None = None
         self._issues: list[SessionIssue] = []
+        self._frame_sets: dict[int, FrameSet] | None = None
         self._trajectories: SessionTrajectories | None = None
         self._projections: dict[int, CameraProjection] = {}
         self._rectified: dict[int, RectifiedPairView | str] | None = None
-        self._images = _Lru(image_cache)
-        self._outputs = _Lru(OUTPUT_CACHE_FRAME_SETS)
+        self._images: BoundedLru[int, dict[int, CameraImage]] = BoundedLru(
+            image_cache_mb * MB, size_of=_images_nbytes
+        )
+        self._outputs: BoundedLru[int, OutputState] = BoundedLru(OUTPUT_CACHE_FRAME_SETS)
         self._fps = DEFAULT_FPS
         self._decoders = ThreadPoolExecutor(max_workers=len(CAMERAS), thread_name_prefix="decode")
 
@@ -116,6 +191,7 @@ class SessionModel(QObject):
         """Make ``session`` the current one (None closes it); the first frame set becomes current."""
         self._session = session
         self._frames = session.frame_set_indices() if session is not None else []
+        self._frame_sets = None
         self._issues = session.check() if session is not None else []
         self._projections = camera_projections(session.calibration) if session is not None else {}
         self._rectified = None
@@ -127,6 +203,12 @@ class SessionModel(QObject):
         self.session_changed.emit()
         if self._current is not None:
             self.frame_changed.emit(self._current)
+        # what is loaded now lives as long as the session: keep it out of the cyclic
+        # collector's full passes (one of ~40 ms fell mid-scrub, bench_viewer.py);
+        # the previous session's objects are unfrozen first, so their cycles are freed
+        gc.unfreeze()
+        gc.collect()
+        gc.freeze()
 
     @property
     def issues(self) -> list[SessionIssue]:
@@ -181,6 +263,22 @@ class SessionModel(QObject):
             self.set_position(self.current_position + delta)
 
     # core data -----------------------------------------------------------------
+    def frame_set(self, frame: int | None = None) -> FrameSet | None:
+        """Frame set ``frame`` (default: the current one): each camera's record; None if absent.
+
+        Indexed once per session (``Session.frame_set`` scans every camera's frames).
+        """
+        frame = self._current if frame is None else frame
+        if self._session is None or frame is None:
+            return None
+        if self._frame_sets is None:
+            by_camera = {camera: frames.by_index() for camera, frames in self._session.frames.items()}
+            self._frame_sets = {
+                index: FrameSet(index, {camera: records.get(index) for camera, records in by_camera.items()})
+                for index in self._frames
+            }
+        return self._frame_sets.get(frame)
+
     def output(self, frame: int | None = None) -> OutputState:
         """The output of frame set ``frame`` (default: the current one)."""
         frame = self._current if frame is None else frame
@@ -197,18 +295,21 @@ class SessionModel(QObject):
                 return OutputState(frame, None, f"frame set {frame} is not processed")
             return OutputState(frame, config)
 
-        state = self._outputs.get_or(frame, read)
-        assert isinstance(state, OutputState)
-        return state
+        return self._outputs.get_or(frame, read)
 
     def images(self, frame: int | None = None) -> dict[int, CameraImage]:
-        """Camera -> its decoded image of frame set ``frame`` (LRU-cached per frame set)."""
+        """Camera -> its decoded image of frame set ``frame`` (LRU-cached, bounded in MB).
+
+        Decodes on the calling thread; the viewer prepares its images in the background
+        (:class:`~handle_app.gui.viewer.frame_images.FrameImageLoader`).
+        """
         frame = self._current if frame is None else frame
         if self._session is None or frame is None:
             return {}
         session = self._session
-
-        frame_set = session.frame_set(frame)
+        frame_set = self.frame_set(frame)
+        if frame_set is None:
+            return {}
 
         def read_one(camera: int) -> CameraImage:
             record = frame_set.frames.get(camera)
@@ -224,9 +325,7 @@ class SessionModel(QObject):
             # OpenCV's decoder releases the GIL: the three cameras decode in parallel
             return dict(zip(CAMERAS, self._decoders.map(read_one, CAMERAS), strict=True))
 
-        images = self._images.get_or(frame, read)
-        assert isinstance(images, dict)
-        return images
+        return self._images.get_or(frame, read)
 
     @property
     def projections(self) -> dict[int, CameraProjection]:

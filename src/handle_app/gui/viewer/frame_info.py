@@ -1,4 +1,8 @@
-"""What the current frame set's output says: completeness, markers, the problems it lists."""
+"""What the current frame set's output says: completeness, markers, the problems it lists.
+
+The images' problems (a missing or corrupt file) come from whoever prepares the
+images (:meth:`FrameInfo.set_image_problems`), once they are decoded.
+"""
 
 from __future__ import annotations
 
@@ -6,7 +10,7 @@ from datetime import UTC, datetime
 from html import escape
 
 from PySide6.QtCore import Qt
-from PySide6.QtWidgets import QLabel, QWidget
+from PySide6.QtWidgets import QLabel, QSizePolicy, QWidget
 
 from handle_app.gui.session_model import SessionModel
 
@@ -21,6 +25,9 @@ class FrameInfo(QLabel):
         self.setWordWrap(True)
         self.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
         self.setStyleSheet("QLabel { background: #f4f4f4; padding: 6px; }")
+        # the text never resizes the image grid (a relayout per frame change costs time)
+        self.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Ignored)
+        self._image_problems: tuple[int | None, list[str]] = (None, [])
         model.session_changed.connect(self.refresh)
         model.frame_changed.connect(lambda _f: self.refresh())
         model.outputs_changed.connect(self.refresh)
@@ -33,7 +40,8 @@ class FrameInfo(QLabel):
             self.setText("no frame set")
             return
         lines = [f"<b>frame set {frame}</b>"]
-        timestamp = self.model.session.frame_set(frame).timestamp
+        frame_set = self.model.frame_set(frame)
+        timestamp = frame_set.timestamp if frame_set is not None else None
         if timestamp is not None:
             lines.append(datetime.fromtimestamp(timestamp, UTC).strftime("%Y-%m-%d %H:%M:%S.%f UTC"))
         state = self.model.output(frame)
@@ -50,7 +58,14 @@ class FrameInfo(QLabel):
                     f"<span style='color:#b00'>{escape(problem.stage)}: "
                     f"{escape(problem.message)}{where}</span>"
                 )
-        for image in self.model.images(frame).values():
-            if image.problem:
-                lines.append(f"<span style='color:#b00'>{escape(image.problem)}</span>")
+        problems_frame, problems = self._image_problems
+        if problems_frame == frame:
+            lines += [f"<span style='color:#b00'>{escape(problem)}</span>" for problem in problems]
         self.setText("<br>".join(lines))
+
+    def set_image_problems(self, frame: int | None, problems: list[str]) -> None:
+        """What went wrong with frame set ``frame``'s images (shown while it is current)."""
+        if self._image_problems == (frame, problems):
+            return
+        self._image_problems = (frame, list(problems))
+        self.refresh()

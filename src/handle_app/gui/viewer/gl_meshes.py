@@ -1,6 +1,9 @@
-"""Unit meshes of the 3D view, made once and uploaded once: a sphere and a cylinder.
+"""Meshes of the 3D view: a unit sphere and cylinder, and batches of their placed copies.
 
-Both are triangle lists with per-vertex normals; (V, 3) float32 arrays.
+All are triangle lists with per-vertex normals; (V, 3) float32 arrays. A frame
+set's hand is one :class:`MeshBatch` (every joint and bone placed on the CPU with
+NumPy), uploaded once per frame change and drawn with one call: per-copy GL calls
+through PyOpenGL cost more than the drawing itself.
 """
 
 from __future__ import annotations
@@ -90,3 +93,61 @@ def sphere_transform(centre: np.ndarray, radius: float) -> np.ndarray:
     transform = np.diag([radius, radius, radius, 1.0])
     transform[:3, 3] = centre
     return transform
+
+
+@dataclass(frozen=True, eq=False)
+class MeshBatch:
+    """Many placed, coloured copies of meshes in one triangle list, drawn with one call.
+
+    Attributes:
+        vertices, normals, colors: (V, 3) float32 (``r g b`` in [0, 1]; normals not
+            necessarily unit length).
+    """
+
+    vertices: np.ndarray
+    normals: np.ndarray
+    colors: np.ndarray
+
+    @property
+    def count(self) -> int:
+        """Vertices (3 per triangle)."""
+        return len(self.vertices)
+
+    @classmethod
+    def empty(cls) -> MeshBatch:
+        """No triangles."""
+        none = np.zeros((0, 3), np.float32)
+        return cls(none, none, none)
+
+    @classmethod
+    def concatenate(cls, batches: list[MeshBatch]) -> MeshBatch:
+        """One batch drawing all of ``batches``."""
+        if not batches:
+            return cls.empty()
+        return cls(
+            np.concatenate([b.vertices for b in batches]),
+            np.concatenate([b.normals for b in batches]),
+            np.concatenate([b.colors for b in batches]),
+        )
+
+
+def place_instances(mesh: Mesh, transforms: np.ndarray, colors: np.ndarray) -> MeshBatch:
+    """``mesh`` placed by each of (N, 4, 4) ``transforms`` (object2ref), coloured by (N, 3) ``colors``.
+
+    Normals go through each transform's cofactor matrix (its inverse transpose up to
+    scale, defined for the flat transform of a zero-length bone too); they are not
+    unit length (draw with ``GL_NORMALIZE``), and a degenerate copy, which has no
+    area to light, gets zero normals.
+    """
+    transforms = np.asarray(transforms, dtype=np.float32).reshape(-1, 4, 4)
+    n = len(transforms)
+    if n == 0:
+        return MeshBatch.empty()
+    linear = transforms[:, :3, :3]  # (N, 3, 3)
+    # (V, 3) @ (N, 3, 3)^T -> (N, V, 3): batched products (einsum is ten times slower)
+    vertices = mesh.vertices @ linear.transpose(0, 2, 1) + transforms[:, None, :3, 3]
+    a, b, c = linear[:, :, 0], linear[:, :, 1], linear[:, :, 2]  # columns (N, 3)
+    cofactor = np.stack([np.cross(b, c), np.cross(c, a), np.cross(a, b)], axis=-1)  # (N, 3, 3)
+    normals = mesh.normals @ cofactor.transpose(0, 2, 1)
+    vertex_colors = np.repeat(np.asarray(colors, dtype=np.float32), mesh.count, axis=0)
+    return MeshBatch(vertices.reshape(-1, 3), normals.reshape(-1, 3), vertex_colors)

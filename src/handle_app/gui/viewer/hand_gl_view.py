@@ -2,42 +2,52 @@
 
 Joints as spheres of the subject's joint diameters, bones as cylinders, the base
 frame's axes, and the raw marker cloud (labelled and unassigned) as a toggle.
-Legacy fixed-function OpenGL (compatibility profile). The sphere and cylinder
-meshes are uploaded once into vertex buffers in ``initializeGL``; a frame change
-only replaces the list of per-instance transforms (pyqtgraph's GL items' idea:
-re-upload only what changed). Left drag orbits, right or middle drag pans, the
-wheel zooms, a double click resets the view; the view is kept while scrubbing.
+Legacy fixed-function OpenGL (compatibility profile), rendered offscreen
+(:mod:`~handle_app.gui.viewer.offscreen_gl`) and painted as a picture, so the
+window stays a raster window. A frame change places every joint and bone on the
+CPU into one batch (:class:`~handle_app.gui.viewer.gl_meshes.MeshBatch`), uploaded
+once and drawn with one call; the picture is re-rendered only when the scene, the
+view or the size changed. Left drag orbits, right or middle drag pans, the wheel
+zooms, a double click resets the view; the view is kept while scrubbing.
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 from OpenGL import GL
 from OpenGL.error import Error as GLError
-from PySide6.QtCore import QPoint, Qt
-from PySide6.QtGui import QMouseEvent, QResizeEvent, QWheelEvent
-from PySide6.QtOpenGLWidgets import QOpenGLWidget
+from PySide6.QtCore import QPoint, QPointF, QSize, Qt
+from PySide6.QtGui import QColor, QImage, QMouseEvent, QPainter, QPaintEvent, QResizeEvent, QWheelEvent
 from PySide6.QtWidgets import QLabel, QWidget
 
 from handle_app.core.hand.hand_figure import HandFigure, hand_figure
-from handle_app.gui.colors import BONE_RGB, UNASSIGNED_RGB, finger_rgb
+from handle_app.gui.colors import BONE_RGB, UNASSIGNED_RGB
+from handle_app.gui.colors import finger_rgb as _finger_rgb
 from handle_app.gui.session_model import SessionModel
 from handle_app.gui.viewer.gl_meshes import (
     Mesh,
+    MeshBatch,
+    place_instances,
     segment_transform,
     sphere_transform,
     unit_cylinder,
     unit_sphere,
 )
+from handle_app.gui.viewer.offscreen_gl import OffscreenGL
 from handle_app.gui.viewer.orbit_camera import OrbitCamera
 
+finger_rgb = functools.cache(_finger_rgb)  # sRGB encoding per call costs more than the drawing
 AXIS_LENGTH_MM = 60.0
 VIEW_MARGIN = 1.6
 BACKGROUND = (0.13, 0.14, 0.16, 1.0)
 ORBIT_DEG_PER_PX = 0.4
 ZOOM_PER_WHEEL_STEP = 0.9
+SPHERE_SLICES, SPHERE_STACKS = 16, 10
+"""A joint is 10-25 px on screen: finer spheres look no different and cost triangles."""
+CYLINDER_SLICES = 12
 
 
 @dataclass(frozen=True, eq=False)
@@ -56,10 +66,14 @@ class HandScene:
     cylinders: tuple[Instance, ...] = ()
     marker_spheres: tuple[Instance, ...] = ()
     base2ref: np.ndarray | None = None
+    frame: int | None = None
 
 
-def scene_of(figure: HandFigure, *, marker_diameter: float, wrist_marker_diameter: float) -> HandScene:
-    """The instances of ``figure``: joints, bones, markers (sized by the marker diameters)."""
+def scene_of(
+    figure: HandFigure, *, marker_diameter: float, wrist_marker_diameter: float, frame: int | None = None
+) -> HandScene:
+    """The instances of frame set ``frame``'s ``figure``: joints, bones, markers (sized by the marker
+    diameters)."""
     spheres = tuple(
         Instance(sphere_transform(p, r), finger_rgb(f))
         for p, r, f in zip(figure.joints, figure.joint_radii, figure.joint_fingers, strict=True)
@@ -78,37 +92,72 @@ def scene_of(figure: HandFigure, *, marker_diameter: float, wrist_marker_diamete
     markers += [
         Instance(sphere_transform(p, marker_diameter / 2.0), UNASSIGNED_RGB) for p in figure.unassigned
     ]
-    return HandScene(spheres, cylinders, tuple(markers), figure.base2ref)
+    return HandScene(spheres, cylinders, tuple(markers), figure.base2ref, frame)
 
 
-class _GpuMesh:
-    """A :class:`Mesh` in two vertex buffers."""
+def _placed(mesh: Mesh, instances: tuple[Instance, ...]) -> MeshBatch:
+    if not instances:
+        return MeshBatch.empty()
+    transforms = np.stack([i.transform for i in instances])
+    colors = np.array([i.color for i in instances], dtype=np.float32)
+    return place_instances(mesh, transforms, colors)
 
-    def __init__(self, mesh: Mesh) -> None:
-        self.count = mesh.count
-        self.vertex_buffer, self.normal_buffer = (int(b) for b in GL.glGenBuffers(2))
-        for buffer, data in ((self.vertex_buffer, mesh.vertices), (self.normal_buffer, mesh.normals)):
+
+def hand_batch(scene: HandScene) -> MeshBatch:
+    """The scene's joints and bones as one batch."""
+    sphere, cylinder = _unit_meshes()
+    return MeshBatch.concatenate([_placed(sphere, scene.spheres), _placed(cylinder, scene.cylinders)])
+
+
+def marker_batch(scene: HandScene) -> MeshBatch:
+    """The scene's marker cloud as one batch."""
+    return _placed(_unit_meshes()[0], scene.marker_spheres)
+
+
+_MESHES: tuple[Mesh, Mesh] | None = None
+
+
+def _unit_meshes() -> tuple[Mesh, Mesh]:
+    global _MESHES  # noqa: PLW0603 (made once: every view shares the two unit meshes)
+    if _MESHES is None:
+        _MESHES = (
+            unit_sphere(slices=SPHERE_SLICES, stacks=SPHERE_STACKS),
+            unit_cylinder(slices=CYLINDER_SLICES),
+        )
+    return _MESHES
+
+
+class _GpuBatch:
+    """A :class:`MeshBatch` in three vertex buffers (positions, normals, colours)."""
+
+    def __init__(self) -> None:
+        self.count = 0
+        self.buffers = tuple(int(b) for b in GL.glGenBuffers(3))
+
+    def upload(self, batch: MeshBatch) -> None:
+        self.count = batch.count
+        for buffer, data in zip(self.buffers, (batch.vertices, batch.normals, batch.colors), strict=True):
             GL.glBindBuffer(GL.GL_ARRAY_BUFFER, buffer)
-            GL.glBufferData(GL.GL_ARRAY_BUFFER, data.nbytes, np.ascontiguousarray(data), GL.GL_STATIC_DRAW)
+            GL.glBufferData(
+                GL.GL_ARRAY_BUFFER,
+                max(data.nbytes, 12),
+                np.ascontiguousarray(data) if data.size else None,
+                GL.GL_DYNAMIC_DRAW,
+            )
         GL.glBindBuffer(GL.GL_ARRAY_BUFFER, 0)
 
-    def bind(self) -> None:
-        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.vertex_buffer)
-        GL.glVertexPointer(3, GL.GL_FLOAT, 0, None)
-        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.normal_buffer)
-        GL.glNormalPointer(GL.GL_FLOAT, 0, None)
-        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, 0)
-
-    def draw(self, instances: tuple[Instance, ...]) -> None:
-        if not instances:
+    def draw(self) -> None:
+        if self.count == 0:
             return
-        self.bind()
-        for instance in instances:
-            GL.glColor3f(*instance.color)
-            GL.glPushMatrix()
-            GL.glMultMatrixd(np.ascontiguousarray(instance.transform.T))
-            GL.glDrawArrays(GL.GL_TRIANGLES, 0, self.count)
-            GL.glPopMatrix()
+        vertex, normal, color = self.buffers
+        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, vertex)
+        GL.glVertexPointer(3, GL.GL_FLOAT, 0, None)
+        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, normal)
+        GL.glNormalPointer(GL.GL_FLOAT, 0, None)
+        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, color)
+        GL.glColorPointer(3, GL.GL_FLOAT, 0, None)
+        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, 0)
+        GL.glDrawArrays(GL.GL_TRIANGLES, 0, self.count)
 
 
 HINT = "drag: orbit · right drag: pan · wheel: zoom · double click: reset"
@@ -122,8 +171,11 @@ def _overlay_label(parent: QWidget, style: str) -> QLabel:
     return label
 
 
-class HandGLView(QOpenGLWidget):
-    """The 3D hand of the model's current frame set."""
+class HandGLView(QWidget):
+    """The 3D hand of the model's current frame set.
+
+    ``painted_frame`` is the frame set of the scene the last paint showed.
+    """
 
     def __init__(self, model: SessionModel, parent: QWidget | None = None) -> None:
         super().__init__(parent)
@@ -133,14 +185,21 @@ class HandGLView(QOpenGLWidget):
         self.scene = HandScene()
         self.message = ""
         self.gl_error: str | None = None
-        self._sphere: _GpuMesh | None = None
-        self._cylinder: _GpuMesh | None = None
+        self.painted_frame: int | None = None
+        self.renders = 0
+        """Pictures rendered so far (a repaint without a change reuses the last one)."""
+        self._gl: OffscreenGL | None = None
+        self._hand: _GpuBatch | None = None
+        self._markers: _GpuBatch | None = None
+        self._scene_version = 0
+        self._uploaded = {"hand": -1, "markers": -1}  # scene version in each buffer
+        self._picture: QImage | None = None
+        self._picture_key: tuple[object, ...] | None = None
         self._drag: tuple[QPoint, Qt.MouseButton] | None = None
         self._view_set = False
         self.setMinimumSize(240, 200)
+        self.setAttribute(Qt.WidgetAttribute.WA_OpaquePaintEvent)
         self.setFocusPolicy(Qt.FocusPolicy.ClickFocus)  # unhandled keys reach the viewer tab
-        # Text over the GL picture lives in child labels: painting it with QPainter after
-        # raw GL calls in paintGL does not show (the paint engine's state is clobbered).
         self.message_label = _overlay_label(self, "color: rgb(230, 230, 230);")
         self.hint_label = _overlay_label(self, "color: rgb(150, 150, 150);")
         self.hint_label.setText(HINT)
@@ -155,11 +214,11 @@ class HandGLView(QOpenGLWidget):
         self.refresh()
 
     def refresh(self) -> None:
-        """Rebuild the instance transforms for the current frame set (no GL upload)."""
+        """Rebuild the scene of the current frame set (placed and uploaded at the next render)."""
         state = self.model.output()
         session = self.model.session
         if state.config is None or session is None:
-            self.scene = HandScene()
+            self.scene = HandScene(frame=self.model.current_frame)
             self.message = state.problem or ""
         else:
             dims = session.calibration.hand_dimensions
@@ -169,12 +228,14 @@ class HandGLView(QOpenGLWidget):
                 figure,
                 marker_diameter=markers.finger_diameter if markers else 6.0,
                 wrist_marker_diameter=markers.wrist_diameter if markers else 15.0,
+                frame=state.frame,
             )
             self.message = "" if figure.complete else "degraded: drawn as far as reconstructed"
             if figure.empty:
                 self.message = f"frame set {state.frame}: no hand was reconstructed"
             if not self._view_set and (centre := figure.centre()) is not None:
                 self.reset_view(centre)
+        self._scene_version += 1
         self.message_label.setText(self.gl_error or self.message)
         self.update()
 
@@ -198,24 +259,85 @@ class HandGLView(QOpenGLWidget):
             self._view_set = True
         self.update()
 
-    # GL ----------------------------------------------------------------------------
-    def initializeGL(self) -> None:
+    # rendering -------------------------------------------------------------------
+    def _device_size(self) -> QSize:
+        ratio = self.devicePixelRatioF()
+        return QSize(max(1, round(self.width() * ratio)), max(1, round(self.height() * ratio)))
+
+    def _key(self) -> tuple[object, ...]:
+        c = self.camera
+        view = (c.azimuth, c.elevation, c.distance, c.fov_y, *(float(v) for v in c.target))
+        return (self._scene_version, self.show_markers, view, self._device_size().toTuple())
+
+    def _opengl(self) -> OffscreenGL | None:
+        if self._gl is None and self.gl_error is None:
+            self._gl = OffscreenGL()
+            if self._gl.error is None:
+                try:
+                    self._gl.run(self._make_buffers)
+                except (GLError, ValueError) as exc:  # a driver without vertex buffers
+                    self._gl.error = f"OpenGL cannot draw here: {exc}"
+            if self._gl.error is not None:
+                self.gl_error = self._gl.error
+                self.message_label.setText(self.gl_error)
+        return self._gl if self.gl_error is None else None
+
+    def _make_buffers(self) -> None:
+        self._hand, self._markers = _GpuBatch(), _GpuBatch()
+
+    def picture(self) -> QImage | None:
+        """The picture of the current scene and view (rendered if anything changed), or None
+        without OpenGL."""
+        key = self._key()
+        if self._picture is not None and key == self._picture_key:
+            return self._picture
+        gl = self._opengl()
+        if gl is None:
+            return None
+        size = self._device_size()
         try:
-            self._sphere = _GpuMesh(unit_sphere())
-            self._cylinder = _GpuMesh(unit_cylinder())
-        except (GLError, ValueError) as exc:  # a driver without vertex buffers: say so in the view
+            picture = gl.render(size, lambda: self._draw(size))
+        except GLError as exc:
             self.gl_error = f"OpenGL cannot draw here: {exc}"
             self.message_label.setText(self.gl_error)
+            return None
+        if picture is None:
+            self.gl_error = gl.error
+            self.message_label.setText(self.gl_error or "")
+            return None
+        picture.setDevicePixelRatio(self.devicePixelRatioF())
+        self._picture, self._picture_key = picture, key
+        self.renders += 1
+        return picture
 
-    def paintGL(self) -> None:
+    def grabFramebuffer(self) -> QImage:
+        """A copy of the current picture (a null image without OpenGL)."""
+        picture = self.picture()
+        return picture.copy() if picture is not None else QImage()
+
+    def paintEvent(self, _event: QPaintEvent) -> None:
+        picture = self.picture()
+        painter = QPainter(self)
+        if picture is None:
+            painter.fillRect(self.rect(), QColor.fromRgbF(*BACKGROUND))
+        else:
+            painter.drawImage(QPointF(0, 0), picture)
+        painter.end()
+        self.painted_frame = self.scene.frame
+
+    def _draw(self, size: QSize) -> None:
+        hand, markers = self._hand, self._markers
+        assert hand is not None and markers is not None
+        version = self._scene_version
+        if self._uploaded["hand"] != version:
+            hand.upload(hand_batch(self.scene))
+            self._uploaded["hand"] = version
+        if self.show_markers and self._uploaded["markers"] != version:
+            markers.upload(marker_batch(self.scene))
+            self._uploaded["markers"] = version
+        width, height = size.width(), size.height()
         GL.glClearColor(*BACKGROUND)
         GL.glClear(GL.GL_COLOR_BUFFER_BIT | GL.GL_DEPTH_BUFFER_BIT)
-        if self._sphere is not None and self._cylinder is not None:
-            self._draw_scene(self._sphere, self._cylinder)
-
-    def _draw_scene(self, sphere: _GpuMesh, cylinder: _GpuMesh) -> None:
-        ratio = self.devicePixelRatioF()
-        width, height = int(self.width() * ratio), int(self.height() * ratio)
         GL.glViewport(0, 0, width, height)
         GL.glMatrixMode(GL.GL_PROJECTION)
         GL.glLoadMatrixd(np.ascontiguousarray(self.camera.projection(width / max(height, 1)).T))
@@ -228,19 +350,20 @@ class HandGLView(QOpenGLWidget):
         GL.glEnable(GL.GL_DEPTH_TEST)
         GL.glEnable(GL.GL_LIGHTING)
         GL.glEnable(GL.GL_LIGHT0)
-        GL.glEnable(GL.GL_NORMALIZE)
+        GL.glEnable(GL.GL_NORMALIZE)  # placed normals are not unit length
         GL.glEnable(GL.GL_COLOR_MATERIAL)
         GL.glColorMaterial(GL.GL_FRONT_AND_BACK, GL.GL_AMBIENT_AND_DIFFUSE)
         GL.glEnableClientState(GL.GL_VERTEX_ARRAY)
         GL.glEnableClientState(GL.GL_NORMAL_ARRAY)
+        GL.glEnableClientState(GL.GL_COLOR_ARRAY)
         try:
-            sphere.draw(self.scene.spheres)
-            cylinder.draw(self.scene.cylinders)
+            hand.draw()
             if self.show_markers:
-                sphere.draw(self.scene.marker_spheres)
+                markers.draw()
         finally:
             GL.glDisableClientState(GL.GL_VERTEX_ARRAY)
             GL.glDisableClientState(GL.GL_NORMAL_ARRAY)
+            GL.glDisableClientState(GL.GL_COLOR_ARRAY)
         GL.glDisable(GL.GL_LIGHTING)
         GL.glDisable(GL.GL_DEPTH_TEST)  # the base frame's axes stay visible through the wrist
         if self.scene.base2ref is not None:
@@ -252,7 +375,7 @@ class HandGLView(QOpenGLWidget):
                 GL.glVertex3d(*origin)
                 GL.glVertex3d(*(origin + AXIS_LENGTH_MM * self.scene.base2ref[:3, axis]))
             GL.glEnd()
-        GL.glDisable(GL.GL_DEPTH_TEST)
+        GL.glFinish()
 
     def resizeEvent(self, event: QResizeEvent) -> None:
         """Keep the overlay labels along the top and bottom edges."""

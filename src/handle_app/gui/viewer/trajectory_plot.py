@@ -1,7 +1,8 @@
 """A small plot of values over a session's frame sets, the current frame marked, click to jump.
 
-Drawn with QPainter (no plotting library). Curves break where a value is NaN
-(an unprocessed or degraded frame set). Used for the thesis's figures 6.9-6.13:
+Drawn with QPainter (no plotting library) once into a cached pixmap; a frame
+change paints the pixmap and the current-frame marker only. Curves break where a
+value is NaN (an unprocessed or degraded frame set). Used for the thesis's figures 6.9-6.13:
 flexion of the thumb's and index finger's joints and the fingertip centre distance.
 """
 
@@ -11,7 +12,16 @@ from dataclasses import dataclass
 
 import numpy as np
 from PySide6.QtCore import QPointF, QRectF, Qt, Signal
-from PySide6.QtGui import QColor, QMouseEvent, QPainter, QPainterPath, QPaintEvent, QPen
+from PySide6.QtGui import (
+    QColor,
+    QMouseEvent,
+    QPainter,
+    QPainterPath,
+    QPaintEvent,
+    QPen,
+    QPixmap,
+    QResizeEvent,
+)
 from PySide6.QtWidgets import QSizePolicy, QWidget
 
 MARGIN_LEFT, MARGIN_RIGHT, MARGIN_TOP, MARGIN_BOTTOM = 46, 8, 18, 16
@@ -39,7 +49,11 @@ class TrajectoryPlot(QWidget):
         self.curves: list[Curve] = []
         self.note = ""
         self.current: int | None = None
+        self.painted_current: int | None = None
+        """The frame set the last paint marked."""
+        self._background: QPixmap | None = None
         self.setMinimumHeight(90)
+        self.setAttribute(Qt.WidgetAttribute.WA_OpaquePaintEvent)
         self.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Expanding)
         self.setCursor(Qt.CursorShape.PointingHandCursor)
 
@@ -48,12 +62,17 @@ class TrajectoryPlot(QWidget):
         self.frames = np.asarray(frames, dtype=np.int64)
         self.curves = curves
         self.note = note
+        self._background = None
         self.update()
 
     def set_current(self, frame: int | None) -> None:
         """Mark frame set ``frame``."""
         self.current = frame
         self.update()
+
+    def resizeEvent(self, event: QResizeEvent) -> None:
+        super().resizeEvent(event)
+        self._background = None
 
     # geometry -------------------------------------------------------------------
     def _plot_rect(self) -> QRectF:
@@ -95,7 +114,28 @@ class TrajectoryPlot(QWidget):
 
     # drawing ---------------------------------------------------------------------
     def paintEvent(self, _event: QPaintEvent) -> None:
+        ratio = self.devicePixelRatioF()
+        background = self._background
+        if background is None or background.devicePixelRatio() != ratio:
+            background = self._background = self._draw_background(ratio)
         painter = QPainter(self)
+        painter.drawPixmap(0, 0, background)
+        if self.current is not None and len(self.frames):
+            rect = self._plot_rect()
+            first, last = self._frame_range()
+            x = rect.left() + (float(self.current) - first) / (last - first) * rect.width()
+            painter.setRenderHint(QPainter.RenderHint.Antialiasing)
+            painter.setPen(QPen(QColor(220, 40, 40), 1.5))
+            painter.drawLine(QPointF(x, rect.top()), QPointF(x, rect.bottom()))
+        painter.end()
+        self.painted_current = self.current
+
+    def _draw_background(self, ratio: float) -> QPixmap:
+        """Everything but the current-frame marker, at device pixel ratio ``ratio``."""
+        pixmap = QPixmap(max(1, round(self.width() * ratio)), max(1, round(self.height() * ratio)))
+        pixmap.setDevicePixelRatio(ratio)
+        painter = QPainter(pixmap)
+        painter.setFont(self.font())
         painter.setRenderHint(QPainter.RenderHint.Antialiasing)
         painter.fillRect(self.rect(), QColor(250, 250, 250))
         rect = self._plot_rect()
@@ -156,8 +196,5 @@ class TrajectoryPlot(QWidget):
             Qt.AlignmentFlag.AlignRight,
             f"frame set {int(first)}-{int(last)}",
         )
-        if self.current is not None and len(self.frames):
-            painter.setPen(QPen(QColor(220, 40, 40), 1.5))
-            x = x_of(float(self.current))
-            painter.drawLine(QPointF(x, rect.top()), QPointF(x, rect.bottom()))
         painter.end()
+        return pixmap
