@@ -5,12 +5,14 @@ Run: ``.venv/bin/python benchmarks/bench_process.py [SESSION] [--repeat N] [--wo
 
 Prints, for the same session in one run:
 
-1. JPEG decode only (cv2.imdecode of every image), single process and with the pool:
-   the floor any pipeline that reads JPEGs stands on.
+1. JPEG decode only with the pipeline's decoder (simplejpeg), single process and with
+   the pool: the floor any pipeline that reads JPEGs stands on; and ``cv2.imdecode``
+   single process, for reference.
 2. The thesis-order baseline this script carries (thesis 5.2.6): full-image
    rectification of all four images of the two pairs (cv2.remap), then per rectified
    image two 3x3 medians, HSV, each colour's thresholds, closing, outer contours and
-   moments; single-threaded (one OpenCV thread), as the thesis did it.
+   moments; single-threaded (one OpenCV thread), as the thesis did it. It decodes with
+   the pipeline's decoder, so the comparison is of the order of work alone.
 3. ``handle-app process`` (the real pipeline, every stage, XML written), with the
    default worker pool.
 """
@@ -30,8 +32,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
 
+from handle_app.core.imaging.decode import read_image
 from handle_app.core.pipeline.runner import ProcessingOptions, process_session
-from handle_app.core.processes import process_pool
+from handle_app.core.processes import process_pool, reuse_freed_memory
 from handle_app.core.session import ColorThresholds, Session, StereoCalibration
 from long_session import long_session
 
@@ -45,23 +48,28 @@ def _image_paths(session: Session) -> list[list[Path]]:
     ]
 
 
-def _decode_files(paths: list[Path]) -> int:
+def _decode_files(paths: list[Path], decoder: str = "ours") -> int:
     cv2.setNumThreads(1)
+    reuse_freed_memory()  # as the pipeline's workers do
     for path in paths:
-        image = cv2.imdecode(np.fromfile(path, np.uint8), cv2.IMREAD_COLOR)
-        assert image is not None
+        if decoder == "ours":
+            read_image(path, label=path.name)
+        else:
+            image = cv2.imdecode(np.fromfile(path, np.uint8), cv2.IMREAD_COLOR)
+            assert image is not None
     return len(paths)
 
 
-def decode_rate(frame_sets: list[list[Path]], workers: int) -> float:
-    """Frame sets per second of decoding every JPEG."""
+def decode_rate(frame_sets: list[list[Path]], workers: int, decoder: str = "ours") -> float:
+    """Frame sets per second of decoding every JPEG (``decoder``: "ours", the pipeline's
+    :func:`read_image`, or "cv2", ``cv2.imdecode``)."""
     start = time.perf_counter()
     if workers <= 1:
-        _decode_files([p for fs in frame_sets for p in fs])
+        _decode_files([p for fs in frame_sets for p in fs], decoder)
     else:
         chunks = [[p for fs in frame_sets[i::workers] for p in fs] for i in range(workers)]
         with process_pool(workers) as pool:
-            list(pool.map(_decode_files, chunks))
+            list(pool.map(_decode_files, chunks, [decoder] * workers))
     return len(frame_sets) / (time.perf_counter() - start)
 
 
@@ -93,7 +101,8 @@ class ThesisBaseline:
 
     def frame_set(self, paths: list[Path]) -> int:
         """Process one frame set (cameras 1, 2, 3); return the number of regions found."""
-        images = [cv2.imdecode(np.fromfile(p, np.uint8), cv2.IMREAD_COLOR) for p in paths]
+        # the pipeline's decoder, so the comparison is of the order of work alone
+        images = [read_image(p, label=p.name) for p in paths]
         found = 0
         for (_pair, camera), (map_x, map_y) in self.maps.items():
             image = images[camera - 1]
@@ -146,6 +155,7 @@ def main() -> None:
         frame_sets = _image_paths(session)
         n = len(frame_sets)
         print(f"session: {args.session} ({n} frame sets, {sum(len(f) for f in frame_sets)} images)")
+        decode_cv2 = max(decode_rate(frame_sets, 1, "cv2") for _ in range(args.repeat))
         decode_1 = max(decode_rate(frame_sets, 1) for _ in range(args.repeat))
         decode_n = max(decode_rate(frame_sets, args.workers) for _ in range(args.repeat))
         baseline = max(baseline_rate(session, frame_sets) for _ in range(args.repeat))
@@ -154,6 +164,7 @@ def main() -> None:
         for _ in range(args.repeat):
             summary = process_session(session, ProcessingOptions(workers=args.workers, overwrite=True))
             ours = max(ours, summary.frame_sets / summary.seconds)
+        print(f"JPEG decode only, cv2.imdecode, 1 proc: {decode_cv2:8.1f} frame sets/s")
         print(f"JPEG decode only, 1 process:            {decode_1:8.1f} frame sets/s")
         print(f"JPEG decode only, {args.workers} processes:           {decode_n:8.1f} frame sets/s")
         print(f"thesis-order baseline (1 thread):       {baseline:8.1f} frame sets/s")

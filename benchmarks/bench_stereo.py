@@ -3,9 +3,10 @@
 Films the glove's 23 markers (20 finger markers in five colours, three wrist
 markers) of a synthetic hand pose through the thesis rig's three cameras as blobs
 with 0.1 px centroid noise, and times :func:`handle_app.core.stereo.reconstruct`
-(rectifying the centroids, matching, Hartley-Sturm, triangulation, merging).
-Thesis table 6.2 for comparison: image rectification 20.9 ms, 3D reconstruction
-2.5 ms, merging 0.01 ms per frame set.
+(rectifying the centroids, matching, Hartley-Sturm, triangulation, merging), and
+the cost of a result crossing the pipeline's process boundary (pickle size, dump
+and load). Thesis table 6.2 for comparison: image rectification 20.9 ms, 3D
+reconstruction 2.5 ms, merging 0.01 ms per frame set.
 
     .venv/bin/python benchmarks/bench_stereo.py --frames 500
 """
@@ -13,6 +14,7 @@ Thesis table 6.2 for comparison: image rectification 20.9 ms, 3D reconstruction
 from __future__ import annotations
 
 import argparse
+import pickle
 import statistics
 import time
 
@@ -74,18 +76,32 @@ def main() -> None:
                     )
         inputs.append(detections)
     reconstruct(inputs[0], stereo)  # warm up
-    times, counts = [], []
+    times, counts, results = [], [], []
     for detections in inputs:
         start = time.perf_counter()
         result = reconstruct(detections, stereo)
         times.append((time.perf_counter() - start) * 1000.0)
         counts.append(len(result.points))
+        results.append(result)
+    dumped, dump_us, load_us = [], [], []
+    for result in results:
+        start = time.perf_counter()
+        data = pickle.dumps(result, protocol=pickle.HIGHEST_PROTOCOL)
+        middle = time.perf_counter()
+        pickle.loads(data)
+        dump_us.append((middle - start) * 1e6)
+        load_us.append((time.perf_counter() - middle) * 1e6)
+        dumped.append(len(data))
     blobs = statistics.mean(d[c].count() for d in inputs for c in (1, 2, 3))
     points = statistics.mean(counts)
     print(f"stereo stage: {len(inputs)} frame sets, {blobs:.1f} blobs per camera, {points:.1f} points")
     print(
         f"  {statistics.mean(times):.2f} ms per frame set (median {statistics.median(times):.2f}, "
         f"std {statistics.pstdev(times):.2f}, max {max(times):.2f}); thesis table 6.2: 23.5 ms"
+    )
+    print(
+        f"  result pickled: {statistics.mean(dumped):.0f} bytes, dump {statistics.median(dump_us):.0f} us, "
+        f"load {statistics.median(load_us):.0f} us (median)"
     )
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import cv2
 import numpy as np
 import pytest
 
@@ -26,6 +27,17 @@ def test_decode_round_trip(picture: np.ndarray) -> None:
     image = decode_jpeg(data, label=LABEL)
     assert image.shape == picture.shape and image.dtype == np.uint8
     assert np.abs(image.astype(int) - picture.astype(int)).mean() < 3.0
+
+
+def test_decode_gives_opencv_s_pixels_exactly() -> None:
+    """The decoder (simplejpeg) against an independent one: cv2.imdecode, pixel for pixel."""
+    sample = Path(__file__).parents[3] / "sessions_sample" / "tip-to-tip"
+    files = sorted((sample / "cam_2").glob("*.jpg"))[:3] + sorted((sample / "cam_3").glob("*.jpg"))[:2]
+    assert files
+    for path in files:
+        data = path.read_bytes()
+        expected = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR)
+        np.testing.assert_array_equal(decode_jpeg(data, label=path.name), expected)
 
 
 def test_read_image(tmp_path: Path, picture: np.ndarray) -> None:

@@ -33,12 +33,16 @@ the carpal segment is unknown, ``b2`` in +-60 degrees); ``R1 = 0`` for the RU ce
 
 from __future__ import annotations
 
+import itertools
+import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from handle_app.core.hand.anatomy import FINGERTIP, Finger
 from handle_app.core.hand.limits import THESIS_LIMITS, DofKind, JointLimits, dof
+from handle_app.core.hand.vec3 import vec3
 from handle_app.core.session.hand_dimensions import HandDimensions
 
 THUMB_CMC_MARKER_ANGLE_DEG = 60.0
@@ -151,6 +155,35 @@ def _mid_angles(finger: Finger, joint: str, limits: JointLimits, margin: float) 
     return np.linspace(r.lower - margin, r.upper + margin, _GRID)
 
 
+BandLimits = dict[tuple[int, int], tuple[float, float, float, float]]
+"""Band key -> ``(low, high, centre, half width)`` of its :class:`DistanceBand`."""
+
+REFERENCE_GAP_MM = 1.0
+"""Grid values this close to a band's end are re-evaluated for new lengths (DistanceBandModel)."""
+ROUNDING_MARGIN_MM = 1e-9
+"""Margin for rounding in the test that the kept grid values still make the band ends."""
+
+
+@dataclass(frozen=True, eq=False)
+class _KeptExtremes:
+    """The grid values near each segment's band ends at ``lengths`` (DistanceBandModel).
+
+    Attributes:
+        lengths: the 4 bone lengths and 0.0 of the full evaluation.
+        terms: the fixed terms (DistanceBandModel._terms) of the kept grid values,
+            segment after segment.
+        starts: (S,) each segment's first entry in ``rows``.
+        top_out, bot_out: per segment, the largest and smallest distance of a segment's other
+            grid values at ``lengths`` (-inf/inf where none).
+    """
+
+    lengths: list[float]
+    terms: tuple[np.ndarray, ...]
+    starts: np.ndarray
+    top_out: list[float]
+    bot_out: list[float]
+
+
 class DistanceBandModel:
     """:func:`distance_bands` of one finger for any bone lengths, its trigonometry done once.
 
@@ -164,6 +197,17 @@ class DistanceBandModel:
     of the last lengths asked for are kept, so an unchanged estimate costs nothing.
     Each grid value is computed by the same operations as a segment-by-segment
     evaluation, so the bands are the same to the last bit.
+
+    The tracked lengths drift slowly, and a band's ends are made by one or two grid
+    values. So after a full evaluation at lengths ``L0`` the model keeps, per
+    segment, the grid values within ``REFERENCE_GAP_MM`` of its minimum or maximum
+    there, and the nearest of the others (``top_out``, ``bot_out``). A marker distance
+    moves by at most ``|dl1| + |dl2|`` when its segment's two bone lengths move by
+    ``dl1`` and ``dl2`` (triangle inequality: it is the length of a vector that is
+    linear in them with unit coefficients), so for new lengths the kept values alone
+    give the exact ends as long as ``top_out + |dl1| + |dl2|`` stays below their
+    maximum and ``bot_out - |dl1| - |dl2|`` above their minimum (with a margin for
+    rounding); otherwise all values are evaluated again and the kept set renewed.
     """
 
     def __init__(
@@ -222,25 +266,124 @@ class DistanceBandModel:
         self._marker2_x, self._marker2_z = flat["m2x"], flat["m2z"]
         self._marker1_x, self._marker1_z = flat["m1x"], flat["m1z"]
         self._starts = np.array(starts)
-        self._last: tuple[tuple[float, ...], dict[tuple[int, int], DistanceBand]] | None = None
+        # per segment, the index of its first and second bone length in ``padded``
+        self._segment_lengths = [i + 1 for i, _ in self._keys]
+        self._segment_lengths_second = [j if j == i + 2 else no_length for i, j in self._keys]
+        self._last_bands: tuple[tuple[float, ...], dict[tuple[int, int], DistanceBand]] | None = None
+        self._last_limits: tuple[tuple[float, ...], BandLimits] | None = None
+        self._kept: _KeptExtremes | None = None
 
     def bands(self, lengths: np.ndarray) -> dict[tuple[int, int], DistanceBand]:
         """The finger's bands for its (4,) bone ``lengths``, mm (see :func:`distance_bands`)."""
-        key = tuple(float(v) for v in np.asarray(lengths, dtype=np.float64).reshape(-1))
-        if self._last is not None and self._last[0] == key:
-            return dict(self._last[1])
+        key = tuple(np.asarray(lengths, dtype=np.float64).reshape(-1).tolist())
+        if self._last_bands is None or self._last_bands[0] != key:
+            low, high = self._ends(key)
+            bands = {k: DistanceBand(lo, hi) for k, lo, hi in zip(self._keys, low, high, strict=True)}
+            self._last_bands = (key, bands)
+        return dict(self._last_bands[1])
+
+    def limits(self, lengths: Sequence[float] | np.ndarray) -> BandLimits:
+        """:func:`band_limits` of :meth:`bands` (the same numbers, without the band objects)."""
+        key = tuple(np.asarray(lengths, dtype=np.float64).reshape(-1).tolist())
+        if self._last_limits is None or self._last_limits[0] != key:
+            low, high = self._ends(key)
+            limits = {
+                k: (lo, hi, 0.5 * (lo + hi), 0.5 * (hi - lo))  # DistanceBand's centre and half width
+                for k, lo, hi in zip(self._keys, low, high, strict=True)
+            }
+            self._last_limits = (key, limits)
+        return dict(self._last_limits[1])
+
+    def _ends(self, key: tuple[float, ...]) -> tuple[list[float], list[float]]:
+        """Every band's (low, high) for the bone lengths ``key``."""
         padded = np.array((*key, 0.0))
-        l1, l2 = padded[self._first], padded[self._second]
-        mx = (l1 + l2 * self._cos_p) + self._marker2_x
-        mz = (-l2 * self._sin_p) + self._marker2_z
-        d = np.hypot(mx + self._marker1_x, mz - self._marker1_z)
-        low = np.minimum.reduceat(d, self._starts) - self.tolerance
-        high = np.maximum.reduceat(d, self._starts) + self.tolerance
-        out = {
-            k: DistanceBand(lo, hi) for k, lo, hi in zip(self._keys, low.tolist(), high.tolist(), strict=True)
-        }
-        self._last = (key, out)
-        return dict(out)
+        ends = self._kept_ends(padded, key) if self._kept is not None else None
+        if ends is None:
+            d = self._distances(padded)
+            ends = (
+                np.minimum.reduceat(d, self._starts).tolist(),
+                np.maximum.reduceat(d, self._starts).tolist(),
+            )
+            self._keep_extremes(padded, d)
+        tolerance = self.tolerance
+        return [lo - tolerance for lo in ends[0]], [hi + tolerance for hi in ends[1]]
+
+    def _distances(self, padded: np.ndarray, terms: tuple[np.ndarray, ...] | None = None) -> np.ndarray:
+        """The marker distances of the grid values for the (5,) lengths ``padded`` (the
+        bone lengths and a 0.0): all, or those of ``terms`` (:meth:`_terms` of a subset)."""
+        first, second, cos_p, sin_p, marker2_x, marker2_z, marker1_x, marker1_z = terms or self._terms()
+        l1, l2 = padded[first], padded[second]
+        mx = (l1 + l2 * cos_p) + marker2_x
+        mz = (-l2 * sin_p) + marker2_z
+        return np.asarray(np.hypot(mx + marker1_x, mz - marker1_z))
+
+    def _terms(self, rows: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
+        """The fixed terms of every grid value (or of ``rows``), in :meth:`_distances`' order."""
+        terms = (
+            self._first,
+            self._second,
+            self._cos_p,
+            self._sin_p,
+            self._marker2_x,
+            self._marker2_z,
+            self._marker1_x,
+            self._marker1_z,
+        )
+        return terms if rows is None else tuple(t[rows] for t in terms)
+
+    def _keep_extremes(self, padded: np.ndarray, d: np.ndarray) -> None:
+        """Keep the grid values near each segment's ends at ``padded`` (class doc)."""
+        rows: list[np.ndarray] = []
+        starts: list[int] = []
+        top_out: list[float] = []
+        bot_out: list[float] = []
+        bounds = [*self._starts.tolist(), len(d)]
+        for start, end in itertools.pairwise(bounds):
+            segment = d[start:end]
+            near = (segment >= segment.max() - REFERENCE_GAP_MM) | (
+                segment <= segment.min() + REFERENCE_GAP_MM
+            )
+            starts.append(sum(len(r) for r in rows))
+            rows.append(start + np.nonzero(near)[0])
+            others = segment[~near]
+            top_out.append(float(others.max()) if len(others) else -math.inf)
+            bot_out.append(float(others.min()) if len(others) else math.inf)
+        kept = np.concatenate(rows)
+        self._kept = _KeptExtremes(
+            lengths=padded.tolist(),
+            terms=self._terms(kept),
+            starts=np.array(starts),
+            top_out=top_out,
+            bot_out=bot_out,
+        )
+
+    def _kept_ends(
+        self, padded: np.ndarray, key: tuple[float, ...]
+    ) -> tuple[list[float], list[float]] | None:
+        """Each segment's (min, max) distance from the kept grid values for the lengths
+        ``key`` (``padded``: with a 0.0 appended), or None where they cannot be shown to
+        be the ends (class doc)."""
+        kept = self._kept
+        assert kept is not None
+        d = self._distances(padded, kept.terms)
+        low = np.minimum.reduceat(d, kept.starts).tolist()
+        high = np.maximum.reduceat(d, kept.starts).tolist()
+        # the test on seven numbers: plain floats
+        moved = [abs(a - b) for a, b in zip(key, kept.lengths, strict=False)]  # the 0.0 never moves
+        moved.append(0.0)
+        for first, second, top, bottom, lo, hi in zip(
+            self._segment_lengths,
+            self._segment_lengths_second,
+            kept.top_out,
+            kept.bot_out,
+            low,
+            high,
+            strict=True,
+        ):
+            reach = moved[first] + moved[second] + ROUNDING_MARGIN_MM
+            if not (top + reach < hi and bottom - reach > lo):
+                return None
+        return low, high
 
 
 def distance_bands(
@@ -259,6 +402,11 @@ def distance_bands(
     use a :class:`DistanceBandModel` (same bands, trigonometry once).
     """
     return DistanceBandModel(finger, dims, options=options, limits=limits).bands(lengths)
+
+
+def band_limits(bands: dict[tuple[int, int], DistanceBand]) -> BandLimits:
+    """The bands as plain numbers, as :func:`assign_finger`'s search reads them."""
+    return {key: (b.low, b.high, b.centre, b.half_width) for key, b in bands.items()}
 
 
 def assign_finger(
@@ -286,6 +434,19 @@ def assign_finger(
     Returns:
         The labelled chain prefix (possibly empty, with the reason).
     """
+    return assign_finger_with_limits(finger, points, ru_centre, band_limits(bands), options=options)
+
+
+def assign_finger_with_limits(
+    finger: Finger,
+    points: np.ndarray,
+    ru_centre: np.ndarray,
+    limits: BandLimits,
+    *,
+    options: AssignmentOptions = AssignmentOptions(),
+) -> ChainAssignment:
+    """:func:`assign_finger` with the bands as :func:`band_limits` (or
+    :meth:`DistanceBandModel.limits`) give them."""
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     n = len(pts)
     if n == 0:
@@ -294,75 +455,42 @@ def assign_finger(
         return ChainAssignment(
             finger, (), reason=f"{n} points of its colour (at most {options.max_candidates} are searched)"
         )
-    root = np.asarray(ru_centre, dtype=np.float64).reshape(3)
     cos_max_turn = float(np.cos(np.radians(options.max_turn_deg)))
     n_slots = len(finger.marker_joints)
-    nodes_array = np.vstack([pts, root[None, :]])  # row n is the RU centre
     # the search visits a few dozen hypotheses of at most nine 3-vectors: plain floats
     # (lists) are several times faster here than numpy calls on 3-vectors
-    nodes: list[list[float]] = nodes_array.tolist()
-    dist: list[list[float]] = np.linalg.norm(
-        nodes_array[:, None, :] - nodes_array[None, :, :], axis=2
-    ).tolist()
-    # band key -> (low, high, centre, half width)
-    limits = {key: (b.low, b.high, b.centre, b.half_width) for key, b in bands.items()}
+    nodes: list[list[float]] = [*pts.tolist(), list(vec3(np.asarray(ru_centre, dtype=np.float64)))]
+    dist = _distances(nodes)  # node n is the RU centre
+    found = _hypotheses(n, n_slots, nodes, dist, limits=limits, cos_max_turn=cos_max_turn)
+    return choose_labelling(finger, found, n_points=n, options=options)
 
-    def turn_ok(before: int, last: int, j: int) -> bool:
-        """Whether the chain ``before -> last -> j`` turns by at most ``max_turn_deg``."""
-        a, b, c = nodes[before], nodes[last], nodes[j]
-        dot = (b[0] - a[0]) * (c[0] - b[0]) + (b[1] - a[1]) * (c[1] - b[1]) + (b[2] - a[2]) * (c[2] - b[2])
-        denom = dist[before][last] * dist[last][j]
-        return denom > 0.0 and dot / denom >= cos_max_turn
 
-    # a hypothesis: tuple over slots of point index or -1 (missing), trailing slots cut
-    found: list[tuple[tuple[int, ...], float]] = []
+def choose_labelling(
+    finger: Finger,
+    found: list[tuple[tuple[int, ...], float, int]],
+    *,
+    n_points: int,
+    options: AssignmentOptions = AssignmentOptions(),
+) -> ChainAssignment:
+    """The assignment the search's hypotheses decide (:func:`assign_finger`).
 
-    def extend(slots: tuple[int, ...], cost: float, gap: bool) -> None:
-        found.append((slots, cost))
-        s = len(slots)
-        if s == n_slots:
-            return
-        assigned = [(k, p) for k, p in enumerate(slots) if p >= 0]
-        last_slot, last = assigned[-1] if assigned else (-1, n)
-        band = limits.get((last_slot, s))
-        if band is not None:
-            low, high, centre, half_width = band
-            used = {p for _, p in assigned}
-            before = assigned[-2][1] if len(assigned) >= 2 else n
-            for j in range(n):
-                if j in used:
-                    continue
-                d = dist[last][j]
-                if not low <= d <= high:
-                    continue
-                if assigned and not turn_ok(before, last, j):
-                    continue
-                extend((*slots, j), cost + ((d - centre) / half_width) ** 2, gap)
-        if not gap and s < n_slots - 1:
-            extend((*slots, -1), cost, True)
-
-    extend((), 0.0, False)
-
-    def count(slots: tuple[int, ...]) -> int:
-        return sum(1 for p in slots if p >= 0)
-
-    def labelled(slots: tuple[int, ...]) -> tuple[int, ...]:
-        out = []
-        for p in slots:
-            if p < 0:
-                break
-            out.append(p)
-        return tuple(out)
-
-    most = max(count(s) for s, _ in found)
+    Args:
+        finger: the finger.
+        found: every hypothesis the search reached: (slots (point index per joint,
+            -1 for a gap), cost, number of points labelled); the empty one included.
+        n_points: candidate points of the colour.
+        options: the search's thresholds (the ambiguity margin).
+    """
+    n, n_slots = n_points, len(finger.marker_joints)
+    most = max(count for _, _, count in found)
     if most == 0:
         return ChainAssignment(
             finger, (), reason=f"none of its {n} point(s) is at a plausible distance from the wrist joint"
         )
-    candidates = sorted(((s, c) for s, c in found if count(s) == most and s[-1] >= 0), key=lambda x: x[1])
+    candidates = sorted(((s, c) for s, c, count in found if count == most and s[-1] >= 0), key=lambda x: x[1])
     best, best_cost = candidates[0]
     close = [s for s, c in candidates if c - best_cost < options.ambiguity_margin or -1 in s or -1 in best]
-    chosen = labelled(best)
+    chosen = _labelled(best)
     ambiguous = any(s != best for s in close)
     if ambiguous:
         common: list[int] = []
@@ -389,12 +517,100 @@ def assign_finger(
     return ChainAssignment(finger, chosen, reason=reason, ambiguous=ambiguous, cost=best_cost)
 
 
+def _distances(nodes: list[list[float]]) -> list[list[float]]:
+    """The (N, N) distances of N points, each summed as ``np.linalg.norm(..., axis=...)``
+    sums (x, then y, then z); the matrix is symmetric with a zero diagonal."""
+    n = len(nodes)
+    dist = [[0.0] * n for _ in range(n)]
+    for i in range(n):
+        ax, ay, az = nodes[i]
+        row = dist[i]
+        for j in range(i + 1, n):
+            bx, by, bz = nodes[j]
+            x, y, z = ax - bx, ay - by, az - bz
+            row[j] = dist[j][i] = math.sqrt(x * x + y * y + z * z)
+    return dist
+
+
+def _labelled(slots: tuple[int, ...]) -> tuple[int, ...]:
+    """The hypothesis's slots up to its first gap."""
+    out = []
+    for p in slots:
+        if p < 0:
+            break
+        out.append(p)
+    return tuple(out)
+
+
+def _hypotheses(
+    n: int,
+    n_slots: int,
+    nodes: list[list[float]],
+    dist: list[list[float]],
+    *,
+    limits: BandLimits,
+    cos_max_turn: float,
+) -> list[tuple[tuple[int, ...], float, int]]:
+    """Every plausible chain prefix that could be the longest: ``(slots, cost, count)``.
+
+    A hypothesis is a tuple over slots of a point index or -1 (a missing marker; one
+    per hypothesis), trailing slots cut, with its cost and number of points; the
+    search extends it by every unused point within the next slot's band that keeps
+    the chain's turn within ``max_turn_deg``, and by a gap. Node ``n`` is the RU centre.
+    Hypotheses that cannot reach the most points found so far (each further slot adds
+    at most one, and only unused points can) are not extended: the assignment only
+    looks at those with the most points, in the order the full search lists them.
+    """
+    found: list[tuple[tuple[int, ...], float, int]] = []
+    most = 0
+
+    def turn_ok(before: int, last: int, j: int) -> bool:
+        """Whether the chain ``before -> last -> j`` turns by at most ``max_turn_deg``."""
+        a, b, c = nodes[before], nodes[last], nodes[j]
+        dot = (b[0] - a[0]) * (c[0] - b[0]) + (b[1] - a[1]) * (c[1] - b[1]) + (b[2] - a[2]) * (c[2] - b[2])
+        denom = dist[before][last] * dist[last][j]
+        return denom > 0.0 and dot / denom >= cos_max_turn
+
+    def extend(  # noqa: PLR0917 (the search's state; positional in its hot recursion)
+        slots: tuple[int, ...], cost: float, gap: bool, count: int, last_slot: int, last: int, before: int
+    ) -> None:
+        """Record hypothesis ``slots`` and extend it; ``last`` is its last point (node),
+        in slot ``last_slot``, ``before`` the point before that (node ``n``: the root)."""
+        nonlocal most
+        found.append((slots, cost, count))
+        most = max(most, count)
+        s = len(slots)
+        if s == n_slots or count + min(n_slots - s, n - count) < most:
+            return
+        band = limits.get((last_slot, s))
+        if band is not None:
+            low, high, centre, half_width = band
+            row = dist[last]
+            for j in range(n):
+                if j in slots:
+                    continue
+                d = row[j]
+                if not low <= d <= high:
+                    continue
+                if count and not turn_ok(before, last, j):
+                    continue
+                extend((*slots, j), cost + ((d - centre) / half_width) ** 2, gap, count + 1, s, j, last)
+        if not gap and s < n_slots - 1:
+            extend((*slots, -1), cost, True, count, last_slot, last, before)
+
+    extend((), 0.0, False, 0, -1, n, n)
+    return found
+
+
 __all__ = [
     "AssignmentOptions",
+    "BandLimits",
     "ChainAssignment",
     "DistanceBand",
     "DistanceBandModel",
     "assign_finger",
+    "assign_finger_with_limits",
+    "band_limits",
     "distance_bands",
     "marker_offsets",
 ]

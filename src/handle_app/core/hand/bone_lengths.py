@@ -20,8 +20,10 @@ first bone is "segment 1", wrist joint to the CMC/MCP joint.
 
 from __future__ import annotations
 
-import statistics
+import bisect
+import math
 from collections import deque
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -49,6 +51,8 @@ class BoneLengthTracker:
     min_samples: int = 5
     max_relative_deviation: float = 0.15
     _history: dict[BoneKey, deque[float]] = field(default_factory=dict, repr=False)
+    # the same window kept sorted, so the median is read, not sorted for
+    _sorted: dict[BoneKey, list[float]] = field(default_factory=dict, repr=False)
     rejected: int = 0
     # estimates are asked for every frame set but change only when a sample arrives:
     # (finger -> (4,) lengths) computed since the last update of that finger
@@ -73,12 +77,12 @@ class BoneLengthTracker:
         """Current estimate of the bone's length, mm."""
         key = (finger, bone)
         anchor = self.anchor[key]
-        history = self._history.get(key)
-        if history is None or len(history) < self.min_samples:
+        window = self._sorted.get(key)
+        if window is None or len(window) < self.min_samples:
             return anchor
-        # statistics.median of a few dozen floats is several times cheaper than
-        # np.median and gives the same value (the middle one, or the mean of two)
-        estimate = float(statistics.median(history))
+        # the median as statistics.median takes it: the middle value, or the mean of two
+        n = len(window)
+        estimate = window[n // 2] if n % 2 == 1 else (window[n // 2 - 1] + window[n // 2]) / 2
         low, high = anchor * (1.0 - self.max_relative_deviation), anchor * (1.0 + self.max_relative_deviation)
         return min(max(estimate, low), high)
 
@@ -93,18 +97,26 @@ class BoneLengthTracker:
         """How many accepted measurements the estimate of this bone holds."""
         return len(self._history.get((finger, bone), ()))
 
-    def update(self, finger: Finger, measured: np.ndarray) -> int:
+    def update(self, finger: Finger, measured: np.ndarray | Sequence[float]) -> int:
         """Offer the (4,) measured bone lengths of a complete chain; returns how many
         were accepted (the others deviated too far from the anchor)."""
-        values = np.asarray(measured, dtype=np.float64).reshape(len(finger.bones))
+        values: list[float] = np.asarray(measured, dtype=np.float64).reshape(len(finger.bones)).tolist()
         accepted = 0
         for bone, value in zip(finger.bones, values, strict=True):
             key = (finger, bone)
             anchor = self.anchor[key]
-            if not np.isfinite(value) or abs(value - anchor) > self.max_relative_deviation * anchor:
+            if not math.isfinite(value) or abs(value - anchor) > self.max_relative_deviation * anchor:
                 self.rejected += 1
                 continue
-            self._history.setdefault(key, deque(maxlen=self.window)).append(float(value))
+            history = self._history.get(key)
+            if history is None:
+                history = self._history[key] = deque(maxlen=self.window)
+                self._sorted[key] = []
+            window = self._sorted[key]
+            if history and len(history) == history.maxlen:  # the oldest leaves the window
+                del window[bisect.bisect_left(window, history[0])]
+            history.append(value)
+            bisect.insort(window, value)
             accepted += 1
         if accepted:
             self._estimates.pop(finger, None)

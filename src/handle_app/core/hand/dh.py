@@ -89,18 +89,17 @@ def frames_reached(finger: Finger, n_centres: int) -> int:
     return sum(1 for spec in frame_specs(finger) if spec.target < n_centres)
 
 
-def _inverse(T: np.ndarray) -> np.ndarray:
-    out = np.eye(4)
-    R = T[:3, :3]
-    out[:3, :3] = R.T
-    out[:3, 3] = -R.T @ T[:3, 3]
-    return out
-
-
 def wrist_frame(base2ref: np.ndarray, reference: np.ndarray) -> DHFrame:
     """``frame_1`` (table 4.9) from the (3,) reference point (the middle MCP centre), ref frame."""
-    p = _inverse(base2ref) @ np.append(np.asarray(reference, dtype=np.float64), 1.0)
-    return DHFrame(WRIST_FRAME_NUMBER, math.atan2(p[1], p[0]), 0.0, 0.0, WRIST_ALPHA)
+    # the reference point in the base frame, R^T (p - t): its x and y
+    (r00, r01, _, tx), (r10, r11, _, ty), (r20, r21, _, tz) = np.asarray(base2ref, dtype=np.float64)[
+        :3
+    ].tolist()
+    px, py, pz = np.asarray(reference, dtype=np.float64).reshape(3).tolist()
+    dx, dy, dz = px - tx, py - ty, pz - tz
+    x = dx * r00 + dy * r10 + dz * r20
+    y = dx * r01 + dy * r11 + dz * r21
+    return DHFrame(WRIST_FRAME_NUMBER, math.atan2(y, x), 0.0, 0.0, WRIST_ALPHA)
 
 
 def finger_chain(finger: Finger, frame1_to_ref: np.ndarray, centres: np.ndarray) -> list[DHFrame]:
@@ -108,21 +107,53 @@ def finger_chain(finger: Finger, frame1_to_ref: np.ndarray, centres: np.ndarray)
 
     ``frame1_to_ref`` is (4, 4): the base frame times ``frame_1``'s transform.
     """
-    pts = np.asarray(centres, dtype=np.float64).reshape(-1, 3)
-    T = np.asarray(frame1_to_ref, dtype=np.float64).copy()
+    pts: list[list[float]] = np.asarray(centres, dtype=np.float64).reshape(-1, 3).tolist()
+    T = np.asarray(frame1_to_ref, dtype=np.float64)
+    # the current frame as plain floats (a chain is six 4x4 products: numpy calls on
+    # such small matrices cost more than the arithmetic): rotation rows and origin
+    (r00, r01, r02, tx), (r10, r11, r12, ty), (r20, r21, r22, tz) = T[:3].tolist()
     out: list[DHFrame] = []
     for spec in frame_specs(finger):
         if spec.target >= len(pts):
             break
-        # the target in the current frame, R^T (p - t): cheaper than inverting T
-        x, y, z = ((pts[spec.target] - T[:3, 3]) @ T[:3, :3]).tolist()
+        # the target in the current frame, R^T (p - t)
+        px, py, pz = pts[spec.target]
+        dx, dy, dz = px - tx, py - ty, pz - tz
+        x = dx * r00 + dy * r10 + dz * r20
+        y = dx * r01 + dy * r11 + dz * r21
+        z = dx * r02 + dy * r12 + dz * r22
         theta = math.atan2(y, x)
         if spec.kind is FrameKind.REACH:
             frame = DHFrame(spec.number, theta, z, math.hypot(x, y), spec.alpha)
         else:
             frame = DHFrame(spec.number, theta, 0.0, 0.0, spec.alpha)
         out.append(frame)
-        T = T @ frame.matrix()
+        # T @ frame.matrix(): Rot_z(theta) Trans_z(d) Trans_x(a) Rot_x(alpha)
+        ct, st = math.cos(frame.theta), math.sin(frame.theta)
+        ca, sa = math.cos(frame.alpha), math.sin(frame.alpha)
+        m00, m01, m02, m03 = ct, -st * ca, st * sa, frame.a * ct
+        m10, m11, m12, m13 = st, ct * ca, -ct * sa, frame.a * st
+        m21, m22, m23 = sa, ca, frame.d
+        tx, ty, tz = (
+            r00 * m03 + r01 * m13 + r02 * m23 + tx,
+            r10 * m03 + r11 * m13 + r12 * m23 + ty,
+            r20 * m03 + r21 * m13 + r22 * m23 + tz,
+        )
+        r00, r01, r02 = (
+            r00 * m00 + r01 * m10,
+            r00 * m01 + r01 * m11 + r02 * m21,
+            r00 * m02 + r01 * m12 + r02 * m22,
+        )
+        r10, r11, r12 = (
+            r10 * m00 + r11 * m10,
+            r10 * m01 + r11 * m11 + r12 * m21,
+            r10 * m02 + r11 * m12 + r12 * m22,
+        )
+        r20, r21, r22 = (
+            r20 * m00 + r21 * m10,
+            r20 * m01 + r21 * m11 + r22 * m21,
+            r20 * m02 + r21 * m12 + r22 * m22,
+        )
     return out
 
 

@@ -38,6 +38,7 @@ import numpy as np
 
 from handle_app.core.hand.anatomy import FINGERS, WRIST, WRIST_MARKERS, Finger
 from handle_app.core.hand.skeleton import HandSkeleton
+from handle_app.core.hand.vec3 import add, cross, dot, scale, sub, unit, vec3
 from handle_app.core.session.hand_dimensions import HandDimensions
 from handle_app.core.synth.scene import Box, Capsule, MarkerId, Scene, Sphere
 
@@ -128,20 +129,20 @@ def base_frame_from_fixture(markers: dict[str, np.ndarray], dims: HandDimensions
     The reference point is the foot of the perpendicular from ``w3`` onto ``w1 w2``;
     Z = dorsal towards ``w3``, X normal to the triangle towards the hand, Y = Z x X; the
     origin is moved ``wrist_offset`` along X and ``ru radius + wrist marker radius``
-    along -Z to the RU joint centre.
+    along -Z to the RU joint centre. (Plain floats: it runs once per frame set, on three
+    3-vectors, where numpy's per-call cost is most of the time.)
     """
-    w1, w2, w3 = (np.asarray(markers[n], dtype=np.float64) for n in WRIST_MARKERS)
-    base = _unit(w1 - w2)
-    foot = w2 + np.dot(w3 - w2, base) * base
-    z = _unit(w3 - foot)
-    x = np.cross(base, z)
-    y = np.cross(z, x)
-    origin = foot + dims.wrist_offset * x - (dims.wrist_diameter + dims.wrist_marker_diameter) / 2.0 * z
-    return _rigid(np.column_stack([x, y, z]), origin)
-
-
-def _unit(v: np.ndarray) -> np.ndarray:
-    return v / np.linalg.norm(v)
+    w1, w2, w3 = (vec3(np.asarray(markers[n], dtype=np.float64)) for n in WRIST_MARKERS)
+    base = unit(sub(w1, w2))
+    foot = add(w2, scale(base, dot(sub(w3, w2), base)))
+    z = unit(sub(w3, foot))
+    x = cross(base, z)
+    y = cross(z, x)
+    origin = sub(
+        add(foot, scale(x, dims.wrist_offset)),
+        scale(z, (dims.wrist_diameter + dims.wrist_marker_diameter) / 2.0),
+    )
+    return _rigid(np.array([x, y, z]).T, np.array(origin))
 
 
 def finger_marker_positions(skeleton: HandSkeleton, dims: HandDimensions) -> dict[MarkerId, np.ndarray]:

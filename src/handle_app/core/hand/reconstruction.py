@@ -20,6 +20,7 @@ order. ``model_complete`` is set when the base frame and all five chains are com
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -30,12 +31,12 @@ from handle_app.core.hand.assignment import (
     AssignmentOptions,
     ChainAssignment,
     DistanceBandModel,
-    assign_finger,
+    assign_finger_with_limits,
     marker_offsets,
 )
 from handle_app.core.hand.bone_lengths import BoneLengthTracker
 from handle_app.core.hand.dh import finger_chain, wrist_frame
-from handle_app.core.hand.joint_centres import finger_joint_centres, neutral_thumb_axis_base
+from handle_app.core.hand.joint_centres import fingers_joint_centres, neutral_thumb_axis_base
 from handle_app.core.hand.wrist import identify_wrist_fixture
 from handle_app.core.imaging.blobs import MarkerKind
 from handle_app.core.session.color_thresholds import ColorThresholds
@@ -137,43 +138,44 @@ class HandReconstructor:
     ) -> HandConfiguration:
         """The hand configuration of one frame set from its marker points."""
         problems: list[Problem] = []
+        positions, finite = _positions(points)
         unassigned: list[np.ndarray] = []
-        wrist_points: list[np.ndarray] = []
-        by_finger: dict[Finger, list[np.ndarray]] = {f: [] for f in FINGERS}
-        dropped = 0
-        for point in points:
-            position = np.asarray(point.position, dtype=np.float64).reshape(-1)
-            if position.shape != (3,) or not np.all(np.isfinite(position)):
-                dropped += 1
+        wrist_rows: list[int] = []
+        finger_rows: dict[Finger, list[int]] = {f: [] for f in FINGERS}
+        for row, (point, ok) in enumerate(zip(points, finite, strict=True)):
+            if not ok:
                 continue
             if point.kind is MarkerKind.WRIST:
                 if point.color == self.wrist_color:
-                    wrist_points.append(position)
+                    wrist_rows.append(row)
                 else:
-                    unassigned.append(position)
+                    unassigned.append(positions[row])
                 continue
             finger = self.finger_of_color.get(point.color)
             if finger is None:
-                unassigned.append(position)
+                unassigned.append(positions[row])
                 problems.append(
                     Problem(STAGE, f"frame {frame}: a point has the unknown colour '{point.color}'")
                 )
                 continue
-            by_finger[finger].append(position)
+            finger_rows[finger].append(row)
+        dropped = len(finite) - sum(finite)
         if dropped:
             problems.append(
                 Problem(STAGE, f"frame {frame}: {dropped} point(s) without a finite 3D position were ignored")
             )
+        wrist_points = [positions[row] for row in wrist_rows]
+        by_finger = {f: positions.take(rows, axis=0) for f, rows in finger_rows.items()}
 
         fixture = identify_wrist_fixture(
-            np.array(wrist_points).reshape(-1, 3), self.dims, tolerance=self.parameters.wrist_side_tolerance
+            positions.take(wrist_rows, axis=0), self.dims, tolerance=self.parameters.wrist_side_tolerance
         )
         self.last_fingers = {}
         if not fixture.ok or fixture.base2ref is None:
             problems.append(Problem(STAGE, f"frame {frame}: no base frame: {fixture.reason}"))
             unassigned.extend(wrist_points)
             for finger in FINGERS:
-                unassigned.extend(by_finger[finger])
+                unassigned.extend(by_finger[finger])  # its rows
             return HandConfiguration(
                 model_complete=False,
                 frame=frame,
@@ -192,10 +194,13 @@ class HandReconstructor:
         centres_of: dict[Finger, np.ndarray] = {}
         assignments: dict[Finger, ChainAssignment] = {}
         candidates_of: dict[Finger, np.ndarray] = {}
+        labelled: dict[Finger, np.ndarray] = {}  # the labelled markers of each finger reached
         for finger in FINGERS:
-            candidates = candidates_of[finger] = np.array(by_finger[finger]).reshape(-1, 3)
-            bands = self._band_models[finger].bands(self.tracker.lengths(finger))
-            assignment = assign_finger(finger, candidates, ru, bands, options=self.parameters.assignment)
+            candidates = candidates_of[finger] = by_finger[finger]
+            limits = self._band_models[finger].limits(self.tracker.lengths(finger))
+            assignment = assign_finger_with_limits(
+                finger, candidates, ru, limits, options=self.parameters.assignment
+            )
             assignments[finger] = assignment
             chosen = set(assignment.indices)
             unassigned.extend(candidates[i] for i in range(len(candidates)) if i not in chosen)
@@ -208,23 +213,33 @@ class HandReconstructor:
                     )
                 )
             if not assignment.indices:
+                continue
+            labelled[finger] = candidates.take(
+                assignment.indices, axis=0
+            )  # a new array: its rows are the markers'
+            markers.extend(
+                LabelledPoint(finger.value, name, position)
+                for name, position in zip(assignment.joints, labelled[finger], strict=True)
+            )
+        results = fingers_joint_centres(
+            labelled,
+            self._offsets,
+            ru,
+            base2ref,
+            min_plane_spread=self.parameters.min_plane_spread,
+            thumb_prior_base=self._thumb_prior_base,
+        )
+        for finger in FINGERS:
+            result = results.get(finger)
+            if result is None:
                 centres_of[finger] = np.empty((0, 3))
                 continue
-            labelled = candidates[list(assignment.indices)]
-            for name, position in zip(assignment.joints, labelled, strict=True):
-                markers.append(LabelledPoint(finger.value, name, position.copy()))
-            result = finger_joint_centres(
-                finger,
-                labelled,
-                self._offsets[finger],
-                ru,
-                base2ref,
-                min_plane_spread=self.parameters.min_plane_spread,
-                thumb_prior_base=self._thumb_prior_base,
-            )
             centres_of[finger] = result.centres
-            for name, centre in zip(assignment.joints, result.centres, strict=True):
-                joint_centres.append(LabelledPoint(finger.value, name, centre.copy()))
+            own = result.centres.copy()  # the output's own copy (result.centres is the FingerResult's)
+            joint_centres.extend(
+                LabelledPoint(finger.value, name, centre)
+                for name, centre in zip(assignments[finger].joints, own, strict=True)
+            )
 
         wrist_chain, reference_problem = self._wrist_chain(base2ref, centres_of)
         if reference_problem:
@@ -241,8 +256,7 @@ class HandReconstructor:
                 assignments[finger], candidates_of[finger].copy(), centres, chains[finger]
             )
             if assignments[finger].complete and not assignments[finger].ambiguous:
-                chain_points = np.vstack([ru[None, :], centres])
-                self.tracker.update(finger, np.linalg.norm(np.diff(chain_points, axis=0), axis=1))
+                self.tracker.update(finger, _bone_lengths(ru, centres))
 
         complete = all(assignments[f].complete for f in FINGERS) and bool(wrist_chain)
         return HandConfiguration(
@@ -282,6 +296,35 @@ class HandReconstructor:
         return [wrist_frame(base2ref, ru + directions.mean(axis=0))], (
             "the middle MCP was not reached: the wrist's frame_1 aims at the mean direction of the other MCPs"
         )
+
+
+def _positions(points: list[MarkerPoint]) -> tuple[np.ndarray, list[bool]]:
+    """(N, 3) positions of the points (NaN rows where not three numbers) and whether
+    each is three finite numbers; one array for all, not numpy calls per point."""
+    try:
+        positions = np.array([p.position for p in points], dtype=np.float64).reshape(len(points), 3)
+    except (TypeError, ValueError):  # a position that is not three numbers: point by point
+        positions = np.full((len(points), 3), np.nan)
+        for row, point in enumerate(points):
+            try:
+                position = np.asarray(point.position, dtype=np.float64).reshape(-1)
+            except (TypeError, ValueError):
+                continue
+            if position.shape == (3,):
+                positions[row] = position
+    finite: list[bool] = np.all(np.isfinite(positions), axis=1).tolist()
+    return positions, finite
+
+
+def _bone_lengths(ru: np.ndarray, centres: np.ndarray) -> list[float]:
+    """The m distances along the chain RU centre, then the (m, 3) ``centres``."""
+    out = []
+    (px, py, pz) = ru.tolist()
+    for qx, qy, qz in centres.tolist():
+        dx, dy, dz = qx - px, qy - py, qz - pz
+        out.append(math.sqrt(dx * dx + dy * dy + dz * dz))
+        px, py, pz = qx, qy, qz
+    return out
 
 
 __all__ = ["FingerResult", "HandReconstructor", "ReconstructionParameters"]

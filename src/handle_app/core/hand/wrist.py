@@ -14,6 +14,8 @@ A failure is a value: :class:`WristFixture` with ``ok`` False and a ``reason``.
 
 from __future__ import annotations
 
+import functools
+import math
 from dataclasses import dataclass, field
 from itertools import combinations, permutations
 
@@ -21,6 +23,7 @@ import numpy as np
 
 from handle_app.core.hand.anatomy import WRIST_MARKERS
 from handle_app.core.hand.glove import FIXTURE_OFFSETS_BASE, base_frame_from_fixture
+from handle_app.core.hand.vec3 import add, dot, scale, sub, unit, vec3
 from handle_app.core.session.hand_dimensions import HandDimensions
 
 MAX_WRIST_CANDIDATES = 8
@@ -31,6 +34,12 @@ def fixture_sides(offsets: dict[str, np.ndarray] | None = None) -> dict[tuple[st
     """Side lengths (mm) of the fixture triangle: ``("w1", "w2")`` -> 60.0, ..."""
     offsets = FIXTURE_OFFSETS_BASE if offsets is None else offsets
     return {(a, b): float(np.linalg.norm(offsets[a] - offsets[b])) for a, b in combinations(WRIST_MARKERS, 2)}
+
+
+@functools.cache
+def _glove_sides() -> dict[tuple[str, str], float]:
+    """:func:`fixture_sides` of the glove (computed once; read, never changed)."""
+    return fixture_sides()
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,18 +100,33 @@ def identify_wrist_fixture(
         return WristFixture(
             False, f"{n} wrist-sized points reconstructed (at most {MAX_WRIST_CANDIDATES} are searched)"
         )
-    expected = fixture_sides() if sides is None else sides
+    expected = _glove_sides() if sides is None else sides
     # (N, N) distances once: up to 336 labellings of three sides each would otherwise
-    # cost a norm call per side
-    dist: list[list[float]] = np.linalg.norm(pts[:, None, :] - pts[None, :, :], axis=2).tolist()
+    # cost a norm call per side (plain floats, summed as np.linalg.norm sums)
+    rows = pts.tolist()
+    dist = [
+        [math.sqrt((a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2 + (a[2] - b[2]) ** 2) for b in rows] for a in rows
+    ]
     slot = {name: k for k, name in enumerate(WRIST_MARKERS)}
     side_slots = [(slot[a], slot[b], length) for (a, b), length in expected.items()]
     scored: list[tuple[float, tuple[int, int, int]]] = []
-    for triple in combinations(range(n), 3):
-        for order in permutations(triple):
-            error = max(abs(dist[order[a]][order[b]] - length) for a, b, length in side_slots)
-            if error <= tolerance:
-                scored.append((error, order))  # type: ignore[arg-type]
+    if len(side_slots) == 3:  # the triangle's three sides, written out
+        (a1, b1, length1), (a2, b2, length2), (a3, b3, length3) = side_slots
+        for triple in combinations(range(n), 3):
+            for order in permutations(triple):
+                error = max(
+                    abs(dist[order[a1]][order[b1]] - length1),
+                    abs(dist[order[a2]][order[b2]] - length2),
+                    abs(dist[order[a3]][order[b3]] - length3),
+                )
+                if error <= tolerance:
+                    scored.append((error, order))  # type: ignore[arg-type]
+    else:
+        for triple in combinations(range(n), 3):
+            for order in permutations(triple):
+                error = max(abs(dist[order[a]][order[b]] - length) for a, b, length in side_slots)
+                if error <= tolerance:
+                    scored.append((error, order))  # type: ignore[arg-type]
     if not scored:
         return WristFixture(
             False,
@@ -120,9 +144,9 @@ def identify_wrist_fixture(
             )
     indices = dict(zip(WRIST_MARKERS, best, strict=True))
     markers = {name: pts[i].copy() for name, i in indices.items()}
-    w1, w2, w3 = (markers[name] for name in WRIST_MARKERS)
-    base = (w1 - w2) / np.linalg.norm(w1 - w2)
-    foot = w2 + float(np.dot(w3 - w2, base)) * base
+    w1, w2, w3 = (vec3(markers[name]) for name in WRIST_MARKERS)
+    base = unit(sub(w1, w2))
+    foot = np.array(add(w2, scale(base, dot(sub(w3, w2), base))))
     base2ref = base_frame_from_fixture(markers, dims)
     return WristFixture(
         ok=True,

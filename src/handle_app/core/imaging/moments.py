@@ -11,6 +11,7 @@ larger to the smaller eigenvalue of the second-moment matrix: 1 for a disc,
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -38,7 +39,7 @@ class RegionMoments:
     mu02: float
     mu11: float
 
-    @property
+    @functools.cached_property
     def eccentricity(self) -> float:
         """Thesis eq. 2.16 (inf for a degenerate, line-like region)."""
         return eccentricity(self.mu20, self.mu02, self.mu11)

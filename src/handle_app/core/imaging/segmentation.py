@@ -39,13 +39,15 @@ import numpy as np
 
 from handle_app.core.errors import HandleError, ImageError
 from handle_app.core.imaging.blobs import Blob, CameraDetections, MarkerKind, RejectedRegion
-from handle_app.core.imaging.moments import RegionMoments, region_moments
+from handle_app.core.imaging.mask_mosaic import MaskWindow, mask_mosaic
+from handle_app.core.imaging.moments import RegionMoments, eccentricity, region_moments
 from handle_app.core.imaging.parameters import (
     CentroidMethod,
     ClosingElement,
     ImagingParameters,
     WristSplit,
 )
+from handle_app.core.imaging.region_table import region_table
 from handle_app.core.imaging.roi import Box, regions_of_interest
 from handle_app.core.imaging.thresholding import ColorMatcher
 from handle_app.core.session.color_thresholds import ColorThresholds
@@ -181,6 +183,87 @@ def _regions_in_mask(
     return regions
 
 
+def _measured_regions(
+    windows: list[MaskWindow],
+    *,
+    names: list[str],
+    origin: tuple[int, int],
+    value: np.ndarray,
+    padded_value: np.ndarray | None,
+    parameters: ImagingParameters,
+) -> list[_Region]:
+    """The regions :func:`_regions_in_mask` finds in each window's mask (``names[window.key]`` its
+    colour), measured all at once (:mod:`.mask_mosaic`, :mod:`.region_table`).
+
+    A region too eccentric after the closing (maybe fused markers), or one whose
+    coverage ring may touch another region, is measured alone by :func:`_regions_in_mask`.
+    """
+    mosaic = mask_mosaic(windows, value)
+    if mosaic is None:
+        return []
+    coverage = None
+    if parameters.centroid is CentroidMethod.COVERAGE_WEIGHTED:
+        coverage = (mosaic.value, _coverage_table())
+    weights = mosaic.value if parameters.centroid is CentroidMethod.VALUE_WEIGHTED else None
+    table = region_table(mosaic.closed, unclosed=mosaic.unclosed, value_weights=weights, coverage=coverage)
+    closed = parameters.closing_iterations > 0
+    by_key = {w.key: w for w in windows}
+    regions: list[_Region] = []
+    rows = zip(
+        table.bbox.tolist(),
+        table.area.tolist(),
+        table.centroid.tolist(),
+        table.mu20.tolist(),
+        table.mu02.tolist(),
+        table.mu11.tolist(),
+        table.inside.tolist(),
+        table.shared.tolist(),
+        strict=True,
+    )
+    for k, ((x, y, w, h), area, (cx, cy), mu20, mu02, mu11, inside, shared) in enumerate(rows):
+        tile = mosaic.tile_at(x)
+        if shared or (closed and eccentricity(mu20, mu02, mu11) > parameters.max_eccentricity):
+            # alone, in a crop of the window around it (its bounding box grown by one)
+            window = by_key[tile.key]
+            ox, oy = table.origin
+            bx, by = (int(v) for v in tile.to_mask(x, y))
+            wh, ww = window.closed.shape[:2]
+            x0, y0 = max(0, bx - window.x0 - 1), max(0, by - window.y0 - 1)
+            x1, y1 = min(ww, bx - window.x0 + w + 1), min(wh, by - window.y0 + h + 1)
+            mx, my = bx - window.x0 - x0, by - window.y0 - y0
+            alone = np.zeros((y1 - y0, x1 - x0), dtype=np.uint8)
+            own = table.labels[y - oy : y - oy + h, x - ox : x - ox + w] == k + 1
+            alone[my : my + h, mx : mx + w][own] = 255
+            vx, vy = window.x0 + x0, window.y0 + y0  # the crop's corner in the region of interest
+            regions.extend(
+                _regions_in_mask(
+                    alone,
+                    unclosed=np.ascontiguousarray(window.unclosed[y0:y1, x0:x1]),
+                    color=names[tile.key],
+                    origin=(origin[0] + vx, origin[1] + vy),
+                    value=value[vy : vy + y1 - y0, vx : vx + x1 - x0],
+                    padded_value=None
+                    if padded_value is None
+                    else padded_value[vy : vy + y1 - y0 + 2, vx : vx + x1 - x0 + 2],
+                    parameters=parameters,
+                    split_fused=closed,
+                )
+            )
+            continue
+        # the corner in the image, an integer, then the region's own centroid: the same
+        # bits wherever the region of interest lies
+        corner_x, corner_y = tile.to_mask(x, y)
+        moments = RegionMoments(
+            area=area,
+            centroid=(origin[0] + corner_x + cx, origin[1] + corner_y + cy),
+            mu20=mu20,
+            mu02=mu02,
+            mu11=mu11,
+        )
+        regions.append(_Region(names[tile.key], moments, inside / area))
+    return regions
+
+
 def _segment_box(
     image: np.ndarray, box: Box, matchers: list[ColorMatcher], parameters: ImagingParameters
 ) -> list[_Region]:
@@ -195,27 +278,33 @@ def _segment_box(
     if parameters.centroid is CentroidMethod.COVERAGE_WEIGHTED:
         padded_value = cv2.copyMakeBorder(value, 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=0)
     kernel = _kernel(parameters.closing)
-    regions: list[_Region] = []
-    for matcher in matchers:
-        unclosed = matcher.mask(hsv)
+    # the closing of a mask's part holding its foreground grown by twice the closing's
+    # reach equals the whole mask's closing there (and is empty elsewhere)
+    margin = 2 * parameters.closing_iterations * parameters.closing.radius
+    height, width = value.shape
+    windows: list[MaskWindow] = []
+    for key, matcher in enumerate(matchers):
+        full = matcher.mask(hsv)
+        x, y, w, h = cv2.boundingRect(full)
+        if w == 0 or h == 0:
+            continue
+        x0, y0 = max(0, x - margin), max(0, y - margin)
+        y1, x1 = min(height, y + h + margin), min(width, x + w + margin)
+        unclosed = np.ascontiguousarray(full[y0:y1, x0:x1])
         mask = unclosed
         if parameters.closing_iterations:
             mask = cv2.morphologyEx(
                 unclosed, cv2.MORPH_CLOSE, kernel, iterations=parameters.closing_iterations
             )
-        if cv2.countNonZero(mask):
-            regions.extend(
-                _regions_in_mask(
-                    mask,
-                    unclosed=unclosed,
-                    color=matcher.name,
-                    origin=(box.x0, box.y0),
-                    value=value,
-                    padded_value=padded_value,
-                    parameters=parameters,
-                )
-            )
-    return regions
+        windows.append(MaskWindow(key, mask, unclosed, x0, y0))
+    return _measured_regions(
+        windows,
+        names=[m.name for m in matchers],
+        origin=(box.x0, box.y0),
+        value=value,
+        padded_value=padded_value,
+        parameters=parameters,
+    )
 
 
 def _wrist_radius(radii: list[float], parameters: ImagingParameters) -> float:

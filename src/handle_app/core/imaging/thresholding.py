@@ -10,6 +10,7 @@ written as two pairs (red: 173-180 and 0-8); the colour's mask is the union of i
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -36,11 +37,15 @@ class IntegerRange:
 
 def integer_range(hsv_range: HsvRange) -> IntegerRange:
     """The inclusive 8-bit bounds equal to ``[lower, upper)`` on integer pixel values."""
-    lower = tuple(max(0, math.ceil(v)) for v in hsv_range.lower.as_tuple())
-    upper = tuple(
-        min(top, math.ceil(v) - 1) for v, top in zip(hsv_range.upper.as_tuple(), _CHANNEL_MAX, strict=True)
-    )
-    return IntegerRange(lower=lower, upper=upper)  # type: ignore[arg-type]
+    return _integer_bounds(hsv_range.lower.as_tuple(), hsv_range.upper.as_tuple())
+
+
+@functools.lru_cache(maxsize=1024)
+def _integer_bounds(lower: tuple[float, float, float], upper: tuple[float, float, float]) -> IntegerRange:
+    """:func:`integer_range` of the bounds (cached: the image stage asks for every image)."""
+    low = tuple(max(0, math.ceil(v)) for v in lower)
+    high = tuple(min(top, math.ceil(v) - 1) for v, top in zip(upper, _CHANNEL_MAX, strict=True))
+    return IntegerRange(lower=low, upper=high)  # type: ignore[arg-type]
 
 
 @dataclass(frozen=True)

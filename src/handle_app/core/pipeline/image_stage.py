@@ -18,6 +18,7 @@ from handle_app.core.imaging.blobs import CameraDetections
 from handle_app.core.imaging.decode import read_image
 from handle_app.core.imaging.segmentation import ImagingParameters, detect_markers
 from handle_app.core.pipeline.timing import Stage, StageTimes
+from handle_app.core.processes import reuse_freed_memory
 from handle_app.core.session import CalibrationSet, Problem
 from handle_app.core.stereo.points import StereoResult
 from handle_app.core.stereo.reconstruct import reconstruct
@@ -46,7 +47,12 @@ class FrameStageResult:
 
 @dataclass
 class FrameStage:
-    """The image and stereo stages, set up once per process."""
+    """The image and stereo stages, set up once per process.
+
+    ``keep_detections`` keeps each camera's detections and the stereo pairs' own points
+    (``StereoResult.per_pair``) in the result, for evaluation; without it the result
+    carries only what the hand stage reads, so it crosses the process boundary cheaply.
+    """
 
     calibration: CalibrationSet
     parameters: ImagingParameters
@@ -79,6 +85,8 @@ class FrameStage:
                 )
         with times.measure(Stage.STEREO):
             stereo = reconstruct(detections, self.rig)
+        if not self.keep_detections:  # the hand stage needs the merged points only
+            stereo = StereoResult(points=stereo.points, ambiguous=stereo.ambiguous)
         return FrameStageResult(
             index=task.index,
             stereo=stereo,
@@ -95,9 +103,11 @@ _STAGE: FrameStage | None = None
 
 
 def init_worker(calibration: CalibrationSet, parameters: ImagingParameters) -> None:
-    """Worker initializer: set the stages up once, one OpenCV thread per worker."""
+    """Worker initializer: set the stages up once, one OpenCV thread per worker, freed
+    image buffers reused (:func:`~handle_app.core.processes.reuse_freed_memory`)."""
     global _STAGE  # noqa: PLW0603  (per-process state of a worker)
     cv2.setNumThreads(1)
+    reuse_freed_memory()
     _STAGE = FrameStage.create(calibration, parameters)
 
 
@@ -106,3 +116,8 @@ def run_in_worker(task: ImageTask) -> FrameStageResult:
     if _STAGE is None:
         raise RuntimeError("init_worker was not called in this process")
     return _STAGE.run(task)
+
+
+def run_chunk_in_worker(tasks: list[ImageTask]) -> list[FrameStageResult]:
+    """Run :func:`run_in_worker` on each of ``tasks`` (one pool task for several frame sets)."""
+    return [run_in_worker(task) for task in tasks]

@@ -17,9 +17,8 @@ import os
 import shutil
 import tempfile
 import time
-from collections import Counter
+from collections import Counter, deque
 from collections.abc import Callable, Iterable, Iterator
-from concurrent.futures import Future
 from dataclasses import dataclass, field
 from enum import StrEnum
 from itertools import islice
@@ -33,7 +32,7 @@ from handle_app.core.pipeline.image_stage import (
     FrameStageResult,
     ImageTask,
     init_worker,
-    run_in_worker,
+    run_chunk_in_worker,
 )
 from handle_app.core.pipeline.timing import RunningStats, Stage, TimingSummary
 from handle_app.core.processes import process_pool
@@ -42,7 +41,10 @@ from handle_app.core.session.output import OUTPUT_FOLDER, output_file_name, writ
 
 ProgressCallback = Callable[[int, int], None]
 StopRequested = Callable[[], bool]
-LOOKAHEAD_PER_WORKER = 8
+LOOKAHEAD_PER_WORKER = 3
+"""Chunks in flight per worker."""
+TASKS_PER_CHUNK = 4
+"""Frame sets per pool task."""
 MAX_LISTED_PROBLEMS = 20
 
 
@@ -159,28 +161,38 @@ def _tasks(session: Session, frame_sets: Iterable[FrameSet]) -> Iterator[ImageTa
         yield ImageTask(frame_set.index, images)
 
 
+def _chunks(tasks: Iterator[ImageTask], size: int) -> Iterator[list[ImageTask]]:
+    while chunk := list(islice(tasks, size)):
+        yield chunk
+
+
 def _frame_results(
     tasks: Iterator[ImageTask], session: Session, options: ProcessingOptions
 ) -> Iterator[FrameStageResult]:
-    """Image- and stereo-stage results in frame order, computed ahead by the worker pool."""
+    """Image- and stereo-stage results in frame order, computed ahead by the worker pool.
+
+    Tasks go to the workers ``TASKS_PER_CHUNK`` frame sets at a time: a pool task
+    costs the main process about 0.27 ms, a quarter of that per frame set in a chunk.
+    """
     workers = options.workers if options.workers is not None else (os.cpu_count() or 1)
     if workers <= 1:
         stage = FrameStage.create(session.calibration, options.imaging)
         for task in tasks:
             yield stage.run(task)
         return
+    chunks = _chunks(tasks, TASKS_PER_CHUNK)
     with process_pool(
         workers, initializer=init_worker, initargs=(session.calibration, options.imaging)
     ) as pool:
-        pending: list[Future[FrameStageResult]] = [
-            pool.submit(run_in_worker, t) for t in islice(tasks, LOOKAHEAD_PER_WORKER * workers)
-        ]
+        pending = deque(
+            pool.submit(run_chunk_in_worker, c) for c in islice(chunks, LOOKAHEAD_PER_WORKER * workers)
+        )
         while pending:
-            result = pending.pop(0).result()
-            following = next(tasks, None)
+            results = pending.popleft().result()
+            following = next(chunks, None)
             if following is not None:
-                pending.append(pool.submit(run_in_worker, following))
-            yield result
+                pending.append(pool.submit(run_chunk_in_worker, following))
+            yield from results
 
 
 def _prepare_output(session: Session, options: ProcessingOptions, indices: list[int]) -> Path:

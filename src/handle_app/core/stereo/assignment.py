@@ -172,10 +172,9 @@ def _greedy(candidates: list[Candidate]) -> list[Candidate]:
     return chosen
 
 
-def _solve_single(
-    candidate: Candidate, options: AssignmentOptions
-) -> tuple[float, list[Candidate], list[Candidate]]:
-    """A one-candidate component solved in closed form: (cost, matches, ambiguous).
+def single_outcome(cost: float, options: AssignmentOptions) -> tuple[float, bool, bool]:
+    """A component of one candidate of cost ``cost`` solved in closed form:
+    ``(component cost, matched, ambiguous)``.
 
     What :class:`_Search` finds for it, without building the search: the candidate
     costs ``c``, leaving both blobs unmatched ``2 * unmatched_cost``; the search tries
@@ -184,15 +183,23 @@ def _solve_single(
     """
     unmatched = options.unmatched_cost
     best_cost, best = math.inf, False
-    if candidate.cost < best_cost:  # the search's first leaf: the candidate taken
-        best_cost, best = candidate.cost, True
+    if cost < best_cost:  # the search's first leaf: the candidate taken
+        best_cost, best = cost, True
     if unmatched < best_cost and 2.0 * unmatched < best_cost:  # its second: both blobs left
-        return 2.0 * unmatched, [], []
+        return 2.0 * unmatched, False, False
     if not best:
-        return best_cost, [], []
+        return best_cost, False, False
     if 2.0 * unmatched <= best_cost + options.ambiguity_margin:  # the best without it
-        return best_cost, [], [candidate]
-    return best_cost, [candidate], []
+        return best_cost, False, True
+    return best_cost, True, False
+
+
+def _solve_single(
+    candidate: Candidate, options: AssignmentOptions
+) -> tuple[float, list[Candidate], list[Candidate]]:
+    """:func:`single_outcome` of a one-candidate component: (cost, matches, ambiguous)."""
+    cost, matched, ambiguous = single_outcome(candidate.cost, options)
+    return cost, [candidate] if matched else [], [candidate] if ambiguous else []
 
 
 def solve_assignment(
@@ -219,7 +226,13 @@ def solve_assignment(
     ambiguous: list[Candidate] = []
     total = 0.0
     exact = True
-    for component in _components(candidates):
+    lefts, rights = {c.left for c in candidates}, {c.right for c in candidates}
+    if len(lefts) == len(candidates) and len(rights) == len(candidates):
+        # no two candidates share a blob: every one is a component of its own
+        components = [[c] for c in candidates]
+    else:
+        components = _components(candidates)
+    for component in components:
         if len(component) == 1:  # the usual case: a blob with a single partner
             single_cost, single_matches, single_ambiguous = _solve_single(component[0], options)
             total += single_cost

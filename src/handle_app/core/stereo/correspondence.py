@@ -27,15 +27,17 @@ tell. Matches that stay ambiguous are left out, not guessed.
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from handle_app.core.imaging.blobs import Blob, CameraDetections, MarkerKind
-from handle_app.core.stereo.assignment import Candidate, solve_assignment
+from handle_app.core.imaging.blobs import CameraDetections, MarkerKind
+from handle_app.core.stereo.assignment import Candidate, single_outcome, solve_assignment
+from handle_app.core.stereo.blob_table import BlobTable, GroupKey
 from handle_app.core.stereo.parameters import StereoParameters
-from handle_app.core.stereo.points import MarkerPoint
+from handle_app.core.stereo.points import MarkerPoint, marker_point
 from handle_app.core.stereo.rectification import Side
 from handle_app.core.stereo.rig import CAMERAS, StereoRig
 
@@ -43,8 +45,6 @@ MISS_COST = 1.0
 """Third-view cost of a candidate the third camera should see but sees no blob near."""
 UNKNOWN_COST = 0.5
 """Third-view cost of a candidate the third camera cannot judge."""
-
-GroupKey = tuple[str, MarkerKind]
 
 
 @dataclass(frozen=True)
@@ -76,21 +76,6 @@ class PairMatches:
     exact: bool = True
 
 
-def _group_blobs(detections: CameraDetections) -> dict[GroupKey, list[tuple[int, Blob]]]:
-    groups: dict[GroupKey, list[tuple[int, Blob]]] = {}
-    for color, blobs in detections.blobs.items():
-        for index, blob in enumerate(blobs):
-            groups.setdefault((color, blob.kind), []).append((index, blob))
-    return groups
-
-
-def _centroids(blobs: Sequence[tuple[int, Blob]]) -> np.ndarray:
-    """(N, 2) centroids."""
-    if not blobs:
-        return np.zeros((0, 2))
-    return np.array([np.asarray(b.centroid, dtype=np.float64).reshape(2) for _, b in blobs])
-
-
 def reprojection_rms(
     rig: StereoRig,
     positions: np.ndarray,
@@ -111,15 +96,46 @@ def reprojection_rms(
         (N,) px, over the cameras of each point's observations (0 where none).
     """
     positions = np.asarray(positions, dtype=np.float64).reshape(-1, 3)
+    seen: list[tuple[int, list[int], np.ndarray]] = []
+    for camera in CAMERAS:
+        rows = [n for n, observed in enumerate(observations) if camera in observed]
+        if rows:
+            centroids = np.array([observations[n][camera] for n in rows], dtype=np.float64).reshape(-1, 2)
+            seen.append((camera, rows, centroids))
+    return reprojection_rms_of(rig, positions, seen, pair=pair)
+
+
+def reprojection_rms_of(
+    rig: StereoRig,
+    positions: np.ndarray,
+    seen: Sequence[tuple[int, Sequence[int] | slice, np.ndarray]],
+    *,
+    pair: int | None = None,
+) -> np.ndarray:
+    """:func:`reprojection_rms` with the observations given camera by camera.
+
+    Args:
+        rig: the rig.
+        positions: (N, 3) mm, reference frame.
+        seen: per camera in increasing camera order, ``(camera, rows, centroids)``:
+            the rows of ``positions`` it saw and their (len(rows), 2) centroids.
+        pair: as in :func:`reprojection_rms`.
+
+    Returns:
+        (N,) px.
+    """
+    if seen and all(isinstance(rows, slice) and rows == slice(None) for _, rows, _ in seen):
+        # every camera saw every point (a pair's points, merged points): no bookkeeping
+        total: np.ndarray | float = 0.0
+        for camera, _, centroids in seen:
+            view = rig.pair_view(pair, camera) if pair is not None else rig.view(camera)
+            total = total + np.sum((view.pixels(positions) - centroids) ** 2, axis=1)
+        return np.sqrt(total / float(len(seen)))
     squares = np.zeros(len(positions))
     counts = np.zeros(len(positions))
-    for camera in CAMERAS:
-        rows = [n for n, seen in enumerate(observations) if camera in seen]
-        if not rows:
-            continue
+    for camera, rows, centroids in seen:
         view = rig.pair_view(pair, camera) if pair is not None else rig.view(camera)
         pixels = view.pixels(positions[rows])
-        centroids = np.array([observations[n][camera] for n in rows])
         squares[rows] += np.sum((pixels - centroids) ** 2, axis=1)
         counts[rows] += 1
     return np.sqrt(squares / np.maximum(counts, 1))
@@ -146,151 +162,225 @@ def match_pair(
     Returns:
         The pair's marker points and how the matching went.
     """
+    return match_tables(
+        rig,
+        pair_id,
+        BlobTable.from_detections(left),
+        BlobTable.from_detections(right),
+        BlobTable.from_detections(third) if third is not None else None,
+        parameters=parameters,
+    )
+
+
+def match_tables(
+    rig: StereoRig,
+    pair_id: int,
+    left: BlobTable,
+    right: BlobTable,
+    third: BlobTable | None,
+    *,
+    parameters: StereoParameters,
+) -> PairMatches:
+    """:func:`match_pair` of the cameras' :class:`BlobTable` (built once per frame set)."""
+    choice = choose_pair(rig, pair_id, left, right, third, parameters=parameters)
+    geometry = rig.pair(pair_id)
+    errors = reprojection_rms_of(
+        rig,
+        choice.positions,
+        [
+            (geometry.left_camera, slice(None), choice.left_centroids),
+            (geometry.right_camera, slice(None), choice.right_centroids),
+        ],
+        pair=pair_id,
+    )
+    return PairMatches(
+        pair=pair_id,
+        points=choice.points(geometry.left_camera, geometry.right_camera, errors.tolist()),
+        candidates=choice.candidates,
+        ambiguous=choice.ambiguous,
+        exact=choice.exact,
+    )
+
+
+@dataclass(eq=False)
+class PairChoice:
+    """One pair's matches before their reprojection errors (:func:`choose_pair`).
+
+    Attributes:
+        pair: 1 or 2.
+        positions: (K, 3) mm, reference frame, of the K matches.
+        found: per match, its colour, kind and left and right blob index.
+        left_centroids, right_centroids: (K, 2) the matched blobs' distorted centroids.
+        candidates, ambiguous, exact: as in :class:`PairMatches`.
+    """
+
+    pair: int
+    positions: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    found: list[tuple[str, MarkerKind, int, int]] = field(default_factory=list)
+    left_centroids: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    right_centroids: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    candidates: int = 0
+    ambiguous: int = 0
+    exact: bool = True
+
+    def points(self, left_camera: int, right_camera: int, errors: Sequence[float]) -> list[MarkerPoint]:
+        """The matches as marker points, with their (K,) reprojection errors."""
+        pair_set = frozenset({self.pair})
+        return [
+            marker_point(
+                position, color, kind, pair_set, error, {left_camera: left_index, right_camera: right_index}
+            )
+            for position, (color, kind, left_index, right_index), error in zip(
+                self.positions, self.found, errors, strict=True
+            )
+        ]
+
+
+def choose_pair(
+    rig: StereoRig,
+    pair_id: int,
+    left: BlobTable,
+    right: BlobTable,
+    third: BlobTable | None,
+    *,
+    parameters: StereoParameters,
+) -> PairChoice:
+    """The matching of :func:`match_pair`, its points' reprojection errors left to the
+    caller (who can project all pairs' and merged points camera by camera at once)."""
     geometry = rig.pair(pair_id)
     row_tolerance = parameters.row_tolerance(geometry.calibration.rms)
     d_min, d_max = geometry.disparity_bounds(parameters.depth_range_mm)
-    left_groups, right_groups = _group_blobs(left), _group_blobs(right)
-    third_groups = _group_blobs(third) if third is not None else {}
 
     # Every candidate of every group, rectified and filtered by row and disparity.
-    keys: list[GroupKey] = [k for k in left_groups if k in right_groups]
-    group_candidates: dict[GroupKey, list[Candidate]] = {}
-    rect: dict[GroupKey, tuple[np.ndarray, np.ndarray]] = {}
-    empty = np.zeros((0, 2))
-    all_left = geometry.rectify(
-        Side.LEFT, np.concatenate([empty, *(_centroids(left_groups[k]) for k in keys)])
-    )
-    all_right = geometry.rectify(
-        Side.RIGHT, np.concatenate([empty, *(_centroids(right_groups[k]) for k in keys)])
-    )
+    keys: list[GroupKey] = [k for k in left.keys if k in right.indices]
+    result = PairChoice(pair=pair_id)
+    if not keys:
+        return result
+    raw_left = _grouped(left, keys)
+    raw_right = _grouped(right, keys)
+    all_left = geometry.rectify(Side.LEFT, raw_left)
+    all_right = geometry.rectify(Side.RIGHT, raw_right)
     # The epipolar and disparity tests of all left against all right blobs at once,
     # limited to pairs of one group (a frame set's ~20 x 20 blobs: one small array
     # instead of a dozen numpy calls per group). ``np.nonzero`` walks the (L, R) array
     # row by row, and each group's rows and columns are contiguous in key order, so the
     # candidates come group by group, in each group by left then right blob, as a loop
     # over the groups would list them.
-    left_sizes = [len(left_groups[k]) for k in keys]
-    right_sizes = [len(right_groups[k]) for k in keys]
+    left_sizes = [left.size(k) for k in keys]
+    right_sizes = [right.size(k) for k in keys]
     left_group = np.repeat(np.arange(len(keys)), left_sizes)  # (L,) group of each left blob
     right_group = np.repeat(np.arange(len(keys)), right_sizes)
-    left_start = np.cumsum([0, *left_sizes]).tolist()
-    right_start = np.cumsum([0, *right_sizes]).tolist()
-    for g, key in enumerate(keys):
-        rect[key] = (
-            all_left[left_start[g] : left_start[g + 1]],
-            all_right[right_start[g] : right_start[g + 1]],
-        )
+    left_start = np.cumsum([0, *left_sizes])
+    right_start = np.cumsum([0, *right_sizes])
     rows = np.abs(all_left[:, None, 1] - all_right[None, :, 1])  # (L, R)
     disparity = (all_left[:, None, 0] - geometry.P1[0, 2]) - (all_right[None, :, 0] - geometry.P2[0, 2])
     ok = (left_group[:, None] == right_group[None, :]) & (rows <= row_tolerance)
     ok &= (disparity >= d_min) & (disparity <= d_max)
     candidate_left, candidate_right = np.nonzero(ok)
-    owners = [
-        (keys[g], i - left_start[g], j - right_start[g])
-        for g, i, j in zip(
-            left_group[candidate_left].tolist(),
-            candidate_left.tolist(),
-            candidate_right.tolist(),
-            strict=True,
-        )
-    ]
-    result = PairMatches(pair=pair_id, candidates=len(owners))
-    if not owners:
+    result.candidates = len(candidate_left)
+    if not result.candidates:
         return result
 
     # every candidate of every group triangulated and judged at once (numpy, not per candidate)
+    candidate_group = left_group[candidate_left]
     pairs_left = all_left[candidate_left]
     pairs_right = all_right[candidate_right]
     triangulation = geometry.triangulate(pairs_left, pairs_right)
     third_costs = _third_view_costs(
-        rig,
-        pair_id,
-        triangulation.points_ref,
-        owners,
-        third=third,
-        third_groups=third_groups,
-        parameters=parameters,
+        rig, pair_id, triangulation.points_ref, candidate_group, keys, third=third, parameters=parameters
     )
     row = np.abs(pairs_left[:, 1] - pairs_right[:, 1]) / row_tolerance
     costs = (row * row + third_costs).tolist()
-    index_of: dict[tuple[GroupKey, int, int], int] = {}
-    for n, (key, i, j) in enumerate(owners):
-        group_candidates.setdefault(key, []).append(Candidate(i, j, costs[n]))
-        index_of[(key, i, j)] = n
+    groups = candidate_group.tolist()
+    lefts = (candidate_left - left_start[candidate_group]).tolist()
+    rights = (candidate_right - right_start[candidate_group]).tolist()
 
-    chosen: list[int] = []
-    observations: list[dict[int, np.ndarray]] = []
-    found: list[tuple[str, MarkerKind, int, int]] = []  # colour, kind, left and right blob index
-    for key in keys:
-        candidates = group_candidates.get(key, [])
-        if not candidates:
-            continue
-        rect_left, rect_right = rect[key]
-        crossing = _crossings(candidates, rect_left, rect_right, row_tolerance)
-        assignment = solve_assignment(candidates, crossing=crossing, options=parameters.assignment)
+    # A candidate whose two blobs have no other candidate is a component of its own,
+    # solved in closed form (the usual case); the others, group by group, by the search.
+    options = parameters.assignment
+    left_uses = Counter(candidate_left.tolist())
+    right_uses = Counter(candidate_right.tolist())
+    picked: list[tuple[int, int, int]] = []  # (group, left blob in group, candidate)
+    shared: dict[int, list[int]] = {}  # group -> its candidates that share a blob
+    for n, (i, j) in enumerate(zip(candidate_left.tolist(), candidate_right.tolist(), strict=True)):
+        if left_uses[i] == 1 and right_uses[j] == 1:
+            _, matched, ambiguous = single_outcome(costs[n], options)
+            if matched:
+                picked.append((groups[n], lefts[n], n))
+            result.ambiguous += ambiguous
+        else:
+            shared.setdefault(groups[n], []).append(n)
+    for g, members in shared.items():
+        candidates = [Candidate(lefts[n], rights[n], costs[n]) for n in members]
+        index_of = {(c.left, c.right): n for n, c in zip(members, candidates, strict=True)}
+        crossing = _crossings(
+            candidates,
+            all_left[left_start[g] : left_start[g + 1]],
+            all_right[right_start[g] : right_start[g + 1]],
+            row_tolerance,
+        )
+        assignment = solve_assignment(candidates, crossing=crossing, options=options)
         result.ambiguous += len(assignment.ambiguous)
         result.exact = result.exact and assignment.exact
-        color, kind = key
-        for match in sorted(assignment.matches, key=lambda c: c.left):
-            left_index, left_blob = left_groups[key][match.left]
-            right_index, right_blob = right_groups[key][match.right]
-            chosen.append(index_of[(key, match.left, match.right)])
-            observations.append(
-                {
-                    geometry.left_camera: np.asarray(left_blob.centroid, dtype=np.float64).reshape(2),
-                    geometry.right_camera: np.asarray(right_blob.centroid, dtype=np.float64).reshape(2),
-                }
-            )
-            found.append((color, kind, left_index, right_index))
-    errors = reprojection_rms(rig, triangulation.points_ref[chosen], observations, pair=pair_id)
-    result.points = [
-        MarkerPoint(
-            position=triangulation.points_ref[n],
-            color=color,
-            kind=kind,
-            pairs=frozenset({pair_id}),
-            reprojection_error=error,
-            blobs={geometry.left_camera: left_index, geometry.right_camera: right_index},
-        )
-        for n, (color, kind, left_index, right_index), error in zip(
-            chosen, found, errors.tolist(), strict=True
-        )
-    ]
+        picked.extend((g, match.left, index_of[(match.left, match.right)]) for match in assignment.matches)
+    picked.sort()  # group by group, in each by left blob (one match per left blob)
+    chosen = [n for _, _, n in picked]
+    found: list[tuple[str, MarkerKind, int, int]] = []  # colour, kind, left and right blob index
+    for g, _, n in picked:
+        key = keys[g]
+        found.append((key[0], key[1], left.indices[key][lefts[n]], right.indices[key][rights[n]]))
+    if not chosen:
+        return result
+    result.positions = triangulation.points_ref.take(chosen, axis=0)
+    result.found = found
+    result.left_centroids = raw_left.take(candidate_left.take(chosen), axis=0)
+    result.right_centroids = raw_right.take(candidate_right.take(chosen), axis=0)
     return result
+
+
+def _grouped(table: BlobTable, keys: list[GroupKey]) -> np.ndarray:
+    """(N, 2) centroids of the groups ``keys`` of ``table``, group after group."""
+    if list(table.keys[: len(keys)]) == keys:  # the usual case: the first groups, in order
+        return table.centroids[: sum(table.size(k) for k in keys)]
+    return np.concatenate([np.zeros((0, 2)), *(table.group_centroids(k) for k in keys)])
 
 
 def _third_view_costs(
     rig: StereoRig,
     pair_id: int,
     points_ref: np.ndarray,
-    owners: list[tuple[GroupKey, int, int]],
+    candidate_group: np.ndarray,
+    keys: list[GroupKey],
     *,
-    third: CameraDetections | None,
-    third_groups: dict[GroupKey, list[tuple[int, Blob]]],
+    third: BlobTable | None,
     parameters: StereoParameters,
 ) -> np.ndarray:
-    """(N,) third-view cost of every candidate (module docstring)."""
-    costs = np.full(len(owners), UNKNOWN_COST)
+    """(N,) third-view cost of every candidate (module docstring).
+
+    ``candidate_group`` is each candidate's index into ``keys``; the distance to the
+    nearest third-camera blob of its group is taken for all candidates and blobs at
+    once (a (candidates, blobs) array, other groups' blobs masked out).
+    """
+    costs = np.full(len(points_ref), UNKNOWN_COST)
     if third is None:
         return costs
     view = rig.view(rig.third_camera(pair_id))
     pixels, in_view = view.project(points_ref)
-    judged = (in_view & view.inside_image(pixels, margin=parameters.third_view_margin_px)).tolist()
+    judged = in_view & view.inside_image(pixels, margin=parameters.third_view_margin_px)
+    if not np.any(judged):
+        return costs
     tolerance = parameters.third_view_tolerance_px
-    by_group: dict[GroupKey, list[int]] = {}
-    for n, (key, _, _) in enumerate(owners):
-        if judged[n]:
-            by_group.setdefault(key, []).append(n)
-    for key, rows in by_group.items():
-        blobs = _centroids(third_groups.get(key, []))
-        if not len(blobs):
-            distances = [np.inf] * len(rows)
-        else:  # (candidates, blobs) distances, nearest blob per candidate
-            distances = np.min(
-                np.linalg.norm(blobs[None, :, :] - pixels[rows][:, None, :], axis=2), axis=1
-            ).tolist()
-        for n, distance in zip(rows, distances, strict=True):
-            costs[n] = (distance / tolerance) ** 2 if distance <= tolerance else MISS_COST
+    group_of_key = {key: g for g, key in enumerate(keys)}
+    third_group = np.repeat(
+        np.array([group_of_key.get(key, -1) for key in third.keys], dtype=np.int64),
+        [third.size(key) for key in third.keys],
+    )  # (B,) group of each third-camera blob, -1 for groups this pair does not match
+    rows = np.nonzero(judged)[0]
+    difference = third.centroids[None, :, :] - pixels[rows][:, None, :]  # (C, B, 2)
+    distances = np.sqrt(np.sum(difference * difference, axis=2))
+    distances[third_group[None, :] != candidate_group[rows][:, None]] = np.inf
+    nearest = distances.min(axis=1) if distances.shape[1] else np.full(len(rows), np.inf)
+    costs[rows] = np.where(nearest <= tolerance, (nearest / tolerance) ** 2, MISS_COST)
     return costs
 
 

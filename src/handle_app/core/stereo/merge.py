@@ -14,6 +14,7 @@ that finds no partner is kept as its pair made it.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -37,35 +38,92 @@ def mergeable(a: MarkerPoint, b: MarkerPoint, thresholds: tuple[float, float, fl
 def _merge_options(
     first: Sequence[MarkerPoint], second: Sequence[MarkerPoint], thresholds: tuple[float, float, float]
 ) -> list[tuple[float, int, int]]:
-    """``(distance, i, j)`` of every :func:`mergeable` pair ``first[i]``, ``second[j]``.
-
-    The same test as :func:`mergeable`, on all (len(first), len(second)) pairs at once:
-    a frame set's 20-odd points per pair make some 500 pairs, too many for numpy calls
-    on each.
-    """
+    """``(distance, i, j)`` of every :func:`mergeable` pair ``first[i]``, ``second[j]``
+    (:func:`merge_options` of their fields)."""
     if not first or not second:
         return []
 
     def positions(points: Sequence[MarkerPoint]) -> np.ndarray:
-        return np.array([np.asarray(p.position, dtype=np.float64).reshape(3) for p in points])
+        return np.array([p.position for p in points], dtype=np.float64).reshape(len(points), 3)
 
-    def shared_blob(points: Sequence[MarkerPoint]) -> np.ndarray:
-        return np.array([p.blobs.get(SHARED_CAMERA, -1) for p in points])
+    return merge_options(
+        MergeSide(
+            positions(first),
+            [(p.color, p.kind) for p in first],
+            [p.blobs.get(SHARED_CAMERA, -1) for p in first],
+        ),
+        MergeSide(
+            positions(second),
+            [(p.color, p.kind) for p in second],
+            [p.blobs.get(SHARED_CAMERA, -1) for p in second],
+        ),
+        thresholds=thresholds,
+    )
 
-    a_positions, b_positions = positions(first), positions(second)
-    a_groups = [(p.color, p.kind) for p in first]
-    b_groups = [(p.color, p.kind) for p in second]
-    same_group = np.array([[ga == gb for gb in b_groups] for ga in a_groups], dtype=bool)  # (A, B)
-    a_shared, b_shared = shared_blob(first), shared_blob(second)
+
+@dataclass(frozen=True, eq=False)
+class MergeSide:
+    """One pair's points as :func:`merge_options` compares them.
+
+    Attributes:
+        positions: (A, 3) mm, reference frame.
+        groups: per point, its (colour, kind).
+        shared: per point, the index of its blob in the shared camera 2 (-1: none).
+    """
+
+    positions: np.ndarray
+    groups: Sequence[tuple[str, str]]
+    shared: Sequence[int]
+
+
+def merge_options(
+    first: MergeSide, second: MergeSide, *, thresholds: tuple[float, float, float]
+) -> list[tuple[float, int, int]]:
+    """``(distance, i, j)`` of every mergeable pair ``first``'s point ``i``, ``second``'s
+    point ``j``.
+
+    The test of :func:`mergeable` on all (A, B) pairs at once: a frame set's 20-odd
+    points per pair make some 500 pairs, too many for numpy calls on each.
+    """
+    if not len(first.groups) or not len(second.groups):
+        return []
+    group_ids: dict[tuple[str, str], int] = {}
+    a_groups = np.array([group_ids.setdefault(g, len(group_ids)) for g in first.groups])
+    b_groups = np.array([group_ids.get(g, -1) for g in second.groups])
+    same_group = a_groups[:, None] == b_groups[None, :]  # (A, B)
+    a_shared, b_shared = np.array(first.shared), np.array(second.shared)
     same_shared_blob = (
         (a_shared[:, None] < 0) | (b_shared[None, :] < 0) | (a_shared[:, None] == b_shared[None, :])
     )
-    difference = np.abs(a_positions[:, None, :] - b_positions[None, :, :])  # (A, B, 3)
-    close = np.all(difference <= np.asarray(thresholds, dtype=np.float64), axis=2)
-    pairs = np.argwhere(same_group & same_shared_blob & close)
-    return [
-        (float(np.linalg.norm(a_positions[i] - b_positions[j])), int(i), int(j)) for i, j in pairs.tolist()
-    ]
+    difference = first.positions[:, None, :] - second.positions[None, :, :]  # (A, B, 3)
+    close = np.all(np.abs(difference) <= np.asarray(thresholds, dtype=np.float64), axis=2)
+    i, j = np.nonzero(same_group & same_shared_blob & close)
+    chosen = difference[i, j]  # (K, 3)
+    distances = np.sqrt(np.sum(chosen * chosen, axis=1))
+    return list(zip(distances.tolist(), i.tolist(), j.tolist(), strict=True))
+
+
+def merge_partners(
+    first: Sequence[MarkerPoint],
+    second: Sequence[MarkerPoint],
+    *,
+    thresholds: tuple[float, float, float],
+) -> dict[int, int]:
+    """Which points merge (module docstring): ``i -> j`` for ``first[i]`` and ``second[j]``,
+    in increasing ``i``."""
+    return partners_of(_merge_options(first, second, thresholds))
+
+
+def partners_of(options: list[tuple[float, int, int]]) -> dict[int, int]:
+    """The one-to-one merging of :func:`merge_options`: the closest pair first, each
+    point used once; ``i -> j`` in increasing ``i``."""
+    partner: dict[int, int] = {}
+    taken: set[int] = set()
+    for _, i, j in sorted(options):
+        if i not in partner and j not in taken:
+            partner[i] = j
+            taken.add(j)
+    return dict(sorted(partner.items()))
 
 
 def merge_points(
@@ -86,18 +144,11 @@ def merge_points(
         ``reprojection_error`` is the RMS of the two; recompute it over all its
         cameras where the blobs are at hand.
     """
-    options = _merge_options(first, second, thresholds)
-    partner: dict[int, int] = {}
-    taken: set[int] = set()
-    for _, i, j in sorted(options):
-        if i not in partner and j not in taken:
-            partner[i] = j
-            taken.add(j)
+    partner = merge_partners(first, second, thresholds=thresholds)
+    taken = set(partner.values())
     merged = []
-    for i, a in enumerate(first):
-        if i not in partner:
-            continue
-        b = second[partner[i]]
+    for i, j in partner.items():
+        a, b = first[i], second[j]
         merged.append(
             MarkerPoint(
                 position=(np.asarray(a.position, dtype=np.float64) + np.asarray(b.position, dtype=np.float64))

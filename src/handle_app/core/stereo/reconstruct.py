@@ -2,15 +2,20 @@
 
 :func:`reconstruct` runs, for every pair whose two cameras have detections, the
 correspondence search and triangulation of :mod:`handle_app.core.stereo.correspondence`
-(rectified centroids, Hartley-Sturm correction, ``cv2.triangulatePoints``, thesis
-3.4-3.6), then merges the two pairs' points (:mod:`handle_app.core.stereo.merge`).
-A frame set without camera 1 or 3 is reconstructed by the pair that has both of its
-cameras; without camera 2 (in both pairs) it yields no points.
+(rectified centroids, the optimal Hartley-Sturm correction and triangulation of a
+rectified pair, thesis 3.4-3.6), then merges the two pairs' points
+(:mod:`handle_app.core.stereo.merge`). A frame set without camera 1 or 3 is
+reconstructed by the pair that has both of its cameras; without camera 2 (in both
+pairs) it yields no points.
+
+Each camera's blobs are read once (:class:`~handle_app.core.stereo.blob_table.BlobTable`),
+and the reprojection errors of both pairs' points and of the merged points are taken
+with one projection per camera view, after the matching and merging, so a frame set
+costs a few dozen numpy calls rather than some per marker.
 """
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Mapping
 
 import numpy as np
@@ -18,10 +23,11 @@ import numpy as np
 from handle_app.core.errors import ProcessingError
 from handle_app.core.imaging.blobs import CameraDetections, MarkerKind
 from handle_app.core.session.calibration_index import PAIR_CAMERAS
-from handle_app.core.stereo.correspondence import match_pair, reprojection_rms
-from handle_app.core.stereo.merge import merge_points
+from handle_app.core.stereo.blob_table import BlobTable
+from handle_app.core.stereo.correspondence import PairChoice, choose_pair
+from handle_app.core.stereo.merge import MergeSide, merge_options, partners_of
 from handle_app.core.stereo.parameters import StereoParameters
-from handle_app.core.stereo.points import StereoResult
+from handle_app.core.stereo.points import StereoResult, marker_point
 from handle_app.core.stereo.rig import CAMERAS, StereoRig
 
 
@@ -40,7 +46,7 @@ def check_detections(detections: Mapping[int, CameraDetections], rig: StereoRig)
         if found.camera != camera:
             raise ProcessingError(f"detections filed as camera {camera} say they are camera {found.camera}")
         width, height = rig.view(camera).image_size
-        if _blobs_plausible(found, width, height):
+        if _plausible_centroids(found, width, height) is not None:
             continue
         # something is wrong: find the first offending blob to name it
         for color, blobs in found.blobs.items():
@@ -63,22 +69,47 @@ def check_detections(detections: Mapping[int, CameraDetections], rig: StereoRig)
                     )
 
 
-def _blobs_plausible(found: CameraDetections, width: int, height: int) -> bool:
-    """Whether every blob passes :func:`check_detections`'s checks, tested for all blobs
-    at once (one array of centroids instead of numpy calls per blob)."""
-    blobs = [(color, blob) for color, listed in found.blobs.items() for blob in listed]
-    if not blobs:
-        return True
-    if any(blob.color != color or not isinstance(blob.kind, MarkerKind) for color, blob in blobs):
-        return False
+def _plausible_centroids(found: CameraDetections, width: int, height: int) -> np.ndarray | None:
+    """The (N, 2) centroids of all blobs (colour by colour) if every blob passes
+    :func:`check_detections`'s checks, else None; tested for all blobs at once (one
+    array of centroids instead of numpy calls per blob)."""
+    centroids: list[object] = []
+    for color, listed in found.blobs.items():
+        for blob in listed:
+            if blob.color != color or not isinstance(blob.kind, MarkerKind):
+                return None
+            centroids.append(blob.centroid)
+    if not centroids:
+        return np.zeros((0, 2))
     try:
-        centroids = np.array([blob.centroid for _, blob in blobs], dtype=np.float64)
+        array = np.array(centroids, dtype=np.float64)
     except (TypeError, ValueError):
-        return False
-    if centroids.shape != (len(blobs), 2) or not np.all(np.isfinite(centroids)):
-        return False
-    u, v = centroids[:, 0], centroids[:, 1]
-    return bool(np.all((u >= -0.5) & (u <= width - 0.5) & (v >= -0.5) & (v <= height - 0.5)))
+        return None
+    if array.shape != (len(centroids), 2):
+        return None
+    # inside the image (a NaN fails every comparison, an infinity the bounds)
+    if not np.all((array >= -0.5) & (array <= np.array([width - 0.5, height - 0.5]))):
+        return None
+    return array
+
+
+def _tables(detections: Mapping[int, CameraDetections], rig: StereoRig) -> dict[int, BlobTable]:
+    """Every camera's :class:`BlobTable`, the detections checked on the way.
+
+    Raises:
+        ProcessingError: as :func:`check_detections`.
+    """
+    tables: dict[int, BlobTable] = {}
+    for camera, found in detections.items():
+        centroids = None
+        if camera in CAMERAS and found.camera == camera:
+            width, height = rig.view(camera).image_size
+            centroids = _plausible_centroids(found, width, height)
+        if centroids is None:
+            check_detections({camera: found}, rig)  # raises, naming the blob
+            raise ProcessingError(f"detections for camera {camera} are unusable")  # pragma: no cover
+        tables[camera] = BlobTable.from_detections(found, centroids)
+    return tables
 
 
 def reconstruct(
@@ -104,27 +135,105 @@ def reconstruct(
         ProcessingError: the detections are unusable (:func:`check_detections`).
     """
     parameters = parameters or StereoParameters()
-    check_detections(detections, rig)
-    result = StereoResult()
+    tables = _tables(detections, rig)
+    choices: dict[int, PairChoice] = {}
     for pair_id, (left, right) in PAIR_CAMERAS.items():
-        if left not in detections or right not in detections:
-            continue
-        third = detections.get(rig.third_camera(pair_id))
-        matches = match_pair(rig, pair_id, detections[left], detections[right], third, parameters=parameters)
-        result.per_pair[pair_id] = matches.points
-        result.ambiguous[pair_id] = matches.ambiguous
+        if left in tables and right in tables:
+            third = tables.get(rig.third_camera(pair_id))
+            choices[pair_id] = choose_pair(
+                rig, pair_id, tables[left], tables[right], third, parameters=parameters
+            )
     thresholds = parameters.merge_thresholds_mm or rig.merge_thresholds
-    merged = merge_points(result.per_pair.get(1, []), result.per_pair.get(2, []), thresholds=thresholds)
-    both = [n for n, point in enumerate(merged) if len(point.pairs) > 1]
-    observations = [
-        {
-            camera: np.asarray(detections[camera].blobs[merged[n].color][index].centroid, dtype=np.float64)
-            for camera, index in merged[n].blobs.items()
-        }
-        for n in both
+    first, second = choices.get(1), choices.get(2)
+    partner: dict[int, int] = {}
+    if first is not None and second is not None:
+        partner = partners_of(
+            merge_options(
+                MergeSide(
+                    first.positions,
+                    [(color, kind) for color, kind, _, _ in first.found],
+                    [right for _, _, _, right in first.found],  # camera 2 is pair 1's right camera
+                ),
+                MergeSide(
+                    second.positions,
+                    [(color, kind) for color, kind, _, _ in second.found],
+                    [left for _, _, left, _ in second.found],  # and pair 2's left
+                ),
+                thresholds=thresholds,
+            )
+        )
+    return _result(rig, choices, partner)
+
+
+def _result(rig: StereoRig, choices: dict[int, PairChoice], partner: dict[int, int]) -> StereoResult:
+    """The pairs' points and the merged ones (``partner``: pair 1's match ``i`` is pair
+    2's ``j``), with their reprojection errors: each camera's points of both pairs and
+    the merged points projected at once.
+
+    A pair's point is projected with its pair's calibration of its two cameras, a
+    merged one with the rig's views (camera 2 is pair 2's left camera), which are pair
+    1's camera 1 and pair 2's cameras 2 and 3: one projection per camera and pair.
+    """
+    first, second = choices.get(1), choices.get(2)
+    merged_first, merged_second = list(partner), list(partner.values())
+    # per (pair, camera) view: the positions to project and their blobs' centroids,
+    # the pair's points first, then the merged ones
+    batches: dict[tuple[int, int], tuple[list[np.ndarray], list[np.ndarray]]] = {}
+    for pair_id, choice in choices.items():
+        left, right = PAIR_CAMERAS[pair_id]
+        batches[(pair_id, left)] = ([choice.positions], [choice.left_centroids])
+        batches[(pair_id, right)] = ([choice.positions], [choice.right_centroids])
+    merged_positions = np.zeros((0, 3))
+    if first is not None and second is not None and partner:
+        merged_positions = (
+            first.positions.take(merged_first, axis=0) + second.positions.take(merged_second, axis=0)
+        ) / 2.0
+        for view, centroids in (
+            ((1, 1), first.left_centroids.take(merged_first, axis=0)),  # rig.view(1)
+            ((2, 2), first.right_centroids.take(merged_first, axis=0)),  # rig.view(2): camera 2's blob
+            ((2, 3), second.right_centroids.take(merged_second, axis=0)),  # rig.view(3)
+        ):
+            batches[view][0].append(merged_positions)
+            batches[view][1].append(centroids)
+    squares = {
+        view: np.sum(
+            (rig.pair_view(*view).pixels(np.concatenate(positions)) - np.concatenate(centroids)) ** 2, axis=1
+        )
+        for view, (positions, centroids) in batches.items()
+    }
+    errors: dict[int, list[float]] = {}
+    for pair_id, choice in choices.items():
+        left, right = PAIR_CAMERAS[pair_id]
+        k = len(choice.found)
+        errors[pair_id] = np.sqrt(
+            (squares[(pair_id, left)][:k] + squares[(pair_id, right)][:k]) / 2.0
+        ).tolist()
+    merged_errors: list[float] = []
+    if len(merged_positions) and first is not None and second is not None:
+        k1, k2 = len(first.found), len(second.found)
+        # cameras 1, 2 and 3 in turn, as reprojection_rms sums them
+        merged_errors = np.sqrt(
+            ((squares[(1, 1)][k1:] + squares[(2, 2)][k2:]) + squares[(2, 3)][k2:]) / 3.0
+        ).tolist()
+    result = StereoResult()
+    for pair_id, choice in choices.items():
+        left, right = PAIR_CAMERAS[pair_id]
+        result.per_pair[pair_id] = choice.points(left, right, errors[pair_id])
+        result.ambiguous[pair_id] = choice.ambiguous
+    one, two = result.per_pair.get(1, []), result.per_pair.get(2, [])
+    merged = [
+        marker_point(
+            position,
+            one[i].color,
+            one[i].kind,
+            one[i].pairs | two[j].pairs,
+            error,
+            {**two[j].blobs, **one[i].blobs},
+        )
+        for position, (i, j), error in zip(merged_positions, partner.items(), merged_errors, strict=True)
     ]
-    positions = np.array([merged[n].position for n in both]).reshape(-1, 3)
-    for n, error in zip(both, reprojection_rms(rig, positions, observations), strict=True):
-        merged[n] = dataclasses.replace(merged[n], reprojection_error=float(error))
+    taken = set(merged_second)
+    merged.extend(a for i, a in enumerate(one) if i not in partner)
+    merged.extend(b for j, b in enumerate(two) if j not in taken)
     result.points = merged
     return result

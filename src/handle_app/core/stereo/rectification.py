@@ -18,11 +18,20 @@ Rectified pixel coordinates of a point ``X = (x, y, z)`` in the ``rect_left`` fr
 ``u_l = f x / z + cx_l``, ``u_r = f (x + b) / z + cx_r``, ``v = f_y y / z + cy`` where
 ``b = P2[0, 3] / f`` (negative for a right camera on the right). The disparity
 ``d = (u_l - cx_l) - (u_r - cx_r) = -f b / z`` is positive in front of the pair.
+
+Triangulation of a rectified pair is closed-form: its epipolar lines are the image
+rows, so the Hartley-Sturm correction (the least squared image displacement putting
+both points on one epipolar line) moves both to the mean of their two rows and keeps
+their columns, and the corrected pair's point is ``z = -f b / d``, ``x = (u_l - cx_l)
+z / f``, ``y = (v - cy) z / f_y``. This is what ``cv2.correctMatches`` and
+``cv2.triangulatePoints`` compute for these matrices (to ~1e-12 px and mm), without
+their per-call cost. A pair whose rectified matrices do not have that form (never
+after ``cv2.stereoRectify`` with ``CALIB_ZERO_DISPARITY``) is triangulated by OpenCV.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import IntEnum
 
 import cv2
@@ -57,6 +66,23 @@ def fundamental_from_projections(P1: np.ndarray, P2: np.ndarray) -> np.ndarray:
     return F / np.linalg.norm(F)
 
 
+def rectified_pair_is_row_aligned(P1: np.ndarray, P2: np.ndarray) -> bool:
+    """Whether (3, 4) ``P1``, ``P2`` are a row-aligned rectified pair, as
+    ``cv2.stereoRectify`` makes them: ``P1 = [[f, 0, cx1, 0], [0, fy, cy, 0], [0, 0, 1, 0]]``
+    and ``P2`` the same but ``cx2`` and ``P2[0, 3] = f b != 0``: a point's two images
+    lie on one row, and the closed-form triangulation applies (module doc)."""
+    P1 = np.asarray(P1, dtype=np.float64)
+    P2 = np.asarray(P2, dtype=np.float64)
+    if P1.shape != (3, 4) or P2.shape != (3, 4) or not (np.all(np.isfinite(P1)) and np.all(np.isfinite(P2))):
+        return False
+    shared = [(0, 0), (0, 1), (1, 0), (1, 1), (1, 2), (1, 3), (2, 0), (2, 1), (2, 2), (2, 3)]
+    same_rows = all(P1[i, j] == P2[i, j] for i, j in shared)
+    zeros = all(P1[i, j] == 0.0 for i, j in ((0, 1), (0, 3), (1, 0), (1, 3), (2, 0), (2, 1), (2, 3)))
+    return bool(
+        same_rows and zeros and P1[2, 2] == 1.0 and P1[0, 0] != 0.0 and P1[1, 1] != 0.0 and P2[0, 3] != 0.0
+    )
+
+
 @dataclass(frozen=True, eq=False)
 class PairGeometry:
     """A stereo pair's rectification and the transforms around it.
@@ -83,6 +109,10 @@ class PairGeometry:
     F: np.ndarray
     left2ref: np.ndarray
     rect_left2ref: np.ndarray
+    _row_aligned: bool = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_row_aligned", rectified_pair_is_row_aligned(self.P1, self.P2))
 
     @classmethod
     def from_calibration(cls, pair: int, calibration: StereoCalibration) -> PairGeometry:
@@ -206,6 +236,40 @@ class PairGeometry:
         if n == 0:
             empty = np.zeros((0, 3))
             return Triangulation(np.zeros((0, 2)), np.zeros((0, 2)), empty, empty, np.zeros(0))
+        if self._row_aligned:
+            disparity = self.disparity(rect_left, rect_right)
+            if np.all(np.isfinite(disparity) & (disparity != 0.0)):
+                return self._triangulate_rows(rect_left, rect_right, disparity)
+        return self._triangulate_general(rect_left, rect_right)
+
+    def _triangulate_rows(
+        self, rect_left: np.ndarray, rect_right: np.ndarray, disparity: np.ndarray
+    ) -> Triangulation:
+        """Closed-form :meth:`triangulate` of a row-aligned pair (module doc); (N, 2)
+        rectified points and their (N,) non-zero disparities."""
+        rows = 0.5 * (rect_left[:, 1] + rect_right[:, 1])  # (N,) the optimal common row
+        corrected_left = rect_left.copy()
+        corrected_left[:, 1] = rows
+        corrected_right = rect_right.copy()
+        corrected_right[:, 1] = rows
+        P1 = self.P1
+        z = -self.P2[0, 3] / disparity
+        points_rect = np.empty((len(rows), 3))
+        points_rect[:, 0] = (rect_left[:, 0] - P1[0, 2]) * z / P1[0, 0]
+        points_rect[:, 1] = (rows - P1[1, 2]) * z / P1[1, 1]
+        points_rect[:, 2] = z
+        return Triangulation(
+            corrected_left=corrected_left,
+            corrected_right=corrected_right,
+            points_rect_left=points_rect,
+            points_ref=transform_points(self.rect_left2ref, points_rect),
+            # both points moved half their row difference; the columns are kept
+            reprojection_error=0.5 * np.abs(rect_left[:, 1] - rect_right[:, 1]),
+        )
+
+    def _triangulate_general(self, rect_left: np.ndarray, rect_right: np.ndarray) -> Triangulation:
+        """:meth:`triangulate` with ``cv2.correctMatches`` and ``cv2.triangulatePoints``."""
+        n = len(rect_left)
         corrected_left, corrected_right = cv2.correctMatches(
             self.F, rect_left.reshape(1, -1, 2), rect_right.reshape(1, -1, 2)
         )

@@ -1,0 +1,42 @@
+"""The colours' masks side by side: tiles hold each window's foreground, coordinates map back."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from handle_app.core.imaging.mask_mosaic import GAP_PX, RING_PX, MaskWindow, mask_mosaic
+from handle_app.core.imaging.region_table import region_table
+
+
+def test_tiles_hold_the_foreground_and_map_back() -> None:
+    value = (np.arange(80 * 100) % 251).astype(np.uint8).reshape(80, 100)
+    first = np.zeros((60, 70), np.uint8)
+    first[10:15, 20:26] = 255
+    second = np.zeros((80, 100), np.uint8)
+    second[0:4, 90:100] = 255  # touches the region of interest's corner: the ring is clipped
+    empty = np.zeros((80, 100), np.uint8)
+    windows = [
+        MaskWindow(0, first, first, x0=5, y0=7),
+        MaskWindow(1, empty, empty),
+        MaskWindow(2, second, second),
+    ]
+    mosaic = mask_mosaic(windows, value)
+    assert mosaic is not None
+    assert [t.key for t in mosaic.tiles] == [0, 2]  # the empty window has no tile
+    a, b = mosaic.tiles
+    expected = (5 + 20 - RING_PX, 7 + 10 - RING_PX, 5 + 26 + RING_PX, 7 + 15 + RING_PX)
+    assert (a.x0, a.y0, a.x1, a.y1) == expected
+    assert (b.x0, b.y0, b.x1, b.y1) == (89, 0, 100, 5)
+    assert b.canvas_x == (a.x1 - a.x0) + GAP_PX
+    assert mosaic.tile_at(0) is a and mosaic.tile_at(b.canvas_x + 3) is b
+    # the V channel comes along with each tile
+    np.testing.assert_array_equal(mosaic.value[: a.y1 - a.y0, : a.x1 - a.x0], value[a.y0 : a.y1, a.x0 : a.x1])
+    table = region_table(mosaic.closed, unclosed=mosaic.unclosed)
+    corners = sorted(mosaic.tile_at(int(x)).to_mask(float(x), float(y)) for x, y in table.bbox[:, :2])
+    assert corners == [(5 + 20, 7 + 10), (90, 0)]
+    assert sorted(table.area.tolist()) == [30.0, 40.0]
+
+
+def test_no_foreground_gives_none() -> None:
+    empty = np.zeros((8, 8), np.uint8)
+    assert mask_mosaic([MaskWindow(0, empty, empty)], empty) is None
