@@ -10,6 +10,7 @@ import pytest
 from handle_app.core.errors import ProcessingError
 from handle_app.core.hand.anatomy import FINGERS, Finger
 from handle_app.core.hand.angles import fingertip_distances, joint_angles
+from handle_app.core.hand.pose import HandPose
 from handle_app.core.hand.reconstruction import HandReconstructor
 from handle_app.core.imaging.blobs import MarkerKind
 from handle_app.core.session.hand_dimensions import HandDimensions
@@ -161,3 +162,14 @@ def test_tracker_learns_only_from_complete_fingers(frames, reconstructor) -> Non
         [DIMS.bone_length(Finger.INDEX, b) for b in Finger.INDEX.bones],
         atol=1.0,
     )
+
+
+def test_a_nearly_straight_thumb_still_has_its_angles(reconstructor) -> None:
+    """The rest pose bends the thumb 10 (MCP) and 5 (IP) degrees: too little for the plane
+    of its joints to give the flexion axis, so the hand stage's prior axis stands in."""
+    pose = HandPose.rest()
+    points, _, _ = glove_points(pose, DIMS, np.random.default_rng(5))
+    angles = joint_angles(reconstructor.reconstruct(points, frame=0))
+    truth = {d.label: float(np.degrees(v)) for d, v in pose.as_dict().items()}
+    for label in ("thumb.mcp.flexion", "thumb.ip.flexion", "thumb.mcp.abduction"):
+        assert abs(angles[label] - truth[label]) <= 2.0, label

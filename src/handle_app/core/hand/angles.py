@@ -17,7 +17,11 @@ Definitions:
   ``Rz(abduction) Ry(flexion)``).
 - **thumb MCP**: the same with the metacarpal CMC -> MCP and the flexion axis fitted to
   the thumb's distal joints: abduction is ``asin(-axis . X)``, exact without knowing the
-  metacarpal's roll.
+  metacarpal's roll. A thumb bent less than ``MIN_BEND`` at both joints has no plane to
+  fit; its axis is then the hand stage's prior, the neutral thumb axis of
+  :func:`~handle_app.core.hand.joint_centres.neutral_thumb_axis_base` in the base
+  frame, made perpendicular to the proximal phalanx (the abduction then assumes the
+  neutral roll).
 - **wrist** (thesis 4.6.2): radioulnar deviation is ``theta_1`` (the middle MCP's yaw in
   the base frame), flexion ``-theta_2`` of the middle finger's chain (its pitch). They
   include the subject's neutral direction of the middle metacarpal (5 degrees of yaw in
@@ -37,6 +41,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from handle_app.core.hand.anatomy import FINGERS, WRIST, WRIST_JOINT, Finger
+from handle_app.core.hand.joint_centres import neutral_thumb_axis_base
 from handle_app.core.hand.kinematics import chain_poses, frame1_to_ref, joint_centres_from_dh
 from handle_app.core.hand.limits import DofKind, dof
 from handle_app.core.session.output import HandConfiguration
@@ -112,7 +117,10 @@ def joint_angles(
                 c = np.cross(meta, prox)
                 axis = _unit(c - float(np.dot(c, prox)) * prox)
             if axis is None:
-                continue
+                # too straight for its plane: the hand stage's prior, the neutral
+                # thumb axis (joint_centres), made perpendicular to the phalanx
+                prior = config.base_frame.base2ref[:3, :3] @ neutral_thumb_axis_base()
+                axis = _unit(prior - float(np.dot(prior, prox)) * prox)
             flexion, abduction = _two_dof(meta, axis, None, prox)
             out[dof(finger, "mcp", F).label] = flexion
             out[dof(finger, "mcp", A).label] = abduction
