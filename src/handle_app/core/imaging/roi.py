@@ -101,13 +101,11 @@ def bright_blocks(image: np.ndarray, v_min: int) -> np.ndarray:
         return means > 0
     _, flags = cv2.threshold(padded.reshape(rows * BLOCK_PX, -1), v_min - 1, 255, cv2.THRESH_BINARY)
     words = flags.view(np.uint64).reshape(rows, BLOCK_PX, cols * 3 * BLOCK_PX // 8)
-    any_row = words[:, 0]
-    for k in range(1, BLOCK_PX):  # OR over the block's pixel rows
-        any_row = any_row | words[:, k]
+    any_row = np.bitwise_or.reduce(words, axis=1)  # OR over the block's pixel rows
     per_block = any_row.reshape(rows, cols, 3 * BLOCK_PX // 8)
-    any_word = per_block[..., 0]
-    for k in range(1, per_block.shape[2]):  # OR over the words of a block row
-        any_word = any_word | per_block[..., k]
+    any_word = per_block[..., 0].copy()
+    for k in range(1, per_block.shape[2]):  # OR over the words of a block row (a reduce
+        np.bitwise_or(any_word, per_block[..., k], out=any_word)  # along 3 is 5x slower)
     return any_word != 0
 
 
