@@ -80,7 +80,9 @@ def _points(image: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _sums(index: np.ndarray, count: int, weights: np.ndarray | None = None) -> np.ndarray:
-    return np.bincount(index, weights=weights, minlength=count)[:count].astype(np.float64)
+    """(count,) float64 sums of ``weights`` (or counts) per index; every index is below ``count``."""
+    sums = np.bincount(index, weights=weights, minlength=count)
+    return sums if weights is not None else sums.astype(np.float64)
 
 
 def _windows_overlap(rects: Sequence[Sequence[int]]) -> np.ndarray:
