@@ -10,9 +10,9 @@ from PySide6.QtCore import QPoint, QPointF, Qt
 from PySide6.QtGui import QImage
 
 from handle_app.core.session import Session
-from handle_app.gui.session_model import SessionModel
 from handle_app.gui.viewer.viewer_tab import ViewerTab
 from helpers.truth_outputs import DEGRADED_FRAME, UNPROCESSED_FRAME, processed_sample_copy
+from helpers.viewer import shown_viewer_tab
 
 
 @pytest.fixture(scope="module")
@@ -22,13 +22,7 @@ def processed(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 @pytest.fixture
 def tab(qtbot, processed: Path) -> ViewerTab:
-    model = SessionModel()
-    model.open(processed)
-    tab = ViewerTab(model)
-    qtbot.addWidget(tab)
-    tab.resize(1200, 800)
-    tab.show()
-    qtbot.waitExposed(tab)
+    tab = shown_viewer_tab(qtbot, processed)
     return tab
 
 

@@ -15,6 +15,7 @@ from handle_app.gui.viewer.camera_views import ImageOverlay, ImageView
 from handle_app.gui.viewer.frame_images import DisplayImage, ImageRequest, ImageSet
 from handle_app.gui.viewer.viewer_tab import ViewerTab
 from helpers.truth_outputs import processed_sample_copy
+from helpers.viewer import shown_viewer_tab
 
 
 @pytest.fixture(scope="module")
@@ -24,13 +25,7 @@ def processed(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 @pytest.fixture
 def tab(qtbot, processed: Path) -> Iterator[ViewerTab]:
-    model = SessionModel()
-    model.open(processed)
-    tab = ViewerTab(model)
-    qtbot.addWidget(tab)
-    tab.resize(1200, 800)
-    tab.show()
-    qtbot.waitExposed(tab)
+    tab = shown_viewer_tab(qtbot, processed)
     yield tab
     tab.camera_views.loader.shutdown()
 
