@@ -47,15 +47,6 @@ UNKNOWN_COST = 0.5
 """Third-view cost of a candidate the third camera cannot judge."""
 
 
-@dataclass(frozen=True)
-class BlobRef:
-    """A blob of one camera: its colour list and index in ``CameraDetections.blobs[color]``."""
-
-    color: str
-    index: int
-    kind: MarkerKind
-
-
 @dataclass(eq=False)
 class PairMatches:
     """One pair's reconstruction of one frame set.
