@@ -38,6 +38,7 @@ from handle_app.core.pipeline.timing import RunningStats, Stage, TimingSummary
 from handle_app.core.processes import process_pool
 from handle_app.core.session import FrameSet, HandConfiguration, Problem, Session
 from handle_app.core.session.output import OUTPUT_FOLDER, output_file_name, write_hand_configuration
+from handle_app.core.session.xmlio import fsync_directory
 
 ProgressCallback = Callable[[int, int], None]
 StopRequested = Callable[[], bool]
@@ -225,13 +226,7 @@ def _make_durable(staging: Path) -> None:
         for path in staging.iterdir():
             with path.open("rb") as handle:
                 os.fsync(handle.fileno())
-    fd = os.open(staging, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
+    fsync_directory(staging)
 
 
 def _commit_output(session: Session, staging: Path, options: ProcessingOptions) -> None:
@@ -246,10 +241,12 @@ def _commit_output(session: Session, staging: Path, options: ProcessingOptions) 
             shutil.rmtree(old)
         else:
             staging.rename(output)
+        fsync_directory(session.path)  # the rename itself
         return
     for path in sorted(staging.iterdir()):
         os.replace(path, output / path.name)
     staging.rmdir()
+    fsync_directory(output)
 
 
 def process_session(

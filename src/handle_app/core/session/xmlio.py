@@ -302,10 +302,12 @@ def atomic_output(path: Path, *, suffix: str | None = None) -> Iterator[tuple[IO
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
-    _fsync_directory(directory)
+    fsync_directory(directory)
 
 
-def _fsync_directory(directory: Path) -> None:
+def fsync_directory(directory: Path) -> None:
+    """Make ``directory``'s entries (files created, renamed or removed in it) durable; a
+    filesystem that cannot fsync a folder is left as it is."""
     try:
         fd = os.open(directory, os.O_RDONLY)
     except OSError:
