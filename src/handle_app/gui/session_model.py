@@ -159,7 +159,6 @@ class SessionModel(QObject):
         self._frames: list[int] = []
         self._current: int | None = None
         self._issues: list[SessionIssue] = []
-        self._frame_sets: dict[int, FrameSet] | None = None
         self._trajectories: SessionTrajectories | None = None
         self._projections: dict[int, CameraProjection] = {}
         self._rectified: dict[int, RectifiedPairView | str] | None = None
@@ -191,7 +190,6 @@ class SessionModel(QObject):
         """Make ``session`` the current one (None closes it); the first frame set becomes current."""
         self._session = session
         self._frames = session.frame_set_indices() if session is not None else []
-        self._frame_sets = None
         self._issues = session.check() if session is not None else []
         self._projections = camera_projections(session.calibration) if session is not None else {}
         self._rectified = None
@@ -264,20 +262,14 @@ class SessionModel(QObject):
 
     # core data -----------------------------------------------------------------
     def frame_set(self, frame: int | None = None) -> FrameSet | None:
-        """Frame set ``frame`` (default: the current one): each camera's record; None if absent.
-
-        Indexed once per session (``Session.frame_set`` scans every camera's frames).
-        """
+        """Frame set ``frame`` (default: the current one): each camera's record; None if absent."""
         frame = self._current if frame is None else frame
         if self._session is None or frame is None:
             return None
-        if self._frame_sets is None:
-            by_camera = {camera: frames.by_index() for camera, frames in self._session.frames.items()}
-            self._frame_sets = {
-                index: FrameSet(index, {camera: records.get(index) for camera, records in by_camera.items()})
-                for index in self._frames
-            }
-        return self._frame_sets.get(frame)
+        try:
+            return self._session.frame_set(frame)
+        except KeyError:
+            return None
 
     def output(self, frame: int | None = None) -> OutputState:
         """The output of frame set ``frame`` (default: the current one)."""

@@ -210,6 +210,11 @@ def test_frame_count_mismatch_is_reported(make_session) -> None:
     assert sets[2].frames[1] is None
     messages = [str(i) for i in opened.check()]
     assert any(re.search(r"camera 1: 2, camera 2: 3, camera 3: 3", m) for m in messages)
+    # looked up one by one, the frame sets are the same
+    for frame_set in sets:
+        assert opened.frame_set(frame_set.index).frames == frame_set.frames
+    with pytest.raises(KeyError):
+        opened.frame_set(3)
 
 
 def test_frame_indices_out_of_order(make_session) -> None:

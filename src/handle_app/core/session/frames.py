@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import bisect
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -49,9 +50,21 @@ class CameraFrames:
         """Frame index -> record."""
         return {f.index: f for f in self.frames}
 
+    def record(self, index: int) -> FrameRecord | None:
+        """The record of frame ``index``, or None; a binary search (frames are in ascending
+        index order, as data.xml requires)."""
+        position = bisect.bisect_left(self.frames, index, key=_frame_index)
+        if position < len(self.frames) and self.frames[position].index == index:
+            return self.frames[position]
+        return None
+
     def indices(self) -> list[int]:
         """The frame indices present, ascending."""
         return [f.index for f in self.frames]
+
+
+def _frame_index(record: FrameRecord) -> int:
+    return record.index
 
 
 def read_camera_frames(path: Path, label: str, *, named_by: str | None = None) -> CameraFrames:

@@ -225,8 +225,12 @@ class Session:
             yield FrameSet(index, {c: by_camera[c].get(index) for c in CAMERA_IDS})
 
     def frame_set(self, index: int) -> FrameSet:
-        """Frame set ``index``."""
-        found = {c: self.frames[c].by_index().get(index) for c in CAMERA_IDS}
+        """Frame set ``index`` (a binary search per camera).
+
+        Raises:
+            KeyError: no camera has frame ``index``.
+        """
+        found = {c: self.frames[c].record(index) for c in CAMERA_IDS}
         if all(f is None for f in found.values()):
             raise KeyError(index)
         return FrameSet(index, found)
