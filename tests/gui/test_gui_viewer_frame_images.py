@@ -6,12 +6,10 @@ from __future__ import annotations
 import threading
 from pathlib import Path
 
-import cv2
 import numpy as np
 import pytest
 from PySide6.QtGui import QImage
 
-from handle_app.core.errors import ImageError
 from handle_app.core.imaging.decode import read_image
 from handle_app.core.stereo.rectification import Side
 from handle_app.core.stereo.rectification_maps import RectificationMaps
@@ -23,7 +21,6 @@ from handle_app.gui.viewer.frame_images import (
     FrameImages,
     ImageRequest,
     ImageSet,
-    decode_for_display,
     prepare_frame_images,
     to_qimage,
 )
@@ -101,28 +98,6 @@ def test_model_image_cache_is_bounded_in_megabytes(session_path: Path) -> None:
 
 
 # preparing one frame set ------------------------------------------------------------------
-def test_reduced_decode_is_the_image_at_half_size(session_path: Path) -> None:
-    path = session_path / "cam_1" / "000004.jpg"
-    full = read_image(path, label="cam_1/000004.jpg")
-    half = decode_for_display(path.read_bytes(), label="cam_1/000004.jpg", reduction=2)
-    assert half.shape == (240, 320, 3)
-    oracle = cv2.resize(full, (320, 240), interpolation=cv2.INTER_AREA)
-    assert np.abs(half.astype(int) - oracle.astype(int)).mean() < 2.0
-    same = decode_for_display(path.read_bytes(), label="x", reduction=1)
-    np.testing.assert_array_equal(same, full)
-
-
-@pytest.mark.parametrize("reduction", [1, 2])
-def test_truncated_or_foreign_file_is_refused_at_any_size(reduction: int) -> None:
-    good = cv2.imencode(".jpg", np.full((48, 64, 3), 90, np.uint8))[1].tobytes()
-    with pytest.raises(ImageError, match=r"cam_3/000008\.jpg: truncated JPEG"):
-        decode_for_display(good[: len(good) // 2], label="cam_3/000008.jpg", reduction=reduction)
-    with pytest.raises(ImageError, match="not a JPEG"):
-        decode_for_display(b"GIF89a" + good, label="x.jpg", reduction=reduction)
-    with pytest.raises(ImageError, match="empty"):
-        decode_for_display(b"", label="x.jpg", reduction=reduction)
-
-
 @pytest.mark.parametrize("reduction", [1, 2])
 def test_camera_images_are_the_decoded_files(model: SessionModel, session_path: Path, reduction: int) -> None:
     images = _prepare(model, 20, ImageSet.CAMERAS, reduction)
@@ -131,9 +106,7 @@ def test_camera_images_are_the_decoded_files(model: SessionModel, session_path: 
         shown = images.images[camera]
         assert shown.extent == (640, 480)
         assert shown.image is not None
-        expected = decode_for_display(
-            (session_path / f"cam_{camera}" / "000020.jpg").read_bytes(), label="x", reduction=reduction
-        )
+        expected = read_image(session_path / f"cam_{camera}" / "000020.jpg", label="x", reduction=reduction)
         np.testing.assert_array_equal(_bgr(shown.image), expected)
 
 
@@ -146,9 +119,7 @@ def test_pair_images_are_the_core_rectification(
         rectified = model.rectified_pair(pair)
         assert not isinstance(rectified, str)
         camera = rectified.camera(side)
-        recorded = decode_for_display(
-            (session_path / f"cam_{camera}" / "000021.jpg").read_bytes(), label="x", reduction=reduction
-        )
+        recorded = read_image(session_path / f"cam_{camera}" / "000021.jpg", label="x", reduction=reduction)
         expected = RectificationMaps.from_geometry(rectified.geometry, side, reduction=reduction).apply(
             recorded
         )

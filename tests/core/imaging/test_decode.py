@@ -40,6 +40,32 @@ def test_decode_gives_opencv_s_pixels_exactly() -> None:
         np.testing.assert_array_equal(decode_jpeg(data, label=path.name), expected)
 
 
+def test_reduced_decode_is_the_image_at_a_fraction_of_its_size() -> None:
+    path = Path(__file__).parents[3] / "sessions_sample" / "tip-to-tip" / "cam_1" / "000004.jpg"
+    full = read_image(path, label="cam_1/000004.jpg")
+    for reduction in (2, 4):
+        small = read_image(path, label="cam_1/000004.jpg", reduction=reduction)
+        size = (640 // reduction, 480 // reduction)
+        assert small.shape == (size[1], size[0], 3)
+        oracle = cv2.resize(full, size, interpolation=cv2.INTER_AREA)
+        assert np.abs(small.astype(int) - oracle.astype(int)).mean() < 2.0
+    odd = cv2.imencode(".jpg", np.full((481, 641, 3), 90, np.uint8))[1].tobytes()
+    assert decode_jpeg(odd, label="x", reduction=2).shape == (241, 321, 3)  # sides rounded up
+    with pytest.raises(ValueError, match="reduction"):
+        read_image(path, label="x", reduction=3)
+
+
+@pytest.mark.parametrize("reduction", [1, 2])
+def test_truncated_or_foreign_file_is_refused_at_any_size(reduction: int) -> None:
+    good = cv2.imencode(".jpg", np.full((48, 64, 3), 90, np.uint8))[1].tobytes()
+    with pytest.raises(ImageError, match=r"cam_3/000008\.jpg: truncated JPEG"):
+        decode_jpeg(good[: len(good) // 2], label="cam_3/000008.jpg", reduction=reduction)
+    with pytest.raises(ImageError, match="not a JPEG"):
+        decode_jpeg(b"GIF89a" + good, label="x.jpg", reduction=reduction)
+    with pytest.raises(ImageError, match="empty"):
+        decode_jpeg(b"", label="x.jpg", reduction=reduction)
+
+
 def test_read_image(tmp_path: Path, picture: np.ndarray) -> None:
     path = tmp_path / "000002.jpg"
     path.write_bytes(encode_jpeg(picture))

@@ -18,8 +18,15 @@ _SOI = b"\xff\xd8"
 _EOI = b"\xff\xd9"
 
 
-def decode_jpeg(data: bytes, *, label: str) -> np.ndarray:
+REDUCTIONS = (1, 2, 4, 8)
+"""Sizes a JPEG decodes to directly (libjpeg's DCT scaling): 1 / reduction of the image."""
+
+
+def decode_jpeg(data: bytes, *, label: str, reduction: int = 1) -> np.ndarray:
     """Decode JPEG ``data`` to a (H, W, 3) uint8 BGR image.
+
+    ``reduction`` 2, 4 or 8 decodes at that fraction of the size, sides rounded up (for
+    display: several times faster than decoding in full and resizing).
 
     simplejpeg (libjpeg-turbo, the accurate integer IDCT and fancy upsampling: the
     same pixels as ``cv2.imdecode``) decodes a 640 x 480 frame in about 60 % of
@@ -35,8 +42,19 @@ def decode_jpeg(data: bytes, *, label: str) -> np.ndarray:
         raise ImageError(f"{label}: not a JPEG image (it does not start with the JPEG marker FFD8)")
     if not data.rstrip(b"\x00").endswith(_EOI):
         raise ImageError(f"{label}: truncated JPEG (no end-of-image marker); the file was cut short")
+    if reduction not in REDUCTIONS:
+        raise ValueError(f"decode_jpeg: reduction must be one of {REDUCTIONS}, is {reduction}")
     try:
-        image = simplejpeg.decode_jpeg(data, colorspace="BGR")
+        if reduction == 1:
+            image = simplejpeg.decode_jpeg(data, colorspace="BGR")
+        else:  # the smallest DCT scale that keeps 1 / reduction of each side
+            height, width, _colorspace, _subsampling = simplejpeg.decode_jpeg_header(data)
+            image = simplejpeg.decode_jpeg(
+                data,
+                colorspace="BGR",
+                min_height=-(-height // reduction),
+                min_width=-(-width // reduction),
+            )
     except ValueError:
         raise ImageError(f"{label}: corrupt JPEG, it cannot be decoded") from None
     if image.ndim != 3 or image.shape[2] != 3:
@@ -44,7 +62,7 @@ def decode_jpeg(data: bytes, *, label: str) -> np.ndarray:
     return image
 
 
-def read_image(path: Path, *, label: str) -> np.ndarray:
+def read_image(path: Path, *, label: str, reduction: int = 1) -> np.ndarray:
     """Read and decode the JPEG file at ``path`` (see :func:`decode_jpeg`).
 
     Raises:
@@ -56,7 +74,7 @@ def read_image(path: Path, *, label: str) -> np.ndarray:
         raise ImageError(f"{label}: image file is missing") from None
     except OSError as exc:
         raise ImageError(f"{label}: image file cannot be read ({exc.strerror or exc})") from None
-    return decode_jpeg(data, label=label)
+    return decode_jpeg(data, label=label, reduction=reduction)
 
 
 def yuyv_to_bgr(frame: np.ndarray, *, label: str = "YUYV frame") -> np.ndarray:

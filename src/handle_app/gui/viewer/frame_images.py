@@ -1,8 +1,8 @@
 """A frame set's images prepared for display off the GUI thread, cached and prefetched.
 
 Preparing an image for the screen is decoding the JPEG (at half size when the view
-shows it at half size or smaller: ``cv2.IMREAD_REDUCED_COLOR_2``, libjpeg's DCT
-scaling), rectifying it for the pairs view (tables from
+shows it at half size or smaller: the core's ``read_image(..., reduction=2)``,
+libjpeg's DCT scaling), rectifying it for the pairs view (tables from
 :mod:`handle_app.core.stereo.rectification_maps`, made once per camera and size)
 and converting it to a ``QImage`` in the format Qt paints fastest. A
 :class:`FrameImageLoader` does that on worker threads:
@@ -36,11 +36,11 @@ from PySide6.QtCore import QCoreApplication, QObject, Signal
 from PySide6.QtGui import QImage
 
 from handle_app.core.errors import HandleError, ImageError
-from handle_app.core.imaging.decode import decode_jpeg
+from handle_app.core.imaging.decode import read_image
 from handle_app.core.session import FrameSet, Session
 from handle_app.core.stereo.projection import RectifiedPairView
 from handle_app.core.stereo.rectification import Side
-from handle_app.core.stereo.rectification_maps import RectificationMaps, reduced_size
+from handle_app.core.stereo.rectification_maps import RectificationMaps
 from handle_app.gui.session_model import MB, BoundedLru, SessionModel
 
 DISPLAY_CACHE_MB = 512.0
@@ -52,8 +52,6 @@ PREFETCH_BEHIND = 2
 WORKERS = 2
 CAMERAS = (1, 2, 3)
 PAIRS = ((1, Side.LEFT), (1, Side.RIGHT), (2, Side.LEFT), (2, Side.RIGHT))
-_REDUCED_FLAGS = {2: cv2.IMREAD_REDUCED_COLOR_2, 4: cv2.IMREAD_REDUCED_COLOR_4, 8: cv2.IMREAD_REDUCED_COLOR_8}
-_SOI, _EOI = b"\xff\xd8", b"\xff\xd9"
 DEFAULT_EXTENT = (640, 480)
 
 ImageKey = int | tuple[int, Side]
@@ -124,26 +122,6 @@ class FrameImages:
         return [image.problem for image in self.images.values() if image.problem]
 
 
-def decode_for_display(data: bytes, *, label: str, reduction: int) -> np.ndarray:
-    """JPEG ``data`` to (H, W, 3) uint8 BGR at ``1 / reduction`` of its size (rounded up).
-
-    A file that is not a complete JPEG goes to the core's :func:`decode_jpeg`, whose
-    error names what is wrong with it.
-
-    Raises:
-        ImageError: the data is empty, not a JPEG, truncated or corrupt.
-    """
-    if reduction == 1:
-        return decode_jpeg(data, label=label)
-    if data.startswith(_SOI) and data.rstrip(b"\x00").endswith(_EOI):
-        image = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), _REDUCED_FLAGS[reduction])
-        if image is not None and image.ndim == 3 and image.shape[2] == 3:
-            return image
-    full = decode_jpeg(data, label=label)  # raises the core's error for a bad file
-    size = reduced_size((full.shape[1], full.shape[0]), reduction)
-    return cv2.resize(full, size, interpolation=cv2.INTER_AREA)
-
-
 def to_qimage(bgr: np.ndarray) -> QImage:
     """(H, W, 3) uint8 BGR to a ``Format_RGB32`` QImage that owns its pixels."""
     bgra = cv2.cvtColor(bgr, cv2.COLOR_BGR2BGRA)  # little-endian 0xAARRGGBB: Qt's RGB32
@@ -192,12 +170,7 @@ def _decode_camera(session: Session, frame_set: FrameSet, camera: int, reduction
         return f"camera {camera} has no frame {frame}"
     label = session.image_label(camera, record)
     try:
-        data = Path(session.image_path(camera, record)).read_bytes()
-        return decode_for_display(data, label=label, reduction=reduction)
-    except FileNotFoundError:
-        return f"{label}: image file is missing"
-    except OSError as exc:
-        return f"{label}: image file cannot be read ({exc.strerror or exc})"
+        return read_image(Path(session.image_path(camera, record)), label=label, reduction=reduction)
     except ImageError as exc:
         return str(exc)
 
