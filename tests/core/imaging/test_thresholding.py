@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from handle_app.core.imaging.thresholding import color_mask, integer_range
+from handle_app.core.imaging.thresholding import ColorMatcher, color_mask, color_matchers, integer_range
 from handle_app.core.session.color_thresholds import HsvBound, HsvRange, MarkerColor
+from handle_app.core.synth.glove_thresholds import glove_color_thresholds
 
 
 def _pair(lo: tuple[float, float, float], hi: tuple[float, float, float]) -> HsvRange:
@@ -61,3 +62,15 @@ def test_upper_256_means_no_upper_bound() -> None:
 def test_empty_range_matches_nothing() -> None:
     hsv = np.full((5, 5, 3), 50, dtype=np.uint8)
     assert not color_mask(hsv, COLORS[-1]).any()
+
+
+def test_prepared_matchers_follow_changed_thresholds() -> None:
+    thresholds = glove_color_thresholds()
+    first = color_matchers(thresholds)
+    assert first == tuple(ColorMatcher.of(c) for c in thresholds.colors)
+    assert color_matchers(thresholds) is first  # prepared once for the same bounds
+    color = thresholds.colors[0]
+    moved = HsvRange(HsvBound(color.ranges[0].lower.hue + 3, 50, 60), color.ranges[0].upper)
+    color.ranges[0] = moved  # as the GUI's sliders edit it in place
+    changed = color_matchers(thresholds)
+    assert changed[0] == ColorMatcher.of(color) != first[0]

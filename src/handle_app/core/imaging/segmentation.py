@@ -49,7 +49,7 @@ from handle_app.core.imaging.parameters import (
 )
 from handle_app.core.imaging.region_table import region_table
 from handle_app.core.imaging.roi import Box, regions_of_interest
-from handle_app.core.imaging.thresholding import ColorMatcher
+from handle_app.core.imaging.thresholding import ColorMatcher, color_matchers
 from handle_app.core.session.color_thresholds import ColorThresholds
 
 __all__ = [
@@ -405,7 +405,7 @@ def detect_markers(
     if camera not in (1, 2, 3):
         raise HandleError(f"camera must be 1, 2 or 3, is {camera}")
     array = _check_image(image, camera)
-    matchers = [ColorMatcher.of(c) for c in thresholds.colors]
+    matchers = list(color_matchers(thresholds))
     height, width = array.shape[:2]
     if regions_of_interest_only:
         reach = parameters.median_passes * (parameters.median_size // 2) + (

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from handle_app.core.session.color_thresholds import HsvRange, MarkerColor
+from handle_app.core.session.color_thresholds import ColorThresholds, HsvRange, MarkerColor
 
 _CHANNEL_MAX = (179, 255, 255)  # OpenCV 8-bit HSV: hue 0-179, saturation and value 0-255
 
@@ -58,8 +58,7 @@ class ColorMatcher:
     @classmethod
     def of(cls, color: MarkerColor) -> ColorMatcher:
         """The matcher of ``color`` (ranges no 8-bit pixel can meet are dropped)."""
-        ranges = tuple(r for r in (integer_range(h) for h in color.ranges) if not r.empty)
-        return cls(name=color.name, ranges=ranges)
+        return _matcher(*_color_key(color))
 
     @property
     def min_value(self) -> int:
@@ -74,6 +73,31 @@ class ColorMatcher:
         for r in self.ranges[1:]:
             cv2.bitwise_or(out, cv2.inRange(hsv, r.lower, r.upper), dst=out)
         return out
+
+
+Bounds = tuple[tuple[float, float, float], tuple[float, float, float]]
+"""A range's (lower, upper) as (hue, saturation, value) tuples."""
+
+
+def _color_key(color: MarkerColor) -> tuple[str, tuple[Bounds, ...]]:
+    return color.name, tuple((r.lower.as_tuple(), r.upper.as_tuple()) for r in color.ranges)
+
+
+def _matcher(name: str, ranges: tuple[Bounds, ...]) -> ColorMatcher:
+    integer = (_integer_bounds(lower, upper) for lower, upper in ranges)
+    return ColorMatcher(name=name, ranges=tuple(r for r in integer if not r.empty))
+
+
+def color_matchers(thresholds: ColorThresholds) -> tuple[ColorMatcher, ...]:
+    """:meth:`ColorMatcher.of` each colour of ``thresholds``, kept for the same names and bounds
+    (the image stage asks for every image; the thresholds may change between calls, as
+    they do under the GUI's sliders)."""
+    return _matchers(tuple(_color_key(c) for c in thresholds.colors))
+
+
+@functools.lru_cache(maxsize=64)
+def _matchers(colors: tuple[tuple[str, tuple[Bounds, ...]], ...]) -> tuple[ColorMatcher, ...]:
+    return tuple(_matcher(name, ranges) for name, ranges in colors)
 
 
 def color_mask(hsv: np.ndarray, color: MarkerColor) -> np.ndarray:
