@@ -19,12 +19,12 @@ import time
 import numpy as np
 
 from handle_app.core.hand.anatomy import WRIST
-from handle_app.core.hand.glove import FINGER_COLORS, WRIST_COLOR, glove_marker_positions
 from handle_app.core.hand.reconstruction import HandReconstructor
 from handle_app.core.hand.skeleton import hand_skeleton
 from handle_app.core.imaging.blobs import MarkerKind
 from handle_app.core.session import HandDimensions
 from handle_app.core.stereo.points import MarkerPoint
+from handle_app.core.synth.glove import FINGER_COLORS, WRIST_COLOR, glove_marker_positions
 from handle_app.core.synth.glove_thresholds import glove_color_thresholds
 from handle_app.core.synth.motions import HAND_MOTIONS, Motion, motion_frames
 

@@ -1,7 +1,7 @@
 """How fast the synthetic rig films: frame sets per second, render + sensor + JPEG.
 
 Renders N frame sets of the gloved hand (``handle_app.core.synth.motions`` and the
-glove of ``handle_app.core.hand.glove`` where present, otherwise a representative
+glove of ``handle_app.core.synth.glove`` where present, otherwise a representative
 scene of 23 small spheres, 20 capsules and a box near 650 mm) through the three
 cameras of the thesis rig, with sensor noise, the YUYV round trip and JPEG encoding.
 

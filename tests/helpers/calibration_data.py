@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from handle_app.core.hand.glove import GLOVE_COLORS
+from handle_app.core.synth.glove import GLOVE_COLORS
 from handle_app.core.synth.ground_truth import read_ground_truth
 from handle_app.core.synth.motions import Motion
 from handle_app.core.synth.synthesize import SynthOptions, synthesize_session

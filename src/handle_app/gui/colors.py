@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from handle_app.core.hand.anatomy import WRIST, Finger
-from handle_app.core.hand.glove import FINGER_COLORS, WRIST_COLOR, srgb_encode
+from handle_app.core.synth.glove import FINGER_COLORS, WRIST_COLOR, srgb_encode
 
 UNASSIGNED_RGB = (0.85, 0.85, 0.85)
 BONE_RGB = (0.78, 0.74, 0.70)

@@ -28,7 +28,6 @@ from handle_app.core.hand.assignment import (
     marker_offsets,
 )
 from handle_app.core.hand.dh import FrameKind, finger_chain, frame_specs
-from handle_app.core.hand.glove import finger_marker_positions
 from handle_app.core.hand.joint_centres import (
     CONVERGED_MM,
     MAX_ITERATIONS,
@@ -41,6 +40,7 @@ from handle_app.core.hand.skeleton import HandSkeleton, hand_skeleton
 from handle_app.core.session.hand_dimensions import HandDimensions
 from handle_app.core.session.output import DHFrame
 from handle_app.core.stereo.points import MarkerPoint
+from handle_app.core.synth.glove import finger_marker_positions
 from handle_app.core.synth.glove_thresholds import glove_color_thresholds
 from handle_app.core.synth.motions import HAND_MOTIONS, motion_frames
 from helpers.hand_markers import glove_points

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from handle_app.core.hand.anatomy import WRIST_MARKERS
-from handle_app.core.hand.glove import wrist_marker_positions
 from handle_app.core.hand.skeleton import hand_skeleton
 from handle_app.core.hand.wrist import fixture_sides, identify_wrist_fixture
 from handle_app.core.session.hand_dimensions import HandDimensions
+from handle_app.core.synth.glove import wrist_marker_positions
 from handle_app.core.synth.motions import Motion, motion_frames
 
 DIMS = HandDimensions.thesis()

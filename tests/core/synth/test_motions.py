@@ -7,9 +7,9 @@ import pytest
 
 from handle_app.core.errors import SynthError
 from handle_app.core.hand.anatomy import FINGERS, Finger
-from handle_app.core.hand.glove import GLOVE_COLORS, glove_marker_positions
 from handle_app.core.hand.skeleton import hand_skeleton
 from handle_app.core.session.hand_dimensions import HandDimensions
+from handle_app.core.synth.glove import GLOVE_COLORS, glove_marker_positions
 from handle_app.core.synth.motions import (
     COLOR_ROI,
     HAND_MOTIONS,

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import cv2
 
-from handle_app.core.hand.glove import GLOVE_COLORS
 from handle_app.core.session.calibration_set import CalibrationSet
+from handle_app.core.synth.glove import GLOVE_COLORS
 from handle_app.core.synth.samples import write_color_plates, write_thesis_rig
 
 

@@ -1,13 +1,13 @@
 """The wrist fixture: which wrist point is ``w1``, ``w2``, ``w3``, and the base frame.
 
 Thesis 4.3 and 4.6.1. The three 15 mm fixture markers form a scalene triangle
-(:mod:`handle_app.core.hand.glove`: sides 60, 32.0 and 47.2 mm), so the markers are
+(:mod:`handle_app.core.synth.glove`: sides 60, 32.0 and 47.2 mm), so the markers are
 told apart by the triangle's side lengths alone: every triple of wrist-kind points and
 every labelling of it is compared with the fixture's sides, and the best one within a
 tolerance of a few mm wins. Further wrist points (reflections, a marker split in two)
 stay unassigned. From the labelled triangle follow the wrist reference point (the foot
 of the perpendicular from the apex ``w3`` onto ``w1 w2``), the base frame of thesis
-4.6.1 and the RU joint centre (:func:`handle_app.core.hand.glove.base_frame_from_fixture`).
+4.6.1 and the RU joint centre (:func:`handle_app.core.synth.glove.base_frame_from_fixture`).
 
 A failure is a value: :class:`WristFixture` with ``ok`` False and a ``reason``.
 """
@@ -22,9 +22,10 @@ from itertools import combinations, permutations
 import numpy as np
 
 from handle_app.core.hand.anatomy import WRIST_MARKERS
-from handle_app.core.hand.glove import FIXTURE_OFFSETS_BASE, base_frame_from_fixture
+from handle_app.core.hand.base_frame import base_frame_from_fixture
 from handle_app.core.hand.vec3 import add, dot, scale, sub, unit, vec3
 from handle_app.core.session.hand_dimensions import HandDimensions
+from handle_app.core.synth.glove import FIXTURE_OFFSETS_BASE
 
 MAX_WRIST_CANDIDATES = 8
 """More wrist-kind points than this are not searched (C(8, 3) * 6 = 336 labellings)."""

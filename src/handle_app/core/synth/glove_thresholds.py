@@ -19,8 +19,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from handle_app.core.hand.glove import GLOVE_COLORS
 from handle_app.core.session.color_thresholds import ColorThresholds, HsvBound, HsvRange, MarkerColor
+from handle_app.core.synth.glove import GLOVE_COLORS
 from handle_app.core.synth.scene import Lighting
 from handle_app.core.synth.sensor import encode_srgb_8bit
 

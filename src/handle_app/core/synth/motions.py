@@ -45,7 +45,6 @@ import numpy as np
 
 from handle_app.core.errors import SynthError
 from handle_app.core.hand.anatomy import FINGERS, Finger
-from handle_app.core.hand.glove import GLOVE_ALBEDO, GLOVE_COLORS, WRIST_COLOR, glove_scene
 from handle_app.core.hand.limits import THESIS_LIMITS, Dof, DofKind, dof
 from handle_app.core.hand.pose import (
     FINGERS_UP_FOREARM2REF,
@@ -57,6 +56,7 @@ from handle_app.core.hand.pose import (
 )
 from handle_app.core.hand.skeleton import hand_skeleton
 from handle_app.core.session.hand_dimensions import HandDimensions
+from handle_app.core.synth.glove import GLOVE_ALBEDO, GLOVE_COLORS, WRIST_COLOR, glove_scene
 from handle_app.core.synth.rig import IMAGE_SIZE, Rig, thesis_rig
 from handle_app.core.synth.scene import Box, Capsule, Quad, QuadTexture, Scene, Sphere
 

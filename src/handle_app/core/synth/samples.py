@@ -27,7 +27,7 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from handle_app.core.hand.glove import GLOVE_COLORS
+from handle_app.core.synth.glove import GLOVE_COLORS
 from handle_app.core.synth.ground_truth import FILE_NAME as TRUTH_FILE
 from handle_app.core.synth.ground_truth import GroundTruth, read_ground_truth
 from handle_app.core.synth.motions import Motion

@@ -1,4 +1,7 @@
-"""The marker glove and wrist fixture of thesis 5.1.3 and 4.3, as renderable primitives.
+"""The synthetic rig's marker glove and wrist fixture (thesis 5.1.3 and 4.3), as renderable primitives.
+
+This is our renderer's glove, one glove among many: processing never reads it (a
+session's own glove is in its ``hand_dimensions.xml`` and ``color_thresholds.xml``).
 
 Markers. Each finger carries four 6 mm spheres, one over each joint and one over
 the fingertip, on the dorsal side: a marker's centre is at ``joint centre + (joint
@@ -21,7 +24,7 @@ The foot of the perpendicular from ``w3`` onto the base line ``w1 w2`` is ``P`` 
 ``w3`` is opposite the longest side, ``w1`` is the other end of the shortest side.
 From them the base frame of thesis 4.6.1 follows: Z = unit(w3 - P) (dorsal),
 Y = unit(w1 - w2) (radial), X = Y x Z (normal to the triangle, towards the hand).
-:func:`base_frame_from_fixture` computes exactly that.
+:func:`handle_app.core.hand.base_frame.base_frame_from_fixture` computes exactly that.
 
 Occluders. The glove is near black (albedo 0.03): a capsule along every phalanx with
 radius ``min`` of its two end joints' radii less 0.5 mm (so no marker touches it), one along
@@ -38,7 +41,6 @@ import numpy as np
 
 from handle_app.core.hand.anatomy import FINGERS, WRIST, WRIST_MARKERS, Finger
 from handle_app.core.hand.skeleton import HandSkeleton
-from handle_app.core.hand.vec3 import add, cross, dot, scale, sub, unit, vec3
 from handle_app.core.session.hand_dimensions import HandDimensions
 from handle_app.core.synth.scene import Box, Capsule, MarkerId, Scene, Sphere
 
@@ -121,28 +123,6 @@ def wrist_marker_positions(skeleton: HandSkeleton) -> dict[str, np.ndarray]:
     """``w1 w2 w3`` -> (3,) marker centre in the reference frame, mm."""
     R = skeleton.base2ref[:3, :3]
     return {name: skeleton.fixture_point + R @ FIXTURE_OFFSETS_BASE[name] for name in WRIST_MARKERS}
-
-
-def base_frame_from_fixture(markers: dict[str, np.ndarray], dims: HandDimensions) -> np.ndarray:
-    """(4, 4) base2ref rebuilt from labelled wrist markers, as thesis 4.4 and 4.6.1 do.
-
-    The reference point is the foot of the perpendicular from ``w3`` onto ``w1 w2``;
-    Z = dorsal towards ``w3``, X normal to the triangle towards the hand, Y = Z x X; the
-    origin is moved ``wrist_offset`` along X and ``ru radius + wrist marker radius``
-    along -Z to the RU joint centre. (Plain floats: it runs once per frame set, on three
-    3-vectors, where numpy's per-call cost is most of the time.)
-    """
-    w1, w2, w3 = (vec3(np.asarray(markers[n], dtype=np.float64)) for n in WRIST_MARKERS)
-    base = unit(sub(w1, w2))
-    foot = add(w2, scale(base, dot(sub(w3, w2), base)))
-    z = unit(sub(w3, foot))
-    x = cross(base, z)
-    y = cross(z, x)
-    origin = sub(
-        add(foot, scale(x, dims.wrist_offset)),
-        scale(z, (dims.wrist_diameter + dims.wrist_marker_diameter) / 2.0),
-    )
-    return _rigid(np.array([x, y, z]).T, np.array(origin))
 
 
 def finger_marker_positions(skeleton: HandSkeleton, dims: HandDimensions) -> dict[MarkerId, np.ndarray]:

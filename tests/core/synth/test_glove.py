@@ -9,20 +9,20 @@ import numpy as np
 import pytest
 
 from handle_app.core.hand.anatomy import FINGERS, WRIST_MARKERS, Finger
-from handle_app.core.hand.glove import (
+from handle_app.core.hand.base_frame import base_frame_from_fixture
+from handle_app.core.hand.limits import THESIS_LIMITS
+from handle_app.core.hand.pose import HandPose, rotation_about
+from handle_app.core.hand.skeleton import hand_skeleton
+from handle_app.core.session.hand_dimensions import HandDimensions
+from handle_app.core.synth.glove import (
     FIXTURE_APEX,
     GLOVE_COLORS,
-    base_frame_from_fixture,
     finger_marker_positions,
     glove_marker_positions,
     glove_scene,
     srgb_encode,
     wrist_marker_positions,
 )
-from handle_app.core.hand.limits import THESIS_LIMITS
-from handle_app.core.hand.pose import HandPose, rotation_about
-from handle_app.core.hand.skeleton import hand_skeleton
-from handle_app.core.session.hand_dimensions import HandDimensions
 from handle_app.core.synth.scene import Box, Capsule, MarkerId, Scene
 
 DIMS = HandDimensions.thesis()
