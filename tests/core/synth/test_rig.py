@@ -115,7 +115,7 @@ def test_pixel_grid_rays_reproject_onto_their_sub_samples(rig: Rig) -> None:
     rays = camera.subsample_rays(4)  # (H, W, 16, 2) float32
     assert rays.shape == (480, 640, 16, 2)
     assert not rays.flags.writeable
-    assert camera.subsample_rays(4) is rays  # cached
+    assert np.shares_memory(camera.subsample_rays(4), rays)  # cached
     grid = np.stack(np.meshgrid(np.arange(640.0), np.arange(480.0)), axis=-1)[:, :, None, :]
     expected = grid + subsample_offsets(4)
     error = np.abs(camera.normalized_to_pixels(rays.astype(np.float64)) - expected)

@@ -39,7 +39,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from handle_app.core.errors import SynthError
 from handle_app.core.hand.anatomy import FINGERS, WRIST, WRIST_MARKERS, Finger
+from handle_app.core.hand.pose import rotation_y, rotation_z
 from handle_app.core.hand.skeleton import HandSkeleton
 from handle_app.core.session.hand_dimensions import HandDimensions
 from handle_app.core.synth.scene import Box, Capsule, MarkerId, Scene, Sphere
@@ -103,12 +105,78 @@ FIXTURE_OFFSETS_BASE: dict[str, np.ndarray] = {
 FIXTURE_APEX = "w3"
 """The third vertex of the fixture triangle (thesis 4.3)."""
 
+
+@dataclass(frozen=True, eq=False)
+class Fixture:
+    """A wrist fixture as built and mounted.
+
+    The base frame is the fixture's (session format: X normal to the triangle towards
+    the hand, Z from ``P`` to the apex ``w3``, Y radial), so the triangle is fixed in
+    the base frame; the mount says where the forearm lies relative to it.
+
+    Attributes:
+        offsets: ``w1 w2 w3`` -> (3,) marker centre relative to ``P``, base frame, mm:
+            ``w1 = (0, radial, 0)``, ``w2 = (0, -ulnar, 0)``, ``w3 = (0, 0, height)``.
+        turn_deg: the forearm's axis turned about the base Z (towards the radial side
+            positive) against the fixture's normal, degrees.
+        tilt_deg: the forearm's axis tilted about the base Y, degrees.
+    """
+
+    offsets: dict[str, np.ndarray]
+    turn_deg: float = 0.0
+    tilt_deg: float = 0.0
+
+    @classmethod
+    def triangle(
+        cls, radial: float, ulnar: float, height: float, *, turn_deg: float = 0.0, tilt_deg: float = 0.0
+    ) -> Fixture:
+        """The fixture whose base runs ``radial`` mm to ``w1`` and ``ulnar`` mm to ``w2``
+        from ``P``, with the apex ``w3`` ``height`` mm dorsal of ``P`` (all > 0)."""
+        if not (radial > 0 and ulnar > 0 and height > 0):
+            raise SynthError(
+                f"fixture sides must be positive: radial {radial}, ulnar {ulnar}, height {height}"
+            )
+        offsets = {
+            "w1": np.array([0.0, float(radial), 0.0]),
+            "w2": np.array([0.0, -float(ulnar), 0.0]),
+            "w3": np.array([0.0, 0.0, float(height)]),
+        }
+        return cls(offsets, turn_deg=turn_deg, tilt_deg=tilt_deg)
+
+    @property
+    def sides(self) -> dict[str, float]:
+        """Side lengths in mm, keyed by the two markers they join (``w1-w2`` ...)."""
+        o = self.offsets
+        return {
+            f"{a}-{b}": float(np.linalg.norm(o[a] - o[b]))
+            for a, b in (("w1", "w2"), ("w1", "w3"), ("w2", "w3"))
+        }
+
+    def mount_rotation(self) -> np.ndarray:
+        """(3, 3) the anatomical forearm frame in the base frame: ``Rz(turn) @ Ry(tilt)``.
+
+        A hand whose wrist angles are zero against its forearm has wrist deviation
+        ``turn`` and flexion ``tilt`` against the base frame (exactly where only one
+        of them is non-zero)."""
+        return rotation_z(np.radians(self.turn_deg)) @ rotation_y(np.radians(self.tilt_deg))
+
+    def forearm_axis_base(self) -> np.ndarray:
+        """(3,) unit direction of the forearm (distal) in the base frame."""
+        return self.mount_rotation()[:, 0]
+
+
+DEFAULT_FIXTURE = Fixture(FIXTURE_OFFSETS_BASE)
+"""Our renderer's own fixture (module doc): scalene, mounted square on the forearm."""
+
 CAPSULE_CLEARANCE = 0.5
 """mm by which a phalanx capsule is thinner than the thinner of its two end joints, so
 the markers of those joints rest just clear of it instead of touching it."""
 PALM_DORSAL_CLEARANCE = 1.0
 """mm between the palm box's dorsal face and the lowest MCP marker."""
 FOREARM_LENGTH = 260.0
+"""mm from the RU centre back to the forearm's proximal end."""
+FOREARM_START = -12.0
+"""mm from the RU centre (distal positive) to the forearm capsule's distal end."""
 FOREARM_RADIUS = 19.0
 
 
@@ -119,10 +187,12 @@ def _rigid(R: np.ndarray, t: np.ndarray) -> np.ndarray:
     return out
 
 
-def wrist_marker_positions(skeleton: HandSkeleton) -> dict[str, np.ndarray]:
+def wrist_marker_positions(
+    skeleton: HandSkeleton, fixture: Fixture = DEFAULT_FIXTURE
+) -> dict[str, np.ndarray]:
     """``w1 w2 w3`` -> (3,) marker centre in the reference frame, mm."""
     R = skeleton.base2ref[:3, :3]
-    return {name: skeleton.fixture_point + R @ FIXTURE_OFFSETS_BASE[name] for name in WRIST_MARKERS}
+    return {name: skeleton.fixture_point + R @ fixture.offsets[name] for name in WRIST_MARKERS}
 
 
 def finger_marker_positions(skeleton: HandSkeleton, dims: HandDimensions) -> dict[MarkerId, np.ndarray]:
@@ -137,14 +207,18 @@ def finger_marker_positions(skeleton: HandSkeleton, dims: HandDimensions) -> dic
     return out
 
 
-def glove_marker_positions(skeleton: HandSkeleton, dims: HandDimensions) -> dict[MarkerId, np.ndarray]:
+def glove_marker_positions(
+    skeleton: HandSkeleton, dims: HandDimensions, fixture: Fixture = DEFAULT_FIXTURE
+) -> dict[MarkerId, np.ndarray]:
     """All 23 markers (20 finger markers, then ``wrist`` ``w1 w2 w3``), reference frame."""
     out = finger_marker_positions(skeleton, dims)
-    out.update({MarkerId(WRIST, n): p for n, p in wrist_marker_positions(skeleton).items()})
+    out.update({MarkerId(WRIST, n): p for n, p in wrist_marker_positions(skeleton, fixture).items()})
     return out
 
 
-def marker_spheres(skeleton: HandSkeleton, dims: HandDimensions) -> list[Sphere]:
+def marker_spheres(
+    skeleton: HandSkeleton, dims: HandDimensions, fixture: Fixture = DEFAULT_FIXTURE
+) -> list[Sphere]:
     """The 23 marker spheres with their MarkerId, colour name and albedo."""
     spheres = []
     r_finger = dims.finger_marker_diameter / 2.0
@@ -152,15 +226,21 @@ def marker_spheres(skeleton: HandSkeleton, dims: HandDimensions) -> list[Sphere]
         color = FINGER_COLORS[Finger(marker_id.finger)]
         spheres.append(Sphere(centre, r_finger, color.albedo.copy(), marker_id, color.name))
     r_wrist = dims.wrist_marker_diameter / 2.0
-    for name, centre in wrist_marker_positions(skeleton).items():
+    for name, centre in wrist_marker_positions(skeleton, fixture).items():
         spheres.append(
             Sphere(centre, r_wrist, WRIST_COLOR.albedo.copy(), MarkerId(WRIST, name), WRIST_COLOR.name)
         )
     return spheres
 
 
-def glove_occluders(skeleton: HandSkeleton, dims: HandDimensions) -> tuple[list[Capsule], list[Box]]:
-    """The black glove, forearm and fixture mount: (capsules, boxes) (module doc)."""
+def glove_occluders(
+    skeleton: HandSkeleton, dims: HandDimensions, fixture: Fixture = DEFAULT_FIXTURE
+) -> tuple[list[Capsule], list[Box]]:
+    """The black glove, forearm and fixture mount: (capsules, boxes) (module doc).
+
+    The forearm runs along ``fixture``'s forearm axis through the point of the base
+    frame's X axis under ``P``, so a mount turned or tilted swings the forearm about
+    the fixture rather than into its markers."""
     capsules: list[Capsule] = []
     boxes: list[Box] = []
     albedo = GLOVE_ALBEDO
@@ -199,11 +279,21 @@ def glove_occluders(skeleton: HandSkeleton, dims: HandDimensions) -> tuple[list[
     # forearm: from just proximal of the wrist joint backwards
     R_base = skeleton.base2ref[:3, :3]
     x_base = R_base[:, 0]
-    capsules.append(Capsule(ru - 12.0 * x_base, ru - FOREARM_LENGTH * x_base, FOREARM_RADIUS, albedo.copy()))
+    forearm = R_base @ fixture.forearm_axis_base()
+    under_fixture = ru - dims.wrist_offset * x_base
+    near_end = dims.wrist_offset + FOREARM_START  # mm distal of the point under P
+    capsules.append(
+        Capsule(
+            under_fixture + near_end * forearm,
+            under_fixture - (FOREARM_LENGTH - dims.wrist_offset) * forearm,
+            FOREARM_RADIUS,
+            albedo.copy(),
+        )
+    )
 
     # fixture: a bar under w1 and w2 and a post up to w3, clear of the spheres
     r_w = dims.wrist_marker_diameter / 2.0
-    offsets = FIXTURE_OFFSETS_BASE
+    offsets = fixture.offsets
     bar_top = -r_w - 0.5
     bar = np.array([0.0, (offsets["w1"][1] + offsets["w2"][1]) / 2.0, bar_top - 2.5])
     bar_half = np.array([6.0, (offsets["w1"][1] - offsets["w2"][1]) / 2.0 + r_w, 2.5])
@@ -217,7 +307,7 @@ def glove_occluders(skeleton: HandSkeleton, dims: HandDimensions) -> tuple[list[
     return capsules, boxes
 
 
-def glove_scene(skeleton: HandSkeleton, dims: HandDimensions) -> Scene:
+def glove_scene(skeleton: HandSkeleton, dims: HandDimensions, fixture: Fixture = DEFAULT_FIXTURE) -> Scene:
     """The gloved hand of ``skeleton``: 23 marker spheres plus the black occluders."""
-    capsules, boxes = glove_occluders(skeleton, dims)
-    return Scene(spheres=marker_spheres(skeleton, dims), capsules=capsules, boxes=boxes)
+    capsules, boxes = glove_occluders(skeleton, dims, fixture)
+    return Scene(spheres=marker_spheres(skeleton, dims, fixture), capsules=capsules, boxes=boxes)

@@ -10,6 +10,9 @@ offset (+-5 on OpenCV's scale, thesis 2.4.2), and lower bounds of saturation and
 (upper bounds at 256, as the thesis keeps them) make each colour's thresholds; a hue
 range crossing 0 becomes two pairs, as red's does in thesis listing 1.
 
+Under a tinted light or several lights (:class:`~handle_app.core.synth.scene.Lighting`)
+the samples are the albedo times every mix of the light the scene's lights give.
+
 This is the synthetic rig's own ground truth of its colours, not a calibration: the
 calibration module computes thresholds from sample-plate images as the thesis does.
 """
@@ -32,12 +35,26 @@ SATURATION_FLOOR = 0.55
 """Lower saturation bound as a fraction of the least saturated sample (chroma blur)."""
 
 
+def _light_samples(lighting: Lighting) -> np.ndarray:
+    """(N, 3) linear-RGB light a surface receives: ambient plus every light's Lambert
+    factor from 0 (the unlit side) to 1 (fully lit), further lights at 0, 1/2 and 1."""
+    lights = lighting.lights()
+    received = lighting.ambient_rgb()[None, :] + np.linspace(0.0, 1.0, 24)[:, None] * lights[0][1][None, :]
+    for _, rgb in lights[1:]:
+        received = (received[:, None, :] + np.array([0.0, 0.5, 1.0])[None, :, None] * rgb).reshape(-1, 3)
+    return received
+
+
 def _hsv_samples(albedo: np.ndarray, lighting: Lighting) -> np.ndarray:
     """(N, 3) OpenCV HSV of the colour under the shadings and edge mixes a marker shows."""
-    full = lighting.ambient + lighting.intensity
-    shading = np.linspace(lighting.ambient, full, 24)  # the unlit side to fully lit
     cover = np.linspace(MIN_EDGE_COVER, 1.0, 6)
-    linear = albedo[None, None, :] * shading[:, None, None] * cover[None, :, None]
+    if lighting.is_plain:
+        full = lighting.ambient + lighting.intensity
+        shading = np.linspace(lighting.ambient, full, 24)  # the unlit side to fully lit
+        linear = albedo[None, None, :] * shading[:, None, None] * cover[None, :, None]
+    else:
+        received = _light_samples(lighting)  # (L, 3)
+        linear = albedo[None, None, :] * received[:, None, :] * cover[None, :, None]
     rgb = encode_srgb_8bit(np.clip(linear.reshape(-1, 1, 3), 0.0, 1.0))
     bgr = np.ascontiguousarray(np.clip(np.round(rgb[..., ::-1]), 0, 255).astype(np.uint8))
     return cv2.cvtColor(bgr, cv2.COLOR_BGR2HSV).reshape(-1, 3).astype(np.float64)

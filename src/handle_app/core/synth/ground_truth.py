@@ -8,6 +8,7 @@ with what was rendered. Readers of the session format ignore it. Layout (version
   "format": "handle-ground-truth", "version": 1,
   "motion": "tip-to-tip", "seed": 0, "noise_sigma": 2.0, "fps": 60.0,
   "jpeg_quality": 92, "cameras": [1, 2, 3],
+  "variant": {...},                              // the rig variant rendered (variants.py), or null
   "frames": [
     {
       "index": 0, "timestamp": 1765620000.016667,
@@ -23,13 +24,23 @@ with what was rendered. Readers of the session format ignore it. Layout (version
          "radius": 3.0,
          "pixel": [[u, v], [u, v], [u, v]],      // projected centre, cameras 1, 2, 3
          "coverage": [1.0, 0.93, 0.0],           // visible fraction of the unoccluded disc
-         "visible": [true, true, false]}
+         "visible": [true, true, false],
+         "radius_px": [3.1, 3.0, 2.9],           // radius of the unoccluded disc, pixels
+         "clean": [true, true, false]}           // seen cleanly (see CLEAN_COVERAGE)
       ],
       "objects": {...}                           // motion-specific truth (rod, board, plate)
     }
   ]
 }
 ```
+
+A marker is seen **cleanly** by a camera when at least ``CLEAN_COVERAGE`` of its
+unoccluded disc is visible in that image and its disc does not touch the disc of
+another marker of its colour that the camera shows any of (projected centres closer
+than the two radii plus ``MERGE_GAP_PX``): segmentation can then find it as a blob of
+its own. ``radius_px`` is ``sqrt(area / pi)`` of the unoccluded disc (its image also
+beyond the image border). Files without ``clean`` (older ones) read it as coverage of
+at least ``CLEAN_COVERAGE`` alone.
 
 Positions are millimetres in the reference camera frame; angles are degrees (as in
 the session format's XML). Marker names follow the session format (``finger`` is a
@@ -41,6 +52,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -51,6 +63,10 @@ from handle_app.core.errors import SessionFormatError
 from handle_app.core.session.xmlio import write_bytes_atomic
 
 FILE_NAME = "ground_truth.json"
+CLEAN_COVERAGE = 0.8
+"""The visible fraction of its unoccluded disc from which a marker is seen cleanly."""
+MERGE_GAP_PX = 1.0
+"""Two same-colour discs closer than this (edge to edge, pixels) merge into one blob."""
 FORMAT_NAME = "handle-ground-truth"
 FORMAT_VERSION = 1
 
@@ -64,6 +80,8 @@ class MarkerTruth:
         pixel: (3, 2) projected centre in cameras 1, 2, 3.
         coverage: (3,) visible fraction of the sphere's unoccluded image per camera.
         visible: (3,) visible per camera (see the renderer's VISIBLE_FRACTION).
+        radius_px: (3,) radius of the unoccluded disc per camera, pixels.
+        clean: (3,) seen cleanly per camera (module doc).
     """
 
     finger: str
@@ -74,6 +92,13 @@ class MarkerTruth:
     pixel: np.ndarray
     coverage: np.ndarray
     visible: np.ndarray
+    radius_px: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    clean: np.ndarray = field(default_factory=lambda: np.zeros(3, dtype=bool))
+
+    @property
+    def clean_cameras(self) -> int:
+        """How many cameras see the marker cleanly."""
+        return int(np.count_nonzero(self.clean))
 
     @property
     def key(self) -> str:
@@ -121,6 +146,7 @@ class GroundTruth:
     fps: float
     jpeg_quality: int
     frames: list[FrameTruth] = field(default_factory=list)
+    variant: dict[str, Any] | None = None
 
 
 def _list(array: np.ndarray | None) -> Any:
@@ -151,6 +177,8 @@ def _frame_json(frame: FrameTruth) -> dict[str, Any]:
                 "pixel": _list(m.pixel),
                 "coverage": [round(float(c), 4) for c in m.coverage],
                 "visible": [bool(v) for v in m.visible],
+                "radius_px": [round(float(r), 4) for r in m.radius_px],
+                "clean": [bool(c) for c in m.clean],
             }
             for m in frame.markers
         ],
@@ -169,6 +197,7 @@ def ground_truth_bytes(truth: GroundTruth) -> bytes:
         "fps": truth.fps,
         "jpeg_quality": truth.jpeg_quality,
         "cameras": [1, 2, 3],
+        "variant": truth.variant,
         "frames": [_frame_json(f) for f in truth.frames],
     }
     return json.dumps(document, separators=(",", ":")).encode("utf-8")
@@ -214,6 +243,11 @@ def read_ground_truth(path: Path) -> GroundTruth:
                             pixel=np.asarray(m["pixel"], dtype=np.float64),
                             coverage=np.asarray(m["coverage"], dtype=np.float64),
                             visible=np.asarray(m["visible"], dtype=bool),
+                            radius_px=np.asarray(m.get("radius_px", [0.0, 0.0, 0.0]), dtype=np.float64),
+                            clean=np.asarray(
+                                m["clean"] if "clean" in m else np.asarray(m["coverage"]) >= CLEAN_COVERAGE,
+                                dtype=bool,
+                            ),
                         )
                         for m in item["markers"]
                     ],
@@ -234,6 +268,7 @@ def read_ground_truth(path: Path) -> GroundTruth:
             fps=float(document["fps"]),
             jpeg_quality=int(document["jpeg_quality"]),
             frames=frames,
+            variant=document.get("variant"),
         )
     except (KeyError, TypeError, ValueError) as exc:
         raise SessionFormatError(label, f"is incomplete or malformed ({exc!r})") from None
@@ -242,3 +277,35 @@ def read_ground_truth(path: Path) -> GroundTruth:
 def degrees(angles_rad: dict[str, float]) -> dict[str, float]:
     """Label -> radians to label -> degrees."""
     return {k: math.degrees(v) for k, v in angles_rad.items()}
+
+
+def clean_views(
+    colors: Sequence[str | None],
+    centres_px: np.ndarray,
+    radii_px: np.ndarray,
+    visible_samples: np.ndarray,
+    coverage: np.ndarray,
+) -> np.ndarray:
+    """Which markers one camera sees cleanly (module doc).
+
+    Args:
+        colors: (m,) each marker's colour name.
+        centres_px: (m, 2) projected centres.
+        radii_px: (m,) radii of the unoccluded discs.
+        visible_samples: (m,) how much of each shows in the image (0: none).
+        coverage: (m,) visible fraction of each unoccluded disc.
+
+    Returns:
+        (m,) bool.
+    """
+    clean = (np.asarray(coverage) >= CLEAN_COVERAGE) & (np.asarray(radii_px) > 0)
+    shown = np.asarray(visible_samples) > 0
+    for i in (int(k) for k in np.flatnonzero(clean)):
+        for j in (int(k) for k in np.flatnonzero(shown)):
+            if j == i or colors[j] != colors[i]:
+                continue
+            gap = float(np.linalg.norm(centres_px[i] - centres_px[j])) - radii_px[i] - radii_px[j]
+            if gap < MERGE_GAP_PX:
+                clean[i] = False
+                break
+    return clean

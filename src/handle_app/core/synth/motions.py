@@ -56,8 +56,15 @@ from handle_app.core.hand.pose import (
 )
 from handle_app.core.hand.skeleton import hand_skeleton
 from handle_app.core.session.hand_dimensions import HandDimensions
-from handle_app.core.synth.glove import GLOVE_ALBEDO, GLOVE_COLORS, WRIST_COLOR, glove_scene
-from handle_app.core.synth.rig import IMAGE_SIZE, Rig, thesis_rig
+from handle_app.core.synth.glove import (
+    DEFAULT_FIXTURE,
+    GLOVE_ALBEDO,
+    GLOVE_COLORS,
+    WRIST_COLOR,
+    Fixture,
+    glove_scene,
+)
+from handle_app.core.synth.rig import Rig, thesis_rig
 from handle_app.core.synth.scene import Box, Capsule, Quad, QuadTexture, Scene, Sphere
 
 SceneObject = Sphere | Capsule | Box | Quad
@@ -231,22 +238,25 @@ class FrameContent:
         objects: further scene objects (the object of ``object-rotation``, the rod, the
             board, the plate), reference frame.
         rod, checkerboard, color_plate: ground truth of the calibration objects.
+        backdrop: quads far behind everything (a wall), the same in every frame set:
+            rendered once per camera (:func:`~handle_app.core.synth.render.render_backdrop`).
     """
 
     index: int
     time: float
     pose: HandPose | None = None
     objects: tuple[SceneObject, ...] = ()
+    backdrop: tuple[Quad, ...] = ()
     rod: RodTruth | None = None
     checkerboard: CheckerboardView | None = None
     color_plate: ColorPlateView | None = None
 
-    def scene(self, dims: HandDimensions | None = None) -> Scene:
+    def scene(self, dims: HandDimensions | None = None, fixture: Fixture = DEFAULT_FIXTURE) -> Scene:
         """The renderable scene: the glove of ``pose`` (hand of ``dims``, default the
-        thesis subject's) plus :attr:`objects`."""
+        thesis subject's, wearing ``fixture``) plus :attr:`objects`."""
         if self.pose is not None:
             dims = dims if dims is not None else HandDimensions.thesis()
-            scene = glove_scene(hand_skeleton(self.pose, dims), dims)
+            scene = glove_scene(hand_skeleton(self.pose, dims), dims, fixture)
         else:
             scene = Scene()
         for obj in self.objects:
@@ -648,9 +658,9 @@ def _look_rotation(direction: np.ndarray) -> np.ndarray:
 
 
 def _inside_image(rig: Rig, cameras: tuple[int, ...], points: np.ndarray, margin: float) -> bool:
-    width, height = IMAGE_SIZE
     for number in cameras:
         camera = rig.camera(number)
+        width, height = camera.image_size
         if np.any(camera.to_camera(points)[:, 2] < 100.0):
             return False
         uv = camera.project(points)

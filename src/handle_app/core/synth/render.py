@@ -30,7 +30,7 @@ import numpy as np
 from handle_app.core.errors import SynthError
 from handle_app.core.synth.primitives import INF, NEAR_MM, PrimitiveBatch, prepare_batches
 from handle_app.core.synth.rig import CameraModel, Rig, subsample_offsets
-from handle_app.core.synth.scene import Lighting, MarkerId, Scene
+from handle_app.core.synth.scene import Lighting, MarkerId, Quad, Scene
 
 SUPERSAMPLE = 4
 """Default sub-samples per pixel side (16 rays per covered pixel)."""
@@ -321,18 +321,53 @@ def _fine_pass(
     )
 
 
-def _shade(
-    batch: PrimitiveBatch,
-    lighting: Lighting,
-    *,
-    x: np.ndarray,
-    y: np.ndarray,
-    t: np.ndarray,
-    owner: np.ndarray,
-) -> np.ndarray:
-    """(K, 3) linear RGB of hits (K,): albedo times (ambient + intensity * Lambert)."""
-    lambert, albedo = batch.surface(x, y, t, owner)
-    return albedo * (lighting.ambient + lighting.intensity * lambert)[:, None]
+@dataclass(frozen=True, eq=False)
+class _Shading:
+    """How hits are lit: the scene's lighting and, for each further light, the scene's
+    batches prepared for that light's direction (parallel to the main batches).
+
+    Attributes:
+        lighting: the scene's lighting.
+        extra: per further light, the four batches of :func:`prepare_batches`.
+        ambient: (3,) float32 linear-RGB ambient intensity.
+        rgb: (L,) of (3,) float32 linear-RGB intensities, the main light first.
+    """
+
+    lighting: Lighting
+    extra: list[list[PrimitiveBatch]]
+    ambient: np.ndarray
+    rgb: list[np.ndarray]
+
+    def shade(
+        self,
+        kind: int,
+        batch: PrimitiveBatch,
+        *,
+        x: np.ndarray,
+        y: np.ndarray,
+        t: np.ndarray,
+        owner: np.ndarray,
+    ) -> np.ndarray:
+        """(K, 3) linear RGB of hits (K,) of ``batch`` (batch number ``kind``): albedo
+        times (ambient + sum over the lights of intensity * Lambert)."""
+        lambert, albedo = batch.surface(x, y, t, owner)
+        lighting = self.lighting
+        if lighting.is_plain:
+            return albedo * (lighting.ambient + lighting.intensity * lambert)[:, None]
+        light = self.ambient[None, :] + lambert[:, None] * self.rgb[0][None, :]
+        for k, batches in enumerate(self.extra, start=1):
+            lam, _ = batches[kind].surface(x, y, t, owner)
+            light = light + lam[:, None] * self.rgb[k][None, :]
+        return albedo * light
+
+
+def _camera_light(direction: np.ndarray, camera: CameraModel) -> np.ndarray:
+    """(3,) unit direction towards a light in the camera frame."""
+    light = camera.R @ np.asarray(direction, dtype=np.float64).reshape(3)
+    norm = float(np.linalg.norm(light))
+    if not norm > 0:
+        raise SynthError("the light direction must not be zero")
+    return light / norm
 
 
 def _draw(
@@ -341,15 +376,15 @@ def _draw(
     keep: list[np.ndarray],
     camera: CameraModel,
     *,
-    lighting: Lighting,
+    shading: _Shading,
     supersample: int,
-) -> tuple[np.ndarray, _Region, np.ndarray, np.ndarray] | None:
+) -> tuple[np.ndarray, _Region, np.ndarray, np.ndarray, np.ndarray] | None:
     """Ray-cast every batch into the region their boxes cover.
 
     Returns:
         None if nothing is in view, else the (h, w, 3) float64 region image, the region,
-        and per sphere of ``batches[0]`` its (m,) unoccluded and (m,) visible in-image
-        sub-sample counts.
+        per sphere of ``batches[0]`` its (m,) unoccluded and (m,) visible in-image
+        sub-sample counts, and the (h, w) fraction of each pixel a surface covers.
     """
     if not any(k.any() for k in keep):
         return None
@@ -358,8 +393,9 @@ def _draw(
         int(present[:, 0].min()), int(present[:, 1].min()), int(present[:, 2].max()), int(present[:, 3].max())
     )
     S2 = supersample * supersample
-    centre_rays = camera.subsample_rays(1)[:, :, 0, :] if supersample > 1 else None  # (H, W, 2)
-    rays = camera.subsample_rays(supersample)  # (H, W, S2, 2)
+    rows = (region.v0, region.v1)
+    centre_rays = camera.subsample_rays(1, rows)[:, :, 0, :] if supersample > 1 else None  # (H, W, 2)
+    rays = camera.subsample_rays(supersample, rows)  # (H, W, S2, 2), valid in the region's rows
     grow_per_mm = COARSE_PAD_PX / float(min(camera.K[0, 0], camera.K[1, 1]))
     coarse = [
         _coarse_pass(batch, box, kept, centre_rays, grow_per_mm)
@@ -373,8 +409,9 @@ def _draw(
         if candidates is not None:
             cover += np.bincount(region.pixel(candidates.vs, candidates.us), minlength=region.n_pixels)
     image = np.zeros((region.n_pixels, 3), dtype=np.float64)
+    covered = np.zeros(region.n_pixels, dtype=np.float64)  # fraction of each pixel a surface covers
     hits: list[_Hits | None] = []
-    for batch, candidates in zip(batches, coarse, strict=True):
+    for kind, (batch, candidates) in enumerate(zip(batches, coarse, strict=True)):
         if candidates is None:
             hits.append(None)
             continue
@@ -386,7 +423,8 @@ def _draw(
             t = batch.intersect(x, y, owner[solid], 0.0)
             if not np.all(np.isfinite(t)):  # cannot happen for a wholly covered pixel
                 raise SynthError("internal error: a solid pixel's centre ray missed its primitive")
-            image[pixel[solid]] = _shade(batch, lighting, x=x, y=y, t=t, owner=owner[solid])
+            image[pixel[solid]] = shading.shade(kind, batch, x=x, y=y, t=t, owner=owner[solid])
+            covered[pixel[solid]] = 1.0
             vs, us, owner, pixel = vs[~solid], us[~solid], owner[~solid], pixel[~solid]
         hits.append(_fine_pass(batch, vs, us, owner, pixel=pixel, rays=rays))
 
@@ -406,7 +444,7 @@ def _draw(
     visible = np.zeros(len(spheres), dtype=np.int64)
     pixel_of: list[np.ndarray] = []
     shades: list[np.ndarray] = []
-    for batch, h in zip(batches, hits, strict=True):
+    for kind, (batch, h) in enumerate(zip(batches, hits, strict=True)):
         if h is None:
             continue
         win = ident[h.flat] == h.ident
@@ -414,14 +452,18 @@ def _draw(
             unoccluded += np.bincount(h.owner, minlength=len(spheres))
             visible += np.bincount(h.owner[win], minlength=len(spheres))
         if win.any():
-            shades.append(_shade(batch, lighting, x=h.x[win], y=h.y[win], t=h.depth[win], owner=h.owner[win]))
+            shades.append(
+                shading.shade(kind, batch, x=h.x[win], y=h.y[win], t=h.depth[win], owner=h.owner[win])
+            )
             pixel_of.append(h.flat[win] // S2)
     if shades:
         pixel = np.concatenate(pixel_of)
         shade = np.concatenate(shades)
         for c in range(3):
             image[:, c] += np.bincount(pixel, weights=shade[:, c], minlength=region.n_pixels) / S2
-    return image.reshape(region.v1 - region.v0, region.width, 3), region, unoccluded, visible
+        covered += np.bincount(pixel, minlength=region.n_pixels) / S2
+    shape = (region.v1 - region.v0, region.width)
+    return image.reshape(*shape, 3), region, unoccluded, visible, covered.reshape(shape)
 
 
 def render_camera(
@@ -430,6 +472,7 @@ def render_camera(
     *,
     supersample: int = SUPERSAMPLE,
     visible_fraction: float = VISIBLE_FRACTION,
+    backdrop: np.ndarray | None = None,
 ) -> Rendering:
     """Render ``scene`` as ``camera`` sees it.
 
@@ -438,6 +481,8 @@ def render_camera(
         camera: the camera, with its lens distortion.
         supersample: S, rays per pixel side inside primitives (1 = one ray per pixel).
         visible_fraction: the coverage from which a marker counts as ``visible``.
+        backdrop: (H, W, 3) linear RGB of what lies behind everything in the scene (a
+            wall, rendered once by :func:`render_backdrop`); None: black.
 
     Returns:
         The (H, W, 3) float32 linear RGB image and each marker's visibility.
@@ -445,11 +490,15 @@ def render_camera(
     if supersample < 1:
         raise SynthError(f"supersample must be at least 1, is {supersample}")
     width, height = camera.image_size
-    light = camera.R @ np.asarray(scene.lighting.direction, dtype=np.float64).reshape(3)
-    norm = float(np.linalg.norm(light))
-    if not norm > 0:
-        raise SynthError("the light direction must not be zero")
-    batches = prepare_batches(scene, camera.ref2cam, light / norm)  # spheres first, scene order
+    lighting = scene.lighting
+    lights = lighting.lights()
+    batches = prepare_batches(scene, camera.ref2cam, _camera_light(lights[0][0], camera))  # spheres first
+    shading = _Shading(
+        lighting,
+        [prepare_batches(scene, camera.ref2cam, _camera_light(d, camera)) for d, _ in lights[1:]],
+        lighting.ambient_rgb().astype(np.float32),
+        [rgb.astype(np.float32) for _, rgb in lights],
+    )
 
     boxes: list[np.ndarray] = []
     clipped: list[np.ndarray] = []
@@ -461,13 +510,23 @@ def render_camera(
         clipped.append(box_clipped)
         keep.append(kept)
 
-    image = np.zeros((height, width, 3), dtype=np.float32)
+    if backdrop is None:
+        image = np.zeros((height, width, 3), dtype=np.float32)
+    else:
+        if backdrop.shape != (height, width, 3):
+            raise SynthError(
+                f"camera {camera.number}: the backdrop is {backdrop.shape}, the image {height}x{width}"
+            )
+        image = np.array(backdrop, dtype=np.float32)
     unoccluded = np.zeros(len(batches[0]), dtype=np.int64)
     visible = np.zeros(len(batches[0]), dtype=np.int64)
-    drawn = _draw(batches, clipped, keep, camera, lighting=scene.lighting, supersample=supersample)
+    drawn = _draw(batches, clipped, keep, camera, shading=shading, supersample=supersample)
     if drawn is not None:
-        region_image, region, unoccluded, visible = drawn
-        image[region.v0 : region.v1, region.u0 : region.u1] = region_image
+        region_image, region, unoccluded, visible, covered = drawn
+        window = (slice(region.v0, region.v1), slice(region.u0, region.u1))
+        if backdrop is not None:  # what the surfaces leave uncovered shows the backdrop
+            region_image += (1.0 - covered)[..., None] * backdrop[window]
+        image[window] = region_image
 
     markers: list[MarkerVisibility] = []
     indices = [k for k, sphere in enumerate(scene.spheres) if sphere.marker is not None]
@@ -496,6 +555,25 @@ def render_camera(
     return Rendering(camera=camera.number, image=image, markers=markers, supersample=supersample)
 
 
-def render_rig(scene: Scene, rig: Rig, *, supersample: int = SUPERSAMPLE) -> list[Rendering]:
-    """Render ``scene`` through cameras 1, 2 and 3 of ``rig``, in that order."""
-    return [render_camera(scene, camera, supersample=supersample) for camera in rig.cameras]
+def render_rig(
+    scene: Scene, rig: Rig, *, supersample: int = SUPERSAMPLE, backdrops: list[np.ndarray] | None = None
+) -> list[Rendering]:
+    """Render ``scene`` through cameras 1, 2 and 3 of ``rig``, in that order, each in
+    front of its backdrop (see :func:`render_camera`) where ``backdrops`` are given."""
+    return [
+        render_camera(
+            scene, camera, supersample=supersample, backdrop=None if backdrops is None else backdrops[k]
+        )
+        for k, camera in enumerate(rig.cameras)
+    ]
+
+
+def render_backdrop(
+    quads: list[Quad], lighting: Lighting, rig: Rig, *, supersample: int = SUPERSAMPLE
+) -> list[np.ndarray]:
+    """(H, W, 3) linear RGB of ``quads`` alone through cameras 1, 2 and 3: the backdrop
+    of every frame set in front of them. A pixel the frame's surfaces partly cover
+    mixes them with the backdrop pixel's mean, so a backdrop must be far behind
+    everything else and smooth at the scale of a pixel's part."""
+    scene = Scene(quads=list(quads), lighting=lighting)
+    return [render_camera(scene, camera, supersample=supersample).image for camera in rig.cameras]

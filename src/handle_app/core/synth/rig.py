@@ -185,6 +185,7 @@ class CameraModel:
     image_size: tuple[int, int]
     ref2cam: np.ndarray
     _rays: dict[int, np.ndarray] = field(default_factory=dict, init=False, repr=False)
+    _ray_chunks: dict[int, np.ndarray] = field(default_factory=dict, init=False, repr=False)
     _bounds: dict[float, tuple[float, float, float, float]] = field(
         default_factory=dict, init=False, repr=False
     )
@@ -279,29 +280,46 @@ class CameraModel:
             self._bounds[margin_px] = bounds
         return bounds
 
-    def subsample_rays(self, supersample: int) -> np.ndarray:
+    def subsample_rays(self, supersample: int, rows: tuple[int, int] | None = None) -> np.ndarray:
         """The cached ray of every sub-sample of the image, computed once per ``supersample``.
+
+        Rays are computed in chunks of ``RAY_CHUNK_ROWS`` rows when first asked for, so a
+        scene that covers a third of the image costs a third of the cache.
+
+        Args:
+            supersample: S, sub-samples per pixel side.
+            rows: ``(v0, v1)``: only rows ``v0 <= v < v1`` need to be valid (the others
+                may not be computed yet); None: every row.
 
         Returns:
             (H, W, S*S, 2) float32 undistorted normalised coordinates ``(x, y)``: the
             sub-sample ``k`` of pixel ``(u, v)`` (offsets :func:`subsample_offsets`)
             sees along the camera-frame ray ``(x, y, 1)``. Read-only.
         """
-        rays = self._rays.get(supersample)
-        if rays is None:
-            width, height = self.image_size
+        width, height = self.image_size
+        cache = self._rays.get(supersample)
+        if cache is None:
+            cache = np.empty((height, width, supersample * supersample, 2), dtype=np.float32)
+            self._rays[supersample] = cache
+            self._ray_chunks[supersample] = np.zeros(-(-height // RAY_CHUNK_ROWS), dtype=bool)
+        done = self._ray_chunks[supersample]
+        v0, v1 = rows if rows is not None else (0, height)
+        wanted = range(max(v0, 0) // RAY_CHUNK_ROWS, -(-min(v1, height) // RAY_CHUNK_ROWS))
+        missing = [chunk for chunk in wanted if not done[chunk]]
+        if missing:
             offsets = subsample_offsets(supersample)  # (S*S, 2)
-            rays = np.empty((height, width, len(offsets), 2), dtype=np.float32)
             u = np.arange(width, dtype=np.float64)
-            for v0 in range(0, height, RAY_CHUNK_ROWS):  # chunks keep float64 temporaries small
-                v = np.arange(v0, min(v0 + RAY_CHUNK_ROWS, height), dtype=np.float64)
+            for chunk in missing:  # chunks keep float64 temporaries small
+                start = chunk * RAY_CHUNK_ROWS
+                v = np.arange(start, min(start + RAY_CHUNK_ROWS, height), dtype=np.float64)
                 uv = np.empty((len(v), width, len(offsets), 2))
                 uv[..., 0] = u[None, :, None] + offsets[None, None, :, 0]
                 uv[..., 1] = v[:, None, None] + offsets[None, None, :, 1]
-                rays[v0 : v0 + len(v)] = self.pixels_to_normalized(uv)
-            rays.setflags(write=False)
-            self._rays[supersample] = rays
-        return rays
+                cache[start : start + len(v)] = self.pixels_to_normalized(uv)
+                done[chunk] = True
+        view = cache.view()
+        view.setflags(write=False)
+        return view
 
 
 @dataclass(frozen=True, eq=False)

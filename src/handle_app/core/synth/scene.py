@@ -99,22 +99,65 @@ def _unit(vector: list[float]) -> np.ndarray:
 
 
 @dataclass(frozen=True)
+class Light:
+    """A further directional light (see :class:`Lighting`).
+
+    Attributes:
+        direction: (3,) unit vector pointing from the scene towards the light.
+        intensity: diffuse intensity.
+        color: (3,) linear-RGB tint of the light (1, 1, 1 is white).
+    """
+
+    direction: np.ndarray
+    intensity: float
+    color: tuple[float, float, float] = (1.0, 1.0, 1.0)
+
+
+WHITE_LIGHT = (1.0, 1.0, 1.0)
+
+
+@dataclass(frozen=True)
 class Lighting:
-    """A directional light plus ambient light.
+    """A directional light plus ambient light, optionally tinted, plus further lights.
 
     The default is mostly diffuse, like the daylight of the thesis's lab (5.1.4): a
     strong directional light would darken one side of every marker below the value
-    threshold and pull its centroid towards the light.
+    threshold and pull its centroid towards the light. A surface of albedo ``a`` whose
+    normal makes Lambert factors ``lambert_k`` with the lights shows
+    ``a * (ambient * ambient_color + intensity * color * lambert_0 + sum_k ...)``.
 
     Attributes:
         direction: (3,) unit vector pointing from the scene towards the light.
         intensity: diffuse intensity.
         ambient: ambient intensity.
+        color: (3,) linear-RGB tint of the directional light.
+        ambient_color: (3,) linear-RGB tint of the ambient light.
+        extra: further directional lights.
     """
 
     direction: np.ndarray = field(default_factory=lambda: _unit([0.3, -0.8, -0.5]))
     intensity: float = 0.5
     ambient: float = 0.55
+    color: tuple[float, float, float] = WHITE_LIGHT
+    ambient_color: tuple[float, float, float] = WHITE_LIGHT
+    extra: tuple[Light, ...] = ()
+
+    @property
+    def is_plain(self) -> bool:
+        """White light and no further lights (the renderer's fast path)."""
+        return self.color == WHITE_LIGHT and self.ambient_color == WHITE_LIGHT and not self.extra
+
+    def lights(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Every directional light as (3,) direction and (3,) linear-RGB intensity."""
+        main = (np.asarray(self.direction, dtype=np.float64), self.intensity * np.asarray(self.color))
+        return [main] + [
+            (np.asarray(light.direction, dtype=np.float64), light.intensity * np.asarray(light.color))
+            for light in self.extra
+        ]
+
+    def ambient_rgb(self) -> np.ndarray:
+        """(3,) linear-RGB ambient intensity."""
+        return self.ambient * np.asarray(self.ambient_color, dtype=np.float64)
 
 
 @dataclass

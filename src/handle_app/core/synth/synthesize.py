@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -36,12 +36,26 @@ from handle_app.core.session import (
 )
 from handle_app.core.synth.glove_thresholds import glove_color_thresholds
 from handle_app.core.synth.ground_truth import FILE_NAME as TRUTH_FILE
-from handle_app.core.synth.ground_truth import FrameTruth, GroundTruth, MarkerTruth, write_ground_truth
+from handle_app.core.synth.ground_truth import (
+    FrameTruth,
+    GroundTruth,
+    MarkerTruth,
+    clean_views,
+    write_ground_truth,
+)
 from handle_app.core.synth.motions import FrameContent, Motion, motion_frames
-from handle_app.core.synth.render import Rendering, render_rig
-from handle_app.core.synth.rig import Rig, thesis_rig
-from handle_app.core.synth.scene import Scene
+from handle_app.core.synth.render import MarkerVisibility, Rendering, render_backdrop, render_rig
+from handle_app.core.synth.rig import Rig
+from handle_app.core.synth.scene import MarkerId, Scene
 from handle_app.core.synth.sensor import JPEG_QUALITY, NOISE_SIGMA, SensorModel, capture_bgr, encode_jpeg
+from handle_app.core.synth.variants import (
+    RigSpec,
+    Variant,
+    lighting_of,
+    place_frames,
+    variant_dimensions,
+    variant_rig,
+)
 
 START_TIME = 1765620000.0
 """Unix time of the synthetic sessions' first frame (fixed, so sessions are reproducible)."""
@@ -61,6 +75,7 @@ class SynthOptions:
         fps: frame rate; frame ``i`` is at ``start_time + (i + 1) / fps``.
         jpeg_quality: of the stored images.
         workers: rendering processes (None: one per core).
+        variant: the rig, glove, hand and scene (default :meth:`Variant.thesis`).
     """
 
     motion: Motion
@@ -72,6 +87,7 @@ class SynthOptions:
     start_time: float = START_TIME
     workers: int | None = None
     description: str = ""
+    variant: Variant = field(default_factory=Variant.thesis)
 
     def __post_init__(self) -> None:
         if self.frames <= 0:
@@ -102,14 +118,50 @@ class SynthResult:
 
 # rendering (runs in the workers) ---------------------------------------------------------
 
-_WORKER_RIG: Rig | None = None
+_WORKER_RIGS: dict[RigSpec | None, Rig] = {}
 
 
-def _worker_rig() -> Rig:
-    global _WORKER_RIG  # noqa: PLW0603  (one rig per worker process, its ray caches kept)
-    if _WORKER_RIG is None:
-        _WORKER_RIG = thesis_rig()
-    return _WORKER_RIG
+def _worker_rig(variant: Variant) -> Rig:
+    """The variant's rig, one per worker process (its ray caches kept for the next
+    frame set; only the last variant's rig is kept)."""
+    rig = _WORKER_RIGS.get(variant.rig)
+    if rig is None:
+        _WORKER_RIGS.clear()
+        rig = _WORKER_RIGS[variant.rig] = variant_rig(variant)
+    return rig
+
+
+_BACKDROPS: dict[tuple[RigSpec | None, str, bytes], list[np.ndarray]] = {}
+
+
+def _backdrops(content: FrameContent, variant: Variant, rig: Rig) -> list[np.ndarray]:
+    """The backdrop of ``content`` in each camera, rendered once per worker process."""
+    key = (variant.rig, variant.lighting.value, b"".join(q.quad2ref.tobytes() for q in content.backdrop))
+    images = _BACKDROPS.get(key)
+    if images is None:
+        _BACKDROPS.clear()
+        images = _BACKDROPS[key] = render_backdrop(
+            list(content.backdrop), lighting_of(variant), rig, supersample=variant.supersample
+        )
+    return images
+
+
+def _radius_px(view: MarkerVisibility, supersample: int) -> float:
+    """Radius in pixels of the disc of ``view``'s unoccluded sub-samples."""
+    return math.sqrt(view.unoccluded_samples / (supersample * supersample) / math.pi)
+
+
+def _clean_in(rendering: Rendering) -> dict[MarkerId, bool]:
+    """Which markers ``rendering``'s camera sees cleanly (see :mod:`ground_truth`)."""
+    views = rendering.markers
+    flags = clean_views(
+        [v.color for v in views],
+        np.array([v.centre_px for v in views]).reshape(-1, 2),
+        np.array([_radius_px(v, rendering.supersample) for v in views]),
+        np.array([v.visible_samples for v in views]),
+        np.array([v.coverage for v in views]),
+    )
+    return {v.marker: bool(f) for v, f in zip(views, flags, strict=True)}
 
 
 def frame_truth(
@@ -118,6 +170,7 @@ def frame_truth(
     """The ground truth of one rendered frame set."""
     truth = FrameTruth(index=content.index, timestamp=timestamp)
     by_camera = [{m.marker: m for m in r.markers} for r in renderings]
+    clean = [_clean_in(r) for r in renderings]
     for sphere in scene.spheres:
         if sphere.marker is None:
             continue
@@ -132,6 +185,10 @@ def frame_truth(
                 pixel=np.array([v.centre_px for v in views]),
                 coverage=np.array([v.coverage for v in views]),
                 visible=np.array([v.visible for v in views]),
+                radius_px=np.array(
+                    [_radius_px(v, r.supersample) for v, r in zip(views, renderings, strict=True)]
+                ),
+                clean=np.array([c[sphere.marker] for c in clean]),
             )
         )
     if content.pose is not None:
@@ -170,10 +227,13 @@ def render_frame_set(
     dims: HandDimensions | None = None,
 ) -> RenderedFrameSet:
     """Render one frame set through the three cameras and encode it as the recorder would."""
-    rig = rig or _worker_rig()
-    dims = dims or HandDimensions.thesis()
-    scene = content.scene(dims)
-    renderings = render_rig(scene, rig)
+    variant = options.variant
+    rig = rig or _worker_rig(variant)
+    dims = dims or variant.hand
+    scene = content.scene(dims, variant.fixture)
+    scene.lighting = lighting_of(variant)
+    backdrops = _backdrops(content, variant, rig) if content.backdrop else None
+    renderings = render_rig(scene, rig, supersample=variant.supersample, backdrops=backdrops)
     sensor = SensorModel(noise_sigma=options.noise_sigma, jpeg_quality=options.jpeg_quality)
     jpegs: dict[int, bytes] = {}
     for rendering in renderings:
@@ -191,7 +251,7 @@ def _render_task(task: tuple[FrameContent, SynthOptions]) -> RenderedFrameSet:
 def _rendered(contents: list[FrameContent], options: SynthOptions) -> Iterator[RenderedFrameSet]:
     workers = options.workers if options.workers is not None else (os.cpu_count() or 1)
     if workers <= 1 or len(contents) < 4:
-        rig = thesis_rig()
+        rig = variant_rig(options.variant)
         for content in contents:
             yield render_frame_set(content, options, rig=rig)
         return
@@ -202,11 +262,13 @@ def _rendered(contents: list[FrameContent], options: SynthOptions) -> Iterator[R
 # the session -----------------------------------------------------------------------------
 
 
-def synthetic_calibration(rig: Rig) -> CalibrationSet:
-    """The calibration files a synthetic session carries: exactly the rendered rig."""
+def synthetic_calibration(rig: Rig, variant: Variant | None = None) -> CalibrationSet:
+    """The calibration files a synthetic session carries: exactly the rendered rig, the
+    rendered hand and glove, the thresholds of the glove's colours under its lighting."""
+    variant = variant or Variant.thesis()
     return CalibrationSet(
-        hand_dimensions=HandDimensions.thesis(),
-        color_thresholds=glove_color_thresholds(),
+        hand_dimensions=variant_dimensions(variant),
+        color_thresholds=glove_color_thresholds(lighting_of(variant)),
         stereo={1: rig.stereo_pair(1), 2: rig.stereo_pair(2)},
     )
 
@@ -230,16 +292,25 @@ def synthesize_session(
     """
     path = Path(path)
     check_output_folder(path)
-    rig = thesis_rig()
-    contents = motion_frames(options.motion, options.frames, fps=options.fps, seed=options.seed, rig=rig)
+    variant = options.variant
+    rig = variant_rig(variant)
+    contents = motion_frames(
+        options.motion, options.frames, fps=options.fps, seed=options.seed, rig=rig, dims=variant.hand
+    )
+    contents = place_frames(contents, variant)
     description = options.description or (
         f"Synthetic {options.motion.value} motion, {options.frames} frame sets at {options.fps:g} fps, "
         f"seed {options.seed}, noise sigma {options.noise_sigma:g}"
+        + ("" if variant.is_thesis else f"; variant {variant.name}: {variant.summary()}")
     )
-    cameras = [CameraDescription.default(c, device="synthetic", fps=options.fps) for c in (1, 2, 3)]
+    width, height = variant.image_size
+    cameras = [
+        replace(CameraDescription.default(c, device="synthetic", fps=options.fps), width=width, height=height)
+        for c in (1, 2, 3)
+    ]
     session = Session.create(
         path,
-        synthetic_calibration(rig),
+        synthetic_calibration(rig, variant),
         name=path.name,
         description=description,
         cameras=cameras,
@@ -251,6 +322,7 @@ def synthesize_session(
         noise_sigma=options.noise_sigma,
         fps=options.fps,
         jpeg_quality=options.jpeg_quality,
+        variant=None if variant.is_thesis else variant.describe(),
     )
     visible = {1: 0, 2: 0, 3: 0}
     for done, rendered in enumerate(_rendered(contents, options), start=1):
