@@ -526,6 +526,28 @@ class Recorder:
             fault=self.fault,
         )
 
+    def latest_frame_set(
+        self, *, after: int = -1, timeout: float = 0.0
+    ) -> tuple[int, dict[int, Frame]] | None:
+        """The newest frame set with a frame of every camera on a slot after ``after``: (slot,
+        camera -> frame), waiting up to ``timeout`` s for one; None if none came.
+
+        The frames are the ones the recorder keeps (never copied, never to be written to);
+        a caller never holds up a capture thread (live displays, the live hand).
+        """
+        deadline = time.monotonic() + timeout
+        with self._changed:
+            while True:
+                complete = [s for s, m in self._recent.items() if s > after and len(m) == len(CAMERA_IDS)]
+                remaining = deadline - time.monotonic()
+                if complete or remaining <= 0:
+                    break
+                self._changed.wait(remaining)
+            if not complete:
+                return None
+            slot = complete[-1]
+            return slot, dict(self._recent[slot])
+
     def snapshot(self, folder: str | Path, *, timeout: float = 1.0, quality: int = JPEG_QUALITY) -> Snapshot:
         """Write the three frames of the latest complete frame set as JPEGs into ``folder``.
 
@@ -537,20 +559,10 @@ class Recorder:
                 cannot be written.
         """
         folder = Path(folder)
-        deadline = time.monotonic() + timeout
-        with self._changed:
-            while True:
-                complete = [s for s, m in self._recent.items() if len(m) == len(CAMERA_IDS)]
-                remaining = deadline - time.monotonic()
-                if complete or remaining <= 0:
-                    break
-                self._changed.wait(remaining)
-            if not complete:
-                raise CaptureError(
-                    f"no frame set with all three cameras came within {timeout:g} s; no snapshot"
-                )
-            slot = complete[-1]
-            frames = dict(self._recent[slot])
+        latest = self.latest_frame_set(timeout=timeout)
+        if latest is None:
+            raise CaptureError(f"no frame set with all three cameras came within {timeout:g} s; no snapshot")
+        slot, frames = latest
         files: dict[int, Path] = {}
         try:
             folder.mkdir(parents=True, exist_ok=True)

@@ -8,10 +8,12 @@ boundary cheaply. The stateful hand stage runs afterwards, in frame order.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import cv2
+import numpy as np
 
 from handle_app.core.errors import ImageError
 from handle_app.core.imaging.blobs import CameraDetections
@@ -70,15 +72,30 @@ class FrameStage:
         """Decode, segment and reconstruct ``task``; a bad image becomes a Problem."""
         times = StageTimes()
         problems: list[Problem] = []
-        detections: dict[int, CameraDetections] = {}
-        thresholds = self.calibration.color_thresholds
+        images: dict[int, np.ndarray] = {}
         for camera, (path, label) in sorted(task.images.items()):
             try:
                 with times.measure(Stage.DECODE):
-                    image = read_image(Path(path), label=label)
+                    images[camera] = read_image(Path(path), label=label)
             except ImageError as error:
                 problems.append(Problem("image", str(error), camera=camera, file=label))
-                continue
+        return self.run_images(task.index, images, problems=problems, times=times)
+
+    def run_images(
+        self,
+        index: int,
+        images: Mapping[int, np.ndarray],
+        *,
+        problems: list[Problem] | None = None,
+        times: StageTimes | None = None,
+    ) -> FrameStageResult:
+        """Segment and reconstruct frame set ``index`` from decoded images: camera -> (H, W, 3)
+        uint8 BGR (a live frame set; :meth:`run` decodes the session's files first)."""
+        times = times if times is not None else StageTimes()
+        problems = problems if problems is not None else []
+        detections: dict[int, CameraDetections] = {}
+        thresholds = self.calibration.color_thresholds
+        for camera, image in sorted(images.items()):
             with times.measure(Stage.IMAGE):
                 detections[camera] = detect_markers(
                     image, thresholds, camera=camera, parameters=self.parameters
@@ -88,7 +105,7 @@ class FrameStage:
         if not self.keep_detections:  # the hand stage needs the merged points only
             stereo = StereoResult(points=stereo.points, ambiguous=stereo.ambiguous)
         return FrameStageResult(
-            index=task.index,
+            index=index,
             stereo=stereo,
             markers_per_camera={c: d.count() for c, d in detections.items()},
             problems=problems,

@@ -1,0 +1,351 @@
+"""The hand live from the cameras: the newest frame set through the whole pipeline, latest-wins.
+
+A worker process runs the image, stereo and hand stages
+(:class:`~handle_app.core.pipeline.image_stage.FrameStage`,
+:class:`~handle_app.core.hand.reconstruction.HandReconstructor`) on one frame set at a
+time. The driver's feeder thread asks the frame-set source for a frame set newer than the
+last one sent (the recorder's :meth:`~handle_app.core.capture.recorder.Recorder.latest_frame_set`,
+which only hands out frames it keeps anyway), copies its three YUYV frames into shared
+memory and tells the worker; it sends the next frame set only once the worker has
+answered, so the frame sets that came meanwhile are skipped (latest-wins). Nothing here
+waits on the recorder or makes it wait, and the worker runs at a lower priority than the
+recording (``os.nice``), so when the machine is short of time the live hand slows down,
+never the recording.
+
+No Qt here: the GUI polls :meth:`LiveHand.latest` and :meth:`LiveHand.stats` on its timer.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import threading
+import time
+from collections import deque
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from multiprocessing.connection import Connection
+from multiprocessing.process import BaseProcess
+from multiprocessing.shared_memory import SharedMemory
+from typing import cast
+
+import cv2
+import numpy as np
+
+from handle_app.core.capture.source import Frame
+from handle_app.core.errors import HandleError
+from handle_app.core.hand.reconstruction import HandReconstructor
+from handle_app.core.imaging.decode import yuyv_to_bgr
+from handle_app.core.imaging.segmentation import DEFAULT_PARAMETERS, ImagingParameters
+from handle_app.core.pipeline.image_stage import FrameStage
+from handle_app.core.processes import process_context, reuse_freed_memory
+from handle_app.core.session import CalibrationSet, HandConfiguration
+
+CAMERAS = (1, 2, 3)
+WAIT_S = 0.25
+"""Seconds the feeder waits for a frame set or an answer before looking whether to stop."""
+START_TIMEOUT_S = 30.0
+"""Seconds the worker may take to start (imports, the stereo rig) before it counts as failed."""
+WORKER_NICENESS = 5
+"""The worker's priority below the recording's."""
+RATE_WINDOW_S = 2.0
+"""Seconds of results the rate is measured over."""
+
+FrameSetSource = Callable[[int, float], "tuple[int, Mapping[int, Frame]] | None"]
+"""``source(after, timeout)``: the newest complete frame set on a slot after ``after`` as
+(slot, camera -> frame), waiting up to ``timeout`` s; None if none came."""
+
+
+_Answer = tuple[int, HandConfiguration, dict[int, int], float]
+"""The worker's answer: slot, configuration, markers per camera, seconds."""
+
+
+@dataclass(frozen=True, eq=False)
+class LiveHandResult:
+    """One frame set's hand.
+
+    Attributes:
+        slot: the frame set's slot on the recorder's timeline.
+        timestamp: its capture time (Unix s).
+        configuration: the hand stage's result (``frame`` is the slot).
+        markers_per_camera: blobs found per camera.
+        seconds: the worker's time for it.
+        latency: seconds from capture to the result's arrival.
+    """
+
+    slot: int
+    timestamp: float
+    configuration: HandConfiguration
+    markers_per_camera: dict[int, int]
+    seconds: float
+    latency: float
+
+
+@dataclass(frozen=True)
+class LiveHandStats:
+    """The live hand's counters.
+
+    Attributes:
+        running: the worker answers. processed: frame sets reconstructed.
+        skipped: newer frame sets came while one was in work (latest-wins).
+        failed: frame sets the worker could not reconstruct; problem: the last one's reason.
+        rate: results per second over the last couple of seconds.
+        latency: mean seconds from capture to result over the same window.
+        error: why the live hand stopped, else None.
+    """
+
+    running: bool
+    processed: int
+    skipped: int
+    rate: float
+    latency: float
+    failed: int = 0
+    problem: str | None = None
+    error: str | None = None
+
+
+@dataclass
+class _Counters:
+    processed: int = 0
+    skipped: int = 0
+    failed: int = 0
+    problem: str | None = None
+    arrivals: deque[tuple[float, float]] = field(default_factory=deque)  # (monotonic, latency)
+
+
+def _worker(
+    connection: Connection, memory_name: str, calibration: CalibrationSet, parameters: ImagingParameters
+) -> None:
+    """The worker process: answers each (slot, timestamp, shapes) note with a result or an error."""
+    with contextlib.suppress(OSError):
+        os.nice(WORKER_NICENESS)
+    cv2.setNumThreads(1)
+    reuse_freed_memory()
+    memory = SharedMemory(memory_name)
+    try:
+        stage = FrameStage.create(calibration, parameters)
+        hand = HandReconstructor(calibration.hand_dimensions, calibration.color_thresholds)
+    except HandleError as error:
+        connection.send(("error", str(error)))
+        memory.close()
+        return
+    connection.send(("ready", None))
+    try:
+        while (note := connection.recv()) is not None:
+            slot, timestamp, shapes = note
+            started = time.perf_counter()
+            try:
+                images = _shared_images(memory, shapes)
+                result = stage.run_images(slot, images)
+                config = hand.reconstruct(result.stereo.points, frame=slot, timestamp=timestamp)
+            except HandleError as error:
+                connection.send(("error", f"frame set {slot}: {error}"))
+                continue
+            seconds = time.perf_counter() - started
+            connection.send(("result", (slot, config, result.markers_per_camera, seconds)))
+    except (EOFError, OSError):
+        pass  # the driver went away
+    finally:
+        memory.close()
+
+
+def _shared_images(memory: SharedMemory, shapes: list[tuple[int, tuple[int, int]]]) -> dict[int, np.ndarray]:
+    """camera -> (H, W, 3) BGR of the YUYV frames laid one after the other in ``memory``."""
+    images, offset = {}, 0
+    for camera, (height, width2) in shapes:
+        packed = np.ndarray((height, width2), np.uint8, memory.buf, offset)
+        images[camera] = yuyv_to_bgr(packed, label=f"camera {camera}")
+        offset += height * width2
+    return images
+
+
+class LiveHand:
+    """Reconstructs the hand of the newest frame set, again and again (module docstring).
+
+    Args:
+        calibration: the rig's calibration, colours and hand (what the recording uses).
+        source: the newest complete frame set after a slot (:data:`FrameSetSource`).
+        frame_bytes: the shared memory's size: three YUYV frames (VGA by default).
+        parameters: the image stage's parameters.
+    """
+
+    def __init__(
+        self,
+        calibration: CalibrationSet,
+        source: FrameSetSource,
+        *,
+        frame_bytes: int = 3 * 480 * 640 * 2,
+        parameters: ImagingParameters = DEFAULT_PARAMETERS,
+    ) -> None:
+        self.calibration = calibration
+        self.source = source
+        self.parameters = parameters
+        self.frame_bytes = frame_bytes
+        self._memory: SharedMemory | None = None
+        self._process: BaseProcess | None = None
+        self._connection: Connection | None = None
+        self._thread: threading.Thread | None = None
+        self._stop = threading.Event()
+        self._lock = threading.Lock()
+        self._latest: LiveHandResult | None = None
+        self._counters = _Counters()
+        self._error: str | None = None
+        self._ready = False
+
+    # lifecycle ------------------------------------------------------------------------
+    def start(self) -> None:
+        """Start the worker process and the feeder thread (returns at once)."""
+        if self._thread is not None:
+            return
+        self._stop.clear()
+        self._error = None
+        self._memory = SharedMemory(create=True, size=self.frame_bytes)
+        context = process_context()
+        ours, theirs = context.Pipe()
+        self._connection = ours
+        self._process = context.Process(  # type: ignore[attr-defined]
+            target=_worker,
+            args=(theirs, self._memory.name, self.calibration, self.parameters),
+            name="live-hand",
+            daemon=True,
+        )
+        self._process.start()
+        theirs.close()
+        self._thread = threading.Thread(target=self._feed, name="live-hand-feeder", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        """Stop the feeder and the worker and free the shared memory."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(5.0)
+            self._thread = None
+        if self._connection is not None:
+            with contextlib.suppress(OSError, BrokenPipeError):
+                self._connection.send(None)
+            self._connection.close()
+            self._connection = None
+        if self._process is not None:
+            self._process.join(2.0)
+            if self._process.is_alive():
+                self._process.terminate()
+                self._process.join(1.0)
+            self._process = None
+        if self._memory is not None:
+            self._memory.close()
+            self._memory.unlink()
+            self._memory = None
+        self._ready = False
+
+    def __enter__(self) -> LiveHand:
+        self.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+    # results ------------------------------------------------------------------------------
+    def latest(self) -> LiveHandResult | None:
+        """The newest result, or None before the first."""
+        return self._latest
+
+    def stats(self) -> LiveHandStats:
+        """The counters now."""
+        with self._lock:
+            counters = self._counters
+            now = time.monotonic()
+            while counters.arrivals and now - counters.arrivals[0][0] > RATE_WINDOW_S:
+                counters.arrivals.popleft()
+            arrivals = list(counters.arrivals)
+            processed, skipped = counters.processed, counters.skipped
+            failed, problem = counters.failed, counters.problem
+        rate = 0.0
+        if len(arrivals) >= 2:
+            span = max(now - arrivals[0][0], arrivals[-1][0] - arrivals[0][0])
+            rate = (len(arrivals) - 1) / span if span > 0 else 0.0
+        latency = float(np.mean([a[1] for a in arrivals])) if arrivals else 0.0
+        running = self._ready and self._thread is not None and self._error is None
+        return LiveHandStats(running, processed, skipped, rate, latency, failed, problem, self._error)
+
+    # the feeder thread -------------------------------------------------------------------------
+    def _answer(self) -> tuple[str, object] | None:
+        """The worker's next message (None when stopping or when it died, with the error set)."""
+        connection, process = self._connection, self._process
+        assert connection is not None and process is not None
+        started = time.monotonic()
+        while not self._stop.is_set():
+            try:
+                if connection.poll(WAIT_S):
+                    kind, payload = connection.recv()
+                    return str(kind), payload
+            except (EOFError, OSError):
+                pass
+            if not process.is_alive():
+                self._error = f"the live hand's worker process ended (exit code {process.exitcode})"
+                return None
+            if not self._ready and time.monotonic() - started > START_TIMEOUT_S:
+                self._error = f"the live hand's worker did not start within {START_TIMEOUT_S:g} s"
+                return None
+        return None
+
+    def _feed(self) -> None:
+        answer = self._answer()
+        if answer is None:
+            return
+        if answer[0] == "error":
+            self._error = str(answer[1])
+            return
+        self._ready = True
+        last_slot = -1
+        while not self._stop.is_set():
+            found = self.source(last_slot, WAIT_S)
+            if found is None:
+                continue
+            slot, frames = found
+            if not self._send(slot, frames):
+                return
+            skipped = slot - last_slot - 1 if last_slot >= 0 else 0
+            last_slot = slot
+            answer = self._answer()
+            if answer is None:
+                return
+            kind, payload = answer
+            with self._lock:
+                self._counters.skipped += max(skipped, 0)
+            if kind == "error":
+                with self._lock:
+                    self._counters.failed += 1
+                    self._counters.problem = str(payload)
+                continue
+            result_slot, config, markers, seconds = cast(_Answer, payload)
+            timestamp = frames[CAMERAS[0]].timestamp
+            result = LiveHandResult(
+                result_slot, timestamp, config, dict(markers), float(seconds), time.time() - timestamp
+            )
+            self._latest = result
+            with self._lock:
+                self._counters.processed += 1
+                self._counters.arrivals.append((time.monotonic(), result.latency))
+
+    def _send(self, slot: int, frames: Mapping[int, Frame]) -> bool:
+        """Copy the frame set into the shared memory and tell the worker; False if it cannot be."""
+        memory, connection = self._memory, self._connection
+        assert memory is not None and connection is not None
+        shapes, offset = [], 0
+        for camera in CAMERAS:
+            data = np.asarray(frames[camera].data)
+            if offset + data.nbytes > memory.size:
+                self._error = (
+                    f"camera {camera}'s frames ({data.shape[1] // 2} x {data.shape[0]}) are bigger than the "
+                    "live hand was set up for"
+                )
+                return False
+            np.ndarray(data.shape, np.uint8, memory.buf, offset)[...] = data
+            shapes.append((camera, data.shape))
+            offset += data.nbytes
+        try:
+            connection.send((slot, frames[CAMERAS[0]].timestamp, shapes))
+        except (OSError, BrokenPipeError):
+            self._error = "the live hand's worker process is gone"
+            return False
+        return True
