@@ -22,8 +22,17 @@ def missing_calibration_files(directory: Path) -> list[str]:
     return [name for name in needed if not (directory / name).is_file()]
 
 
-def load_recording_calibration(directory: Path | None = None) -> CalibrationSet:
+CLI_CHOICE = "pass --calibration DIR"
+CLI_CALIBRATION = "handle-app calibrate-rig, calibrate-thresholds"
+
+
+def load_recording_calibration(
+    directory: Path | None = None, *, choose: str = CLI_CHOICE, calibrate: str = CLI_CALIBRATION
+) -> CalibrationSet:
     """The calibration set of ``directory`` (default :data:`DEFAULT_CALIBRATION`), read and checked.
+
+    ``choose`` (how to give another folder) and ``calibrate`` (where to calibrate) word the
+    errors for the caller: the command line's by default, the application passes its own.
 
     Raises:
         CaptureError: the folder is missing or lacks files (named).
@@ -31,11 +40,11 @@ def load_recording_calibration(directory: Path | None = None) -> CalibrationSet:
     """
     directory = Path(directory) if directory is not None else DEFAULT_CALIBRATION
     if not directory.is_dir():
-        raise CaptureError(f"{directory}: no such calibration folder; pass --calibration DIR")
+        raise CaptureError(f"{directory}: no such calibration folder; {choose}")
     missing = missing_calibration_files(directory)
     if missing:
         raise CaptureError(
             f"{directory}: the calibration is incomplete, {', '.join(missing)} missing; calibrate "
-            "(handle-app calibrate-rig, calibrate-thresholds) or pass --calibration DIR with a complete set"
+            f"({calibrate}) or {choose} with a complete set"
         )
     return CalibrationSet.load(directory, prefix=f"{directory}/")

@@ -24,6 +24,7 @@ from PySide6.QtGui import QColor, QImage, QMouseEvent, QPainter, QPaintEvent, QR
 from PySide6.QtWidgets import QLabel, QWidget
 
 from handle_app.core.hand.hand_figure import HandFigure, hand_figure
+from handle_app.core.session import HandConfiguration, HandDimensions
 from handle_app.gui.colors import BONE_RGB, UNASSIGNED_RGB
 from handle_app.gui.colors import finger_rgb as _finger_rgb
 from handle_app.gui.session_model import SessionModel
@@ -218,21 +219,35 @@ class HandGLView(QWidget):
         state = self.model.output()
         session = self.model.session
         if state.config is None or session is None:
-            self.scene = HandScene(frame=self.model.current_frame)
-            self.message = state.problem or ""
+            self.show_configuration(None, None, frame=self.model.current_frame, message=state.problem or "")
         else:
-            dims = session.calibration.hand_dimensions
-            figure = hand_figure(state.config, dims)
+            self.show_configuration(state.config, session.calibration.hand_dimensions, frame=state.frame)
+
+    def show_configuration(
+        self,
+        config: HandConfiguration | None,
+        dims: HandDimensions | None,
+        *,
+        frame: int | None,
+        message: str = "",
+    ) -> None:
+        """Draw ``config`` (a hand of ``dims``), or nothing with ``message`` where it is None
+        (:meth:`refresh` shows the model's frame set; the live hand shows its own)."""
+        if config is None or dims is None:
+            self.scene = HandScene(frame=frame)
+            self.message = message
+        else:
+            figure = hand_figure(config, dims)
             markers = dims.markers
             self.scene = scene_of(
                 figure,
                 marker_diameter=markers.finger_diameter if markers else 6.0,
                 wrist_marker_diameter=markers.wrist_diameter if markers else 15.0,
-                frame=state.frame,
+                frame=frame,
             )
             self.message = "" if figure.complete else "degraded: drawn as far as reconstructed"
             if figure.empty:
-                self.message = f"frame set {state.frame}: no hand was reconstructed"
+                self.message = f"frame set {frame}: no hand was reconstructed"
             if not self._view_set and (centre := figure.centre()) is not None:
                 self.reset_view(centre)
         self._scene_version += 1

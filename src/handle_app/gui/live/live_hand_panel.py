@@ -1,0 +1,103 @@
+"""The hand live from the cameras, in the viewer's 3D view (beyond the thesis: it managed ~10 fps
+offline).
+
+Wraps a core :class:`~handle_app.core.pipeline.live_hand.LiveHand` (the pipeline in a worker
+process on the newest frame set, latest-wins) and shows its newest result in a
+:class:`~handle_app.gui.viewer.hand_gl_view.HandGLView`. The view gets a session model of its
+own that never opens a session, so only this panel feeds it. ``refresh`` is called on the
+tab's repaint timer; it draws a result once and updates the rate line a few times a second.
+"""
+
+from __future__ import annotations
+
+import time
+
+from PySide6.QtWidgets import QCheckBox, QHBoxLayout, QLabel, QVBoxLayout, QWidget
+
+from handle_app.core.pipeline.live_hand import FrameSetSource, LiveHand, LiveHandResult
+from handle_app.core.session import CalibrationSet
+from handle_app.gui.session_model import SessionModel
+from handle_app.gui.viewer.hand_gl_view import HandGLView
+
+STATS_INTERVAL_S = 0.5
+
+
+class LiveHandPanel(QWidget):
+    """A 3D view of the live hand, an on/off box and a line of its rate and latency."""
+
+    def __init__(self, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.view = HandGLView(SessionModel(self))
+        self.view.setMinimumSize(300, 240)
+        self.enabled = QCheckBox("Reconstruct the hand live")
+        self.enabled.setChecked(True)
+        self.enabled.setToolTip(
+            "The newest frame set through the whole pipeline, in a process of its own at a lower "
+            "priority than the recording: it never costs the recording a frame"
+        )
+        self.status = QLabel("live hand off")
+        self.status.setWordWrap(True)
+        self.live: LiveHand | None = None
+        self.calibration: CalibrationSet | None = None
+        self.shown: LiveHandResult | None = None
+        self.results_shown = 0
+        self._stats_at = 0.0
+        top = QHBoxLayout()
+        top.addWidget(self.enabled)
+        top.addWidget(self.status, 1)
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(0, 0, 0, 0)
+        layout.addLayout(top)
+        layout.addWidget(self.view, 1)
+
+    @property
+    def running(self) -> bool:
+        """The live hand's worker is started."""
+        return self.live is not None
+
+    def start(self, calibration: CalibrationSet, source: FrameSetSource) -> None:
+        """Reconstruct the frame sets of ``source`` with ``calibration`` (restarts a running one)."""
+        self.stop()
+        if not self.enabled.isChecked():
+            return
+        self.calibration = calibration
+        self.live = LiveHand(calibration, source)
+        self.live.start()
+        self.status.setText("live hand: starting…")
+
+    def stop(self, message: str = "live hand off") -> None:
+        """Stop the worker; the view keeps nothing."""
+        live, self.live = self.live, None
+        if live is not None:
+            live.stop()
+        self.shown = None
+        self.view.show_configuration(None, None, frame=None, message=message)
+        self.status.setText(message)
+
+    def refresh(self) -> None:
+        """Draw the newest result (once) and, now and then, the rate line."""
+        live = self.live
+        if live is None or self.calibration is None:
+            return
+        latest = live.latest()
+        if latest is not None and latest is not self.shown:
+            self.shown = latest
+            self.results_shown += 1
+            self.view.show_configuration(
+                latest.configuration, self.calibration.hand_dimensions, frame=latest.slot
+            )
+        now = time.monotonic()
+        if now - self._stats_at < STATS_INTERVAL_S:
+            return
+        self._stats_at = now
+        stats = live.stats()
+        if stats.error:
+            self.status.setText(f"live hand stopped: {stats.error}")
+        elif not stats.running:
+            self.status.setText("live hand: starting…")
+        else:
+            complete = "complete" if latest is not None and latest.configuration.model_complete else "partial"
+            self.status.setText(
+                f"live hand: {stats.rate:.0f} fps, {stats.latency * 1e3:.0f} ms behind, {complete}"
+                + (f" · {stats.skipped} older frame sets skipped" if stats.skipped else "")
+            )
