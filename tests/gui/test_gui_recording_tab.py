@@ -5,29 +5,42 @@ from __future__ import annotations
 from collections.abc import Iterator
 from pathlib import Path
 
+import numpy as np
 import pytest
-from PySide6.QtWidgets import QMessageBox
+from PySide6.QtWidgets import QFileDialog, QMessageBox
 
+from handle_app.core.capture.calibration import DEFAULT_CALIBRATION
 from handle_app.core.capture.synthetic import SyntheticLoop
+from handle_app.core.imaging.decode import read_image
 from handle_app.core.session import Session
 from handle_app.core.synth.motions import Motion
+from handle_app.core.synth.sensor import bgr_to_yuyv
 from handle_app.gui.live.live_cameras import SyntheticSpec
 from handle_app.gui.recording.recording_tab import RecordingTab, next_session_name
 from handle_app.gui.session_model import SessionModel
 from handle_app.gui.workers import ErrorSink, WorkerPool
 
+SAMPLE = Path(__file__).resolve().parents[2] / "sessions_sample" / "tip-to-tip"
 
-@pytest.fixture
-def tab(qtbot, monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> Iterator[RecordingTab]:
+
+def sample_loop(frame_sets: int = 6) -> SyntheticLoop:
+    """The sample session's first frame sets as a synthetic loop (what its cameras sent)."""
+    session = Session.open(SAMPLE)
+    sets = [
+        np.stack([bgr_to_yuyv(read_image(session.image_path(c, fs.frames[c]), label="x")) for c in (1, 2, 3)])
+        for fs in list(session.frame_sets())[:frame_sets]
+    ]
+    return SyntheticLoop(np.stack(sets), "sample")
+
+
+def make_tab(
+    qtbot, monkeypatch: pytest.MonkeyPatch, tmp_path: Path, loop: SyntheticLoop, model: SessionModel
+) -> RecordingTab:
     shown: list[str] = []
     monkeypatch.setattr(QMessageBox, "critical", staticmethod(lambda _p, _t, text, *a: shown.append(text)))
-    model = SessionModel()
     pool = WorkerPool(ErrorSink())
     tab = RecordingTab(
-        model,
-        pool,
-        loop_provider=lambda _spec: SyntheticLoop.solid(4),
-        spec=SyntheticSpec(Motion.TIP_TO_TIP, 4, fps=60.0),
+        model, pool, loop_provider=lambda _spec: loop, spec=SyntheticSpec(Motion.TIP_TO_TIP, 4, fps=60.0)
     )
     tab.dialogs = shown  # type: ignore[attr-defined]
     tab.folder_edit.setText(str(tmp_path))
@@ -35,9 +48,27 @@ def tab(qtbot, monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> Iterator[Reco
     qtbot.addWidget(tab)
     tab.show()
     qtbot.waitUntil(lambda: tab.live, timeout=15000)
+    return tab
+
+
+@pytest.fixture
+def tab(qtbot, monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> Iterator[RecordingTab]:
+    tab = make_tab(qtbot, monkeypatch, tmp_path, SyntheticLoop.solid(4), SessionModel())
+    tab.live_hand.enabled.setChecked(False)  # solid grey frames: nothing to reconstruct
     yield tab
     tab.shutdown()
-    pool.wait()
+    tab.workers.wait()
+
+
+def _answer(monkeypatch: pytest.MonkeyPatch, answer: QMessageBox.StandardButton) -> list[str]:
+    asked: list[str] = []
+
+    def question(_parent: object, _title: str, text: str, *_args: object) -> QMessageBox.StandardButton:
+        asked.append(text)
+        return answer
+
+    monkeypatch.setattr(QMessageBox, "question", staticmethod(question))
+    return asked
 
 
 def test_live_views_and_stats_follow_the_cameras(qtbot, tab: RecordingTab) -> None:
@@ -85,7 +116,84 @@ def test_missing_calibration_is_reported_and_nothing_recorded(
     tab.start_recording()
     qtbot.waitUntil(lambda: bool(tab.dialogs), timeout=10000)  # type: ignore[attr-defined]
     assert "no such calibration folder" in tab.dialogs[0]  # type: ignore[attr-defined]
+    assert "Browse" in tab.dialogs[0] and "--calibration" not in tab.dialogs[0]  # type: ignore[attr-defined]
     assert not tab.recording and not (tmp_path / "take-1").exists()
+
+
+def test_the_calibration_follows_the_open_session_unless_one_was_chosen(
+    tab: RecordingTab, tmp_path: Path
+) -> None:
+    assert tab.calibration_edit.text() == str(DEFAULT_CALIBRATION)
+    tab.model.open(SAMPLE)
+    assert tab.calibration_edit.text() == str(SAMPLE)
+    tab.set_calibration(tmp_path)
+    tab.model.set_session(None)
+    assert tab.calibration_edit.text() == str(tmp_path)
+
+
+def test_browse_buttons_fill_the_folder_and_the_calibration(
+    tab: RecordingTab, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    (tmp_path / "take-1").mkdir()
+    monkeypatch.setattr(QFileDialog, "getExistingDirectory", staticmethod(lambda *_a, **_k: str(tmp_path)))
+    tab.folder_browse.click()
+    assert tab.folder_edit.text() == str(tmp_path) and tab.name_edit.text() == "take-2"
+    monkeypatch.setattr(QFileDialog, "getExistingDirectory", staticmethod(lambda *_a, **_k: str(SAMPLE)))
+    tab.calibration_browse.click()
+    assert tab.calibration_edit.text() == str(SAMPLE) and tab.calibration_chosen
+    monkeypatch.setattr(QFileDialog, "getExistingDirectory", staticmethod(lambda *_a, **_k: ""))
+    tab.calibration_browse.click()  # cancelled: nothing changes
+    assert tab.calibration_edit.text() == str(SAMPLE)
+
+
+def test_the_indicator_shows_a_recording_and_stopping_it_is_asked_first(
+    qtbot, tab: RecordingTab, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    lines: list[str] = []
+    tab.indicator_changed.connect(lines.append)
+    assert tab.confirm_stop("quit")  # nothing records: nothing asked
+    tab.record_button.click()
+    qtbot.waitUntil(lambda: tab.recording and any(line.startswith("● REC") for line in lines), timeout=10000)
+    assert "take-1" in tab.indicator_text()
+    asked = _answer(monkeypatch, QMessageBox.StandardButton.No)
+    tab.selector.toggle.click()  # stopping the cameras mid-recording
+    assert not tab.confirm_stop("quit")
+    assert len(asked) == 2 and tab.recording and tab.cameras.running
+    reports: list[object] = []
+    tab.session_recorded.connect(reports.append)
+    _answer(monkeypatch, QMessageBox.StandardButton.Yes)
+    assert tab.confirm_stop("quit")
+    assert not tab.recording and len(reports) == 1 and lines[-1] == ""
+    assert Session.open(tmp_path / "take-1").description.name == "take-1"
+    assert not tab.dialogs  # type: ignore[attr-defined]
+
+
+def test_the_live_hand_is_drawn_from_the_live_frames(
+    qtbot, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    model = SessionModel()
+    model.open(SAMPLE)  # the live hand reconstructs with the open session's calibration
+    tab = make_tab(qtbot, monkeypatch, tmp_path, sample_loop(), model)
+    try:
+        qtbot.waitUntil(lambda: tab.live_hand.results_shown >= 5, timeout=60000)
+        shown = tab.live_hand.shown
+        assert shown is not None and shown.configuration.model_complete
+        assert len(tab.live_hand.view.scene.spheres) > 20  # the joints of a whole hand
+        qtbot.waitUntil(lambda: "fps" in tab.live_hand.status.text(), timeout=5000)
+        tab.record_button.click()
+        qtbot.waitUntil(lambda: tab.recording, timeout=10000)
+        before = tab.live_hand.results_shown
+        qtbot.waitUntil(lambda: tab.live_hand.results_shown >= before + 5, timeout=30000)
+        tab.record_button.click()
+        qtbot.waitUntil(lambda: tab.last_report is not None, timeout=15000)
+        assert tab.last_report is not None and tab.last_report.ok
+        assert all(c.dropped == 0 and c.discarded == 0 for c in tab.last_report.cameras.values())
+        tab.live_hand.enabled.setChecked(False)
+        assert not tab.live_hand.running and "off" in tab.live_hand.status.text()
+    finally:
+        tab.shutdown()
+        tab.workers.wait()
+    assert not tab.dialogs  # type: ignore[attr-defined]
 
 
 def test_next_session_name(tmp_path: Path) -> None:

@@ -91,6 +91,11 @@ class MainWindow(QMainWindow):
         self.progress.setFormat("%v / %m")
         self.cancel_button = QPushButton("Cancel")
         self.statusBar().addWidget(self.session_label, 1)
+        self.recording_indicator = QLabel()
+        self.recording_indicator.setStyleSheet("color: #d22; font-weight: bold;")
+        self.recording_indicator.setVisible(False)
+        self.statusBar().addPermanentWidget(self.recording_indicator)
+        self.recording.indicator_changed.connect(self._show_recording)
         self.statusBar().addPermanentWidget(self.progress)
         self.statusBar().addPermanentWidget(self.cancel_button)
         self.cancel_button.clicked.connect(self.cancel_work)
@@ -323,7 +328,14 @@ class MainWindow(QMainWindow):
         if self.open_session(path):
             self.show_tab(TabName.VIEWER)
 
+    def _show_recording(self, text: str) -> None:
+        self.recording_indicator.setText(text)
+        self.recording_indicator.setVisible(bool(text))
+
     def closeEvent(self, event: QCloseEvent) -> None:
+        if not self.recording.confirm_stop("quit"):
+            event.ignore()
+            return
         for tab in self.live_tabs:
             tab.shutdown()
         self.workers.wait()

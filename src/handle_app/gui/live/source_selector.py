@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from PySide6.QtWidgets import QComboBox, QHBoxLayout, QLabel, QPushButton, QWidget
 
 from handle_app.gui.live.live_cameras import LiveCameras, SourceChoice, available_sources
@@ -12,7 +14,8 @@ class SourceSelector(QWidget):
     """A combo of the sources available, a start/stop button and the cameras' status line.
 
     Binds to a :class:`LiveCameras`: choosing a source (re)opens it; the status line
-    and the button follow the model's signals.
+    and the button follow the model's signals. ``confirm_change`` is asked before the
+    running cameras are switched or stopped (the recording tab asks while it records).
     """
 
     def __init__(
@@ -33,6 +36,7 @@ class SourceSelector(QWidget):
         layout.addWidget(self.toggle)
         layout.addWidget(self.status, 1)
         self.choices: list[SourceChoice] = []
+        self.confirm_change: Callable[[], bool] = lambda: True
         self.refresh()
         self.combo.activated.connect(self._chosen)
         self.toggle.clicked.connect(self._toggle)
@@ -60,11 +64,19 @@ class SourceSelector(QWidget):
 
     def _chosen(self, _index: int) -> None:
         if self.selected != self.cameras.choice or not self.cameras.running:
+            if self.cameras.running and not self.confirm_change():
+                self._show_current()
+                return
             self.cameras.open(self.selected)
+
+    def _show_current(self) -> None:
+        if self.cameras.choice in self.choices:
+            self.combo.setCurrentIndex(self.choices.index(self.cameras.choice))
 
     def _toggle(self) -> None:
         if self.cameras.running:
-            self.cameras.close()
+            if self.confirm_change():
+                self.cameras.close()
         else:
             self.cameras.open(self.selected)
 

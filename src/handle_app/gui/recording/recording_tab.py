@@ -5,6 +5,12 @@ session (several sessions in one run: after a stop the name moves on), per-camer
 fps and drop counters polled from the recorder, snapshots, and the last recorded
 session opened in the viewer tab. The recorder does the work; start and stop run in
 workers (starting waits for every camera's first frame, stopping writes what is queued).
+
+Beside the cameras, the hand reconstructed live from them (:class:`LiveHandPanel`,
+beyond the thesis). The calibration a recording copies is the open session's (a
+calibration just saved goes into the open session), else the bundled one, unless one was
+chosen. ``indicator_changed`` carries the line the window's status bar shows while a
+session records; :meth:`RecordingTab.confirm_stop` asks before anything ends a recording.
 """
 
 from __future__ import annotations
@@ -15,11 +21,13 @@ from typing import Any
 
 from PySide6.QtCore import QTimer, Signal
 from PySide6.QtWidgets import (
+    QFileDialog,
     QFormLayout,
     QGroupBox,
     QHBoxLayout,
     QLabel,
     QLineEdit,
+    QMessageBox,
     QPushButton,
     QVBoxLayout,
     QWidget,
@@ -27,9 +35,11 @@ from PySide6.QtWidgets import (
 
 from handle_app.core.capture.calibration import DEFAULT_CALIBRATION, load_recording_calibration
 from handle_app.core.capture.recorder import RecordingReport
-from handle_app.core.errors import CaptureError
+from handle_app.core.errors import CaptureError, HandleError
+from handle_app.core.session import CalibrationSet
 from handle_app.core.synth.motions import Motion
 from handle_app.gui.live.live_cameras import CAMERAS, LoopProvider, SyntheticSpec, prerendered_loop
+from handle_app.gui.live.live_hand_panel import LiveHandPanel
 from handle_app.gui.live.live_tab import LiveTab
 from handle_app.gui.live.live_view import LiveImageView
 from handle_app.gui.recording.camera_controls import CameraControls
@@ -37,9 +47,21 @@ from handle_app.gui.recording.recording_stats import RecordingStats
 from handle_app.gui.session_model import SessionModel
 from handle_app.gui.workers import Worker, WorkerPool
 
-RECORDING_SPEC = SyntheticSpec(Motion.TIP_TO_TIP, 60, fps=60.0)
+RECORDING_SPEC = SyntheticSpec(Motion.TIP_TO_TIP, 240, fps=60.0)
+"""Four seconds of the seven grasps, round and round."""
 STATS_MS = 250
 DEFAULT_FOLDER = Path.home() / "handle-app" / "recordings"
+CHOOSE_CALIBRATION = "choose a calibration folder (Browse… beside Calibration)"
+WHERE_TO_CALIBRATE = "the Calibration and Thresholds tabs"
+
+
+def load_calibration(folder: Path) -> CalibrationSet:
+    """The calibration of ``folder`` for a recording, its errors worded for the application.
+
+    Raises:
+        HandleError: the folder is missing, incomplete or malformed.
+    """
+    return load_recording_calibration(folder, choose=CHOOSE_CALIBRATION, calibrate=WHERE_TO_CALIBRATE)
 
 
 def next_session_name(folder: Path, name: str) -> str:
@@ -59,6 +81,7 @@ class RecordingTab(LiveTab):
 
     open_requested = Signal(object)  # Path of a recorded session
     session_recorded = Signal(object)  # RecordingReport
+    indicator_changed = Signal(str)  # the status bar's recording line, "" when none records
 
     def __init__(
         self,
@@ -77,6 +100,11 @@ class RecordingTab(LiveTab):
         self.name_edit = QLineEdit(next_session_name(DEFAULT_FOLDER, "recording-1"))
         self.description_edit = QLineEdit()
         self.calibration_edit = QLineEdit(str(DEFAULT_CALIBRATION))
+        self.calibration_chosen = False
+        """The user typed or browsed a calibration: it no longer follows the open session."""
+        self.folder_browse = QPushButton("Browse…")
+        self.calibration_browse = QPushButton("Browse…")
+        self.live_hand = LiveHandPanel()
         self.record_button = QPushButton("Start recording")
         self.snapshot_button = QPushButton("Snapshot")
         self.open_button = QPushButton("Open last recording in the viewer")
@@ -88,12 +116,13 @@ class RecordingTab(LiveTab):
         views = QHBoxLayout()
         for view in self.views.values():
             views.addWidget(view, 1)
+        views.addWidget(self.live_hand, 1)
         form_box = QGroupBox("Session")
         form = QFormLayout(form_box)
-        form.addRow("Folder", self.folder_edit)
+        form.addRow("Folder", _with_button(self.folder_edit, self.folder_browse))
         form.addRow("Name", self.name_edit)
         form.addRow("Description", self.description_edit)
-        form.addRow("Calibration", self.calibration_edit)
+        form.addRow("Calibration", _with_button(self.calibration_edit, self.calibration_browse))
         buttons = QHBoxLayout()
         for button in (self.record_button, self.snapshot_button, self.open_button):
             buttons.addWidget(button)
@@ -115,11 +144,73 @@ class RecordingTab(LiveTab):
         self.stats_timer.timeout.connect(self.update_stats)
         self.cameras.opened.connect(self.stats_timer.start)
         self.cameras.opened.connect(self._update_buttons)
+        self.cameras.opened.connect(self.start_live_hand)
         self.cameras.closed.connect(self._on_closed)
         self.record_button.clicked.connect(self.toggle_recording)
         self.snapshot_button.clicked.connect(self.take_snapshot)
         self.open_button.clicked.connect(self._open_last)
+        self.folder_browse.clicked.connect(self._browse_folder)
+        self.calibration_browse.clicked.connect(self._browse_calibration)
+        self.calibration_edit.textEdited.connect(self._calibration_typed)
+        self.calibration_edit.editingFinished.connect(self.start_live_hand)
+        self.live_hand.enabled.toggled.connect(lambda _on: self.start_live_hand())
+        self.selector.confirm_change = lambda: self.confirm_stop("switch the cameras")
+        model.session_changed.connect(self._follow_session)
+        self._follow_session()
         self._update_buttons()
+
+    # calibration -------------------------------------------------------------------------
+    def default_calibration(self) -> Path:
+        """The open session's calibration (where the Calibration tab saves), else the bundled one."""
+        session = self.model.session
+        return session.path if session is not None else DEFAULT_CALIBRATION
+
+    def _follow_session(self) -> None:
+        if not self.calibration_chosen and not self.recording:
+            self.calibration_edit.setText(str(self.default_calibration()))
+            self.start_live_hand()
+
+    def _calibration_typed(self, _text: str) -> None:
+        self.calibration_chosen = True
+
+    def set_calibration(self, folder: Path) -> None:
+        """Record with the calibration of ``folder`` from now on (and reconstruct the live hand with it)."""
+        self.calibration_chosen = True
+        self.calibration_edit.setText(str(folder))
+        self.start_live_hand()
+
+    def _browse_calibration(self) -> None:
+        folder = QFileDialog.getExistingDirectory(
+            self, "Calibration folder (calibration.xml, p1/p2_stereo.xml, …)", self.calibration_edit.text()
+        )
+        if folder:
+            self.set_calibration(Path(folder))
+
+    def _browse_folder(self) -> None:
+        folder = QFileDialog.getExistingDirectory(
+            self, "Folder of the recorded sessions", self.folder_edit.text()
+        )
+        if folder:
+            self.folder_edit.setText(folder)
+            self.name_edit.setText(
+                next_session_name(Path(folder), self.name_edit.text().strip() or "recording-1")
+            )
+
+    # live hand ---------------------------------------------------------------------------
+    def start_live_hand(self) -> None:
+        """(Re)start the live hand on the running cameras with the calibration field's calibration."""
+        recorder = self.cameras.recorder
+        if recorder is None or not self.live_hand.enabled.isChecked():
+            self.live_hand.stop()
+            return
+        try:
+            calibration = load_calibration(Path(self.calibration_edit.text()).expanduser())
+        except HandleError as error:
+            self.live_hand.stop(f"no live hand: {error}")
+            return
+        self.live_hand.start(
+            calibration, lambda after, timeout: recorder.latest_frame_set(after=after, timeout=timeout)
+        )
 
     # live ------------------------------------------------------------------------------
     @property
@@ -135,11 +226,47 @@ class RecordingTab(LiveTab):
                 continue
             if image.bgr is not view.image_array:
                 view.set_image(image.bgr)
+        self.live_hand.refresh()
 
     def update_stats(self) -> None:
         """Poll the recorder's counters."""
         recorder = self.cameras.recorder
-        self.stats_panel.show_stats(recorder.stats() if recorder is not None else None)
+        stats = recorder.stats() if recorder is not None else None
+        self.stats_panel.show_stats(stats)
+        self.indicator_changed.emit(self.indicator_text())
+
+    def indicator_text(self) -> str:
+        """``● REC 0:12 take-1 · 720 frame sets`` while a session records, else ``""``."""
+        recorder = self.cameras.recorder
+        if recorder is None or not recorder.recording:
+            return ""
+        stats = recorder.stats()
+        minutes, seconds = divmod(int(stats.seconds), 60)
+        name = Path(stats.session).name if stats.session else ""
+        lost = sum(c.dropped + c.discarded for c in stats.cameras.values())
+        trouble = f" · {lost} frames lost" if lost else ""
+        return f"● REC {minutes}:{seconds:02d} {name} · {stats.frame_sets} frame sets{trouble}"
+
+    def confirm_stop(self, action: str) -> bool:
+        """True if nothing records, or the user agreed to stop the recording to ``action`` (it is
+        then stopped and its report shown)."""
+        recorder = self.cameras.recorder
+        if recorder is None or not recorder.recording:
+            return True
+        answer = QMessageBox.question(
+            self,
+            "A session is being recorded",
+            f"{self.indicator_text()[2:]}\n\nStop the recording (what was recorded is kept) and {action}?",
+        )
+        if answer != QMessageBox.StandardButton.Yes:
+            return False
+        try:
+            self._stopped(recorder.stop_session())
+        except HandleError as error:
+            self.errors.report(error, title="Stopping the recording")
+        self._update_buttons()
+        self.indicator_changed.emit("")
+        return True
 
     def keep_running(self) -> bool:
         return self.recording
@@ -150,6 +277,7 @@ class RecordingTab(LiveTab):
         return self.cameras.recorder is not None and self.cameras.recorder.recording
 
     def _on_closed(self) -> None:
+        self.live_hand.stop()
         self.stats_timer.stop()
         self.stats_panel.show_stats(None)
         self._update_buttons()
@@ -160,7 +288,14 @@ class RecordingTab(LiveTab):
         self.record_button.setText("Stop recording" if self.recording else "Start recording")
         self.snapshot_button.setEnabled(running and not self._busy)
         self.open_button.setEnabled(self.last_report is not None)
-        for edit in (self.folder_edit, self.name_edit, self.description_edit, self.calibration_edit):
+        for edit in (
+            self.folder_edit,
+            self.name_edit,
+            self.description_edit,
+            self.calibration_edit,
+            self.folder_browse,
+            self.calibration_browse,
+        ):
             edit.setEnabled(not self.recording)
 
     # sessions ----------------------------------------------------------------------------
@@ -185,11 +320,11 @@ class RecordingTab(LiveTab):
         def work(_context: Any) -> Any:
             if not name:
                 raise CaptureError("give the session a name")
-            calibration = load_recording_calibration(calibration_folder)
+            calibration = load_calibration(calibration_folder)
             path.parent.mkdir(parents=True, exist_ok=True)
             return recorder.start_session(path, calibration, name=name, description=description)
 
-        return self._work(f"Starting the recording of {path.name}", work, lambda _s: None)
+        return self._work(f"Starting the recording of {path.name}", work, lambda _s: self.update_stats())
 
     def stop_recording(self) -> Worker | None:
         """Stop the session; its report is shown and the next name proposed."""
@@ -206,6 +341,7 @@ class RecordingTab(LiveTab):
             f"{report.complete} complete{state}"
         )
         self.name_edit.setText(next_session_name(report.session.parent, report.session.name))
+        self.indicator_changed.emit("")
         self.session_recorded.emit(report)
 
     def take_snapshot(self) -> Worker | None:
@@ -230,6 +366,20 @@ class RecordingTab(LiveTab):
 
         return self.workers.start(Worker(function, title=title), on_success=on_success, on_finished=finished)
 
+    def shutdown(self) -> None:
+        self.live_hand.stop()
+        super().shutdown()
+
     def _open_last(self) -> None:
         if self.last_report is not None:
             self.open_requested.emit(self.last_report.session)
+
+
+def _with_button(edit: QLineEdit, button: QPushButton) -> QWidget:
+    """``edit`` with ``button`` beside it, as one form field."""
+    row = QWidget()
+    layout = QHBoxLayout(row)
+    layout.setContentsMargins(0, 0, 0, 0)
+    layout.addWidget(edit, 1)
+    layout.addWidget(button)
+    return row
