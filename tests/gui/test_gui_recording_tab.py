@@ -27,7 +27,9 @@ def sample_loop(frame_sets: int = 6) -> SyntheticLoop:
     """The sample session's first frame sets as a synthetic loop (what its cameras sent)."""
     session = Session.open(SAMPLE)
     sets = [
-        np.stack([bgr_to_yuyv(read_image(session.image_path(c, fs.frames[c]), label="x")) for c in (1, 2, 3)])
+        np.stack(
+            [bgr_to_yuyv(read_image(session.image_path(c, r), label="x")) for c, r in fs.frames.items() if r]
+        )
         for fs in list(session.frame_sets())[:frame_sets]
     ]
     return SyntheticLoop(np.stack(sets), "sample")
@@ -165,7 +167,7 @@ def test_the_indicator_shows_a_recording_and_stopping_it_is_asked_first(
     assert tab.confirm_stop("quit")
     assert not tab.recording and len(reports) == 1 and lines[-1] == ""
     assert Session.open(tmp_path / "take-1").description.name == "take-1"
-    assert not tab.dialogs  # type: ignore[attr-defined]
+    assert not tab.dialogs
 
 
 def test_the_live_hand_is_drawn_from_the_live_frames(
