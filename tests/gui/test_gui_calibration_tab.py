@@ -50,7 +50,10 @@ def setup(qtbot, monkeypatch: pytest.MonkeyPatch, tmp_path: Path):
     model.set_session(session)
     pool = WorkerPool(ErrorSink())
     tab = CalibrationTab(
-        model, pool, loop_provider=lambda _s: board_loop(), spec=SyntheticSpec(Motion.CHECKERBOARD, 3, 4.0)
+        model,
+        pool,
+        loop_provider=lambda _s, _c: board_loop(),
+        spec=SyntheticSpec(Motion.CHECKERBOARD, 3, 4.0),
     )
     tab.folder_edit.setText(str(tmp_path / "views"))
     tab.mode.setCurrentIndex(0)  # pair 1

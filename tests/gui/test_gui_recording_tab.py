@@ -42,7 +42,10 @@ def make_tab(
     monkeypatch.setattr(QMessageBox, "critical", staticmethod(lambda _p, _t, text, *a: shown.append(text)))
     pool = WorkerPool(ErrorSink())
     tab = RecordingTab(
-        model, pool, loop_provider=lambda _spec: loop, spec=SyntheticSpec(Motion.TIP_TO_TIP, 4, fps=60.0)
+        model,
+        pool,
+        loop_provider=lambda _spec, _context: loop,
+        spec=SyntheticSpec(Motion.TIP_TO_TIP, 4, fps=60.0),
     )
     tab.dialogs = shown  # type: ignore[attr-defined]
     tab.folder_edit.setText(str(tmp_path))

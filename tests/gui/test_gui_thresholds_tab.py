@@ -54,7 +54,7 @@ def tab(qtbot, monkeypatch: pytest.MonkeyPatch):
     tab = ThresholdsTab(
         SessionModel(),
         pool,
-        loop_provider=lambda _s: plate_loop(),
+        loop_provider=lambda _s, _c: plate_loop(),
         spec=SyntheticSpec(Motion.COLOR_PLATES, 5, 10.0),
     )
     tab.dialogs = shown  # type: ignore[attr-defined]
@@ -122,7 +122,7 @@ def test_save_writes_the_session_file(tmp_path: Path, qtbot, monkeypatch: pytest
     model = SessionModel()
     model.set_session(session)
     pool = WorkerPool(ErrorSink())
-    tab = ThresholdsTab(model, pool, loop_provider=lambda _s: plate_loop())
+    tab = ThresholdsTab(model, pool, loop_provider=lambda _s, _c: plate_loop())
     qtbot.addWidget(tab)
     tab.thresholds.select("blue")
     tab.thresholds.set_bound(0, Side.LOWER, Channel.SATURATION, 77)

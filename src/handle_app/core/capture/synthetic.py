@@ -15,7 +15,7 @@ import hashlib
 import os
 import threading
 import time
-from collections.abc import Collection, Mapping
+from collections.abc import Callable, Collection, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -129,14 +129,17 @@ def prerender_loop(
     fps: float = FPS,
     cache_dir: Path | None = None,
     workers: int = 1,
+    progress: Callable[[int, int], None] | None = None,
+    stop_requested: Callable[[], bool] | None = None,
 ) -> SyntheticLoop:
     """Render ``n_frames`` frame sets of ``motion`` as YUYV, or load them from the cache.
 
     With ``cache_dir`` the loop is stored there as one ``.npy`` file (N x 1.8 MB) and
-    memory-mapped when it is asked for again.
+    memory-mapped when it is asked for again. ``progress(done, total)`` is called after
+    each frame set rendered; ``stop_requested()`` True ends the rendering (nothing cached).
 
     Raises:
-        SynthError: an unknown motion or a bad frame count.
+        SynthError: an unknown motion, a bad frame count, or the rendering was stopped.
     """
     motion = Motion.parse(motion)
     if n_frames < 1:
@@ -150,11 +153,18 @@ def prerender_loop(
             except (OSError, ValueError, SynthError):
                 cache_file.unlink(missing_ok=True)  # a damaged cache entry: render again
     contents = motion_frames(motion, n_frames, fps=fps, seed=seed, rig=_rig())
+    tasks = [(c, seed, noise_sigma) for c in contents]
     if workers > 1 and n_frames >= 4:
         with process_pool(workers) as pool:
-            sets = list(pool.map(_render_task, [(c, seed, noise_sigma) for c in contents], chunksize=2))
+            try:
+                sets = _collect(
+                    pool.map(_render_task, tasks, chunksize=2), n_frames, progress, stop_requested
+                )
+            except SynthError:
+                pool.shutdown(wait=False, cancel_futures=True)
+                raise
     else:
-        sets = [render_yuyv_frame_set(c, seed=seed, noise_sigma=noise_sigma) for c in contents]
+        sets = _collect(map(_render_task, tasks), n_frames, progress, stop_requested)
     frames = np.stack(sets)
     if cache_file is not None:
         cache_file.parent.mkdir(parents=True, exist_ok=True)
@@ -163,6 +173,24 @@ def prerender_loop(
             np.save(out, frames)
         partial.replace(cache_file)
     return SyntheticLoop(frames, motion.value)
+
+
+def _collect(
+    rendered: Iterable[np.ndarray],
+    total: int,
+    progress: Callable[[int, int], None] | None,
+    stop_requested: Callable[[], bool] | None,
+) -> list[np.ndarray]:
+    sets: list[np.ndarray] = []
+    for frame_set in rendered:
+        sets.append(frame_set)
+        if progress is not None:
+            progress(len(sets), total)
+        if stop_requested is not None and stop_requested() and len(sets) < total:
+            raise SynthError(
+                f"rendering the synthetic loop was stopped after {len(sets)} of {total} frame sets"
+            )
+    return sets
 
 
 @dataclass(frozen=True)

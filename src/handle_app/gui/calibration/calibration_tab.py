@@ -52,7 +52,7 @@ from handle_app.gui.live.live_view import LiveImageView
 from handle_app.gui.session_model import SessionModel
 from handle_app.gui.workers import Worker, WorkerPool
 
-CALIBRATION_SPEC = SyntheticSpec(Motion.CHECKERBOARD, 24, fps=2.0)
+CALIBRATION_SPEC = SyntheticSpec(Motion.CHECKERBOARD, 24, fps=2.0, preview_frames=4)
 """Each board pose is held for half a second, as a person holds the board still."""
 DETECT_INTERVAL = 0.25
 """Seconds between board detections of one camera's live image."""

@@ -4,15 +4,24 @@ A ``QObject`` around the core :class:`~handle_app.core.capture.recorder.Recorder
 (which owns the capture threads). Opening builds the sources in a worker (the
 synthetic cameras pre-render a loop first, cached on disk) and opens the recorder
 there; the GUI thread then only reads ``latest(camera)`` frames and converts the
-ones that changed for display. Signals:
+ones that changed for display.
+
+The synthetic cameras start at once and refine later: when their loop is not cached
+yet, a short preview of it (``SyntheticSpec.preview_frames``) is rendered first and
+played while the whole loop renders in a second worker; the cameras then switch to it
+(after the recording, if one runs). Both steps report progress with an estimate of the
+time left and can be cancelled (:meth:`LiveCameras.cancel`). Signals:
 
 - ``opened``: the cameras run (``recorder`` is set).
 - ``closed``: they stopped (or failed to open).
 - ``status_changed(str)``: a line for the user (preparing, running, why not).
+- ``progress_changed(done, total)``: of the step running (0, 0: busy, no count yet;
+  -1, -1: no step runs).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -29,14 +38,16 @@ from handle_app.core.capture.source import FrameSource
 from handle_app.core.capture.synthetic import (
     SyntheticLoop,
     default_cache_dir,
+    loop_cache_name,
     prerender_loop,
     synthetic_cameras,
 )
-from handle_app.core.capture.v4l2 import V4L2Camera, list_cameras
 from handle_app.core.errors import CaptureError, HandleError
 from handle_app.core.imaging.decode import yuyv_to_bgr
+from handle_app.core.progress import ProgressEstimate
 from handle_app.core.session import Session
 from handle_app.core.synth.motions import Motion
+from handle_app.core.synth.sensor import NOISE_SIGMA
 from handle_app.gui.workers import WorkContext, Worker, WorkerPool
 
 CAMERAS = (1, 2, 3)
@@ -69,11 +80,17 @@ class SourceChoice:
 
 @dataclass(frozen=True)
 class SyntheticSpec:
-    """The synthetic loop a tab shows: ``frames`` frame sets of ``motion`` played at ``fps``."""
+    """The synthetic loop a tab shows: ``frames`` frame sets of ``motion`` played at ``fps``;
+    ``preview_frames`` of it are rendered first where it is not cached (0: no preview)."""
 
     motion: Motion
     frames: int
     fps: float = 60.0
+    preview_frames: int = 0
+
+    def preview(self) -> SyntheticSpec:
+        """The short loop played while this one renders."""
+        return dataclasses.replace(self, frames=self.preview_frames, preview_frames=0)
 
     @property
     def label(self) -> str:
@@ -81,13 +98,20 @@ class SyntheticSpec:
         return f"synthetic cameras ({self.motion.value} loop)"
 
 
-def available_sources(spec: SyntheticSpec, session: Session | None) -> list[SourceChoice]:
-    """Synthetic first, then three V4L2 cameras if found, then a replay of ``session``."""
+def available_sources(
+    spec: SyntheticSpec, session: Session | None, *, probe_v4l2: bool = True
+) -> list[SourceChoice]:
+    """Synthetic first, then three V4L2 cameras if found (looked for only with ``probe_v4l2``),
+    then a replay of ``session``."""
     choices = [SourceChoice(SourceKind.SYNTHETIC, spec.label)]
-    try:
-        found = [c.path for c in list_cameras() if c.yuyv and c.problem is None]
-    except OSError:
-        found = []
+    found: list[str] = []
+    if probe_v4l2:
+        from handle_app.core.capture.v4l2 import list_cameras  # noqa: PLC0415  (slow import: when asked)
+
+        try:
+            found = [c.path for c in list_cameras() if c.yuyv and c.problem is None]
+        except OSError:
+            found = []
     if len(found) >= 3:
         devices = tuple(found[:3])
         choices.append(SourceChoice(SourceKind.V4L2, f"V4L2 cameras {', '.join(devices)}", devices=devices))
@@ -113,14 +137,25 @@ class LiveImage:
     sequence: int
 
 
-LoopProvider = Callable[[SyntheticSpec], SyntheticLoop]
+LoopProvider = Callable[[SyntheticSpec, WorkContext], SyntheticLoop]
+"""``provider(spec, context)``: the spec's loop, reporting progress and stopping on the context's asking."""
 
 
-def prerendered_loop(spec: SyntheticSpec) -> SyntheticLoop:
+def prerendered_loop(spec: SyntheticSpec, context: WorkContext) -> SyntheticLoop:
     """The spec's loop from the on-disk cache (rendered with every core the first time)."""
     return prerender_loop(
-        spec.motion, spec.frames, cache_dir=default_cache_dir(), workers=os.cpu_count() or 1
+        spec.motion,
+        spec.frames,
+        cache_dir=default_cache_dir(),
+        workers=os.cpu_count() or 1,
+        progress=context.progress,
+        stop_requested=context.stop_requested,
     )
+
+
+def loop_is_cached(spec: SyntheticSpec) -> bool:
+    """The spec's loop is in the on-disk cache (it opens at once)."""
+    return (default_cache_dir() / loop_cache_name(spec.motion, spec.frames, 0, NOISE_SIGMA)).is_file()
 
 
 class LiveCameras(QObject):
@@ -129,6 +164,7 @@ class LiveCameras(QObject):
     opened = Signal()
     closed = Signal()
     status_changed = Signal(str)
+    progress_changed = Signal(int, int)
 
     def __init__(
         self,
@@ -136,12 +172,17 @@ class LiveCameras(QObject):
         spec: SyntheticSpec,
         *,
         loop_provider: LoopProvider = prerendered_loop,
+        loop_cached: Callable[[SyntheticSpec], bool] = loop_is_cached,
         parent: QObject | None = None,
     ) -> None:
         super().__init__(parent)
         self.workers = workers
         self.spec = spec
         self.loop_provider = loop_provider
+        self.loop_cached = loop_cached
+        self.previewing = False
+        """The cameras play the preview; the whole loop is not there yet."""
+        self._refining: Worker | None = None
         self.choice: SourceChoice | None = None
         self.recorder: Recorder | None = None
         self.sources: dict[int, FrameSource] = {}
@@ -161,6 +202,17 @@ class LiveCameras(QObject):
         return self._opening is not None
 
     @property
+    def busy(self) -> bool:
+        """A step runs that can be cancelled (opening, rendering the whole loop)."""
+        return self._opening is not None or self._refining is not None
+
+    def cancel(self) -> None:
+        """Stop the step running (the cameras stay as they are: off, or on the preview)."""
+        for worker in (self._opening, self._refining):
+            if worker is not None:
+                worker.cancel()
+
+    @property
     def fps(self) -> float:
         """The rate of the timeline (the synthetic spec's for synthetic cameras)."""
         return self.spec.fps if self.choice is None or self.choice.kind is SourceKind.SYNTHETIC else 60.0
@@ -175,10 +227,14 @@ class LiveCameras(QObject):
         if choice.kind is SourceKind.SYNTHETIC:
             if self._loop is None:
                 context.progress(0, 0)
-                self._loop = self.loop_provider(self.spec)
+                preview = bool(self.spec.preview_frames) and not self.loop_cached(self.spec)
+                self._loop = self.loop_provider(self.spec.preview() if preview else self.spec, context)
+                self.previewing = preview
             sources = dict(synthetic_cameras(self._loop, fps=self.spec.fps))
             fps = self.spec.fps
         elif choice.kind is SourceKind.V4L2:
+            from handle_app.core.capture.v4l2 import V4L2Camera  # noqa: PLC0415  (slow import: when asked)
+
             if len(choice.devices) != 3:
                 raise CaptureError(f"three cameras are needed, {len(choice.devices)} were chosen")
             sources = {c: V4L2Camera(p) for c, p in zip(CAMERAS, choice.devices, strict=True)}
@@ -196,26 +252,95 @@ class LiveCameras(QObject):
             return None
         self.close()
         self.choice = choice
-        self._set_status(
-            f"preparing the {choice.label} (the first time renders the loop; it is cached)…"
-            if choice.kind is SourceKind.SYNTHETIC and self._loop is None
-            else f"opening the {choice.label}…"
+        rendering = choice.kind is SourceKind.SYNTHETIC and self._loop is None
+        first = (
+            "a short preview of the loop"
+            if self.spec.preview_frames and not self.loop_cached(self.spec)
+            else "the loop (it is cached)"
         )
+        title = (
+            f"preparing the {choice.label}: rendering {first}" if rendering else f"opening the {choice.label}"
+        )
+        self._set_status(f"{title}…")
+        estimate = ProgressEstimate()
+
+        def build(context: WorkContext) -> Any:
+            try:
+                return self._build(choice, context)
+            except HandleError:
+                if context.stop_requested():
+                    return None  # cancelled: not an error
+                raise
 
         def done(result: Any) -> None:
+            if result is None:
+                return
             self.sources, self.recorder = result
-            self._set_status(f"live: {choice.label}")
+            self._set_status(self._live_status())
             self.opened.emit()
+            if self.previewing and self._refining is None:
+                self._refine()
 
         def finished() -> None:
             self._opening = None
+            self.progress_changed.emit(-1, -1)
             if self.recorder is None:
-                self._set_status(f"cameras off (the {choice.label} could not be opened)")
+                self._set_status(f"cameras off (the {choice.label} was not opened)")
                 self.closed.emit()
 
-        worker = Worker(lambda context: self._build(choice, context), title=f"Opening the {choice.label}")
+        def progress(done_steps: int, total: int) -> None:
+            self.progress_changed.emit(done_steps, total)
+            if total > 0:
+                self._set_status(f"{title}: {estimate.describe(done_steps, total)}")
+
+        worker = Worker(build, title=f"Opening the {choice.label}")
         self._opening = worker
-        return self.workers.start(worker, on_success=done, on_finished=finished)
+        self.progress_changed.emit(0, 0)
+        return self.workers.start(worker, on_success=done, on_progress=progress, on_finished=finished)
+
+    def _live_status(self) -> str:
+        choice = self.choice
+        label = choice.label if choice is not None else "cameras"
+        return f"live: {label}" + (" (a preview while the whole loop renders)" if self.previewing else "")
+
+    def _refine(self) -> None:
+        """Render the whole loop while the preview plays, then switch to it."""
+        spec, estimate = self.spec, ProgressEstimate()
+
+        def render(context: WorkContext) -> SyntheticLoop | None:
+            try:
+                return self.loop_provider(spec, context)
+            except HandleError:
+                if context.stop_requested():
+                    return None
+                raise
+
+        def progress(done_steps: int, total: int) -> None:
+            self.progress_changed.emit(done_steps, total)
+            if total > 0:
+                self._set_status(
+                    f"{self._live_status()}; the whole loop: {estimate.describe(done_steps, total)}"
+                )
+
+        def done(loop: SyntheticLoop | None) -> None:
+            if loop is None:
+                self._set_status(f"{self._live_status()}; rendering the whole loop was cancelled")
+                return
+            self._loop, self.previewing = loop, False
+            choice = self.choice
+            if self.recorder is not None and not self.recorder.recording and choice is not None:
+                if choice.kind is SourceKind.SYNTHETIC:
+                    self.open(choice)
+            else:
+                self._set_status(f"{self._live_status()}; the whole loop plays from the next start")
+
+        def finished() -> None:
+            self._refining = None
+            self.progress_changed.emit(-1, -1)
+
+        worker = Worker(render, title="Rendering the synthetic loop")
+        self._refining = worker
+        self.workers.start(worker, on_success=done, on_progress=progress, on_finished=finished)
 
     def close(self) -> None:
         """Stop the cameras (a recording in progress is finished first by the recorder)."""

@@ -59,6 +59,8 @@ class LiveTab(QWidget):
 
     def showEvent(self, event: QShowEvent) -> None:
         super().showEvent(event)
+        if not self.selector.probed:
+            self.selector.refresh(probe=True)
         if not self.cameras.running and not self.cameras.opening:
             self.cameras.open(self.selector.selected)
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from PySide6.QtWidgets import QComboBox, QHBoxLayout, QLabel, QPushButton, QWidget
+from PySide6.QtWidgets import QComboBox, QHBoxLayout, QLabel, QProgressBar, QPushButton, QWidget
 
 from handle_app.gui.live.live_cameras import LiveCameras, SourceChoice, available_sources
 from handle_app.gui.session_model import SessionModel
@@ -29,26 +29,42 @@ class SourceSelector(QWidget):
         self.toggle = QPushButton("Start cameras")
         self.status = QLabel(cameras.status)
         self.status.setWordWrap(True)
+        self.progress = QProgressBar()
+        self.progress.setMaximumWidth(200)
+        self.progress.setVisible(False)
+        self.cancel_button = QPushButton("Cancel")
+        self.cancel_button.setToolTip("stop preparing the cameras (a preview that plays goes on)")
+        self.cancel_button.setVisible(False)
+        self.probed = False
+        """V4L2 cameras were looked for (when the tab was first shown: it takes a moment)."""
         layout = QHBoxLayout(self)
         layout.setContentsMargins(0, 0, 0, 0)
         layout.addWidget(QLabel("Cameras:"))
         layout.addWidget(self.combo)
         layout.addWidget(self.toggle)
         layout.addWidget(self.status, 1)
+        layout.addWidget(self.progress)
+        layout.addWidget(self.cancel_button)
         self.choices: list[SourceChoice] = []
         self.confirm_change: Callable[[], bool] = lambda: True
         self.refresh()
         self.combo.activated.connect(self._chosen)
         self.toggle.clicked.connect(self._toggle)
         cameras.status_changed.connect(self.status.setText)
+        cameras.progress_changed.connect(self._show_progress)
+        self.cancel_button.clicked.connect(cameras.cancel)
         cameras.opened.connect(self._update_button)
         cameras.closed.connect(self._update_button)
         session_model.session_changed.connect(self.refresh)
 
-    def refresh(self) -> None:
-        """List the sources available now (keeping the current choice where it still is)."""
+    def refresh(self, *, probe: bool | None = None) -> None:
+        """List the sources available now (keeping the current choice where it still is); V4L2
+        cameras are looked for with ``probe``, or when they were once."""
         current = self.cameras.choice
-        self.choices = available_sources(self.cameras.spec, self.session_model.session)
+        self.probed = self.probed or bool(probe)
+        self.choices = available_sources(
+            self.cameras.spec, self.session_model.session, probe_v4l2=self.probed
+        )
         self.combo.blockSignals(True)
         self.combo.clear()
         for choice in self.choices:
@@ -79,6 +95,14 @@ class SourceSelector(QWidget):
                 self.cameras.close()
         else:
             self.cameras.open(self.selected)
+
+    def _show_progress(self, done: int, total: int) -> None:
+        busy = total >= 0
+        self.progress.setVisible(busy)
+        self.cancel_button.setVisible(busy)
+        if busy:
+            self.progress.setRange(0, total)  # 0, 0: busy without a count
+            self.progress.setValue(done)
 
     def _update_button(self) -> None:
         self.toggle.setText("Stop cameras" if self.cameras.running else "Start cameras")

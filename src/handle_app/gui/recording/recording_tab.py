@@ -47,7 +47,7 @@ from handle_app.gui.recording.recording_stats import RecordingStats
 from handle_app.gui.session_model import SessionModel
 from handle_app.gui.workers import Worker, WorkerPool
 
-RECORDING_SPEC = SyntheticSpec(Motion.TIP_TO_TIP, 240, fps=60.0)
+RECORDING_SPEC = SyntheticSpec(Motion.TIP_TO_TIP, 240, fps=60.0, preview_frames=8)
 """Four seconds of the seven grasps, round and round."""
 STATS_MS = 250
 DEFAULT_FOLDER = Path.home() / "handle-app" / "recordings"

@@ -40,7 +40,7 @@ from handle_app.gui.thresholds.range_editor import RangeEditor
 from handle_app.gui.thresholds.threshold_model import ThresholdModel
 from handle_app.gui.workers import WorkerPool
 
-THRESHOLDS_SPEC = SyntheticSpec(Motion.COLOR_PLATES, 25, fps=1.0)
+THRESHOLDS_SPEC = SyntheticSpec(Motion.COLOR_PLATES, 25, fps=1.0, preview_frames=5)
 """Each plate orientation is held for a second, long enough to take its sample."""
 
 

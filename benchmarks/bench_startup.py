@@ -1,0 +1,98 @@
+"""Start-up: from launching the application to a usable window, in a fresh process each run.
+
+Run: ``.venv/bin/python benchmarks/bench_startup.py [--runs 5] [--tab viewer]`` (under Xvfb
+or with ``QT_QPA_PLATFORM=offscreen``). Each run starts a new Python process with empty
+settings (a temporary ``XDG_CONFIG_HOME``, so the window opens the bundled sample
+session, as on a first start) and prints, from the process's launch:
+
+- ``imported``: the application's modules are imported;
+- ``window``: the window is built and shown;
+- ``usable``: the event loop runs with the window painted (it answers input); goal <= 2 s;
+- ``hand``: the sample session's first 3D hand is painted (viewer tab only).
+
+With ``--tab calibration|thresholds|recording`` it also prints ``live``: the first live
+camera images painted (the synthetic cameras' loop comes from its cache, or is rendered).
+"Cold" here is a new process with the operating system's file cache as it is; drop the
+cache first (``sync; echo 3 > /proc/sys/vm/drop_caches``, as root, on an idle machine) for
+a start after a reboot.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+CHILD = r"""
+import json, sys, time
+launched = float(sys.argv[1]); tab = sys.argv[2]; marks = {}
+def mark(name):
+    marks.setdefault(name, time.time() - launched)
+from handle_app.gui.app import application, build_window
+from handle_app.gui.placeholders import TabName
+from PySide6.QtCore import QTimer
+mark("imported")
+app = application()
+window = build_window(tab=TabName(tab))
+window.show()
+mark("window")
+page = window.pages[TabName(tab)]
+deadline = time.time() + 120
+def poll():
+    mark("usable")
+    gl = getattr(window.viewer, "gl_view", None)
+    if tab == "viewer" and gl is not None and getattr(gl, "painted_frame", None) is not None:
+        mark("hand")
+    if tab != "viewer" and getattr(page, "live", False):
+        mark("live")
+    done = ("hand" in marks) if tab == "viewer" else ("live" in marks)
+    if done or time.time() > deadline:
+        print(json.dumps(marks)); window.close(); app.quit()
+    else:
+        QTimer.singleShot(10, poll)
+QTimer.singleShot(0, poll)
+app.exec()
+"""
+
+
+def main() -> None:
+    """Start the application ``--runs`` times and print the medians."""
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--runs", type=int, default=5)
+    parser.add_argument(
+        "--tab", default="viewer", choices=["viewer", "calibration", "thresholds", "recording"]
+    )
+    args = parser.parse_args()
+    print(
+        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+        f"Python {platform.python_version()}, load {os.getloadavg()[0]:.2f}"
+    )
+    runs: list[dict[str, float]] = []
+    for run in range(args.runs):
+        with tempfile.TemporaryDirectory() as config:
+            env = {**os.environ, "XDG_CONFIG_HOME": config}
+            env.setdefault("QT_QPA_PLATFORM", "offscreen" if "DISPLAY" not in env else env["QT_QPA_PLATFORM"])
+            launched = time.time()
+            out = subprocess.run(
+                [sys.executable, "-c", CHILD, repr(launched), args.tab],
+                env=env,
+                capture_output=True,
+                text=True,
+                check=True,
+            )
+        marks = json.loads(out.stdout.strip().splitlines()[-1])
+        runs.append(marks)
+        print(f"run {run + 1}: " + ", ".join(f"{k} {v:.2f} s" for k, v in marks.items()))
+    names = [k for k in runs[0] if all(k in r for r in runs)]
+    print("median: " + ", ".join(f"{k} {statistics.median(r[k] for r in runs):.2f} s" for k in names))
+    print(f"load after: {os.getloadavg()[0]:.2f}")
+
+
+if __name__ == "__main__":
+    main()
