@@ -50,7 +50,7 @@ def test_a_preview_plays_first_then_the_whole_loop(qtbot, pool: WorkerPool) -> N
         cameras.open(SYNTHETIC)
     assert cameras.previewing and cameras.recorder is not None
     qtbot.waitUntil(lambda: not cameras.previewing and cameras.running and not cameras.busy, timeout=15000)
-    assert cameras.sources[1].loop.n_frames == SPEC.frames
+    assert cameras.sources[1].loop.n_frames == SPEC.frames  # type: ignore[attr-defined]
     assert any("the whole loop" in s and "left" in s for s in statuses)
     assert (SPEC.frames, SPEC.frames) in progress and progress[-1] == (-1, -1)
     cameras.close()
@@ -73,5 +73,5 @@ def test_a_cached_loop_opens_without_a_preview(qtbot, pool: WorkerPool) -> None:
     with qtbot.waitSignal(cameras.opened, timeout=10000):
         cameras.open(SYNTHETIC)
     assert not cameras.previewing and not cameras.busy
-    assert cameras.sources[1].loop.n_frames == SPEC.frames
+    assert cameras.sources[1].loop.n_frames == SPEC.frames  # type: ignore[attr-defined]
     cameras.close()
