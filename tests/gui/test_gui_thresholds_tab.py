@@ -138,3 +138,78 @@ def test_save_writes_the_session_file(tmp_path: Path, qtbot, monkeypatch: pytest
     assert not tab.save()
     assert shown and "nothing was written" in shown[0]
     assert (tmp_path / "s" / "color_thresholds.xml").read_bytes() == before
+
+
+def _answer(monkeypatch: pytest.MonkeyPatch, answer: QMessageBox.StandardButton) -> list[str]:
+    asked: list[str] = []
+
+    def question(_parent: object, _title: str, text: str, *_args: object) -> QMessageBox.StandardButton:
+        asked.append(text)
+        return answer
+
+    monkeypatch.setattr(QMessageBox, "question", staticmethod(question))
+    return asked
+
+
+def test_a_sample_of_the_wrong_plate_is_taken_only_when_the_user_says_so(
+    qtbot, tab: ThresholdsTab, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    tab.thresholds.select("yellow")  # the blue plate is in the box
+    before = list(tab.thresholds.color.ranges)
+    asked = _answer(monkeypatch, QMessageBox.StandardButton.No)
+    tab.sample_button.click()
+    assert len(asked) == 1 and "looks blue, not yellow" in asked[0]
+    assert tab.thresholds.sample_count("yellow") == 0 and "not taken" in tab.sample_note.text()
+    _answer(monkeypatch, QMessageBox.StandardButton.Yes)
+    tab.sample_button.click()
+    assert tab.thresholds.sample_count("yellow") == 1 and "taken anyway" in tab.sample_note.text()
+    assert tab.thresholds.color.ranges == before
+    rows = [tab.colors.item(i).text() for i in range(tab.colors.count())]
+    assert any(r.startswith("yellow") and "1/5" in r for r in rows)
+    tab.thresholds.select("blue")  # the right plate: nothing asked
+    asked = _answer(monkeypatch, QMessageBox.StandardButton.No)
+    for _ in range(5):
+        tab.sample_button.click()
+        qtbot.wait(50)
+    assert not asked
+    rows = [tab.colors.item(i).text() for i in range(tab.colors.count())]
+    assert any(r.startswith("blue") and "5/5 ✓" in r for r in rows)
+    assert not tab.dialogs  # type: ignore[attr-defined]
+
+
+def test_undo_redo_and_revert_to_saved(tab: ThresholdsTab) -> None:
+    tab.thresholds.select("blue")
+    saved = tab.thresholds.color.ranges[0]
+    assert not tab.undo_button.isEnabled()
+    slider = tab.editor.sliders[0][(Side.LOWER, Channel.HUE)]
+    for value in (100, 99, 98):  # one drag: one step
+        slider.setValue(value)
+    tab.editor.add_button.click()
+    assert len(tab.thresholds.color.ranges) == 2 and tab.undo_button.isEnabled()
+    tab.undo_button.click()
+    assert len(tab.thresholds.color.ranges) == 1 and tab.thresholds.color.ranges[0].lower.hue == 98
+    assert slider.value() == 98
+    tab.undo_button.click()
+    assert tab.thresholds.color.ranges[0] == saved and not tab.undo_button.isEnabled()
+    tab.redo_button.click()
+    assert tab.thresholds.color.ranges[0].lower.hue == 98
+    tab.revert_button.click()
+    assert tab.thresholds.color.ranges[0] == saved
+    tab.undo_button.click()  # revert is a step too
+    assert tab.thresholds.color.ranges[0].lower.hue == 98
+
+
+def test_all_colours_view_paints_each_colour_in_its_swatch(tab: ThresholdsTab) -> None:
+    tab.view_mode.setCurrentIndex(1)
+    tab.refresh_views()
+    painted = np.asarray(tab.mask_view.image_array)
+    b, g, r = tab.thresholds.swatches()["blue"]
+    assert np.count_nonzero(np.all(painted == (b, g, r), axis=-1)) > 500  # the blue plate
+    assert "all colours" in tab.mask_view.title
+    tab.thresholds.select("green")  # widen green over blue's hues: overlaps turn white
+    tab.thresholds.set_bound(0, Side.UPPER, Channel.HUE, 130)
+    tab.refresh_views()
+    painted = np.asarray(tab.mask_view.image_array)
+    assert np.count_nonzero(np.all(painted == 255, axis=-1)) > 500
+    icons = [tab.colors.item(i).icon() for i in range(tab.colors.count())]
+    assert all(not icon.isNull() for icon in icons)

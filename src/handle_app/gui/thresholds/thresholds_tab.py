@@ -5,21 +5,28 @@ each colour's plate taken from it give the colour's ranges (the core's method);
 the ranges are then adjusted with sliders while the segmented live image (the
 core's ``color_mask``) follows; overlaps between colours are warned about; the
 result is saved as the session's ``color_thresholds.xml``.
+
+Beyond the thesis: a sample is checked before it is taken (a region that another
+colour's ranges hold, or whose hue is far from the colour's other samples, is taken only
+when the user says so); every change can be undone, redone or reverted to the saved file;
+the segmented view shows the selected colour or all colours at once, each in its swatch,
+overlaps white; the list shows each colour's swatch and its samples taken.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import cv2
-import numpy as np
-from PySide6.QtCore import QRect
+from PySide6.QtCore import QRect, Qt
+from PySide6.QtGui import QColor, QIcon, QKeySequence, QPixmap, QShortcut
 from PySide6.QtWidgets import (
     QComboBox,
     QFileDialog,
     QHBoxLayout,
     QLabel,
     QListWidget,
+    QListWidgetItem,
+    QMessageBox,
     QPushButton,
     QScrollArea,
     QVBoxLayout,
@@ -29,7 +36,6 @@ from PySide6.QtWidgets import (
 from handle_app.core.calibration.thresholds import ROI_SIZE, SAMPLES_PER_COLOR
 from handle_app.core.capture.calibration import DEFAULT_CALIBRATION
 from handle_app.core.errors import HandleError
-from handle_app.core.imaging.thresholding import color_mask
 from handle_app.core.session import CalibrationSet, ColorThresholds
 from handle_app.core.synth.motions import Motion
 from handle_app.gui.live.live_cameras import CAMERAS, LoopProvider, SyntheticSpec, prerendered_loop
@@ -42,6 +48,8 @@ from handle_app.gui.workers import WorkerPool
 
 THRESHOLDS_SPEC = SyntheticSpec(Motion.COLOR_PLATES, 25, fps=1.0, preview_frames=5)
 """Each plate orientation is held for a second, long enough to take its sample."""
+VIEW_MODES = ("selected colour", "all colours")
+SWATCH_PX = 14
 
 
 def initial_thresholds(model: SessionModel) -> ColorThresholds:
@@ -70,8 +78,18 @@ class ThresholdsTab(LiveTab):
         self.camera_combo.setCurrentIndex(1)
         self.live_view = LiveImageView("live")
         self.mask_view = LiveImageView("segmented")
+        self.view_mode = QComboBox()
+        self.view_mode.addItems(VIEW_MODES)
+        self.view_mode.setToolTip(
+            "segment the selected colour, or every colour in its swatch (overlaps white)"
+        )
         self.colors = QListWidget()
-        self.colors.setMaximumWidth(180)
+        self.colors.setMaximumWidth(200)
+        self.undo_button = QPushButton("Undo")
+        self.redo_button = QPushButton("Redo")
+        self.revert_button = QPushButton("Revert to saved")
+        self.sample_note = QLabel()
+        self.sample_note.setWordWrap(True)
         self.sample_button = QPushButton()
         self.clear_button = QPushButton("Clear samples")
         self.editor = RangeEditor(self.thresholds)
@@ -84,6 +102,7 @@ class ThresholdsTab(LiveTab):
         top = QHBoxLayout()
         top.addWidget(self.selector, 1)
         top.addWidget(self.camera_combo)
+        top.addWidget(self.view_mode)
         views = QHBoxLayout()
         views.addWidget(self.live_view, 1)
         views.addWidget(self.mask_view, 1)
@@ -91,7 +110,13 @@ class ThresholdsTab(LiveTab):
         left.addWidget(QLabel("Colours"))
         left.addWidget(self.colors, 1)
         left.addWidget(self.sample_button)
+        left.addWidget(self.sample_note)
         left.addWidget(self.clear_button)
+        history = QHBoxLayout()
+        for button in (self.undo_button, self.redo_button):
+            history.addWidget(button)
+        left.addLayout(history)
+        left.addWidget(self.revert_button)
         left.addWidget(self.save_button)
         left.addWidget(self.save_as_button)
         scroll = QScrollArea()
@@ -106,13 +131,27 @@ class ThresholdsTab(LiveTab):
         layout.addWidget(self.warnings)
         layout.addLayout(bottom, 2)
 
-        self.colors.currentTextChanged.connect(self._select)
+        self.colors.currentItemChanged.connect(
+            lambda item, _old: self._select(
+                str(item.data(Qt.ItemDataRole.UserRole)) if item is not None else ""
+            )
+        )
         self.sample_button.clicked.connect(self.take_sample)
         self.clear_button.clicked.connect(self.thresholds.clear_samples)
         self.save_button.clicked.connect(lambda: self.save())  # noqa: PLW0108 (clicked passes a bool)
         self.save_as_button.clicked.connect(self._save_as)
+        self.undo_button.clicked.connect(self.thresholds.undo)
+        self.redo_button.clicked.connect(self.thresholds.redo)
+        self.revert_button.clicked.connect(self.thresholds.revert)
+        for key, slot in (
+            (QKeySequence.StandardKey.Undo, self.thresholds.undo),
+            (QKeySequence.StandardKey.Redo, self.thresholds.redo),
+        ):
+            QShortcut(QKeySequence(key), self).activated.connect(slot)
+        self.view_mode.currentIndexChanged.connect(lambda _i: self._on_thresholds())
         self.thresholds.thresholds_changed.connect(self._on_thresholds)
         self.thresholds.samples_changed.connect(self._update_sample_button)
+        self.thresholds.samples_changed.connect(self._fill_colors)
         self.thresholds.current_changed.connect(self._on_current)
         model.session_changed.connect(lambda: self.thresholds.set_thresholds(initial_thresholds(model)))
         model.session_changed.connect(self._update_save)
@@ -134,11 +173,27 @@ class ThresholdsTab(LiveTab):
         if name:
             self.thresholds.select(name)
 
+    @property
+    def all_colors(self) -> bool:
+        """The segmented view shows every colour."""
+        return self.view_mode.currentIndex() == 1
+
     def _fill_colors(self) -> None:
+        """One row per colour: its swatch, its name, its samples taken (✓ at five)."""
         self.colors.blockSignals(True)
         self.colors.clear()
         names = [c.name for c in self.thresholds.thresholds.colors]
-        self.colors.addItems(names)
+        swatches = self.thresholds.swatches()
+        for name in names:
+            taken = self.thresholds.sample_count(name)
+            mark = " ✓" if taken >= SAMPLES_PER_COLOR else ""
+            item = QListWidgetItem(f"{name}   {taken}/{SAMPLES_PER_COLOR}{mark}")
+            item.setData(Qt.ItemDataRole.UserRole, name)
+            pixmap = QPixmap(SWATCH_PX, SWATCH_PX)
+            b, g, r = swatches[name]
+            pixmap.fill(QColor(r, g, b))
+            item.setIcon(QIcon(pixmap))
+            self.colors.addItem(item)
         if self.thresholds.current in names:
             self.colors.setCurrentRow(names.index(self.thresholds.current))
         self.colors.blockSignals(False)
@@ -157,6 +212,10 @@ class ThresholdsTab(LiveTab):
             if overlaps
             else "No ranges overlap."
         )
+        history = self.thresholds.history
+        self.undo_button.setEnabled(history.can_undo)
+        self.redo_button.setEnabled(history.can_redo)
+        self._fill_colors()
         self._masked_for = None
         self.refresh_views()
 
@@ -180,11 +239,12 @@ class ThresholdsTab(LiveTab):
         height, width = image.bgr.shape[:2]
         self.live_view.box = QRect((width - ROI_SIZE) // 2, (height - ROI_SIZE) // 2, ROI_SIZE, ROI_SIZE)
         self.live_view.set_image(image.bgr)
-        if self.thresholds.current:
-            hsv = cv2.cvtColor(image.bgr, cv2.COLOR_BGR2HSV)
-            mask = color_mask(hsv, self.thresholds.color)
-            # display: the image where the mask is set, black elsewhere
-            self.mask_view.set_image(np.where(mask[..., None] > 0, image.bgr, 0).astype(np.uint8))
+        if self.all_colors:
+            self.mask_view.title = "all colours (overlaps white)"
+            self.mask_view.set_image(self.thresholds.segmented(image.bgr))
+        elif self.thresholds.current:
+            self.mask_view.title = f"segmented: {self.thresholds.current}"
+            self.mask_view.set_image(self.thresholds.selected_segmented(image.bgr))
         self._masked_for = key
 
     def take_sample(self) -> None:
@@ -193,10 +253,26 @@ class ThresholdsTab(LiveTab):
         if image is None:
             self.errors.report(HandleError("no live image to take a sample from; start the cameras"))
             return
+        name = self.thresholds.current
         try:
+            check = self.thresholds.check_sample(image.bgr)
+            if not check.ok:
+                answer = QMessageBox.question(
+                    self,
+                    f"Sample of {name}?",
+                    f"This does not look like a sample of {name}: {check.message}.\n\nTake it anyway?",
+                    QMessageBox.StandardButton.Yes | QMessageBox.StandardButton.No,
+                    QMessageBox.StandardButton.No,
+                )
+                if answer != QMessageBox.StandardButton.Yes:
+                    self.sample_note.setText(f"<span style='color:#c60'>not taken: {check.message}</span>")
+                    return
+            self.sample_note.setText(
+                f"hue {check.hue:.0f}" + (f" (taken anyway: {check.message})" if not check.ok else "")
+            )
             self.thresholds.add_sample(image.bgr)
         except HandleError as error:
-            self.errors.report(error, title=f"Sample of {self.thresholds.current}")
+            self.errors.report(error, title=f"Sample of {name}")
 
     def save(self, path: Path | None = None) -> bool:
         """Write the thresholds to ``path`` (default: the open session's file)."""
