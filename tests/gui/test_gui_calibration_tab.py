@@ -30,15 +30,30 @@ ROOT = Path(__file__).resolve().parents[2]
 BOARD_VIEWS = ROOT / "calibration_data" / "checkerboard"
 
 
-def board_loop(n: int = 3) -> SyntheticLoop:
-    """Pair-1 checkerboard views of the committed images as a loop (camera 3 copies camera 2)."""
+def board_loop(n: int = 3, *, blank_camera: int | None = None) -> SyntheticLoop:
+    """Pair-1 checkerboard views of the committed images as a loop (camera 3 copies camera 2);
+    ``blank_camera`` sees a grey wall instead."""
     names = sorted(p.name for p in (BOARD_VIEWS / "pair_1" / "cam_1").glob("*.jpg"))[:n]
     frames = []
     for name in names:
         one = bgr_to_yuyv(_read(str(BOARD_VIEWS / "pair_1" / "cam_1" / name)))
         two = bgr_to_yuyv(_read(str(BOARD_VIEWS / "pair_1" / "cam_2" / name)))
-        frames.append(np.stack([one, two, two]))
+        cameras = [one, two, two]
+        if blank_camera is not None:
+            cameras[blank_camera - 1] = bgr_to_yuyv(np.full((480, 640, 3), 120, np.uint8))
+        frames.append(np.stack(cameras))
     return SyntheticLoop(np.stack(frames), "board")
+
+
+def _answer(monkeypatch: pytest.MonkeyPatch, answer: QMessageBox.StandardButton) -> list[str]:
+    asked: list[str] = []
+
+    def question(_parent: object, _title: str, text: str, *_args: object) -> QMessageBox.StandardButton:
+        asked.append(text)
+        return answer
+
+    monkeypatch.setattr(QMessageBox, "question", staticmethod(question))
+    return asked
 
 
 @pytest.fixture
@@ -87,7 +102,7 @@ def test_too_few_views_fail_with_a_dialog_and_nothing_written(qtbot, setup, tmp_
     qtbot.waitUntil(lambda: bool(shown), timeout=20000)
     assert "views" in shown[0]
     assert tab.result is None and not tab.save_button.isEnabled()
-    assert "nothing was written" in tab.report.toPlainText()
+    qtbot.waitUntil(lambda: "nothing was written" in tab.report.toPlainText(), timeout=5000)
     assert (session.path / "p1_stereo.xml").read_bytes() == before
 
 
@@ -105,4 +120,96 @@ def test_committed_views_calibrate_and_save(qtbot, setup, tmp_path: Path) -> Non
     assert tab.save()
     assert (session.path / "p1_stereo.xml").read_bytes() != before
     assert Session.open(session.path).calibration.stereo[1].T.shape[0] == 3
+    assert not shown
+
+
+def test_each_capture_says_which_cameras_found_the_board(qtbot, setup) -> None:
+    tab, _session, shown = setup
+    tab.capture_button.click()
+    qtbot.waitUntil(lambda: tab.strip.numbers == [0], timeout=10000)
+    assert "view 0" in tab.capture_label.text()
+    assert "camera 1 ✓" in tab.capture_label.text() and "camera 2 ✓" in tab.capture_label.text()
+    assert "board: 1✓ 2✓" in tab.strip.list.item(0).text()
+    assert not tab.strip.list.item(0).icon().isNull()  # its thumbnail
+    assert "camera 1" in tab.coverage[1].title and "covered" in tab.coverage[1].title
+    assert not shown
+
+
+def test_a_camera_without_the_board_is_named_at_capture(
+    qtbot, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    monkeypatch.setattr(QMessageBox, "critical", staticmethod(lambda *_a: None))
+    pool = WorkerPool(ErrorSink())
+    tab = CalibrationTab(
+        SessionModel(),
+        pool,
+        loop_provider=lambda _s, _c: board_loop(blank_camera=2),
+        spec=SyntheticSpec(Motion.CHECKERBOARD, 3, 4.0),
+    )
+    qtbot.addWidget(tab)
+    try:
+        assert "handle-app-calibration-views" in tab.folder_edit.text()  # no session: this run's folder
+        tab.mode.setCurrentIndex(0)
+        tab.show()
+        qtbot.waitUntil(lambda: tab.live, timeout=15000)
+        tab.capture_button.click()
+        qtbot.waitUntil(lambda: tab.strip.numbers == [0], timeout=10000)
+        assert "camera 1 ✓" in tab.capture_label.text() and "camera 2 ✗" in tab.capture_label.text()
+        assert "will be dropped" in tab.capture_label.text()
+        assert "2✗" in tab.strip.list.item(0).text()
+        assert "no board seen yet" in tab.coverage[2].message
+    finally:
+        tab.shutdown()
+        pool.wait()
+
+
+def test_views_follow_the_session_and_can_be_deleted_and_cleared(
+    qtbot, setup, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    tab, session, _shown = setup
+    tab.folder_chosen = False
+    tab.model.open(session.path)  # the views of the session being calibrated
+    assert tab.folder == session.path / "calibration_views"
+    for k in range(3):
+        tab.capture_button.click()
+        qtbot.waitUntil(lambda k=k: len(tab.strip.numbers) == k + 1, timeout=10000)
+    assert len(list((session.path / "calibration_views" / "pair_1" / "cam_1").glob("*.jpg"))) == 3
+    assert not [i for i in Session.open(session.path).check() if "calibration_views" in str(i)]
+    tab.strip.select(1)
+    _answer(monkeypatch, QMessageBox.StandardButton.No)
+    tab.strip.delete_button.click()
+    assert tab.strip.numbers == [0, 1, 2]
+    asked = _answer(monkeypatch, QMessageBox.StandardButton.Yes)
+    tab.strip.delete_button.click()
+    qtbot.waitUntil(lambda: tab.strip.numbers == [0, 2], timeout=10000)
+    assert "view 1" in asked[0] and "pair 1: 2 views" in tab.counts_label.text()
+    tab.strip.clear_button.click()
+    qtbot.waitUntil(lambda: tab.strip.numbers == [], timeout=10000)
+    assert "pair 1: 0 views" in tab.counts_label.text()
+
+
+def test_the_report_puts_findings_first_and_saving_asks_and_confirms(
+    qtbot, setup, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    tab, session, shown = setup
+    assert tab.report.placeholderText() and not tab.report.toPlainText()  # no empty white box
+    shutil.copytree(BOARD_VIEWS, tmp_path / "board")
+    tab.set_folder(tmp_path / "board")
+    qtbot.waitUntil(lambda: len(tab.strip.numbers) > 10, timeout=60000)
+    tab.calibrate_button.click()
+    qtbot.waitUntil(lambda: tab.result is not None, timeout=60000)
+    assert tab.findings_label.text().startswith("<b style='color:#2a2'>PASSED")
+    rows = [tab.strip.list.item(i).text() for i in range(tab.strip.list.count())]
+    pair_1 = [r for info, r in zip(tab.captured, rows, strict=True) if 1 in info.view.pairs]
+    assert len(pair_1) > 10 and all("RMS" in r or "dropped" in r for r in pair_1)
+    assert "covered" in tab.coverage[1].title and tab.coverage[1].image_array is not None
+    before = (session.path / "p1_stereo.xml").read_bytes()
+    asked = _answer(monkeypatch, QMessageBox.StandardButton.No)
+    tab.save_button.click()
+    assert len(asked) == 1 and "p1_stereo.xml" in asked[0]
+    assert (session.path / "p1_stereo.xml").read_bytes() == before
+    _answer(monkeypatch, QMessageBox.StandardButton.Yes)
+    tab.save_button.click()
+    assert (session.path / "p1_stereo.xml").read_bytes() != before
+    assert "saved p1_stereo.xml" in tab.capture_label.text()
     assert not shown

@@ -5,29 +5,57 @@ drawn over them; a capture stores one simultaneous frame set (the recorder's
 snapshot) in the rig layout ``DIR/pair_N/cam_M/NNNNNN.jpg``; the calibration runs in
 a worker and its report (RMS, per-view errors, dropped views, baseline) is shown;
 only a passing result can be saved to the session (p1/p2_stereo.xml).
+
+Each capture says which cameras found the board. The captured views are listed in a strip
+(:class:`ViewStrip`: thumbnail, board marks, per-view RMS after calibrating; delete,
+clear), and a coverage map per camera shows where in its image the board has been
+(:mod:`~handle_app.core.calibration.captured_views`). Views belong to the session being
+calibrated (``SESSION/calibration_views``; without a session, a folder of this run only).
+The report starts with its problems and warnings, in colour; saving asks first and says
+what it wrote.
 """
 
 from __future__ import annotations
 
+import html
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import cv2
-from PySide6.QtGui import QFont
+import numpy as np
+from PySide6.QtGui import QFont, QImage
 from PySide6.QtWidgets import (
     QComboBox,
     QDoubleSpinBox,
+    QFileDialog,
     QHBoxLayout,
     QLabel,
     QLineEdit,
+    QMessageBox,
     QPlainTextEdit,
     QPushButton,
     QVBoxLayout,
     QWidget,
 )
 
+from handle_app.core.calibration.captured_views import (
+    CapturedView,
+    Severity,
+    ViewDetection,
+    ViewError,
+    clear_views,
+    coverage_image,
+    coverage_map,
+    coverage_share,
+    delete_view,
+    detect_view,
+    findings,
+    list_views,
+    view_errors,
+)
 from handle_app.core.calibration.checkerboard import BoardSpec, detect_board
 from handle_app.core.calibration.report import pair_report, rig_report
 from handle_app.core.calibration.rig import (
@@ -45,7 +73,9 @@ from handle_app.core.calibration.stereo_pair import (
 )
 from handle_app.core.calibration.view_capture import pair_view_counts, store_pair_views
 from handle_app.core.errors import CalibrationError, HandleError
+from handle_app.core.imaging.decode import read_image
 from handle_app.core.synth.motions import Motion
+from handle_app.gui.calibration.view_strip import ViewStrip
 from handle_app.gui.live.live_cameras import CAMERAS, LoopProvider, SyntheticSpec, prerendered_loop
 from handle_app.gui.live.live_tab import LiveTab
 from handle_app.gui.live.live_view import LiveImageView
@@ -56,10 +86,42 @@ CALIBRATION_SPEC = SyntheticSpec(Motion.CHECKERBOARD, 24, fps=2.0, preview_frame
 """Each board pose is held for half a second, as a person holds the board still."""
 DETECT_INTERVAL = 0.25
 """Seconds between board detections of one camera's live image."""
-DEFAULT_FOLDER = Path.home() / "handle-app" / "calibration-views"
+SESSION_VIEWS = "calibration_views"
+"""The folder of a session's captured views."""
+THUMB_REDUCTION = 4
+COVERAGE_SIZE = (160, 120)
 VIEW_MODES = {"pair 1 (cameras 1, 2)": (1,), "pair 2 (cameras 2, 3)": (2,), "all three cameras": (1, 2)}
 
 CalibrationOutcome = PairCalibrationResult | RigCalibrationResult
+
+
+@dataclass(frozen=True, eq=False)
+class ViewInfo:
+    """What the strip and the coverage maps show of one view: the board per camera, a thumbnail
+    ((h, w, 3) BGR of its first camera)."""
+
+    view: CapturedView
+    detection: ViewDetection
+    thumbnail: np.ndarray
+
+
+def inspect_views(folder: Path, board: BoardSpec, known: dict[int, ViewInfo]) -> list[ViewInfo]:
+    """Every view of ``folder`` with its board detections and thumbnail (``known`` ones reused)."""
+    out = []
+    for view in list_views(folder):
+        info = known.get(view.number)
+        if info is None or info.view != view:
+            first = view.files[min(view.files)]
+            thumbnail = read_image(first, label=first.name, reduction=THUMB_REDUCTION)
+            info = ViewInfo(view, detect_view(view.files, board), thumbnail)
+        out.append(info)
+    return out
+
+
+def _qimage(bgr: np.ndarray) -> QImage:
+    array = np.ascontiguousarray(bgr)
+    height, width = array.shape[:2]
+    return QImage(array.data, width, height, array.strides[0], QImage.Format.Format_BGR888).copy()
 
 
 class CalibrationTab(LiveTab):
@@ -85,15 +147,36 @@ class CalibrationTab(LiveTab):
         self.square_spin.setRange(1.0, 500.0)
         self.square_spin.setValue(25.0)
         self.square_spin.setSuffix(" mm")
-        self.folder_edit = QLineEdit(str(DEFAULT_FOLDER))
+        self._run_folder = Path(tempfile.mkdtemp(prefix="handle-app-calibration-views-"))
+        self.folder_chosen = False
+        """The user chose the views folder: it no longer follows the open session."""
+        self.folder_edit = QLineEdit(str(self.default_folder()))
+        self.folder_browse = QPushButton("Browse…")
         self.capture_button = QPushButton("Capture view")
         self.calibrate_button = QPushButton("Calibrate")
         self.save_button = QPushButton("Save to the session")
         self.counts_label = QLabel()
+        self.capture_label = QLabel("Hold the board still in front of the cameras and capture a view.")
+        self.capture_label.setWordWrap(True)
+        self.strip = ViewStrip()
+        self.coverage = {c: LiveImageView(f"camera {c} coverage") for c in CAMERAS}
+        for view in self.coverage.values():
+            view.setMinimumSize(*COVERAGE_SIZE)
+            view.setMaximumHeight(COVERAGE_SIZE[1] + 40)
+        self.findings_label = QLabel()
+        self.findings_label.setWordWrap(True)
         self.report = QPlainTextEdit()
         self.report.setReadOnly(True)
         self.report.setFont(QFont("monospace"))
+        self.report.setPlaceholderText(
+            "Capture views of the board (15-25, all over each camera's image, tilted), then Calibrate: "
+            "the report comes here."
+        )
         self.result: CalibrationOutcome | None = None
+        self.result_pairs: tuple[int, ...] = ()
+        self.captured: list[ViewInfo] = []
+        self.errors_of_views: dict[int, dict[int, ViewError]] = {}
+        self.saved_message = ""
         self._detected: dict[int, tuple[int, float, Any]] = {}
 
         views = QHBoxLayout()
@@ -111,23 +194,42 @@ class CalibrationTab(LiveTab):
         ):
             options.addWidget(widget)
         options.addWidget(self.folder_edit, 1)
+        options.addWidget(self.folder_browse)
         buttons = QHBoxLayout()
         for button in (self.capture_button, self.counts_label, self.calibrate_button, self.save_button):
             buttons.addWidget(button)
-        buttons.addStretch(1)
+        buttons.addWidget(self.capture_label, 1)
+        coverage = QHBoxLayout()
+        for view in self.coverage.values():
+            coverage.addWidget(view)
+        results = QVBoxLayout()
+        results.addWidget(self.findings_label)
+        results.addWidget(self.report, 1)
+        bottom = QHBoxLayout()
+        bottom.addLayout(results, 3)
+        coverage_box = QVBoxLayout()
+        coverage_box.addWidget(QLabel("Where the board has been (green: covered, brighter: more views)"))
+        coverage_box.addLayout(coverage)
+        coverage_box.addStretch(1)
+        bottom.addLayout(coverage_box, 2)
         layout = QVBoxLayout(self)
         layout.addWidget(self.selector)
         layout.addLayout(views, 3)
         layout.addLayout(options)
         layout.addLayout(buttons)
-        layout.addWidget(self.report, 2)
+        layout.addWidget(self.strip)
+        layout.addLayout(bottom, 2)
 
         self.mode.currentIndexChanged.connect(lambda _i: self._show_cameras())
+        self.folder_edit.textEdited.connect(self._folder_typed)
         self.folder_edit.editingFinished.connect(self.update_counts)
+        self.folder_browse.clicked.connect(self._browse_folder)
         self.capture_button.clicked.connect(self.capture)
         self.calibrate_button.clicked.connect(self.calibrate)
-        self.save_button.clicked.connect(lambda: self.save())  # noqa: PLW0108 (clicked passes a bool)
-        model.session_changed.connect(self._update_buttons)
+        self.save_button.clicked.connect(lambda: self.save(confirm=True))
+        self.strip.delete_requested.connect(self.delete_view)
+        self.strip.clear_requested.connect(self.clear_views)
+        model.session_changed.connect(self._follow_session)
         self._show_cameras()
         self.update_counts()
 
@@ -141,6 +243,32 @@ class CalibrationTab(LiveTab):
     def folder(self) -> Path:
         """Where captured views are stored (rig layout)."""
         return Path(self.folder_edit.text()).expanduser()
+
+    def default_folder(self) -> Path:
+        """The open session's ``calibration_views``, else a folder of this run."""
+        session = self.model.session
+        return session.path / SESSION_VIEWS if session is not None else self._run_folder
+
+    def set_folder(self, folder: Path) -> None:
+        """Store and calibrate the views of ``folder`` from now on."""
+        self.folder_chosen = True
+        self.folder_edit.setText(str(folder))
+        self.update_counts()
+
+    def _folder_typed(self, _text: str) -> None:
+        self.folder_chosen = True
+
+    def _browse_folder(self) -> None:
+        folder = QFileDialog.getExistingDirectory(
+            self, "Folder of the captured views", self.folder_edit.text()
+        )
+        if folder:
+            self.set_folder(Path(folder))
+
+    def _follow_session(self) -> None:
+        if not self.folder_chosen:
+            self.folder_edit.setText(str(self.default_folder()))
+        self.update_counts()
 
     def board(self) -> BoardSpec:
         """The board from the pattern and square fields.
@@ -162,11 +290,46 @@ class CalibrationTab(LiveTab):
     def live(self) -> bool:
         return all(self.views[c].painted > 0 for c in self.shown_cameras())
 
-    def update_counts(self) -> None:
-        """Show how many views each pair has in the folder."""
+    def update_counts(self) -> Worker | None:
+        """Show how many views each pair has in the folder, and (in a worker) the views' strip
+        and coverage."""
         counts = pair_view_counts(self.folder)
         self.counts_label.setText(f"pair 1: {counts[1]} views · pair 2: {counts[2]} views")
         self._update_buttons()
+        try:
+            board = self.board()
+        except HandleError:
+            return None
+        folder = self.folder
+        known = {info.view.number: info for info in self.captured}
+
+        def done(views: list[ViewInfo]) -> None:
+            if folder == self.folder:
+                self.captured = views
+                self._show_views()
+
+        worker = Worker(lambda _c: inspect_views(folder, board, known), title="Looking at the captured views")
+        return self.workers.start(worker, on_success=done)
+
+    def _show_views(self) -> None:
+        """The strip and the coverage maps from :attr:`views` (and the last calibration's errors)."""
+        self.strip.show_views(
+            [i.view for i in self.captured],
+            {i.view.number: i.detection for i in self.captured},
+            self.errors_of_views,
+            {i.view.number: _qimage(i.thumbnail) for i in self.captured},
+        )
+        for camera, view in self.coverage.items():
+            boards = [c for i in self.captured if (c := i.detection.corners.get(camera)) is not None]
+            if not boards:
+                view.set_image(None, message=f"camera {camera}: no board seen yet")
+                continue
+            size = next(
+                i.detection.image_size[camera] for i in self.captured if camera in i.detection.image_size
+            )
+            grid = coverage_map(boards, size)
+            view.title = f"camera {camera}: {coverage_share(grid):.0%} covered, {len(boards)} views"
+            view.set_image(coverage_image(grid, COVERAGE_SIZE))
 
     def _update_buttons(self) -> None:
         counts = pair_view_counts(self.folder)
@@ -211,14 +374,57 @@ class CalibrationTab(LiveTab):
             self.errors.report(HandleError("the cameras are off; start them to capture views"))
             return None
         folder, pairs = self.folder, self.pairs
+        try:
+            board = self.board()
+        except HandleError as error:
+            self.errors.report(error, title="Capture")
+            return None
+        cameras = self.shown_cameras()
 
-        def work(_context: Any) -> int:
+        def work(_context: Any) -> tuple[int, ViewDetection]:
             with tempfile.TemporaryDirectory(prefix="handle-capture-") as tmp:
                 snapshot = recorder.snapshot(Path(tmp))
-                return store_pair_views(folder, snapshot.files, pairs)
+                number = store_pair_views(folder, snapshot.files, pairs)
+                return number, detect_view({c: snapshot.files[c] for c in cameras}, board)
+
+        def done(result: tuple[int, ViewDetection]) -> None:
+            number, detection = result
+            self.capture_label.setText(capture_text(number, detection))
+            self.update_counts()
+            self.strip.select(number)
 
         worker = Worker(work, title="Capturing a calibration view")
-        return self.workers.start(worker, on_success=lambda _n: self.update_counts())
+        return self.workers.start(worker, on_success=done)
+
+    def delete_view(self, number: int) -> bool:
+        """Delete captured view ``number`` (asks first)."""
+        answer = QMessageBox.question(self, "Delete the view", f"Delete view {number} from {self.folder}?")
+        if answer != QMessageBox.StandardButton.Yes:
+            return False
+        try:
+            delete_view(self.folder, number)
+        except HandleError as error:
+            self.errors.report(error, title="Cannot delete the view")
+            return False
+        self.captured = [i for i in self.captured if i.view.number != number]
+        self.update_counts()
+        return True
+
+    def clear_views(self) -> bool:
+        """Delete every captured view of the folder (asks first)."""
+        answer = QMessageBox.question(
+            self, "Clear the views", f"Delete all {len(self.captured)} captured views in {self.folder}?"
+        )
+        if answer != QMessageBox.StandardButton.Yes:
+            return False
+        try:
+            clear_views(self.folder)
+        except HandleError as error:
+            self.errors.report(error, title="Cannot clear the views")
+            return False
+        self.captured, self.errors_of_views = [], {}
+        self.update_counts()
+        return True
 
     def calibrate(self) -> Worker | None:
         """Calibrate the pairs shown from the folder's views (in a worker); show the report."""
@@ -230,6 +436,7 @@ class CalibrationTab(LiveTab):
         folder, pairs = self.folder, self.pairs
         self.result = None
         self._update_buttons()
+        self.findings_label.setText("")
         self.report.setPlainText("calibrating…")
 
         def work(_context: Any) -> CalibrationOutcome:
@@ -239,10 +446,13 @@ class CalibrationTab(LiveTab):
             return calibrate_pair_folders(*pair_folders(folder, pair), board=board, label=f"pair {pair}")
 
         def done(result: CalibrationOutcome) -> None:
-            self.result = result
+            self.result, self.result_pairs = result, pairs
             text = rig_report(result) if isinstance(result, RigCalibrationResult) else pair_report(result)
             verdict = "PASSED — save it to the session" if result.ok else f"FAILED: {result.failure()}"
             self.report.setPlainText(f"{verdict}\n\n{text}")
+            self.findings_label.setText(findings_html(result))
+            self.errors_of_views = view_errors(result, pairs)
+            self._show_views()
             self._update_buttons()
 
         def finished() -> None:
@@ -252,21 +462,67 @@ class CalibrationTab(LiveTab):
         worker = Worker(work, title="Calibration")
         return self.workers.start(worker, on_success=done, on_finished=finished)
 
-    def save(self) -> bool:
-        """Write the passing result's p1/p2_stereo.xml into the open session and reload it."""
+    def save(self, *, confirm: bool = False) -> bool:
+        """Write the passing result's p1/p2_stereo.xml into the open session and reload it (with
+        ``confirm``, ask first); the tab then says what was written."""
         session, result = self.model.session, self.result
         if session is None or result is None:
             return False
+        pairs = (1, 2) if isinstance(result, RigCalibrationResult) else self.result_pairs or self.pairs
+        files = [STEREO_FILES[p] for p in pairs]
+        if confirm:
+            answer = QMessageBox.question(
+                self,
+                "Save the calibration",
+                f"Write {' and '.join(files)} into the session {session.description.name} ({session.path}), "
+                "replacing its calibration of these pairs?",
+            )
+            if answer != QMessageBox.StandardButton.Yes:
+                return False
         try:
             if isinstance(result, RigCalibrationResult):
                 write_rig_calibration(session.path, result)
             else:
                 if not result.ok:
                     raise CalibrationError(result.failure())
-                pair = self.pairs[0]
-                write_pair_calibration(session.path / STEREO_FILES[pair], result)
+                write_pair_calibration(session.path / STEREO_FILES[pairs[0]], result)
             self.model.open(session.path)
         except HandleError as error:
             self.errors.report(error, title="Cannot save the calibration")
             return False
+        self.saved_message = f"saved {' and '.join(files)} to {session.path} at {time.strftime('%H:%M:%S')}"
+        self.capture_label.setText(f"<span style='color:#2a2'>✓ {html.escape(self.saved_message)}</span>")
         return True
+
+    def shutdown(self) -> None:
+        super().shutdown()
+        if not any(self._run_folder.iterdir()):
+            self._run_folder.rmdir()
+
+
+def capture_text(number: int, detection: ViewDetection) -> str:
+    """``view 3: camera 1 ✓ · camera 2 ✗ (no board found)``, coloured (HTML)."""
+    parts = []
+    for camera, found in sorted(detection.found.items()):
+        if found:
+            parts.append(f"<span style='color:#2a2'>camera {camera} ✓</span>")
+        else:
+            reason = html.escape(detection.reasons.get(camera, ""))
+            parts.append(f"<span style='color:#c22'>camera {camera} ✗ ({reason})</span>")
+    missing = [c for c, f in detection.found.items() if not f]
+    advice = " — this view will be dropped: capture again with the board in every view" if missing else ""
+    return f"view {number}: " + " · ".join(parts) + advice
+
+
+def findings_html(result: CalibrationOutcome) -> str:
+    """The result's verdict, problems (red) and warnings (orange) as HTML, most serious first."""
+    color = {Severity.PROBLEM: "#c22", Severity.WARNING: "#c60"}
+    lines = [
+        "<b style='color:#2a2'>PASSED</b>"
+        if result.ok
+        else f"<b style='color:#c22'>FAILED: {html.escape(result.failure())}</b>"
+    ]
+    for finding in findings(result):
+        text = f"{finding.severity.value}: {html.escape(finding.text)}"
+        lines.append(f"<span style='color:{color[finding.severity]}'>{text}</span>")
+    return "<br>".join(lines)
