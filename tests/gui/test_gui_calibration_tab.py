@@ -18,6 +18,7 @@ from handle_app.gui.calibration.calibration_tab import CalibrationTab
 from handle_app.gui.live.live_cameras import SyntheticSpec
 from handle_app.gui.session_model import SessionModel
 from handle_app.gui.workers import ErrorSink, WorkerPool
+from helpers.screenshots import shoot
 
 
 def _read(path: str) -> np.ndarray:
@@ -213,3 +214,5 @@ def test_the_report_puts_findings_first_and_saving_asks_and_confirms(
     assert (session.path / "p1_stereo.xml").read_bytes() != before
     assert "saved p1_stereo.xml" in tab.capture_label.text()
     assert not shown
+    tab.strip.select(tab.strip.numbers[3])
+    shoot(tab, "calibration")

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from PySide6.QtCore import QSettings
 from PySide6.QtWidgets import QFileDialog, QMessageBox
 
 from handle_app.core.capture.calibration import DEFAULT_CALIBRATION
@@ -16,9 +17,12 @@ from handle_app.core.session import Session
 from handle_app.core.synth.motions import Motion
 from handle_app.core.synth.sensor import bgr_to_yuyv
 from handle_app.gui.live.live_cameras import SyntheticSpec
+from handle_app.gui.main_window import MainWindow
+from handle_app.gui.placeholders import TabName
 from handle_app.gui.recording.recording_tab import RecordingTab, next_session_name
 from handle_app.gui.session_model import SessionModel
 from handle_app.gui.workers import ErrorSink, WorkerPool
+from helpers.screenshots import shoot
 
 SAMPLE = Path(__file__).resolve().parents[2] / "sessions_sample" / "tip-to-tip"
 
@@ -189,6 +193,8 @@ def test_the_live_hand_is_drawn_from_the_live_frames(
         qtbot.waitUntil(lambda: tab.recording, timeout=10000)
         before = tab.live_hand.results_shown
         qtbot.waitUntil(lambda: tab.live_hand.results_shown >= before + 5, timeout=30000)
+        tab.update_stats()
+        shoot(tab, "recording")
         tab.record_button.click()
         qtbot.waitUntil(lambda: tab.last_report is not None, timeout=15000)
         assert tab.last_report is not None and tab.last_report.ok
@@ -206,3 +212,33 @@ def test_next_session_name(tmp_path: Path) -> None:
     (tmp_path / "a").mkdir()
     (tmp_path / "a-2").mkdir()
     assert next_session_name(tmp_path, "a") == "a-3"
+
+
+def test_quitting_mid_recording_asks_and_the_status_bar_shows_the_recording(
+    qtbot, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    monkeypatch.setattr(QMessageBox, "critical", staticmethod(lambda *_a: None))
+    window = MainWindow(settings=QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat))
+    qtbot.addWidget(window)
+    recording = window.recording
+    recording.cameras.loop_provider = lambda _spec, _context: SyntheticLoop.solid(4)
+    recording.cameras.spec = SyntheticSpec(Motion.TIP_TO_TIP, 4, fps=60.0)
+    recording.live_hand.enabled.setChecked(False)
+    recording.folder_edit.setText(str(tmp_path))
+    recording.name_edit.setText("take-1")
+    window.show()
+    window.show_tab(TabName.RECORDING)
+    qtbot.waitUntil(lambda: recording.cameras.running, timeout=15000)
+    recording.record_button.click()
+    qtbot.waitUntil(
+        lambda: window.recording_indicator.isVisible() and "REC" in window.recording_indicator.text(),
+        timeout=10000,
+    )
+    asked = _answer(monkeypatch, QMessageBox.StandardButton.No)
+    window.close()
+    assert window.isVisible() and recording.recording and len(asked) == 1 and "quit" in asked[0]
+    _answer(monkeypatch, QMessageBox.StandardButton.Yes)
+    window.close()
+    assert not window.isVisible() and not recording.recording
+    assert Session.open(tmp_path / "take-1").description.name == "take-1"
+    assert not window.recording_indicator.isVisible()

@@ -19,6 +19,7 @@ from handle_app.gui.session_model import SessionModel
 from handle_app.gui.thresholds.threshold_model import Channel, Side
 from handle_app.gui.thresholds.thresholds_tab import ThresholdsTab
 from handle_app.gui.workers import ErrorSink, WorkerPool
+from helpers.screenshots import shoot
 
 
 def _read(path: str) -> np.ndarray:
@@ -175,6 +176,9 @@ def test_a_sample_of_the_wrong_plate_is_taken_only_when_the_user_says_so(
     rows = [tab.colors.item(i).text() for i in range(tab.colors.count())]
     assert any(r.startswith("blue") and "5/5 ✓" in r for r in rows)
     assert not tab.dialogs  # type: ignore[attr-defined]
+    tab.view_mode.setCurrentIndex(1)  # all colours
+    tab.refresh_views()
+    shoot(tab, "thresholds")
 
 
 def test_undo_redo_and_revert_to_saved(tab: ThresholdsTab) -> None:

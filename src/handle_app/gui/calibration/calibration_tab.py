@@ -496,8 +496,8 @@ class CalibrationTab(LiveTab):
 
     def shutdown(self) -> None:
         super().shutdown()
-        if not any(self._run_folder.iterdir()):
-            self._run_folder.rmdir()
+        if self._run_folder.is_dir() and not any(self._run_folder.iterdir()):
+            self._run_folder.rmdir()  # an empty folder of this run is not kept
 
 
 def capture_text(number: int, detection: ViewDetection) -> str:

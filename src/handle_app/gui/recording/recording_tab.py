@@ -215,7 +215,10 @@ class RecordingTab(LiveTab):
     # live ------------------------------------------------------------------------------
     @property
     def live(self) -> bool:
-        return all(v.painted > 0 for v in self.views.values())
+        """The cameras' images are painted, and the live hand's first result where it runs."""
+        hand = self.live_hand
+        hand_ready = not hand.running or hand.results_shown > 0 or "stopped" in hand.status.text()
+        return all(v.painted > 0 for v in self.views.values()) and hand_ready
 
     def refresh_views(self) -> None:
         for camera, view in self.views.items():
