@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import threading
 import time
 from collections.abc import Mapping
 from pathlib import Path
@@ -124,10 +125,7 @@ def test_a_recording_loses_no_frame_to_the_live_hand(sample: Session, tmp_path: 
     with Recorder(synthetic_cameras(loop), options=RecorderOptions()) as recorder:
         recorder.start_session(tmp_path / "rec", sample.calibration)
 
-        def source(after: int, timeout: float) -> tuple[int, Mapping[int, Frame]] | None:
-            return recorder.latest_frame_set(after=after, timeout=timeout)
-
-        with LiveHand(sample.calibration, source) as live:
+        with LiveHand.for_recorder(sample.calibration, recorder) as live:
             deadline = time.monotonic() + 30
             while live.stats().processed < 10 and time.monotonic() < deadline and not live.stats().error:
                 time.sleep(0.05)
@@ -160,3 +158,20 @@ def test_frames_bigger_than_the_shared_memory_stop_it_with_the_reason(
             time.sleep(0.05)
         stats = live.stats()
     assert stats.error is not None and "camera 1" in stats.error and "640 x 480" in stats.error
+
+
+def test_nothing_is_sent_while_the_recording_holds_it_back(
+    sample: Session, yuyv_sets: list[dict[int, np.ndarray]]
+) -> None:
+    holding = threading.Event()
+    holding.set()
+    source = ListSource(yuyv_sets, interval=0.05)
+    with LiveHand(sample.calibration, source, hold=holding.is_set) as live:
+        deadline = time.monotonic() + 30
+        while live.stats().held < 5 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert live.stats().processed == 0 and live.stats().held >= 5
+        holding.clear()
+        while live.stats().processed < 3 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert live.stats().processed >= 3

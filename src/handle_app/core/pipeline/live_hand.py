@@ -10,7 +10,10 @@ memory and tells the worker; it sends the next frame set only once the worker ha
 answered, so the frame sets that came meanwhile are skipped (latest-wins). Nothing here
 waits on the recorder or makes it wait, and the worker runs at a lower priority than the
 recording (``os.nice``), so when the machine is short of time the live hand slows down,
-never the recording.
+never the recording. Beyond that, ``hold()`` stops the feeding while it is True: with a
+recorder (:meth:`LiveHand.for_recorder`) while frames wait for the JPEG encoders, so the
+encoders (and the window's drawing of the hand) get the cores back before a frame could be
+discarded.
 
 No Qt here: the GUI polls :meth:`LiveHand.latest` and :meth:`LiveHand.stats` on its timer.
 """
@@ -32,6 +35,7 @@ from typing import cast
 import cv2
 import numpy as np
 
+from handle_app.core.capture.recorder import Recorder
 from handle_app.core.capture.source import Frame
 from handle_app.core.errors import HandleError
 from handle_app.core.hand.reconstruction import HandReconstructor
@@ -46,6 +50,10 @@ WAIT_S = 0.25
 """Seconds the feeder waits for a frame set or an answer before looking whether to stop."""
 START_TIMEOUT_S = 30.0
 """Seconds the worker may take to start (imports, the stereo rig) before it counts as failed."""
+HOLD_S = 0.05
+"""Seconds the feeder waits while ``hold()`` is True before asking again."""
+MAX_ENCODER_BACKLOG = 0.2
+"""With a recorder: the share of its encode queue filled at which the live hand holds."""
 WORKER_NICENESS = 5
 """The worker's priority below the recording's."""
 RATE_WINDOW_S = 2.0
@@ -89,6 +97,7 @@ class LiveHandStats:
         running: the worker answers. processed: frame sets reconstructed.
         skipped: newer frame sets came while one was in work (latest-wins).
         failed: frame sets the worker could not reconstruct; problem: the last one's reason.
+        held: times the feeder held back for the recording (``hold()``).
         rate: results per second over the last couple of seconds.
         latency: mean seconds from capture to result over the same window.
         error: why the live hand stopped, else None.
@@ -102,6 +111,7 @@ class LiveHandStats:
     failed: int = 0
     problem: str | None = None
     error: str | None = None
+    held: int = 0
 
 
 @dataclass
@@ -110,6 +120,7 @@ class _Counters:
     skipped: int = 0
     failed: int = 0
     problem: str | None = None
+    held: int = 0
     arrivals: deque[tuple[float, float]] = field(default_factory=deque)  # (monotonic, latency)
 
 
@@ -165,6 +176,7 @@ class LiveHand:
     Args:
         calibration: the rig's calibration, colours and hand (what the recording uses).
         source: the newest complete frame set after a slot (:data:`FrameSetSource`).
+        hold: True while no frame set may be sent (the recording needs the cores).
         frame_bytes: the shared memory's size: three YUYV frames (VGA by default).
         parameters: the image stage's parameters.
     """
@@ -174,11 +186,13 @@ class LiveHand:
         calibration: CalibrationSet,
         source: FrameSetSource,
         *,
+        hold: Callable[[], bool] | None = None,
         frame_bytes: int = 3 * 480 * 640 * 2,
         parameters: ImagingParameters = DEFAULT_PARAMETERS,
     ) -> None:
         self.calibration = calibration
         self.source = source
+        self.hold = hold
         self.parameters = parameters
         self.frame_bytes = frame_bytes
         self._memory: SharedMemory | None = None
@@ -191,6 +205,22 @@ class LiveHand:
         self._counters = _Counters()
         self._error: str | None = None
         self._ready = False
+
+    @classmethod
+    def for_recorder(
+        cls, calibration: CalibrationSet, recorder: Recorder, *, max_backlog: float = MAX_ENCODER_BACKLOG
+    ) -> LiveHand:
+        """The live hand of ``recorder``'s frame sets, holding while more than ``max_backlog`` of
+        its encode queue waits (a session records and the encoders fall behind)."""
+
+        def source(after: int, timeout: float) -> tuple[int, Mapping[int, Frame]] | None:
+            return recorder.latest_frame_set(after=after, timeout=timeout)
+
+        def hold() -> bool:
+            queue = recorder.stats().encode_queue
+            return queue.capacity > 0 and queue.depth > max_backlog * queue.capacity
+
+        return cls(calibration, source, hold=hold)
 
     # lifecycle ------------------------------------------------------------------------
     def start(self) -> None:
@@ -258,14 +288,14 @@ class LiveHand:
                 counters.arrivals.popleft()
             arrivals = list(counters.arrivals)
             processed, skipped = counters.processed, counters.skipped
-            failed, problem = counters.failed, counters.problem
+            failed, problem, held = counters.failed, counters.problem, counters.held
         rate = 0.0
         if len(arrivals) >= 2:
             span = max(now - arrivals[0][0], arrivals[-1][0] - arrivals[0][0])
             rate = (len(arrivals) - 1) / span if span > 0 else 0.0
         latency = float(np.mean([a[1] for a in arrivals])) if arrivals else 0.0
         running = self._ready and self._thread is not None and self._error is None
-        return LiveHandStats(running, processed, skipped, rate, latency, failed, problem, self._error)
+        return LiveHandStats(running, processed, skipped, rate, latency, failed, problem, self._error, held)
 
     # the feeder thread -------------------------------------------------------------------------
     def _answer(self) -> tuple[str, object] | None:
@@ -298,6 +328,11 @@ class LiveHand:
         self._ready = True
         last_slot = -1
         while not self._stop.is_set():
+            if self.hold is not None and self.hold():
+                with self._lock:
+                    self._counters.held += 1
+                self._stop.wait(HOLD_S)
+                continue
             found = self.source(last_slot, WAIT_S)
             if found is None:
                 continue

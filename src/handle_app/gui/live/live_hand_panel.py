@@ -14,7 +14,7 @@ import time
 
 from PySide6.QtWidgets import QCheckBox, QHBoxLayout, QLabel, QVBoxLayout, QWidget
 
-from handle_app.core.pipeline.live_hand import FrameSetSource, LiveHand, LiveHandResult
+from handle_app.core.pipeline.live_hand import LiveHand, LiveHandResult
 from handle_app.core.session import CalibrationSet
 from handle_app.gui.session_model import SessionModel
 from handle_app.gui.viewer.hand_gl_view import HandGLView
@@ -42,6 +42,7 @@ class LiveHandPanel(QWidget):
         self.shown: LiveHandResult | None = None
         self.results_shown = 0
         self._stats_at = 0.0
+        self._held = 0
         top = QHBoxLayout()
         top.addWidget(self.enabled)
         top.addWidget(self.status, 1)
@@ -55,13 +56,13 @@ class LiveHandPanel(QWidget):
         """The live hand's worker is started."""
         return self.live is not None
 
-    def start(self, calibration: CalibrationSet, source: FrameSetSource) -> None:
-        """Reconstruct the frame sets of ``source`` with ``calibration`` (restarts a running one)."""
+    def start(self, live: LiveHand) -> None:
+        """Start ``live`` and show its hands (a running one is stopped first)."""
         self.stop()
         if not self.enabled.isChecked():
             return
-        self.calibration = calibration
-        self.live = LiveHand(calibration, source)
+        self.calibration = live.calibration
+        self.live = live
         self.live.start()
         self.status.setText("live hand: starting…")
 
@@ -97,7 +98,10 @@ class LiveHandPanel(QWidget):
             self.status.setText("live hand: starting…")
         else:
             complete = "complete" if latest is not None and latest.configuration.model_complete else "partial"
+            holding = stats.held > self._held
             self.status.setText(
                 f"live hand: {stats.rate:.0f} fps, {stats.latency * 1e3:.0f} ms behind, {complete}"
                 + (f" · {stats.skipped} older frame sets skipped" if stats.skipped else "")
+                + (" · holding back: the recording needs the cores" if holding else "")
             )
+        self._held = stats.held

@@ -6,6 +6,7 @@ fps and drop counters polled from the recorder, snapshots, and the last recorded
 session opened in the viewer tab. The recorder does the work; start and stop run in
 workers (starting waits for every camera's first frame, stopping writes what is queued).
 
+While a session records the views repaint at 30 Hz, leaving the cores to the recording.
 Beside the cameras, the hand reconstructed live from them (:class:`LiveHandPanel`,
 beyond the thesis). The calibration a recording copies is the open session's (a
 calibration just saved goes into the open session), else the bundled one, unless one was
@@ -36,11 +37,12 @@ from PySide6.QtWidgets import (
 from handle_app.core.capture.calibration import DEFAULT_CALIBRATION, load_recording_calibration
 from handle_app.core.capture.recorder import RecordingReport
 from handle_app.core.errors import CaptureError, HandleError
+from handle_app.core.pipeline.live_hand import LiveHand
 from handle_app.core.session import CalibrationSet
 from handle_app.core.synth.motions import Motion
 from handle_app.gui.live.live_cameras import CAMERAS, LoopProvider, SyntheticSpec, prerendered_loop
 from handle_app.gui.live.live_hand_panel import LiveHandPanel
-from handle_app.gui.live.live_tab import LiveTab
+from handle_app.gui.live.live_tab import REFRESH_MS, LiveTab
 from handle_app.gui.live.live_view import LiveImageView
 from handle_app.gui.recording.camera_controls import CameraControls
 from handle_app.gui.recording.recording_stats import RecordingStats
@@ -50,6 +52,8 @@ from handle_app.gui.workers import Worker, WorkerPool
 RECORDING_SPEC = SyntheticSpec(Motion.TIP_TO_TIP, 240, fps=60.0, preview_frames=8)
 """Four seconds of the seven grasps, round and round."""
 STATS_MS = 250
+RECORDING_REFRESH_MS = 33
+"""The views' repaint interval while a session records (30 Hz)."""
 DEFAULT_FOLDER = Path.home() / "handle-app" / "recordings"
 CHOOSE_CALIBRATION = "choose a calibration folder (Browse… beside Calibration)"
 WHERE_TO_CALIBRATE = "the Calibration and Thresholds tabs"
@@ -208,9 +212,7 @@ class RecordingTab(LiveTab):
         except HandleError as error:
             self.live_hand.stop(f"no live hand: {error}")
             return
-        self.live_hand.start(
-            calibration, lambda after, timeout: recorder.latest_frame_set(after=after, timeout=timeout)
-        )
+        self.live_hand.start(LiveHand.for_recorder(calibration, recorder))
 
     # live ------------------------------------------------------------------------------
     @property
@@ -286,6 +288,9 @@ class RecordingTab(LiveTab):
         self._update_buttons()
 
     def _update_buttons(self) -> None:
+        # while a session records, the views repaint at half the cameras' rate: the painting
+        # shares the process (and its two cores) with the recording's encoders
+        self.timer.setInterval(RECORDING_REFRESH_MS if self.recording else REFRESH_MS)
         running = self.cameras.running
         self.record_button.setEnabled(running and not self._busy)
         self.record_button.setText("Stop recording" if self.recording else "Start recording")
