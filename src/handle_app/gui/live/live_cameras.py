@@ -27,7 +27,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from enum import StrEnum
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from PySide6.QtCore import QObject, Signal
@@ -35,20 +35,15 @@ from PySide6.QtCore import QObject, Signal
 from handle_app.core.capture.recorder import Recorder, RecorderOptions
 from handle_app.core.capture.replay import replay_cameras
 from handle_app.core.capture.source import FrameSource
-from handle_app.core.capture.synthetic import (
-    SyntheticLoop,
-    default_cache_dir,
-    loop_cache_name,
-    prerender_loop,
-    synthetic_cameras,
-)
 from handle_app.core.errors import CaptureError, HandleError
 from handle_app.core.imaging.decode import yuyv_to_bgr
 from handle_app.core.progress import ProgressEstimate
 from handle_app.core.session import Session
 from handle_app.core.synth.motions import Motion
-from handle_app.core.synth.sensor import NOISE_SIGMA
 from handle_app.gui.workers import WorkContext, Worker, WorkerPool
+
+if TYPE_CHECKING:  # the renderer is imported when synthetic cameras are first opened (start-up time)
+    from handle_app.core.capture.synthetic import SyntheticLoop
 
 CAMERAS = (1, 2, 3)
 
@@ -137,12 +132,14 @@ class LiveImage:
     sequence: int
 
 
-LoopProvider = Callable[[SyntheticSpec, WorkContext], SyntheticLoop]
+LoopProvider = Callable[[SyntheticSpec, WorkContext], "SyntheticLoop"]
 """``provider(spec, context)``: the spec's loop, reporting progress and stopping on the context's asking."""
 
 
 def prerendered_loop(spec: SyntheticSpec, context: WorkContext) -> SyntheticLoop:
     """The spec's loop from the on-disk cache (rendered with every core the first time)."""
+    from handle_app.core.capture.synthetic import default_cache_dir, prerender_loop  # noqa: PLC0415
+
     return prerender_loop(
         spec.motion,
         spec.frames,
@@ -155,6 +152,9 @@ def prerendered_loop(spec: SyntheticSpec, context: WorkContext) -> SyntheticLoop
 
 def loop_is_cached(spec: SyntheticSpec) -> bool:
     """The spec's loop is in the on-disk cache (it opens at once)."""
+    from handle_app.core.capture.synthetic import default_cache_dir, loop_cache_name  # noqa: PLC0415
+    from handle_app.core.synth.sensor import NOISE_SIGMA  # noqa: PLC0415
+
     return (default_cache_dir() / loop_cache_name(spec.motion, spec.frames, 0, NOISE_SIGMA)).is_file()
 
 
@@ -230,6 +230,8 @@ class LiveCameras(QObject):
                 preview = bool(self.spec.preview_frames) and not self.loop_cached(self.spec)
                 self._loop = self.loop_provider(self.spec.preview() if preview else self.spec, context)
                 self.previewing = preview
+            from handle_app.core.capture.synthetic import synthetic_cameras  # noqa: PLC0415
+
             sources = dict(synthetic_cameras(self._loop, fps=self.spec.fps))
             fps = self.spec.fps
         elif choice.kind is SourceKind.V4L2:
