@@ -72,6 +72,7 @@ def test_a_cached_loop_opens_without_a_preview(qtbot, pool: WorkerPool) -> None:
     cameras = LiveCameras(pool, SPEC, loop_provider=_rendering(), loop_cached=lambda _s: True)
     with qtbot.waitSignal(cameras.opened, timeout=10000):
         cameras.open(SYNTHETIC)
-    assert not cameras.previewing and not cameras.busy
+    qtbot.waitUntil(lambda: not cameras.busy, timeout=5000)  # the opening worker finishes after
+    assert not cameras.previewing
     assert cameras.sources[1].loop.n_frames == SPEC.frames  # type: ignore[attr-defined]
     cameras.close()
