@@ -152,7 +152,7 @@ def test_frames_bigger_than_the_shared_memory_stop_it_with_the_reason(
     sample: Session, yuyv_sets: list[dict[int, np.ndarray]]
 ) -> None:
     source = ListSource(yuyv_sets, interval=0.05)
-    with LiveHand(sample.calibration, source, frame_bytes=1000) as live:
+    with LiveHand(sample.calibration, source, max_frame_bytes=1000) as live:
         deadline = time.monotonic() + 30
         while live.stats().error is None and time.monotonic() < deadline:
             time.sleep(0.05)
@@ -175,3 +175,13 @@ def test_nothing_is_sent_while_the_recording_holds_it_back(
         while live.stats().processed < 3 and time.monotonic() < deadline:
             time.sleep(0.05)
         assert live.stats().processed >= 3
+
+
+def test_frame_sets_of_any_size_are_taken(sample: Session, yuyv_sets: list[dict[int, np.ndarray]]) -> None:
+    # a small frame set first, then VGA ones: the shared memory grows
+    small = [{c: np.ascontiguousarray(f[:240, :640]) for c, f in yuyv_sets[0].items()}]
+    source = ListSource(small + yuyv_sets[1:4], interval=0.3)
+    with LiveHand(sample.calibration, source) as live:
+        results = _results_until(live, lambda r: bool(r) and r[-1].slot == 3)
+        stats = live.stats()
+    assert stats.error is None and results[-1].configuration.model_complete

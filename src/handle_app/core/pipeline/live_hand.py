@@ -124,26 +124,28 @@ class _Counters:
     arrivals: deque[tuple[float, float]] = field(default_factory=deque)  # (monotonic, latency)
 
 
-def _worker(
-    connection: Connection, memory_name: str, calibration: CalibrationSet, parameters: ImagingParameters
-) -> None:
-    """The worker process: answers each (slot, timestamp, shapes) note with a result or an error."""
+def _worker(connection: Connection, calibration: CalibrationSet, parameters: ImagingParameters) -> None:
+    """The worker process: answers each (slot, timestamp, shapes, memory name) note with a result
+    or an error."""
     with contextlib.suppress(OSError):
         os.nice(WORKER_NICENESS)
     cv2.setNumThreads(1)
     reuse_freed_memory()
-    memory = SharedMemory(memory_name)
     try:
         stage = FrameStage.create(calibration, parameters)
         hand = HandReconstructor(calibration.hand_dimensions, calibration.color_thresholds)
     except HandleError as error:
         connection.send(("error", str(error)))
-        memory.close()
         return
     connection.send(("ready", None))
+    memory: SharedMemory | None = None
     try:
         while (note := connection.recv()) is not None:
-            slot, timestamp, shapes = note
+            slot, timestamp, shapes, memory_name = note
+            if memory is None or memory.name != memory_name:  # the driver made a bigger one
+                if memory is not None:
+                    memory.close()
+                memory = SharedMemory(memory_name)
             started = time.perf_counter()
             try:
                 images = _shared_images(memory, shapes)
@@ -157,7 +159,8 @@ def _worker(
     except (EOFError, OSError):
         pass  # the driver went away
     finally:
-        memory.close()
+        if memory is not None:
+            memory.close()
 
 
 def _shared_images(memory: SharedMemory, shapes: list[tuple[int, tuple[int, int]]]) -> dict[int, np.ndarray]:
@@ -177,7 +180,8 @@ class LiveHand:
         calibration: the rig's calibration, colours and hand (what the recording uses).
         source: the newest complete frame set after a slot (:data:`FrameSetSource`).
         hold: True while no frame set may be sent (the recording needs the cores).
-        frame_bytes: the shared memory's size: three YUYV frames (VGA by default).
+        max_frame_bytes: the largest frame set taken (three YUYV frames; 1920 x 1080 by
+            default); the shared memory is made as big as the frame sets that come.
         parameters: the image stage's parameters.
     """
 
@@ -187,14 +191,14 @@ class LiveHand:
         source: FrameSetSource,
         *,
         hold: Callable[[], bool] | None = None,
-        frame_bytes: int = 3 * 480 * 640 * 2,
+        max_frame_bytes: int = 3 * 1080 * 1920 * 2,
         parameters: ImagingParameters = DEFAULT_PARAMETERS,
     ) -> None:
         self.calibration = calibration
         self.source = source
         self.hold = hold
         self.parameters = parameters
-        self.frame_bytes = frame_bytes
+        self.max_frame_bytes = max_frame_bytes
         self._memory: SharedMemory | None = None
         self._process: BaseProcess | None = None
         self._connection: Connection | None = None
@@ -229,13 +233,12 @@ class LiveHand:
             return
         self._stop.clear()
         self._error = None
-        self._memory = SharedMemory(create=True, size=self.frame_bytes)
         context = process_context()
         ours, theirs = context.Pipe()
         self._connection = ours
         self._process = context.Process(  # type: ignore[attr-defined]
             target=_worker,
-            args=(theirs, self._memory.name, self.calibration, self.parameters),
+            args=(theirs, self.calibration, self.parameters),
             name="live-hand",
             daemon=True,
         )
@@ -364,22 +367,30 @@ class LiveHand:
 
     def _send(self, slot: int, frames: Mapping[int, Frame]) -> bool:
         """Copy the frame set into the shared memory and tell the worker; False if it cannot be."""
-        memory, connection = self._memory, self._connection
-        assert memory is not None and connection is not None
+        connection = self._connection
+        assert connection is not None
+        packed = [(camera, np.asarray(frames[camera].data)) for camera in CAMERAS]
+        needed = sum(data.nbytes for _camera, data in packed)
+        if needed > self.max_frame_bytes:
+            camera, data = packed[0]
+            self._error = (
+                f"camera {camera}'s frames ({data.shape[1] // 2} x {data.shape[0]}) are bigger than the "
+                "live hand was set up for"
+            )
+            return False
+        memory = self._memory
+        if memory is None or memory.size < needed:
+            if memory is not None:  # the worker has answered: it no longer reads the old one
+                memory.close()
+                memory.unlink()
+            memory = self._memory = SharedMemory(create=True, size=needed)
         shapes, offset = [], 0
-        for camera in CAMERAS:
-            data = np.asarray(frames[camera].data)
-            if offset + data.nbytes > memory.size:
-                self._error = (
-                    f"camera {camera}'s frames ({data.shape[1] // 2} x {data.shape[0]}) are bigger than the "
-                    "live hand was set up for"
-                )
-                return False
+        for camera, data in packed:
             np.ndarray(data.shape, np.uint8, memory.buf, offset)[...] = data
             shapes.append((camera, data.shape))
             offset += data.nbytes
         try:
-            connection.send((slot, frames[CAMERAS[0]].timestamp, shapes))
+            connection.send((slot, frames[CAMERAS[0]].timestamp, shapes, memory.name))
         except (OSError, BrokenPipeError):
             self._error = "the live hand's worker process is gone"
             return False
