@@ -18,6 +18,7 @@ from handle_app.gui.calibration.calibration_tab import CalibrationTab
 from handle_app.gui.live.live_cameras import SyntheticSpec
 from handle_app.gui.session_model import SessionModel
 from handle_app.gui.workers import ErrorSink, WorkerPool
+from helpers.dialogs import answer_questions
 from helpers.screenshots import shoot
 
 
@@ -44,17 +45,6 @@ def board_loop(n: int = 3, *, blank_camera: int | None = None) -> SyntheticLoop:
             cameras[blank_camera - 1] = bgr_to_yuyv(np.full((480, 640, 3), 120, np.uint8))
         frames.append(np.stack(cameras))
     return SyntheticLoop(np.stack(frames), "board")
-
-
-def _answer(monkeypatch: pytest.MonkeyPatch, answer: QMessageBox.StandardButton) -> list[str]:
-    asked: list[str] = []
-
-    def question(_parent: object, _title: str, text: str, *_args: object) -> QMessageBox.StandardButton:
-        asked.append(text)
-        return answer
-
-    monkeypatch.setattr(QMessageBox, "question", staticmethod(question))
-    return asked
 
 
 @pytest.fixture
@@ -177,10 +167,10 @@ def test_views_follow_the_session_and_can_be_deleted_and_cleared(
     assert len(list((session.path / "calibration_views" / "pair_1" / "cam_1").glob("*.jpg"))) == 3
     assert not [i for i in Session.open(session.path).check() if "calibration_views" in str(i)]
     tab.strip.select(1)
-    _answer(monkeypatch, QMessageBox.StandardButton.No)
+    answer_questions(monkeypatch, QMessageBox.StandardButton.No)
     tab.strip.delete_button.click()
     assert tab.strip.numbers == [0, 1, 2]
-    asked = _answer(monkeypatch, QMessageBox.StandardButton.Yes)
+    asked = answer_questions(monkeypatch, QMessageBox.StandardButton.Yes)
     tab.strip.delete_button.click()
     qtbot.waitUntil(lambda: tab.strip.numbers == [0, 2], timeout=10000)
     assert "view 1" in asked[0] and "pair 1: 2 views" in tab.counts_label.text()
@@ -205,11 +195,11 @@ def test_the_report_puts_findings_first_and_saving_asks_and_confirms(
     assert len(pair_1) > 10 and all("RMS" in r or "dropped" in r for r in pair_1)
     assert "covered" in tab.coverage[1].title and tab.coverage[1].image_array is not None
     before = (session.path / "p1_stereo.xml").read_bytes()
-    asked = _answer(monkeypatch, QMessageBox.StandardButton.No)
+    asked = answer_questions(monkeypatch, QMessageBox.StandardButton.No)
     tab.save_button.click()
     assert len(asked) == 1 and "p1_stereo.xml" in asked[0]
     assert (session.path / "p1_stereo.xml").read_bytes() == before
-    _answer(monkeypatch, QMessageBox.StandardButton.Yes)
+    answer_questions(monkeypatch, QMessageBox.StandardButton.Yes)
     tab.save_button.click()
     assert (session.path / "p1_stereo.xml").read_bytes() != before
     assert "saved p1_stereo.xml" in tab.capture_label.text()

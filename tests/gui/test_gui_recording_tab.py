@@ -22,6 +22,7 @@ from handle_app.gui.placeholders import TabName
 from handle_app.gui.recording.recording_tab import RecordingTab, next_session_name
 from handle_app.gui.session_model import SessionModel
 from handle_app.gui.workers import ErrorSink, WorkerPool
+from helpers.dialogs import answer_questions
 from helpers.screenshots import shoot
 
 SAMPLE = Path(__file__).resolve().parents[2] / "sessions_sample" / "tip-to-tip"
@@ -67,17 +68,6 @@ def tab(qtbot, monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> Iterator[Reco
     yield tab
     tab.shutdown()
     tab.workers.wait()
-
-
-def _answer(monkeypatch: pytest.MonkeyPatch, answer: QMessageBox.StandardButton) -> list[str]:
-    asked: list[str] = []
-
-    def question(_parent: object, _title: str, text: str, *_args: object) -> QMessageBox.StandardButton:
-        asked.append(text)
-        return answer
-
-    monkeypatch.setattr(QMessageBox, "question", staticmethod(question))
-    return asked
 
 
 def test_live_views_and_stats_follow_the_cameras(qtbot, tab: RecordingTab) -> None:
@@ -164,13 +154,13 @@ def test_the_indicator_shows_a_recording_and_stopping_it_is_asked_first(
     tab.record_button.click()
     qtbot.waitUntil(lambda: tab.recording and any(line.startswith("● REC") for line in lines), timeout=10000)
     assert "take-1" in tab.indicator_text()
-    asked = _answer(monkeypatch, QMessageBox.StandardButton.No)
+    asked = answer_questions(monkeypatch, QMessageBox.StandardButton.No)
     tab.selector.toggle.click()  # stopping the cameras mid-recording
     assert not tab.confirm_stop("quit")
     assert len(asked) == 2 and tab.recording and tab.cameras.running
     reports: list[object] = []
     tab.session_recorded.connect(reports.append)
-    _answer(monkeypatch, QMessageBox.StandardButton.Yes)
+    answer_questions(monkeypatch, QMessageBox.StandardButton.Yes)
     assert tab.confirm_stop("quit")
     assert not tab.recording and len(reports) == 1 and lines[-1] == ""
     assert Session.open(tmp_path / "take-1").description.name == "take-1"
@@ -234,10 +224,10 @@ def test_quitting_mid_recording_asks_and_the_status_bar_shows_the_recording(
         lambda: window.recording_indicator.isVisible() and "REC" in window.recording_indicator.text(),
         timeout=10000,
     )
-    asked = _answer(monkeypatch, QMessageBox.StandardButton.No)
+    asked = answer_questions(monkeypatch, QMessageBox.StandardButton.No)
     window.close()
     assert window.isVisible() and recording.recording and len(asked) == 1 and "quit" in asked[0]
-    _answer(monkeypatch, QMessageBox.StandardButton.Yes)
+    answer_questions(monkeypatch, QMessageBox.StandardButton.Yes)
     window.close()
     assert not window.isVisible() and not recording.recording
     assert Session.open(tmp_path / "take-1").description.name == "take-1"

@@ -19,6 +19,7 @@ from handle_app.gui.session_model import SessionModel
 from handle_app.gui.thresholds.threshold_model import Channel, Side
 from handle_app.gui.thresholds.thresholds_tab import ThresholdsTab
 from handle_app.gui.workers import ErrorSink, WorkerPool
+from helpers.dialogs import answer_questions
 from helpers.screenshots import shoot
 
 
@@ -141,34 +142,23 @@ def test_save_writes_the_session_file(tmp_path: Path, qtbot, monkeypatch: pytest
     assert (tmp_path / "s" / "color_thresholds.xml").read_bytes() == before
 
 
-def _answer(monkeypatch: pytest.MonkeyPatch, answer: QMessageBox.StandardButton) -> list[str]:
-    asked: list[str] = []
-
-    def question(_parent: object, _title: str, text: str, *_args: object) -> QMessageBox.StandardButton:
-        asked.append(text)
-        return answer
-
-    monkeypatch.setattr(QMessageBox, "question", staticmethod(question))
-    return asked
-
-
 def test_a_sample_of_the_wrong_plate_is_taken_only_when_the_user_says_so(
     qtbot, tab: ThresholdsTab, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     tab.thresholds.select("yellow")  # the blue plate is in the box
     before = list(tab.thresholds.color.ranges)
-    asked = _answer(monkeypatch, QMessageBox.StandardButton.No)
+    asked = answer_questions(monkeypatch, QMessageBox.StandardButton.No)
     tab.sample_button.click()
     assert len(asked) == 1 and "looks blue, not yellow" in asked[0]
     assert tab.thresholds.sample_count("yellow") == 0 and "not taken" in tab.sample_note.text()
-    _answer(monkeypatch, QMessageBox.StandardButton.Yes)
+    answer_questions(monkeypatch, QMessageBox.StandardButton.Yes)
     tab.sample_button.click()
     assert tab.thresholds.sample_count("yellow") == 1 and "taken anyway" in tab.sample_note.text()
     assert tab.thresholds.color.ranges == before
     rows = [tab.colors.item(i).text() for i in range(tab.colors.count())]
     assert any(r.startswith("yellow") and "1/5" in r for r in rows)
     tab.thresholds.select("blue")  # the right plate: nothing asked
-    asked = _answer(monkeypatch, QMessageBox.StandardButton.No)
+    asked = answer_questions(monkeypatch, QMessageBox.StandardButton.No)
     for _ in range(5):
         tab.sample_button.click()
         qtbot.wait(50)
