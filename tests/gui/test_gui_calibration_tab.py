@@ -206,3 +206,16 @@ def test_the_report_puts_findings_first_and_saving_asks_and_confirms(
     assert not shown
     tab.strip.select(tab.strip.numbers[3])
     shoot(tab, "calibration")
+
+
+def test_a_calibration_can_be_cancelled(qtbot, setup, tmp_path: Path) -> None:
+    tab, _session, shown = setup
+    shutil.copytree(BOARD_VIEWS, tmp_path / "board")
+    tab.set_folder(tmp_path / "board")
+    tab.calibrate_button.click()
+    assert tab.calibrate_button.text() == "Cancel calibration"
+    qtbot.waitUntil(lambda: "calibrating" in tab.report.toPlainText(), timeout=5000)
+    tab.calibrate_button.click()  # cancels
+    qtbot.waitUntil(lambda: tab.calibrating is None, timeout=60000)
+    assert "cancelled" in tab.report.toPlainText() and tab.result is None
+    assert tab.calibrate_button.text() == "Calibrate" and not tab.save_button.isEnabled() and not shown

@@ -26,6 +26,7 @@ from typing import Any
 
 import cv2
 import numpy as np
+from PySide6.QtCore import QTimer
 from PySide6.QtGui import QFont, QImage
 from PySide6.QtWidgets import (
     QComboBox,
@@ -74,6 +75,7 @@ from handle_app.core.calibration.stereo_pair import (
 from handle_app.core.calibration.view_capture import pair_view_counts, store_pair_views
 from handle_app.core.errors import CalibrationError, HandleError
 from handle_app.core.imaging.decode import read_image
+from handle_app.core.progress import format_duration
 from handle_app.core.synth.motions import Motion
 from handle_app.gui.calibration.view_strip import ViewStrip
 from handle_app.gui.live.live_cameras import CAMERAS, LoopProvider, SyntheticSpec, prerendered_loop
@@ -173,6 +175,8 @@ class CalibrationTab(LiveTab):
             "the report comes here."
         )
         self.result: CalibrationOutcome | None = None
+        self.calibrating: Worker | None = None
+        """The calibration that runs (the Calibrate button then cancels it)."""
         self.result_pairs: tuple[int, ...] = ()
         self.captured: list[ViewInfo] = []
         self.errors_of_views: dict[int, dict[int, ViewError]] = {}
@@ -333,7 +337,7 @@ class CalibrationTab(LiveTab):
 
     def _update_buttons(self) -> None:
         counts = pair_view_counts(self.folder)
-        self.calibrate_button.setEnabled(any(counts[p] for p in self.pairs))
+        self.calibrate_button.setEnabled(self.calibrating is not None or any(counts[p] for p in self.pairs))
         self.save_button.setEnabled(
             self.result is not None and self.result.ok and self.model.session is not None
         )
@@ -433,11 +437,16 @@ class CalibrationTab(LiveTab):
         except HandleError as error:
             self.errors.report(error, title="Calibration")
             return None
+        if self.calibrating is not None:  # the button cancels a calibration that runs
+            self.calibrating.cancel()
+            return None
         folder, pairs = self.folder, self.pairs
         self.result = None
         self._update_buttons()
         self.findings_label.setText("")
-        self.report.setPlainText("calibrating…")
+        views = sum(pair_view_counts(folder)[p] for p in pairs)
+        started = time.monotonic()
+        self.report.setPlainText(f"calibrating {views} views…")
 
         def work(_context: Any) -> CalibrationOutcome:
             if pairs == (1, 2):
@@ -445,7 +454,19 @@ class CalibrationTab(LiveTab):
             (pair,) = pairs
             return calibrate_pair_folders(*pair_folders(folder, pair), board=board, label=f"pair {pair}")
 
+        def tick() -> None:
+            if worker.context.stop_requested():
+                self.report.setPlainText("cancelling: the calibration's current step ends first…")
+            else:
+                elapsed = format_duration(time.monotonic() - started)
+                self.report.setPlainText(
+                    f"calibrating {views} views… {elapsed} (Cancel calibration stops it)"
+                )
+
         def done(result: CalibrationOutcome) -> None:
+            if worker.context.stop_requested():
+                self.report.setPlainText("calibration cancelled; nothing was kept or written")
+                return
             self.result, self.result_pairs = result, pairs
             text = rig_report(result) if isinstance(result, RigCalibrationResult) else pair_report(result)
             verdict = "PASSED — save it to the session" if result.ok else f"FAILED: {result.failure()}"
@@ -456,10 +477,20 @@ class CalibrationTab(LiveTab):
             self._update_buttons()
 
         def finished() -> None:
-            if self.result is None:
+            timer.stop()
+            self.calibrating = None
+            self.calibrate_button.setText("Calibrate")
+            self._update_buttons()
+            if self.result is None and not worker.context.stop_requested():
                 self.report.setPlainText("calibration failed; nothing was written (see the message)")
 
         worker = Worker(work, title="Calibration")
+        self.calibrating = worker
+        self.calibrate_button.setText("Cancel calibration")
+        self.calibrate_button.setEnabled(True)
+        timer = QTimer(self)
+        timer.timeout.connect(tick)
+        timer.start(500)
         return self.workers.start(worker, on_success=done, on_finished=finished)
 
     def save(self, *, confirm: bool = False) -> bool:
