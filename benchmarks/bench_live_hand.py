@@ -61,10 +61,11 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         recorder = Recorder(synthetic_cameras(loop), options=RecorderOptions())
         with recorder:
-            recorder.start_session(Path(tmp) / "bench_session", calibration)
+            # as in the recording tab: the live hand runs from when the cameras open
             with LiveHand.for_recorder(calibration, recorder) as live:
                 while not live.stats().running and live.stats().error is None:
                     time.sleep(0.05)
+                recorder.start_session(Path(tmp) / "bench_session", calibration)
                 processed0 = live.stats().processed
                 cpu0, wall0 = _cpu_seconds(), time.monotonic()
                 last = None

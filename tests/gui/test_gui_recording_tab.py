@@ -182,9 +182,14 @@ def test_the_live_hand_is_drawn_from_the_live_frames(
         tab.record_button.click()
         qtbot.waitUntil(lambda: tab.recording, timeout=10000)
         before = tab.live_hand.results_shown
-        qtbot.waitUntil(lambda: tab.live_hand.results_shown >= before + 5, timeout=30000)
+        # at least one hand while recording (on a busy machine it holds back for the encoders)
+        qtbot.waitUntil(lambda: tab.live_hand.results_shown > before, timeout=60000)
         tab.update_stats()
         shoot(tab, "recording")
+        tab.hide()  # another tab in front: the recording goes on, the live hand rests
+        assert tab.recording and not tab.live_hand.running
+        tab.show()
+        assert tab.live_hand.running
         tab.record_button.click()
         qtbot.waitUntil(lambda: tab.last_report is not None, timeout=15000)
         assert tab.last_report is not None and tab.last_report.ok
@@ -194,7 +199,7 @@ def test_the_live_hand_is_drawn_from_the_live_frames(
     finally:
         tab.shutdown()
         tab.workers.wait()
-    assert not tab.dialogs  # type: ignore[attr-defined]
+    assert not tab.dialogs
 
 
 def test_next_session_name(tmp_path: Path) -> None:

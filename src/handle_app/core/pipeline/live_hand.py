@@ -52,9 +52,13 @@ START_TIMEOUT_S = 30.0
 """Seconds the worker may take to start (imports, the stereo rig) before it counts as failed."""
 HOLD_S = 0.05
 """Seconds the feeder waits while ``hold()`` is True before asking again."""
-MAX_ENCODER_BACKLOG = 0.2
-"""With a recorder: the share of its encode queue filled at which the live hand holds."""
-WORKER_NICENESS = 5
+MAX_ENCODE_BACKLOG = 0.1
+"""With a recorder: the share of its encode queue (frames waiting for a JPEG encoder) filled at
+which the live hand holds."""
+MAX_WRITE_BACKLOG = 0.5
+"""With a recorder: the share of its write queue (JPEGs waiting for the disk) filled at which the
+live hand holds."""
+WORKER_NICENESS = 10
 """The worker's priority below the recording's."""
 RATE_WINDOW_S = 2.0
 """Seconds of results the rate is measured over."""
@@ -212,17 +216,29 @@ class LiveHand:
 
     @classmethod
     def for_recorder(
-        cls, calibration: CalibrationSet, recorder: Recorder, *, max_backlog: float = MAX_ENCODER_BACKLOG
+        cls,
+        calibration: CalibrationSet,
+        recorder: Recorder,
+        *,
+        max_encode_backlog: float = MAX_ENCODE_BACKLOG,
+        max_write_backlog: float = MAX_WRITE_BACKLOG,
     ) -> LiveHand:
-        """The live hand of ``recorder``'s frame sets, holding while more than ``max_backlog`` of
-        its encode queue waits (a session records and the encoders fall behind)."""
+        """The live hand of ``recorder``'s frame sets, holding while a session records and more
+        than ``max_encode_backlog`` of its encode queue or ``max_write_backlog`` of its write queue
+        waits (the encoders or the disk fall behind)."""
 
         def source(after: int, timeout: float) -> tuple[int, Mapping[int, Frame]] | None:
             return recorder.latest_frame_set(after=after, timeout=timeout)
 
         def hold() -> bool:
-            queue = recorder.stats().encode_queue
-            return queue.capacity > 0 and queue.depth > max_backlog * queue.capacity
+            stats = recorder.stats()
+            return any(
+                queue.capacity > 0 and queue.depth > share * queue.capacity
+                for queue, share in (
+                    (stats.encode_queue, max_encode_backlog),
+                    (stats.write_queue, max_write_backlog),
+                )
+            )
 
         return cls(calibration, source, hold=hold)
 

@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from PySide6.QtCore import QTimer, Signal
+from PySide6.QtGui import QHideEvent, QShowEvent
 from PySide6.QtWidgets import (
     QFileDialog,
     QFormLayout,
@@ -373,6 +374,15 @@ class RecordingTab(LiveTab):
             self._update_buttons()
 
         return self.workers.start(Worker(function, title=title), on_success=on_success, on_finished=finished)
+
+    def showEvent(self, event: QShowEvent) -> None:
+        super().showEvent(event)
+        if self.cameras.running and not self.live_hand.running:
+            self.start_live_hand()  # the cameras ran on (a recording) while the tab was hidden
+
+    def hideEvent(self, event: QHideEvent) -> None:
+        super().hideEvent(event)
+        self.live_hand.stop()  # nobody sees it: its core goes back to the others
 
     def shutdown(self) -> None:
         self.live_hand.stop()
