@@ -1,4 +1,4 @@
-"""``handle-app check`` and ``handle-app process``: open and validate a session."""
+"""``handle-app check``, ``process`` and ``export``: open, validate, process and export a session."""
 
 from __future__ import annotations
 
@@ -38,31 +38,59 @@ def add_process(subparsers: argparse._SubParsersAction) -> None:
     parser.set_defaults(run=run_process)
 
 
+EXPORT_FORMATS = ("c3d", "trc", "bvh", "shadow", "csv")
+
+
 def add_export(subparsers: argparse._SubParsersAction) -> None:
     """Register ``export``."""
     parser = subparsers.add_parser(
         "export",
-        help="export joint angles and joint centres of a processed session",
-        description="Write one CSV row per frame set: joint angles (degrees), thumb-tip distances "
-        "and joint centres (mm) from the session's output/ files.",
+        help="export a processed session as C3D, TRC, BVH, Shadow hand angles or CSV",
+        description="Write SESSION's results (output/ files) in a format other tools read: c3d "
+        "(markers and joint centres), trc (the same for OpenSim), bvh (a skeleton for Blender), "
+        "shadow (Shadow Dexterous Hand joint angles: a JSON joint trajectory and a CSV), csv "
+        "(joint angles, thumb-tip distances, joint centres). Exit 0 when every frame set was "
+        "exported, 1 when some were missing or unprocessed (listed), 2 when nothing could be done.",
     )
     parser.add_argument("session", type=Path, metavar="SESSION", help="a processed session folder")
-    parser.add_argument("--format", choices=["csv"], default="csv", help="output format (csv)")
+    parser.add_argument("--format", choices=EXPORT_FORMATS, default="csv", help="output format (default csv)")
     parser.add_argument(
-        "--output", type=Path, default=None, metavar="FILE", help="default: SESSION/export/joint_angles.csv"
+        "--output", type=Path, default=None, metavar="PATH", help="default: SESSION/export/<format's name>"
+    )
+    parser.add_argument(
+        "--fill-gaps",
+        type=int,
+        default=0,
+        metavar="N",
+        help="fill gaps of at most N frames from their neighbours (smoothing spline); marked as filled",
+    )
+    parser.add_argument(
+        "--lowpass", type=float, default=None, metavar="HZ", help="zero-phase Butterworth low-pass at HZ"
     )
     parser.set_defaults(run=run_export)
 
 
 def run_export(args: argparse.Namespace) -> int:
     """Run ``export``."""
-    from handle_app.core.pipeline.export import export_csv  # noqa: PLC0415
+    from handle_app.core.export import ExportFormat, ExportOptions, export_session  # noqa: PLC0415
 
+    if args.fill_gaps < 0:
+        print(f"--fill-gaps {args.fill_gaps}: must be 0 or more frames", file=sys.stderr)
+        return ExitCode.ERROR
+    if args.lowpass is not None and args.lowpass <= 0:
+        print(f"--lowpass {args.lowpass:g}: must be a positive frequency in Hz", file=sys.stderr)
+        return ExitCode.ERROR
     session = Session.open(args.session)
-    output = args.output or session.path / "export" / "joint_angles.csv"
-    summary = export_csv(session, output)
-    print(f"{summary.path}: {summary.rows} frame sets ({summary.processed} processed)")
-    return ExitCode.OK if summary.processed == summary.rows else ExitCode.PROBLEMS
+    options = ExportOptions(fill_gaps=args.fill_gaps, lowpass_hz=args.lowpass)
+    report = export_session(session, ExportFormat(args.format), args.output, options)
+    for path in report.files:
+        print(f"wrote {path}")
+    print(f"{report.samples} samples, {report.frame_sets} frame sets ({report.processed} processed)")
+    for note in report.notes:
+        print(f"note: {note}")
+    for problem in report.problems:
+        print(f"problem: {problem}", file=sys.stderr)
+    return ExitCode.PROBLEMS if report.finished_with_problems else ExitCode.OK
 
 
 def open_and_report(path: Path) -> tuple[Session, bool]:

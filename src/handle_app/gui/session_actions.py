@@ -17,7 +17,7 @@ from handle_app.core.errors import HandleError
 from handle_app.core.session import Session
 
 RUNNER_MODULE = "handle_app.core.pipeline.runner"
-EXPORT_MODULE = "handle_app.core.pipeline.export"
+EXPORT_MODULE = "handle_app.core.export"
 
 
 class ExportKind(StrEnum):

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from handle_app.core.errors import ProcessingError
-from handle_app.core.pipeline.export import export_configurations
+from handle_app.core.export import export_configurations
 from handle_app.core.session import Session
 from helpers.truth_outputs import SAMPLE_SESSION, processed_sample_copy
 

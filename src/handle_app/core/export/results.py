@@ -1,0 +1,283 @@
+"""A processed session's results on a uniform time grid, as every export reads them.
+
+The output files (``output/NNNNNN.xml``) are read once, through the session
+(:meth:`Session.read_output`), into arrays over *samples*: sample ``k`` is the time
+``start_time + k / rate``, ``rate`` the session's frame rate from its timestamps
+(:func:`~handle_app.core.session.trajectories.session_frame_rate`). Each frame set
+falls on the sample nearest its timestamp; a sample no frame set falls on (a dropped
+frame) holds no data. Formats with a fixed rate (C3D, TRC, BVH) need this grid; gap
+filling and filtering work on it too.
+
+Every value that was not reconstructed is NaN, never a made-up number; the
+``filled`` masks say which values gap filling added (:mod:`handle_app.core.export.gaps`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from handle_app.core.errors import HandleError, ProcessingError
+from handle_app.core.hand.anatomy import FINGERS, WRIST, WRIST_MARKERS
+from handle_app.core.hand.dh import FrameKind, frame_specs
+from handle_app.core.hand.kinematics import chain_poses, frame1_to_ref
+from handle_app.core.hand.limits import JOINT_DOFS
+from handle_app.core.pipeline.runner import outcome_of
+from handle_app.core.session import HandConfiguration, Session
+from handle_app.core.session.trajectories import JOINT_KEYS, session_frame_rate
+
+MARKER_KEYS: tuple[str, ...] = (
+    *(f"{WRIST}.{m}" for m in WRIST_MARKERS),
+    *(f"{finger.value}.{joint}" for finger in FINGERS for joint in finger.marker_joints),
+)
+"""``finger.joint`` of the glove's 23 markers: the wrist fixture's three, then each finger's."""
+
+ANGLE_LABELS: tuple[str, ...] = tuple(d.label for d in JOINT_DOFS)
+"""The 23 joint angles of the model (:attr:`Dof.label`), wrist first."""
+
+BONE_KEYS: tuple[str, ...] = tuple(
+    f"{finger.value}.{joint}" for finger in FINGERS for joint in finger.marker_joints
+)
+"""One bone per finger joint centre and tip: the bone that *ends* there (``index.mcp`` is
+the index metacarpal, RU -> MCP; ``index.tip`` the distal phalanx)."""
+
+UNPROCESSED = "unprocessed"
+NO_FRAME_SET = "no frame set"
+
+
+@dataclass(eq=False)
+class SessionResults:
+    """Everything the exports write, over ``n`` samples (module doc).
+
+    Attributes:
+        session_name: the session's name (root.xml).
+        rate: samples per second.
+        start_time: Unix seconds of sample 0.
+        first_frame: 1-based frame number of sample 0 counted from the session's first
+            recorded frame (C3D's first frame, TRC's OrigDataStartFrame).
+        frame_sets: (n,) the frame set on each sample, -1 where none.
+        timestamps: (n,) the frame set's own timestamp, Unix seconds; NaN where none.
+        outcomes: (n,) ``complete``/``degraded``/``failed``/``unprocessed``/``no frame set``.
+        model_complete: (n,) the output's model_complete.
+        markers: (n, 23, 3) mm, reference frame, :data:`MARKER_KEYS`.
+        joints: (n, 21, 3) mm, :data:`JOINT_KEYS`.
+        angles: (n, 23) degrees, :data:`ANGLE_LABELS`; None where not loaded.
+        root_rotation: (n, 3, 3) the base frame's axes in the reference frame; None if
+            not loaded.
+        bone_axes: (n, 20, 3) unit flexion axis (DH Z) each bone of :data:`BONE_KEYS`
+            turns about, from the DH chains; None if not loaded.
+        filled: array name (``markers``, ``joints``, ``angles``, ``bone_axes``,
+            ``root_rotation``) -> (n, k) True where gap filling set the value.
+        problems: what is missing or could not be read, one sentence each.
+    """
+
+    session_name: str
+    rate: float
+    start_time: float
+    first_frame: int
+    frame_sets: np.ndarray
+    timestamps: np.ndarray
+    outcomes: list[str]
+    model_complete: np.ndarray
+    markers: np.ndarray
+    joints: np.ndarray
+    angles: np.ndarray | None = None
+    root_rotation: np.ndarray | None = None
+    bone_axes: np.ndarray | None = None
+    filled: dict[str, np.ndarray] = field(default_factory=dict)
+    problems: list[str] = field(default_factory=list)
+
+    @property
+    def samples(self) -> int:
+        """How many samples the grid has."""
+        return len(self.frame_sets)
+
+    @property
+    def times(self) -> np.ndarray:
+        """(n,) seconds from sample 0."""
+        return np.arange(self.samples) / self.rate
+
+    def filled_mask(self, name: str, width: int) -> np.ndarray:
+        """(n, width) the ``filled`` mask of array ``name`` (all False where nothing was filled)."""
+        mask = self.filled.get(name)
+        return mask if mask is not None else np.zeros((self.samples, width), dtype=bool)
+
+
+def frame_ranges(frames: list[int], *, limit: int = 8) -> str:
+    """``3, 7-9, 12``: ascending frame numbers as ranges (the first ``limit``, then how many more)."""
+    parts: list[str] = []
+    start = previous = None
+    for frame in frames:
+        if previous is not None and frame == previous + 1:
+            previous = frame
+            continue
+        if start is not None:
+            parts.append(str(start) if start == previous else f"{start}-{previous}")
+        start = previous = frame
+    if start is not None:
+        parts.append(str(start) if start == previous else f"{start}-{previous}")
+    if len(parts) > limit:
+        return ", ".join(parts[:limit]) + f" and {len(parts) - limit} more ranges"
+    return ", ".join(parts)
+
+
+def _bone_axes(config: HandConfiguration) -> np.ndarray:
+    """(20, 3) each bone's DH flexion axis (NaN where the chain does not reach the bone).
+
+    The axis of the bone ending at a chain's ``k``-th centre is the Z axis of the DH frame
+    before the frame that reaches it (thesis eq. 4.7: that frame turns about it).
+    """
+    axes = np.full((len(BONE_KEYS), 3), np.nan)
+    if config.base_frame is None or len(config.wrist_chain) != 1:
+        return axes
+    frame1 = frame1_to_ref(config.base_frame, config.wrist_chain)
+    row = 0
+    for finger in FINGERS:
+        chain = config.chains.get(finger, [])
+        poses = chain_poses(finger, frame1, chain) if chain else []
+        for i, spec in enumerate(frame_specs(finger)):
+            if spec.kind is not FrameKind.REACH:
+                continue
+            if i < len(poses):
+                before = frame1 if i == 0 else poses[i - 1]
+                axes[row + spec.target] = before[:3, 2]
+        row += len(finger.marker_joints)
+    return axes
+
+
+def load_results(
+    session: Session,
+    *,
+    angles: bool = True,
+    kinematics: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+) -> SessionResults:
+    """Read ``session``'s output files onto the time grid (module doc).
+
+    Args:
+        angles: compute the joint angles (:func:`handle_app.core.hand.angles.joint_angles`).
+        kinematics: keep the base frames and the bones' DH axes (for BVH).
+        progress: called with (done, total) after each frame set.
+
+    Raises:
+        ProcessingError: fewer than two frame sets with timestamps (no frame rate).
+    """
+    from handle_app.core.hand.angles import joint_angles  # noqa: PLC0415  (FK only when asked)
+
+    frame_sets = [fs for fs in session.frame_sets()]
+    timed = [(fs.index, fs.timestamp) for fs in frame_sets if fs.timestamp is not None]
+    rate = session_frame_rate(session)
+    if rate is None or len(timed) < 2:
+        raise ProcessingError(
+            f"{session.path.name}: fewer than two frame sets with timestamps; the export needs "
+            "the frame rate (check the cameras' data.xml)"
+        )
+    problems: list[str] = []
+    untimed = [fs.index for fs in frame_sets if fs.timestamp is None]
+    if untimed:
+        problems.append(f"frame sets {frame_ranges(untimed)} have no timestamp and are left out")
+    start = timed[0][1]
+    recording_start = min(f.timestamp for frames in session.frames.values() for f in frames.frames)
+    slots = [round((t - start) * rate) for _, t in timed]
+    n = max(slots) + 1
+    on_sample = np.full(n, -1, dtype=np.int64)
+    timestamps = np.full(n, np.nan)
+    collided: list[int] = []
+    for (index, timestamp), slot in zip(timed, slots, strict=True):
+        if on_sample[slot] >= 0:
+            collided.append(index)
+        else:
+            on_sample[slot] = index
+            timestamps[slot] = timestamp
+    if collided:
+        problems.append(
+            f"frame sets {frame_ranges(collided)} fall on the same sample as the frame set before "
+            f"them at {rate:.3f} Hz and are left out (irregular timestamps)"
+        )
+
+    markers = np.full((n, len(MARKER_KEYS), 3), np.nan)
+    joints = np.full((n, len(JOINT_KEYS), 3), np.nan)
+    angle_values = np.full((n, len(ANGLE_LABELS)), np.nan) if angles else None
+    root = np.full((n, 3, 3), np.nan) if kinematics else None
+    bone_axes = np.full((n, len(BONE_KEYS), 3), np.nan) if kinematics else None
+    outcomes = [NO_FRAME_SET] * n
+    complete = np.zeros(n, dtype=bool)
+    marker_column = {key: i for i, key in enumerate(MARKER_KEYS)}
+    joint_column = {key: i for i, key in enumerate(JOINT_KEYS)}
+    angle_column = {label: i for i, label in enumerate(ANGLE_LABELS)}
+    unprocessed: list[int] = []
+    unreadable: list[str] = []
+    slots_used = np.flatnonzero(on_sample >= 0)
+    for done, slot in enumerate(slots_used.tolist()):
+        index = int(on_sample[slot])
+        try:
+            config = session.read_output(index)
+        except HandleError as error:
+            unreadable.append(str(error))
+            config = None
+        if config is None:
+            outcomes[slot] = UNPROCESSED
+            unprocessed.append(index)
+        else:
+            outcomes[slot] = outcome_of(config).value
+            complete[slot] = config.model_complete
+            for point in config.markers:
+                markers[slot, marker_column[f"{point.finger}.{point.name}"]] = point.position
+            for point in config.joint_centres:
+                joints[slot, joint_column[f"{point.finger}.{point.name}"]] = point.position
+            try:
+                if angle_values is not None:
+                    for label, value in joint_angles(config).items():
+                        angle_values[slot, angle_column[label]] = value
+                if root is not None and bone_axes is not None and config.base_frame is not None:
+                    root[slot] = config.base_frame.base2ref[:3, :3]
+                    bone_axes[slot] = _bone_axes(config)
+            except HandleError as error:
+                unreadable.append(f"{session.output_path(index).name}: {error}")
+        if progress is not None:
+            progress(done + 1, len(slots_used))
+    if unprocessed:
+        problems.append(
+            f"frame sets {frame_ranges(unprocessed)} ({len(unprocessed)} of {len(timed)}) are not "
+            "processed: run `handle-app process` (their values are left empty)"
+        )
+    problems.extend(unreadable)
+    return SessionResults(
+        session_name=session.description.name,
+        rate=rate,
+        start_time=start,
+        first_frame=1 + round((start - recording_start) * rate),
+        frame_sets=on_sample,
+        timestamps=timestamps,
+        outcomes=outcomes,
+        model_complete=complete,
+        markers=markers,
+        joints=joints,
+        angles=angle_values,
+        root_rotation=root,
+        bone_axes=bone_axes,
+        problems=problems,
+    )
+
+
+def missing_summary(results: SessionResults) -> list[str]:
+    """One note per marker or joint centre missing in processed frame sets (after filling).
+
+    Occlusions are normal, so these are notes, not problems of the export.
+    """
+    processed = np.array([o not in (UNPROCESSED, NO_FRAME_SET) for o in results.outcomes])
+    out: list[str] = []
+    for what, keys, values in (
+        ("marker", MARKER_KEYS, results.markers),
+        ("joint centre", JOINT_KEYS, results.joints),
+    ):
+        missing = ~np.isfinite(values).all(axis=2) & processed[:, None]  # (n, k)
+        for column in np.flatnonzero(missing.any(axis=0)).tolist():
+            frames = results.frame_sets[missing[:, column]].tolist()
+            out.append(
+                f"{what} {keys[column]} is missing in {len(frames)} processed frame sets "
+                f"({frame_ranges(frames)})"
+            )
+    return out

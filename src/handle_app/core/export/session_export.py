@@ -1,0 +1,259 @@
+"""Export a processed session in one of the formats other tools read.
+
+:func:`export_session` loads the results onto the time grid
+(:mod:`handle_app.core.export.results`), fills gaps and low-pass filters if asked
+(:mod:`handle_app.core.export.gaps`), writes the format's file(s) through the session's
+atomic writer and returns what it wrote, what it filled and what is missing. A partly
+processed or unprocessed session is exported as far as it exists; everything missing
+is listed in :attr:`ExportReport.problems`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from enum import StrEnum
+from pathlib import Path
+
+import numpy as np
+
+from handle_app.core.errors import ProcessingError
+from handle_app.core.export.bvh_export import BVH_JOINTS, bvh_export
+from handle_app.core.export.c3d_export import c3d_bytes
+from handle_app.core.export.csv_export import csv_bytes
+from handle_app.core.export.gaps import fill_gaps, lowpass
+from handle_app.core.export.points import POINT_LABELS, point_arrays
+from handle_app.core.export.results import (
+    NO_FRAME_SET,
+    UNPROCESSED,
+    SessionResults,
+    load_results,
+    missing_summary,
+)
+from handle_app.core.export.shadow_export import shadow_csv_bytes, shadow_json_bytes
+from handle_app.core.export.shadow_hand import shadow_angles
+from handle_app.core.export.text_table import filled_table_bytes
+from handle_app.core.export.trc_export import trc_bytes, trc_frame_numbers
+from handle_app.core.session import Session
+from handle_app.core.session.xmlio import write_bytes_atomic
+
+
+class ExportFormat(StrEnum):
+    """A file format of :func:`export_session`."""
+
+    C3D = "c3d"
+    TRC = "trc"
+    BVH = "bvh"
+    SHADOW = "shadow"
+    CSV = "csv"
+
+
+DEFAULT_FILE_NAMES: dict[ExportFormat, str] = {
+    ExportFormat.C3D: "markers.c3d",
+    ExportFormat.TRC: "markers.trc",
+    ExportFormat.BVH: "hand.bvh",
+    ExportFormat.SHADOW: "shadow_hand.json",
+    ExportFormat.CSV: "joint_angles.csv",
+}
+"""File name in ``SESSION/export/`` when no path is given (Shadow: the CSV beside the JSON)."""
+
+FILLED_TABLE_SUFFIX = ".filled.csv"
+COUNTED_FILLS = ("markers", "joints", "angles")
+"""The arrays whose filled values :attr:`ExportReport.filled` counts."""
+
+
+def default_export_path(session: Session, fmt: ExportFormat) -> Path:
+    """``SESSION/export/<default name>``."""
+    return session.path / "export" / DEFAULT_FILE_NAMES[fmt]
+
+
+@dataclass(frozen=True)
+class ExportOptions:
+    """How to export.
+
+    Attributes:
+        fill_gaps: fill gaps of at most this many samples (0: fill nothing).
+        lowpass_hz: cut-off of the zero-phase Butterworth low-pass, or None.
+    """
+
+    fill_gaps: int = 0
+    lowpass_hz: float | None = None
+
+
+@dataclass
+class ExportReport:
+    """What an export wrote.
+
+    Attributes:
+        files: every file written, the main one first.
+        samples: rows of the time grid. frame_sets: frame sets on it. processed: of them with results.
+        filled: values (points or angles) gap filling set.
+        problems: what is missing or unreadable (the export finished with problems).
+        notes: everything else worth knowing (occlusions, clamping, accuracy).
+    """
+
+    files: list[Path]
+    samples: int
+    frame_sets: int
+    processed: int
+    filled: int = 0
+    problems: list[str] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def finished_with_problems(self) -> bool:
+        """Something the session should have held is missing."""
+        return bool(self.problems)
+
+
+def _orthonormal(matrices: np.ndarray) -> np.ndarray:
+    """(n, 3, 3) nearest rotations (SVD) of the finite matrices; NaN rows stay NaN."""
+    out = matrices.copy()
+    finite = np.isfinite(matrices).all(axis=(1, 2))
+    if finite.any():
+        u, _s, vt = np.linalg.svd(matrices[finite])
+        out[finite] = u @ vt
+    return out
+
+
+def prepare(results: SessionResults, options: ExportOptions) -> list[str]:
+    """Fill gaps and low-pass ``results`` in place as ``options`` ask; notes on what was done.
+
+    Raises:
+        ProcessingError: the low-pass cut-off is not below half the frame rate.
+    """
+    notes: list[str] = []
+    if options.fill_gaps > 0:
+        n = options.fill_gaps
+        results.markers, results.filled["markers"] = fill_gaps(results.markers, n)
+        results.joints, results.filled["joints"] = fill_gaps(results.joints, n)
+        if results.angles is not None:
+            results.angles, results.filled["angles"] = fill_gaps(results.angles, n)
+        if results.bone_axes is not None:
+            axes, results.filled["bone_axes"] = fill_gaps(results.bone_axes, n)
+            results.bone_axes = axes / np.linalg.norm(axes, axis=2, keepdims=True)
+        if results.root_rotation is not None:
+            flat, results.filled["root_rotation"] = fill_gaps(results.root_rotation.reshape(-1, 1, 9), n)
+            results.root_rotation = _orthonormal(flat.reshape(-1, 3, 3))
+        counts = {name: int(mask.sum()) for name, mask in results.filled.items()}
+        notes.append(
+            f"gap filling (gaps of up to {n} samples): filled {counts['markers']} marker and "
+            f"{counts['joints']} joint-centre positions"
+            + (f", {counts['angles']} angles" if "angles" in counts else "")
+        )
+    if options.lowpass_hz is not None:
+        try:
+            short = 0
+            for name in ("markers", "joints", "angles"):
+                values = getattr(results, name)
+                if values is not None:
+                    filtered = lowpass(values, results.rate, options.lowpass_hz)
+                    setattr(results, name, filtered.values)
+                    short += filtered.short_stretches
+        except ValueError as error:
+            raise ProcessingError(f"--lowpass {options.lowpass_hz:g}: {error}") from None
+        notes.append(
+            f"low-pass: zero-phase Butterworth, order 4, {options.lowpass_hz:g} Hz"
+            + (f"; {short} stretches too short to filter were left as they are" if short else "")
+        )
+    return notes
+
+
+def _bvh_files(results: SessionResults, session: Session, path: Path) -> tuple[dict[Path, bytes], list[str]]:
+    bvh = bvh_export(results, session.calibration.hand_dimensions)
+    held = int((bvh.marks == -1).any(axis=1).sum())
+    notes = [
+        f"BVH rebuilds the joint centres within {bvh.max_error_mm:.3f} mm "
+        f"(median {bvh.median_error_mm:.3f} mm) with the session's median bone lengths"
+    ]
+    if held:
+        notes.append(
+            f"BVH: {held} of {results.samples} samples lack some joint and hold its last rotation "
+            f"(marked -1 in {path.name}{FILLED_TABLE_SUFFIX})"
+        )
+    files = {
+        path: bvh.text.encode("utf-8"),
+        path.with_name(path.name + FILLED_TABLE_SUFFIX): filled_table_bytes(
+            trc_frame_numbers(results), results.times, BVH_JOINTS, bvh.marks
+        ),
+    }
+    return files, notes
+
+
+def _shadow_files(results: SessionResults, path: Path) -> tuple[dict[Path, bytes], list[str]]:
+    assert results.angles is not None
+    angles = shadow_angles(results.angles, results.filled_mask("angles", results.angles.shape[1]))
+    frames, times = trc_frame_numbers(results), results.times
+    notes = []
+    for j, joint in enumerate(angles.joints):
+        count = int(angles.clamped[:, j].sum())
+        if count:
+            notes.append(f"Shadow hand: {joint.name} clamped into its limits in {count} samples")
+    incomplete = int((~np.isfinite(angles.positions).all(axis=1)).sum())
+    if incomplete:
+        notes.append(
+            f"Shadow hand: {incomplete} of {results.samples} samples lack an angle and are left "
+            "out of the JSON trajectory"
+        )
+    json_path = path.with_suffix(".json") if path.suffix.lower() == ".csv" else path
+    files = {
+        json_path: shadow_json_bytes(angles, frames, times),
+        json_path.with_suffix(".csv"): shadow_csv_bytes(angles, frames, times),
+    }
+    return files, notes
+
+
+def export_session(
+    session: Session,
+    fmt: ExportFormat,
+    path: Path | None = None,
+    options: ExportOptions = ExportOptions(),
+    *,
+    progress: Callable[[int, int], None] | None = None,
+) -> ExportReport:
+    """Export ``session``'s results as ``fmt`` to ``path`` (default :func:`default_export_path`).
+
+    Raises:
+        ProcessingError: the session has no timestamps to give a rate, or bad options.
+    """
+    path = Path(path) if path is not None else default_export_path(session, fmt)
+    results = load_results(
+        session,
+        angles=fmt in (ExportFormat.CSV, ExportFormat.SHADOW),
+        kinematics=fmt is ExportFormat.BVH,
+        progress=progress,
+    )
+    notes = prepare(results, options)
+    files: dict[Path, bytes]
+    if fmt is ExportFormat.C3D:
+        files = {path: c3d_bytes(results)}
+    elif fmt is ExportFormat.TRC:
+        files = {path: trc_bytes(results, path.name)}
+        if options.fill_gaps > 0:
+            files[path.with_name(path.name + FILLED_TABLE_SUFFIX)] = filled_table_bytes(
+                trc_frame_numbers(results), results.times, POINT_LABELS, point_arrays(results)[1]
+            )
+    elif fmt is ExportFormat.BVH:
+        files, more = _bvh_files(results, session, path)
+        notes += more
+    elif fmt is ExportFormat.SHADOW:
+        files, more = _shadow_files(results, path)
+        notes += more
+    else:
+        files = {path: csv_bytes(results)}
+    for target, data in files.items():
+        target.parent.mkdir(parents=True, exist_ok=True)
+        write_bytes_atomic(target, data)
+    processed = sum(o not in (UNPROCESSED, NO_FRAME_SET) for o in results.outcomes)
+    problems = list(results.problems)
+    if processed == 0:
+        problems.insert(0, f"{session.path.name}: no frame set is processed; run `handle-app process` first")
+    return ExportReport(
+        files=list(files),
+        samples=results.samples,
+        frame_sets=int((results.frame_sets >= 0).sum()),
+        processed=processed,
+        filled=sum(int(results.filled[name].sum()) for name in COUNTED_FILLS if name in results.filled),
+        problems=problems,
+        notes=notes + missing_summary(results),
+    )
