@@ -23,13 +23,15 @@ def number_cells(values: np.ndarray) -> list[str]:
 def filled_table_bytes(
     frames: np.ndarray, times: np.ndarray, labels: tuple[str, ...], filled: np.ndarray
 ) -> bytes:
-    """CSV: ``frame,time,<label>...`` with 1 where gap filling set the value, else 0.
+    """CSV: ``frame,time,<label>...`` with 1 where gap filling set the value, 0 where not,
+    -1 where the format had to hold a value that does not exist (BVH).
 
     Args:
-        frames: (n,) frame numbers. times: (n,) seconds. filled: (n, len(labels)) bool.
+        frames: (n,) frame numbers. times: (n,) seconds. filled: (n, len(labels)) bool or
+            those integer marks.
     """
     lines = [",".join(("frame", "time", *labels))]
-    marks = np.where(filled, "1", "0")
+    marks = np.asarray(filled).astype(np.int64).astype(str)
     for frame, time, row in zip(frames.tolist(), times.tolist(), marks.tolist(), strict=True):
         lines.append(",".join((str(frame), f"{time:.6f}", *row)))
     return ("\n".join(lines) + "\n").encode("utf-8")
