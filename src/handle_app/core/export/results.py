@@ -14,8 +14,11 @@ Every value that was not reconstructed is NaN, never a made-up number; the
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import math
+import os
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -25,7 +28,9 @@ from handle_app.core.hand.dh import FrameKind, frame_specs
 from handle_app.core.hand.kinematics import chain_poses, frame1_to_ref
 from handle_app.core.hand.limits import JOINT_DOFS
 from handle_app.core.pipeline.runner import outcome_of
+from handle_app.core.processes import process_pool
 from handle_app.core.session import HandConfiguration, Session
+from handle_app.core.session.output import OUTPUT_FOLDER, output_file_name, read_hand_configuration
 from handle_app.core.session.trajectories import JOINT_KEYS, session_frame_rate
 
 MARKER_KEYS: tuple[str, ...] = (
@@ -45,6 +50,14 @@ the index metacarpal, RU -> MCP; ``index.tip`` the distal phalanx)."""
 
 UNPROCESSED = "unprocessed"
 NO_FRAME_SET = "no frame set"
+PARALLEL_FROM = 400
+"""Sessions with at least this many output files are read by worker processes."""
+MAX_WORKERS = 2
+CHUNK = 250
+"""Output files per worker task."""
+_MARKER_COLUMN = {key: i for i, key in enumerate(MARKER_KEYS)}
+_JOINT_COLUMN = {key: i for i, key in enumerate(JOINT_KEYS)}
+_ANGLE_COLUMN = {label: i for i, label in enumerate(ANGLE_LABELS)}
 
 
 @dataclass(eq=False)
@@ -147,6 +160,90 @@ def _bone_axes(config: HandConfiguration) -> np.ndarray:
     return axes
 
 
+@dataclass(eq=False)
+class _Rows:
+    """What a run of output files gave, for samples ``slots`` (the arrays of :class:`SessionResults`)."""
+
+    slots: np.ndarray
+    outcomes: list[str]
+    complete: np.ndarray
+    markers: np.ndarray
+    joints: np.ndarray
+    angles: np.ndarray | None
+    root: np.ndarray | None
+    bone_axes: np.ndarray | None
+    unprocessed: list[int]
+    unreadable: list[str]
+
+
+def read_rows(
+    output_folder: Path, slots: np.ndarray, frame_sets: np.ndarray, angles: bool, kinematics: bool
+) -> _Rows:
+    """Read the output files of ``frame_sets`` (m,), to go on samples ``slots`` (m,).
+
+    Module-level (and given plain arguments) so that worker processes can run it.
+    """
+    from handle_app.core.hand.angles import joint_angles  # noqa: PLC0415  (FK only when asked)
+
+    m = len(slots)
+    rows = _Rows(
+        slots=slots,
+        outcomes=[UNPROCESSED] * m,
+        complete=np.zeros(m, dtype=bool),
+        markers=np.full((m, len(MARKER_KEYS), 3), np.nan),
+        joints=np.full((m, len(JOINT_KEYS), 3), np.nan),
+        angles=np.full((m, len(ANGLE_LABELS)), np.nan) if angles else None,
+        root=np.full((m, 3, 3), np.nan) if kinematics else None,
+        bone_axes=np.full((m, len(BONE_KEYS), 3), np.nan) if kinematics else None,
+        unprocessed=[],
+        unreadable=[],
+    )
+    for row, index in enumerate(frame_sets.tolist()):
+        path = output_folder / output_file_name(index)
+        try:
+            config = read_hand_configuration(path) if path.exists() else None
+        except HandleError as error:
+            rows.unreadable.append(str(error))
+            config = None
+        if config is None:
+            rows.unprocessed.append(index)
+            continue
+        rows.outcomes[row] = outcome_of(config).value
+        rows.complete[row] = config.model_complete
+        for point in config.markers:
+            rows.markers[row, _MARKER_COLUMN[f"{point.finger}.{point.name}"]] = point.position
+        for point in config.joint_centres:
+            rows.joints[row, _JOINT_COLUMN[f"{point.finger}.{point.name}"]] = point.position
+        try:
+            if rows.angles is not None:
+                for label, value in joint_angles(config).items():
+                    rows.angles[row, _ANGLE_COLUMN[label]] = value
+            if rows.root is not None and rows.bone_axes is not None and config.base_frame is not None:
+                rows.root[row] = config.base_frame.base2ref[:3, :3]
+                rows.bone_axes[row] = _bone_axes(config)
+        except HandleError as error:
+            rows.unreadable.append(f"{OUTPUT_FOLDER}/{path.name}: {error}")
+    return rows
+
+
+def _read_all(
+    output_folder: Path, slots: np.ndarray, on_sample: np.ndarray, angles: bool, kinematics: bool
+) -> Iterator[_Rows]:
+    """:func:`read_rows` over every sample of ``slots``: in worker processes for a long session."""
+    workers = min(os.cpu_count() or 1, MAX_WORKERS)
+    if len(slots) < PARALLEL_FROM or workers < 2:
+        yield read_rows(output_folder, slots, on_sample[slots], angles, kinematics)
+        return
+    chunks = np.array_split(slots, math.ceil(len(slots) / CHUNK))
+    with process_pool(workers) as pool:
+        futures = [
+            pool.submit(read_rows, output_folder, chunk, on_sample[chunk], angles, kinematics)
+            for chunk in chunks
+        ]
+        for future in futures:
+            yield future.result()
+
+
 def load_results(
     session: Session,
     *,
@@ -164,9 +261,7 @@ def load_results(
     Raises:
         ProcessingError: fewer than two frame sets with timestamps (no frame rate).
     """
-    from handle_app.core.hand.angles import joint_angles  # noqa: PLC0415  (FK only when asked)
-
-    frame_sets = [fs for fs in session.frame_sets()]
+    frame_sets = list(session.frame_sets())
     timed = [(fs.index, fs.timestamp) for fs in frame_sets if fs.timestamp is not None]
     rate = session_frame_rate(session)
     if rate is None or len(timed) < 2:
@@ -204,40 +299,26 @@ def load_results(
     bone_axes = np.full((n, len(BONE_KEYS), 3), np.nan) if kinematics else None
     outcomes = [NO_FRAME_SET] * n
     complete = np.zeros(n, dtype=bool)
-    marker_column = {key: i for i, key in enumerate(MARKER_KEYS)}
-    joint_column = {key: i for i, key in enumerate(JOINT_KEYS)}
-    angle_column = {label: i for i, label in enumerate(ANGLE_LABELS)}
     unprocessed: list[int] = []
     unreadable: list[str] = []
     slots_used = np.flatnonzero(on_sample >= 0)
-    for done, slot in enumerate(slots_used.tolist()):
-        index = int(on_sample[slot])
-        try:
-            config = session.read_output(index)
-        except HandleError as error:
-            unreadable.append(str(error))
-            config = None
-        if config is None:
-            outcomes[slot] = UNPROCESSED
-            unprocessed.append(index)
-        else:
-            outcomes[slot] = outcome_of(config).value
-            complete[slot] = config.model_complete
-            for point in config.markers:
-                markers[slot, marker_column[f"{point.finger}.{point.name}"]] = point.position
-            for point in config.joint_centres:
-                joints[slot, joint_column[f"{point.finger}.{point.name}"]] = point.position
-            try:
-                if angle_values is not None:
-                    for label, value in joint_angles(config).items():
-                        angle_values[slot, angle_column[label]] = value
-                if root is not None and bone_axes is not None and config.base_frame is not None:
-                    root[slot] = config.base_frame.base2ref[:3, :3]
-                    bone_axes[slot] = _bone_axes(config)
-            except HandleError as error:
-                unreadable.append(f"{session.output_path(index).name}: {error}")
+    done = 0
+    for rows in _read_all(session.output_folder, slots_used, on_sample, angles, kinematics):
+        at = rows.slots
+        markers[at], joints[at], complete[at] = rows.markers, rows.joints, rows.complete
+        if angle_values is not None and rows.angles is not None:
+            angle_values[at] = rows.angles
+        if root is not None and rows.root is not None:
+            root[at] = rows.root
+        if bone_axes is not None and rows.bone_axes is not None:
+            bone_axes[at] = rows.bone_axes
+        for slot, outcome in zip(at.tolist(), rows.outcomes, strict=True):
+            outcomes[slot] = outcome
+        unprocessed.extend(rows.unprocessed)
+        unreadable.extend(rows.unreadable)
+        done += len(at)
         if progress is not None:
-            progress(done + 1, len(slots_used))
+            progress(done, len(slots_used))
     if unprocessed:
         problems.append(
             f"frame sets {frame_ranges(unprocessed)} ({len(unprocessed)} of {len(timed)}) are not "

@@ -1,0 +1,77 @@
+"""Export of a 10,000-frame-set session in every format: time and peak memory.
+
+Run: ``.venv/bin/python benchmarks/bench_export.py [--frames 10000] [--formats c3d,trc,...]``.
+The session is the bundled sample, processed once, cycled to the length asked
+(``long_session.py``: hard-linked images; the output files hard-linked the same way).
+Each format runs as its own ``handle-app export`` process (with ``--fill-gaps 10``);
+its wall time and peak resident memory (``wait4``'s ``ru_maxrss``) are printed.
+Goal: under 10 s and under 500 MB for every format.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).parent))
+
+from long_session import long_session
+
+from handle_app.core.pipeline.runner import ProcessingOptions, process_session
+from handle_app.core.session import Session
+from handle_app.core.session.output import output_file_name
+
+SAMPLE = Path(__file__).parents[1] / "sessions_sample" / "tip-to-tip"
+FORMATS = ("c3d", "trc", "bvh", "shadow", "csv")
+GOAL_SECONDS = 10.0
+GOAL_MB = 500.0
+
+
+def long_processed_session(folder: Path, frame_sets: int) -> Session:
+    """The sample processed, then cycled to ``frame_sets`` with its outputs hard-linked."""
+    source = folder / "sample"
+    session = long_session(SAMPLE, source, len(Session.open(SAMPLE).frame_set_indices()))
+    process_session(session, ProcessingOptions(workers=1))
+    outputs = sorted(session.output_folder.glob("*.xml"))
+    long = long_session(source, folder / "long", frame_sets)
+    long.output_folder.mkdir()
+    for index in range(frame_sets):
+        os.link(outputs[index % len(outputs)], long.output_folder / output_file_name(index))
+    return long
+
+
+def run_export(session: Path, fmt: str, target: Path) -> tuple[float, float, int]:
+    """(seconds, peak MB, exit code) of one ``handle-app export`` process."""
+    command = [str(Path(sys.executable).parent / "handle-app"), "export", str(session), "--format", fmt]
+    command += ["--fill-gaps", "10", "--output", str(target)]
+    start = time.perf_counter()
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    _pid, status, usage = os.wait4(process.pid, 0)
+    seconds = time.perf_counter() - start
+    return seconds, usage.ru_maxrss / 1024.0, os.waitstatus_to_exitcode(status)
+
+
+def main() -> None:
+    """Build the session, export it in each format, print the figures."""
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--frames", type=int, default=10_000)
+    parser.add_argument("--formats", default=",".join(FORMATS))
+    args = parser.parse_args()
+    print(f"machine: {os.cpu_count()} cores, load {os.getloadavg()[0]:.2f} (1 min)")
+    with tempfile.TemporaryDirectory(prefix="handle-export-") as tmp:
+        session = long_processed_session(Path(tmp), args.frames)
+        print(f"session: {args.frames} frame sets ({SAMPLE.name} cycled)")
+        for fmt in args.formats.split(","):
+            seconds, megabytes, code = run_export(session.path, fmt, Path(tmp) / f"export.{fmt}")
+            verdict = "ok" if seconds < GOAL_SECONDS and megabytes < GOAL_MB and code in (0, 1) else "MISSED"
+            print(f"{fmt:7s} {seconds:6.2f} s  {megabytes:6.1f} MB peak  exit {code}  {verdict}")
+        print(f"load after: {os.getloadavg()[0]:.2f}; goal: < {GOAL_SECONDS:g} s and < {GOAL_MB:g} MB each")
+
+
+if __name__ == "__main__":
+    main()
