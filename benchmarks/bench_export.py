@@ -20,11 +20,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-from long_session import long_session
-
 from handle_app.core.pipeline.runner import ProcessingOptions, process_session
 from handle_app.core.session import Session
 from handle_app.core.session.output import output_file_name
+from long_session import long_session
 
 SAMPLE = Path(__file__).parents[1] / "sessions_sample" / "tip-to-tip"
 FORMATS = ("c3d", "trc", "bvh", "shadow", "csv")
