@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from handle_app.core.errors import HandleError, ProcessingError
+from handle_app.core.export.output_reader import read_output_quickly
 from handle_app.core.hand.anatomy import FINGERS, WRIST, WRIST_MARKERS
 from handle_app.core.hand.dh import FrameKind, frame_specs
 from handle_app.core.hand.kinematics import chain_poses, frame1_to_ref
@@ -30,7 +31,7 @@ from handle_app.core.hand.limits import JOINT_DOFS
 from handle_app.core.pipeline.runner import outcome_of
 from handle_app.core.processes import process_pool
 from handle_app.core.session import HandConfiguration, Session
-from handle_app.core.session.output import OUTPUT_FOLDER, output_file_name, read_hand_configuration
+from handle_app.core.session.output import OUTPUT_FOLDER, output_file_name
 from handle_app.core.session.trajectories import JOINT_KEYS, session_frame_rate
 
 MARKER_KEYS: tuple[str, ...] = (
@@ -201,7 +202,7 @@ def read_rows(
     for row, index in enumerate(frame_sets.tolist()):
         path = output_folder / output_file_name(index)
         try:
-            config = read_hand_configuration(path) if path.exists() else None
+            config = read_output_quickly(path) if path.exists() else None
         except HandleError as error:
             rows.unreadable.append(str(error))
             config = None
