@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import shutil
+from collections.abc import Iterable
 from pathlib import Path
 
 import pytest
 
 from handle_app.core.pipeline.runner import ProcessingOptions, process_session
-from handle_app.core.session import Session
+from handle_app.core.session import LabelledPoint, Session
 
 SAMPLE = Path(__file__).parents[3] / "sessions_sample" / "tip-to-tip"
 
@@ -39,3 +40,30 @@ def processed_copy(processed_path: Path, tmp_path: Path) -> Session:
     target = tmp_path / "tip"
     shutil.copytree(processed_path, target)
     return Session.open(target)
+
+
+def hide(
+    session: Session,
+    frames: Iterable[int],
+    finger: str,
+    joint: str | None = None,
+    *,
+    markers: bool = True,
+    centres: bool = True,
+) -> None:
+    """Rewrite the outputs of ``frames`` without ``finger``'s ``joint`` (the whole finger, its DH
+    chain too, when ``joint`` is None): its marker and/or joint centre, as an occlusion would."""
+    for frame in frames:
+        config = session.read_output(frame)
+        assert config is not None
+
+        def kept(point: LabelledPoint) -> bool:
+            return not (point.finger == finger and joint in (None, point.name))
+
+        if markers:
+            config.markers = [m for m in config.markers if kept(m)]
+        if centres:
+            config.joint_centres = [j for j in config.joint_centres if kept(j)]
+        if joint is None:
+            config.chains = {f: c for f, c in config.chains.items() if f.value != finger}
+        session.write_output(config)

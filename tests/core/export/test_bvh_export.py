@@ -14,6 +14,8 @@ from handle_app.core.export.bvh_export import BVH_JOINTS
 from handle_app.core.hand.anatomy import FINGERS
 from handle_app.core.session import Session
 
+from .conftest import hide
+
 ROTATIONS = ["Zrotation", "Yrotation", "Xrotation"]  # R = Rz Ry Rx, as the README states
 
 
@@ -73,12 +75,7 @@ def test_bvhio_reproduces_the_joint_centres(processed: Session, tmp_path: Path) 
 
 def test_a_missing_finger_holds_and_is_marked(processed_copy: Session, tmp_path: Path) -> None:
     session = processed_copy
-    for frame in (10, 11, 12):
-        config = session.read_output(frame)
-        assert config is not None
-        config.joint_centres = [j for j in config.joint_centres if j.finger != "ring"]
-        config.chains = {f: c for f, c in config.chains.items() if f.value != "ring"}
-        session.write_output(config)
+    hide(session, [10, 11, 12], "ring", markers=False)
     target = tmp_path / "hand.bvh"
     report = export_session(session, ExportFormat.BVH, target)
     assert any("hold its last rotation" in note for note in report.notes)

@@ -12,6 +12,8 @@ from handle_app.core.export import ExportFormat, ExportOptions, export_session
 from handle_app.core.export.points import POINT_LABELS
 from handle_app.core.session import Session
 
+from .conftest import hide
+
 
 def _positions_from_xml(session: Session, frame: int) -> dict[str, np.ndarray]:
     config = session.read_output(frame)
@@ -47,12 +49,7 @@ def test_round_trip(processed: Session, tmp_path: Path) -> None:
 
 def test_missing_and_filled_samples_are_flagged(processed_copy: Session, tmp_path: Path) -> None:
     session = processed_copy
-    for frame in (20, 21):  # index pip marker and centre hidden for two frame sets
-        config = session.read_output(frame)
-        assert config is not None
-        config.markers = [m for m in config.markers if (m.finger, m.name) != ("index", "pip")]
-        config.joint_centres = [j for j in config.joint_centres if (j.finger, j.name) != ("index", "pip")]
-        session.write_output(config)
+    hide(session, [20, 21], "index", "pip")  # marker and centre hidden for two frame sets
     session.output_path(40).unlink()  # one frame set unprocessed
     target = tmp_path / "plain.c3d"
     report = export_session(session, ExportFormat.C3D, target)

@@ -13,7 +13,7 @@ from handle_app.core.export.csv_export import HEADER
 from handle_app.core.hand.angles import joint_angles
 from handle_app.core.session import Session
 
-from .conftest import copy_sample
+from .conftest import copy_sample, hide
 
 
 def _rows(path: Path) -> list[dict[str, str]]:
@@ -44,10 +44,7 @@ def test_rows_match_the_outputs(processed_copy: Session, tmp_path: Path) -> None
 
 def test_filled_values_are_named_in_the_filled_column(processed_copy: Session, tmp_path: Path) -> None:
     session = processed_copy
-    config = session.read_output(30)
-    assert config is not None
-    config.joint_centres = [j for j in config.joint_centres if (j.finger, j.name) != ("ring", "dip")]
-    session.write_output(config)
+    hide(session, [30], "ring", "dip", markers=False)
     export_csv(session, tmp_path / "filled.csv", ExportOptions(fill_gaps=2))
     rows = _rows(tmp_path / "filled.csv")
     assert rows[30]["filled"].split() == ["ring.dip"]

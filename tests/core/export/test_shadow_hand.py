@@ -16,6 +16,8 @@ from handle_app.core.export.shadow_hand import COUPLED_FINGERS, SHADOW_JOINTS, s
 from handle_app.core.hand.angles import joint_angles
 from handle_app.core.session import Session
 
+from .conftest import hide
+
 EXPECTED_NAMES = (
     ["WRJ2", "WRJ1"]
     + [f"{f}J{i}" for f in ("FF", "MF", "RF") for i in (4, 3, 2, 1)]
@@ -68,11 +70,7 @@ def test_export_matches_the_model_and_skips_incomplete_points(
     processed_copy: Session, tmp_path: Path
 ) -> None:
     session = processed_copy
-    config = session.read_output(5)
-    assert config is not None
-    config.chains = {f: c for f, c in config.chains.items() if f.value != "middle"}
-    config.joint_centres = [j for j in config.joint_centres if j.finger != "middle"]
-    session.write_output(config)
+    hide(session, [5], "middle", markers=False)
     report = export_session(session, ExportFormat.SHADOW, tmp_path / "shadow.json")
     assert report.files == [tmp_path / "shadow.json", tmp_path / "shadow.csv"]
     trajectory = json.loads((tmp_path / "shadow.json").read_text())

@@ -11,6 +11,8 @@ from handle_app.core.export import ExportFormat, ExportOptions, export_session
 from handle_app.core.export.points import POINT_LABELS
 from handle_app.core.session import Session
 
+from .conftest import hide
+
 OPENSIM_KEYS = [
     "DataRate",
     "CameraRate",
@@ -54,10 +56,7 @@ def read_trc_as_opensim(path: Path) -> tuple[dict[str, str], list[str], np.ndarr
 
 def test_round_trip(processed_copy: Session, tmp_path: Path) -> None:
     session = processed_copy
-    config = session.read_output(7)
-    assert config is not None
-    config.markers = [m for m in config.markers if (m.finger, m.name) != ("thumb", "tip")]
-    session.write_output(config)
+    hide(session, [7], "thumb", "tip", centres=False)
     target = tmp_path / "hand.trc"
     export_session(session, ExportFormat.TRC, target)
     meta, labels, times, positions = read_trc_as_opensim(target)
@@ -79,10 +78,7 @@ def test_round_trip(processed_copy: Session, tmp_path: Path) -> None:
 
 def test_filled_values_go_to_the_side_table(processed_copy: Session, tmp_path: Path) -> None:
     session = processed_copy
-    config = session.read_output(12)
-    assert config is not None
-    config.markers = [m for m in config.markers if (m.finger, m.name) != ("ring", "tip")]
-    session.write_output(config)
+    hide(session, [12], "ring", "tip", centres=False)
     report = export_session(session, ExportFormat.TRC, tmp_path / "f.trc", ExportOptions(fill_gaps=1))
     assert report.files == [tmp_path / "f.trc", tmp_path / "f.trc.filled.csv"]
     _meta, labels, _times, positions = read_trc_as_opensim(tmp_path / "f.trc")
