@@ -4,7 +4,8 @@ Run: ``.venv/bin/python benchmarks/bench_export.py [--frames 10000] [--formats c
 The session is the bundled sample, processed once, cycled to the length asked
 (``long_session.py``: hard-linked images; the output files hard-linked the same way).
 Each format runs as its own ``handle-app export`` process (with ``--fill-gaps 10``);
-its wall time and peak resident memory (``wait4``'s ``ru_maxrss``) are printed.
+its wall time and the peak resident memory of its process tree (the export and its
+reading workers, sampled from /proc every 0.1 s) are printed with the machine's load.
 Goal: under 10 s and under 500 MB for every format.
 """
 
@@ -20,6 +21,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
 
+from bench_process_memory import _tree_rss_kb
 from handle_app.core.pipeline.runner import ProcessingOptions, process_session
 from handle_app.core.session import Session
 from handle_app.core.session.output import output_file_name
@@ -45,14 +47,17 @@ def long_processed_session(folder: Path, frame_sets: int) -> Session:
 
 
 def run_export(session: Path, fmt: str, target: Path) -> tuple[float, float, int]:
-    """(seconds, peak MB, exit code) of one ``handle-app export`` process."""
+    """(seconds, peak MB of the process tree, exit code) of one ``handle-app export`` process."""
     command = [str(Path(sys.executable).parent / "handle-app"), "export", str(session), "--format", fmt]
     command += ["--fill-gaps", "10", "--output", str(target)]
     start = time.perf_counter()
     process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    _pid, status, usage = os.wait4(process.pid, 0)
+    peak_kb = 0
+    while process.poll() is None:
+        peak_kb = max(peak_kb, _tree_rss_kb(process.pid))
+        time.sleep(0.1)
     seconds = time.perf_counter() - start
-    return seconds, usage.ru_maxrss / 1024.0, os.waitstatus_to_exitcode(status)
+    return seconds, peak_kb / 1024.0, process.returncode
 
 
 def main() -> None:

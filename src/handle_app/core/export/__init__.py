@@ -3,27 +3,49 @@
 :func:`export_session` writes one format (:class:`ExportFormat`) with optional gap
 filling and low-pass filtering (:class:`ExportOptions`); :func:`export_csv` and
 :func:`export_configurations` are the two exports the GUI's Session menu offers.
+
+The names are imported when first used, so that the export's reading workers, which
+import :mod:`handle_app.core.export.results` only, do not load scipy.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
+import importlib
+from typing import TYPE_CHECKING, Any
 
-from handle_app.core.export.configurations import export_configurations
-from handle_app.core.export.session_export import (
-    DEFAULT_FILE_NAMES,
-    ExportFormat,
-    ExportOptions,
-    ExportReport,
-    default_export_path,
-    export_session,
-)
-from handle_app.core.session import Session
+if TYPE_CHECKING:
+    from handle_app.core.export.configurations import export_configurations
+    from handle_app.core.export.session_export import (
+        DEFAULT_FILE_NAMES,
+        ExportFormat,
+        ExportOptions,
+        ExportReport,
+        default_export_path,
+        export_csv,
+        export_session,
+    )
+
+_HOMES = {
+    "export_configurations": "handle_app.core.export.configurations",
+    **{
+        name: "handle_app.core.export.session_export"
+        for name in (
+            "DEFAULT_FILE_NAMES",
+            "ExportFormat",
+            "ExportOptions",
+            "ExportReport",
+            "default_export_path",
+            "export_csv",
+            "export_session",
+        )
+    },
+}
 
 
-def export_csv(session: Session, path: Path, options: ExportOptions = ExportOptions()) -> ExportReport:  # noqa: B008
-    """The joint-angle CSV of ``session`` (:mod:`handle_app.core.export.csv_export`) at ``path``."""
-    return export_session(session, ExportFormat.CSV, path, options)
+def __getattr__(name: str) -> Any:
+    if name not in _HOMES:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return getattr(importlib.import_module(_HOMES[name]), name)
 
 
 __all__ = [

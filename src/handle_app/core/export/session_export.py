@@ -257,3 +257,8 @@ def export_session(
         problems=problems,
         notes=notes + missing_summary(results),
     )
+
+
+def export_csv(session: Session, path: Path, options: ExportOptions = ExportOptions()) -> ExportReport:
+    """The joint-angle CSV of ``session`` (:mod:`handle_app.core.export.csv_export`) at ``path``."""
+    return export_session(session, ExportFormat.CSV, path, options)
