@@ -4,8 +4,10 @@ Run: ``.venv/bin/python benchmarks/bench_export.py [--frames 10000] [--formats c
 The session is the bundled sample, processed once, cycled to the length asked
 (``long_session.py``: hard-linked images; the output files hard-linked the same way).
 Each format runs as its own ``handle-app export`` process (with ``--fill-gaps 10``);
-its wall time and the peak resident memory of its process tree (the export and its
-reading workers, sampled from /proc every 0.1 s) are printed with the machine's load.
+its wall time, the CPU time and the peak resident memory of its process tree (the
+export and its reading workers, sampled from /proc every 0.1 s) are printed with the
+machine's load: on a loaded machine the CPU time says what an idle one would take
+(about CPU / 2 for the reading, which two workers share, plus the rest).
 Goal: under 10 s and under 500 MB for every format.
 """
 
@@ -46,18 +48,45 @@ def long_processed_session(folder: Path, frame_sets: int) -> Session:
     return long
 
 
-def run_export(session: Path, fmt: str, target: Path) -> tuple[float, float, int]:
-    """(seconds, peak MB of the process tree, exit code) of one ``handle-app export`` process."""
+TICKS = os.sysconf("SC_CLK_TCK")
+
+
+def _tree_cpu(root: int, seen: dict[int, float]) -> None:
+    """Record in ``seen`` the CPU seconds (user + system) so far of ``root`` and its descendants."""
+    parents: dict[int, int] = {}
+    times: dict[int, float] = {}
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat") as handle:
+                fields = handle.read().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
+            continue
+        parents[int(entry)] = int(fields[1])
+        times[int(entry)] = (int(fields[11]) + int(fields[12])) / TICKS
+    for pid, cpu in times.items():
+        ancestor = pid
+        while ancestor not in (0, 1, root) and ancestor in parents:
+            ancestor = parents[ancestor]
+        if ancestor == root:
+            seen[pid] = max(seen.get(pid, 0.0), cpu)
+
+
+def run_export(session: Path, fmt: str, target: Path) -> tuple[float, float, float, int]:
+    """(seconds, CPU seconds and peak MB of the process tree, exit code) of one export process."""
     command = [str(Path(sys.executable).parent / "handle-app"), "export", str(session), "--format", fmt]
     command += ["--fill-gaps", "10", "--output", str(target)]
     start = time.perf_counter()
     process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     peak_kb = 0
+    cpu: dict[int, float] = {}
     while process.poll() is None:
         peak_kb = max(peak_kb, _tree_rss_kb(process.pid))
+        _tree_cpu(process.pid, cpu)
         time.sleep(0.1)
     seconds = time.perf_counter() - start
-    return seconds, peak_kb / 1024.0, process.returncode
+    return seconds, sum(cpu.values()), peak_kb / 1024.0, process.returncode
 
 
 def main() -> None:
@@ -71,9 +100,12 @@ def main() -> None:
         session = long_processed_session(Path(tmp), args.frames)
         print(f"session: {args.frames} frame sets ({SAMPLE.name} cycled)")
         for fmt in args.formats.split(","):
-            seconds, megabytes, code = run_export(session.path, fmt, Path(tmp) / f"export.{fmt}")
+            seconds, cpu, megabytes, code = run_export(session.path, fmt, Path(tmp) / f"export.{fmt}")
             verdict = "ok" if seconds < GOAL_SECONDS and megabytes < GOAL_MB and code in (0, 1) else "MISSED"
-            print(f"{fmt:7s} {seconds:6.2f} s  {megabytes:6.1f} MB peak  exit {code}  {verdict}")
+            print(
+                f"{fmt:7s} {seconds:6.2f} s wall  {cpu:6.2f} s CPU  {megabytes:6.1f} MB peak  "
+                f"exit {code}  {verdict}  (load {os.getloadavg()[0]:.1f})"
+            )
         print(f"load after: {os.getloadavg()[0]:.2f}; goal: < {GOAL_SECONDS:g} s and < {GOAL_MB:g} MB each")
 
 
