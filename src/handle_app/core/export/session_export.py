@@ -162,10 +162,12 @@ def prepare(results: SessionResults, options: ExportOptions) -> list[str]:
 def _bvh_files(results: SessionResults, session: Session, path: Path) -> tuple[dict[Path, bytes], list[str]]:
     bvh = bvh_export(results, session.calibration.hand_dimensions)
     held = int((bvh.marks == -1).any(axis=1).sum())
-    notes = [
-        f"BVH rebuilds the joint centres within {bvh.max_error_mm:.3f} mm "
-        f"(median {bvh.median_error_mm:.3f} mm) with the session's median bone lengths"
-    ]
+    notes = []
+    if np.isfinite(bvh.max_error_mm):
+        notes.append(
+            f"BVH rebuilds the joint centres within {bvh.max_error_mm:.3f} mm "
+            f"(median {bvh.median_error_mm:.3f} mm) with the session's median bone lengths"
+        )
     if held:
         notes.append(
             f"BVH: {held} of {results.samples} samples lack some joint and hold its last rotation "
