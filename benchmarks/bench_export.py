@@ -23,11 +23,11 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-from bench_process_memory import _tree_rss_kb
 from handle_app.core.pipeline.runner import ProcessingOptions, process_session
 from handle_app.core.session import Session
 from handle_app.core.session.output import output_file_name
 from long_session import long_session
+from process_tree import process_tree
 
 SAMPLE = Path(__file__).parents[1] / "sessions_sample" / "tip-to-tip"
 FORMATS = ("c3d", "trc", "bvh", "shadow", "csv")
@@ -48,31 +48,6 @@ def long_processed_session(folder: Path, frame_sets: int) -> Session:
     return long
 
 
-TICKS = os.sysconf("SC_CLK_TCK")
-
-
-def _tree_cpu(root: int, seen: dict[int, float]) -> None:
-    """Record in ``seen`` the CPU seconds (user + system) so far of ``root`` and its descendants."""
-    parents: dict[int, int] = {}
-    times: dict[int, float] = {}
-    for entry in os.listdir("/proc"):
-        if not entry.isdigit():
-            continue
-        try:
-            with open(f"/proc/{entry}/stat") as handle:
-                fields = handle.read().rsplit(")", 1)[1].split()
-        except (OSError, IndexError):
-            continue
-        parents[int(entry)] = int(fields[1])
-        times[int(entry)] = (int(fields[11]) + int(fields[12])) / TICKS
-    for pid, cpu in times.items():
-        ancestor = pid
-        while ancestor not in (0, 1, root) and ancestor in parents:
-            ancestor = parents[ancestor]
-        if ancestor == root:
-            seen[pid] = max(seen.get(pid, 0.0), cpu)
-
-
 def run_export(session: Path, fmt: str, target: Path) -> tuple[float, float, float, int]:
     """(seconds, CPU seconds and peak MB of the process tree, exit code) of one export process."""
     command = [str(Path(sys.executable).parent / "handle-app"), "export", str(session), "--format", fmt]
@@ -80,10 +55,11 @@ def run_export(session: Path, fmt: str, target: Path) -> tuple[float, float, flo
     start = time.perf_counter()
     process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     peak_kb = 0
-    cpu: dict[int, float] = {}
+    cpu: dict[int, float] = {}  # pid -> CPU seconds, the last seen of each process
     while process.poll() is None:
-        peak_kb = max(peak_kb, _tree_rss_kb(process.pid))
-        _tree_cpu(process.pid, cpu)
+        tree = process_tree(process.pid)
+        peak_kb = max(peak_kb, sum(sample.rss_kb for sample in tree.values()))
+        cpu.update({pid: sample.cpu_s for pid, sample in tree.items()})
         time.sleep(0.1)
     seconds = time.perf_counter() - start
     return seconds, sum(cpu.values()), peak_kb / 1024.0, process.returncode

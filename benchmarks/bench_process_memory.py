@@ -10,7 +10,6 @@ Goal: under 500 MB however long the session.
 from __future__ import annotations
 
 import argparse
-import os
 import subprocess
 import sys
 import tempfile
@@ -20,32 +19,14 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).parent))
 
 from long_session import long_session
+from process_tree import process_tree
 
 SAMPLE = Path(__file__).parents[1] / "sessions_sample" / "tip-to-tip"
-PAGE_KB = os.sysconf("SC_PAGE_SIZE") // 1024
 
 
 def _tree_rss_kb(root: int) -> int:
     """Resident memory of ``root`` and all its descendants, kB."""
-    children: dict[int, list[int]] = {}
-    rss: dict[int, int] = {}
-    for entry in os.listdir("/proc"):
-        if not entry.isdigit():
-            continue
-        try:
-            with open(f"/proc/{entry}/stat") as handle:
-                fields = handle.read().rsplit(")", 1)[1].split()
-            with open(f"/proc/{entry}/statm") as handle:
-                rss[int(entry)] = int(handle.read().split()[1]) * PAGE_KB
-        except (OSError, IndexError, ValueError):
-            continue
-        children.setdefault(int(fields[1]), []).append(int(entry))
-    total, stack = 0, [root]
-    while stack:
-        pid = stack.pop()
-        total += rss.get(pid, 0)
-        stack.extend(children.get(pid, []))
-    return total
+    return sum(sample.rss_kb for sample in process_tree(root).values())
 
 
 def main() -> None:
