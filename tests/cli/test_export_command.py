@@ -56,3 +56,12 @@ def test_bad_options_are_usage_errors(partly_processed: Path, capsys: pytest.Cap
     assert main(arguments) == 2
     assert "must lie between 0 and 29.9" in capsys.readouterr().err  # half the rate
     assert not out.exists()
+
+
+def test_an_unwritable_target_is_named(
+    partly_processed: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    folder = tmp_path / "taken.c3d"
+    folder.mkdir()
+    assert main(["export", str(partly_processed), "--format", "c3d", "--output", str(folder)]) == 2
+    assert f"{folder}: cannot write the export" in capsys.readouterr().err

@@ -216,7 +216,8 @@ def export_session(
     """Export ``session``'s results as ``fmt`` to ``path`` (default :func:`default_export_path`).
 
     Raises:
-        ProcessingError: the session has no timestamps to give a rate, or bad options.
+        ProcessingError: the session has no timestamps to give a rate, bad options, or a
+            file cannot be written (a folder in its place, no permission).
     """
     path = Path(path) if path is not None else default_export_path(session, fmt)
     results = load_results(
@@ -244,8 +245,14 @@ def export_session(
     else:
         files = {path: csv_bytes(results)}
     for target, data in files.items():
-        target.parent.mkdir(parents=True, exist_ok=True)
-        write_bytes_atomic(target, data)
+        try:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            write_bytes_atomic(target, data)
+        except OSError as error:
+            reason = error.strerror or error
+            raise ProcessingError(
+                f"{target}: cannot write the export: {reason}; choose another path"
+            ) from error
     processed = sum(o not in (UNPROCESSED, NO_FRAME_SET) for o in results.outcomes)
     problems = list(results.problems)
     if processed == 0:
