@@ -88,3 +88,19 @@ def test_filled_values_go_to_the_side_table(processed_copy: Session, tmp_path: P
     assert header[:2] == ["frame", "time"]
     assert table[13].split(",")[header.index("ring_tip")] == "1"
     assert table[12].split(",")[header.index("ring_tip")] == "0"
+
+
+def test_lowpass_smooths_without_moving_the_trajectory(processed: Session, tmp_path: Path) -> None:
+    export_session(processed, ExportFormat.TRC, tmp_path / "raw.trc")
+    export_session(processed, ExportFormat.TRC, tmp_path / "smooth.trc", ExportOptions(lowpass_hz=6.0))
+    _meta, _labels, _times, raw = read_trc_as_opensim(tmp_path / "raw.trc")
+    _meta, _labels, _times, smooth = read_trc_as_opensim(tmp_path / "smooth.trc")
+    assert np.isfinite(smooth).all() == np.isfinite(raw).all()
+    change = np.linalg.norm(smooth - raw, axis=2)
+    assert 0.0 < np.nanmedian(change) < 0.5  # measurement noise removed, the motion kept
+    assert _jitter(smooth) < _jitter(raw)
+
+
+def _jitter(positions: np.ndarray) -> float:
+    """Median size of the second difference of (n, m, 3) positions: frame-to-frame noise."""
+    return float(np.nanmedian(np.linalg.norm(np.diff(positions, 2, axis=0), axis=2)))
