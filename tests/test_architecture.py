@@ -1,4 +1,5 @@
-"""The core never imports Qt or OpenGL (the GUI binds to it, never the other way)."""
+"""The core never imports Qt or OpenGL (the GUI binds to it, never the other way), and
+processing never imports the renderer (``core.synth``)."""
 
 from __future__ import annotations
 
@@ -33,4 +34,4 @@ def test_import_linter_contract() -> None:
         [str(lint_imports)], capture_output=True, text=True, cwd=Path(__file__).parents[1], check=False
     )
     assert result.returncode == 0, result.stdout + result.stderr
-    assert "1 kept, 0 broken" in result.stdout
+    assert "2 kept, 0 broken" in result.stdout

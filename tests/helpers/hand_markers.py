@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 
 import numpy as np
 
@@ -24,14 +24,24 @@ def glove_points(
     *,
     sigma: float = 0.3,
     drop: Iterable[MarkerName] = (),
+    fixture: Mapping[str, np.ndarray] | None = None,
 ) -> tuple[list[MarkerPoint], list[MarkerName], HandSkeleton]:
     """The glove's markers of ``pose`` as stereo points with Gaussian noise ``sigma`` mm,
-    without those named in ``drop``, shuffled; plus each point's true name and the skeleton."""
+    without those named in ``drop``, shuffled; plus each point's true name and the skeleton.
+
+    ``fixture`` (``w1 w2 w3`` -> (3,) offset from the skeleton's fixture point in the
+    base frame, mm) replaces the glove's wrist fixture by another one."""
     skeleton = hand_skeleton(pose, dims)
     dropped = set(drop)
     points: list[MarkerPoint] = []
     names: list[MarkerName] = []
-    for marker, position in glove_marker_positions(skeleton, dims).items():
+    positions = glove_marker_positions(skeleton, dims)
+    if fixture is not None:
+        R = skeleton.base2ref[:3, :3]
+        positions.update(
+            {m: skeleton.fixture_point + R @ fixture[m.joint] for m in positions if m.finger == WRIST}
+        )
+    for marker, position in positions.items():
         name = (marker.finger, marker.joint)
         if name in dropped:
             continue

@@ -55,12 +55,17 @@ def test_dropped_markers_are_never_labelled_and_labels_stay_right(poses, motion:
             assert true_name(marker.position, points, names) == name
         labelled += len(config.markers)
         assert len(config.markers) + len(config.unassigned) == len(points)
-        # a finger's labels are a prefix of its chain, ending before its first drop
+        # a finger's labels are a prefix of its chain, ending before its first drop,
+        # and beyond one dropped marker only a run that reaches the tip
         for finger in FINGERS:
             got = [m.name for m in config.markers if m.finger == finger.value]
-            assert tuple(got) == finger.marker_joints[: len(got)]
             first_drop = min((finger.marker_joints.index(j) for f, j in drop if f == finger.value), default=4)
-            assert len(got) <= first_drop
+            prefix = [j for j in got if finger.marker_joints.index(j) < first_drop]
+            beyond = [j for j in got if finger.marker_joints.index(j) > first_drop]
+            assert tuple(prefix) == finger.marker_joints[: len(prefix)]
+            if beyond:
+                assert tuple(beyond) == finger.marker_joints[-len(beyond) :]
+                assert tuple(beyond) == finger.marker_joints[first_drop + 1 :]
     assert labelled > 0
 
 

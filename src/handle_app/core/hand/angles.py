@@ -18,10 +18,10 @@ Definitions:
 - **thumb MCP**: the same with the metacarpal CMC -> MCP and the flexion axis fitted to
   the thumb's distal joints: abduction is ``asin(-axis . X)``, exact without knowing the
   metacarpal's roll. A thumb bent less than ``MIN_BEND`` at both joints has no plane to
-  fit; its axis is then the hand stage's prior, the neutral thumb axis of
-  :func:`~handle_app.core.hand.joint_centres.neutral_thumb_axis_base` in the base
+  fit; its axis is then a prior (``thumb_prior_base``, by default the anatomical
+  :data:`~handle_app.core.hand.joint_centres.DEFAULT_THUMB_AXIS_BASE`) in the base
   frame, made perpendicular to the proximal phalanx (the abduction then assumes the
-  neutral roll).
+  prior's roll).
 - **wrist** (thesis 4.6.2): radioulnar deviation is ``theta_1`` (the middle MCP's yaw in
   the base frame), flexion ``-theta_2`` of the middle finger's chain (its pitch). They
   include the subject's neutral direction of the middle metacarpal (5 degrees of yaw in
@@ -83,12 +83,18 @@ def _two_dof(
 
 
 def joint_angles(
-    config: HandConfiguration, *, neutral: Mapping[str, float] | None = None
+    config: HandConfiguration,
+    *,
+    neutral: Mapping[str, float] | None = None,
+    thumb_prior_base: np.ndarray | None = None,
 ) -> dict[str, float]:
     """Joint angles (degrees) of ``config`` by :attr:`Dof.label` (module doc).
 
-    ``neutral`` maps labels to angles subtracted from the result (a recorded neutral pose).
+    ``neutral`` maps labels to angles subtracted from the result (a recorded neutral
+    pose); ``thumb_prior_base`` is the (3,) prior thumb axis in the base frame for a
+    nearly straight thumb (default :data:`~handle_app.core.hand.joint_centres.DEFAULT_THUMB_AXIS_BASE`).
     """
+    prior_base = neutral_thumb_axis_base() if thumb_prior_base is None else np.asarray(thumb_prior_base)
     out: dict[str, float] = {}
     if config.base_frame is None or not config.wrist_chain:
         return out
@@ -117,9 +123,9 @@ def joint_angles(
                 c = np.cross(meta, prox)
                 axis = _unit(c - float(np.dot(c, prox)) * prox)
             if axis is None:
-                # too straight for its plane: the hand stage's prior, the neutral
-                # thumb axis (joint_centres), made perpendicular to the phalanx
-                prior = config.base_frame.base2ref[:3, :3] @ neutral_thumb_axis_base()
+                # too straight for its plane: the prior thumb axis, made
+                # perpendicular to the phalanx
+                prior = config.base_frame.base2ref[:3, :3] @ prior_base
                 axis = _unit(prior - float(np.dot(prior, prox)) * prox)
             flexion, abduction = _two_dof(meta, axis, None, prox)
             out[dof(finger, "mcp", F).label] = flexion

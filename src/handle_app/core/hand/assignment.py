@@ -35,16 +35,21 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from handle_app.core.hand.anatomy import FINGERTIP, Finger
 from handle_app.core.hand.limits import THESIS_LIMITS, DofKind, JointLimits, dof
-from handle_app.core.hand.vec3 import vec3
+from handle_app.core.hand.vec3 import Vec3, vec3
 from handle_app.core.session.hand_dimensions import HandDimensions
 
+FOLLOW_NEAR = 0.25
+"""A followed hypothesis moves each marker less than this fraction of the shortest
+spacing of the last labelled markers ..."""
+FOLLOW_FAR = 0.5
+"""... and every other one moves a marker more than this fraction (choose_labelling)."""
 THUMB_CMC_MARKER_ANGLE_DEG = 60.0
 """Half range of the thumb CMC marker's direction relative to the carpal segment."""
 _GRID = 13
@@ -100,6 +105,9 @@ class ChainAssignment:
         reason: why the chain is shorter than four (empty for a complete chain).
         ambiguous: whether close competing hypotheses shortened the chain.
         cost: the chosen hypothesis's cost (0 for an empty chain).
+        after_gap: indices of the points labelled beyond one missing marker (slots
+            ``len(indices) + 1`` on), where no other hypothesis competes.
+        followed: whether the last frame sets' labels decided between close hypotheses.
     """
 
     finger: Finger
@@ -107,6 +115,8 @@ class ChainAssignment:
     reason: str = ""
     ambiguous: bool = False
     cost: float = 0.0
+    after_gap: tuple[int, ...] = ()
+    followed: bool = False
 
     @property
     def complete(self) -> bool:
@@ -117,6 +127,18 @@ class ChainAssignment:
     def joints(self) -> tuple[str, ...]:
         """Marker names of the labelled prefix (``mcp pip ...``)."""
         return self.finger.marker_joints[: len(self.indices)]
+
+    @property
+    def joints_after_gap(self) -> tuple[str, ...]:
+        """Marker names of :attr:`after_gap`."""
+        start = len(self.indices) + 1
+        return self.finger.marker_joints[start : start + len(self.after_gap)]
+
+    def labelled(self) -> dict[int, int]:
+        """Slot (``Finger.marker_joints`` index) -> point index of every labelled marker."""
+        out = dict(enumerate(self.indices))
+        out.update({len(self.indices) + 1 + k: i for k, i in enumerate(self.after_gap)})
+        return out
 
 
 def marker_offsets(finger: Finger, dims: HandDimensions) -> np.ndarray:
@@ -444,9 +466,12 @@ def assign_finger_with_limits(
     limits: BandLimits,
     *,
     options: AssignmentOptions = AssignmentOptions(),
+    previous: Mapping[int, Vec3] | None = None,
 ) -> ChainAssignment:
     """:func:`assign_finger` with the bands as :func:`band_limits` (or
-    :meth:`DistanceBandModel.limits`) give them."""
+    :meth:`DistanceBandModel.limits`) give them; ``previous`` (slot -> last labelled
+    position, reference frame) lets the last frame sets decide between close
+    hypotheses (:func:`choose_labelling`)."""
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     n = len(pts)
     if n == 0:
@@ -462,7 +487,7 @@ def assign_finger_with_limits(
     nodes: list[list[float]] = [*pts.tolist(), list(vec3(np.asarray(ru_centre, dtype=np.float64)))]
     dist = _distances(nodes)  # node n is the RU centre
     found = _hypotheses(n, n_slots, nodes, dist, limits=limits, cos_max_turn=cos_max_turn)
-    return choose_labelling(finger, found, n_points=n, options=options)
+    return choose_labelling(finger, found, n_points=n, options=options, nodes=nodes, previous=previous)
 
 
 def choose_labelling(
@@ -471,8 +496,17 @@ def choose_labelling(
     *,
     n_points: int,
     options: AssignmentOptions = AssignmentOptions(),
+    nodes: Sequence[Sequence[float]] | None = None,
+    previous: Mapping[int, Vec3] | None = None,
 ) -> ChainAssignment:
     """The assignment the search's hypotheses decide (:func:`assign_finger`).
+
+    Where close hypotheses compete, the one that moves each marker by less than
+    :data:`FOLLOW_NEAR` of the shortest spacing of the ``previous`` labelled markers
+    (at least two) while every other moves one by more than :data:`FOLLOW_FAR` wins
+    (the finger is followed); else only the prefix the close hypotheses agree on is
+    labelled. A chain that reaches the tip with one missing marker is labelled beyond
+    the gap where no other hypothesis competes.
 
     Args:
         finger: the finger.
@@ -480,6 +514,8 @@ def choose_labelling(
             -1 for a gap), cost, number of points labelled); the empty one included.
         n_points: candidate points of the colour.
         options: the search's thresholds (the ambiguity margin).
+        nodes: the candidate points (rows), for following.
+        previous: slot -> (x, y, z) of the last labelled markers.
     """
     n, n_slots = n_points, len(finger.marker_joints)
     most = max(count for _, _, count in found)
@@ -490,8 +526,19 @@ def choose_labelling(
     candidates = sorted(((s, c) for s, c, count in found if count == most and s[-1] >= 0), key=lambda x: x[1])
     best, best_cost = candidates[0]
     close = [s for s, c in candidates if c - best_cost < options.ambiguity_margin or -1 in s or -1 in best]
-    chosen = _labelled(best)
     ambiguous = any(s != best for s in close)
+    followed = False
+    if ambiguous and nodes is not None and previous:
+        winner = _followed(close, nodes, previous)
+        if winner is not None:
+            best, ambiguous, followed = winner, False, True
+            best_cost = next(c for s, c in candidates if s == best)
+    chosen = _labelled(best)
+    after_gap: tuple[int, ...] = ()
+    if not ambiguous and -1 in best and len(best) == n_slots:
+        # only a chain that reaches the tip: a last point after the gap that is not
+        # the tip could as well be the tip with two markers missing (never searched)
+        after_gap = best[len(chosen) + 1 :]
     if ambiguous:
         common: list[int] = []
         for k in range(n_slots):
@@ -514,7 +561,37 @@ def choose_labelling(
             reason = (
                 f"chain broken after {joints[len(chosen) - 1]}: no plausible {joints[len(chosen)]} marker"
             )
-    return ChainAssignment(finger, chosen, reason=reason, ambiguous=ambiguous, cost=best_cost)
+    return ChainAssignment(
+        finger,
+        chosen,
+        reason=reason,
+        ambiguous=ambiguous,
+        cost=best_cost,
+        after_gap=after_gap,
+        followed=followed,
+    )
+
+
+def _followed(
+    close: list[tuple[int, ...]], nodes: Sequence[Sequence[float]], previous: Mapping[int, Vec3]
+) -> tuple[int, ...] | None:
+    """The one close hypothesis that keeps every marker near its last position
+    (:func:`choose_labelling`), or None."""
+    if len(previous) < 2:
+        return None
+    last = list(previous.values())
+    spacing = min(math.dist(a, b) for a, b in itertools.combinations(last, 2))
+    near: list[tuple[int, ...]] = []
+    for slots in close:
+        moved = [math.dist(nodes[p], previous[k]) for k, p in enumerate(slots) if p >= 0 and k in previous]
+        if not moved:
+            return None  # a hypothesis the last labels say nothing about
+        farthest = max(moved)
+        if farthest < FOLLOW_NEAR * spacing:
+            near.append(slots)
+        elif farthest <= FOLLOW_FAR * spacing:
+            return None  # neither near nor clearly away: the motion is too fast to follow
+    return near[0] if len(near) == 1 else None
 
 
 def _distances(nodes: list[list[float]]) -> list[list[float]]:

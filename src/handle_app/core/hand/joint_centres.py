@@ -19,7 +19,8 @@ MCP is abducted). It is oriented so positive flexion turns a bone palmar (about
 its bend (thesis 4.2.1 constraint 2: the thumb MCP is always flexed) or, nearly straight,
 by the prior axis. A chain too short or too straight for a plane (its markers less than
 ``min_plane_spread`` mm off a line) uses the prior axis: base +Y (fingers) or the
-thumb's neutral flexion axis, made perpendicular to the chain.
+thumb's prior flexion axis (:data:`DEFAULT_THUMB_AXIS_BASE`, or the session's own),
+made perpendicular to the chain.
 """
 
 from __future__ import annotations
@@ -32,22 +33,26 @@ from itertools import pairwise
 import numpy as np
 
 from handle_app.core.hand.anatomy import Finger
-from handle_app.core.hand.pose import rotation_x, rotation_y, rotation_z
-from handle_app.core.hand.skeleton import THUMB_BASE_DEG
 from handle_app.core.hand.vec3 import Vec3, cross, dot, rows, scale, sub, unit, vec3
 
 MAX_ITERATIONS = 100
 CONVERGED_MM = 1e-6
 
 
-def neutral_thumb_axis_base() -> np.ndarray:
-    """(3,) the thumb's flexion axis with every joint at zero, base frame (the prior).
+DEFAULT_THUMB_AXIS_BASE: tuple[float, float, float] = (0.0, math.sqrt(0.5), -math.sqrt(0.5))
+"""The prior thumb flexion axis in the base frame until the session gives its own.
 
-    The thumb frame at the CMC of :mod:`handle_app.core.hand.skeleton` (yaw 30, palmar
-    pitch 10, roll -45 degrees): its Y axis.
-    """
-    yaw, pitch, roll = np.radians(THUMB_BASE_DEG)
-    return (rotation_z(yaw) @ rotation_y(pitch) @ rotation_x(roll))[:, 1]
+Anatomy, not any one hand: with the thumb along the forearm its nail faces half
+radially, half dorsally (pronated about 45 degrees against the palm), so its flexion
+axis (positive flexion palmar) lies half way between radial +Y and palmar -Z. The hand
+stage replaces it by the mean axis fitted where the session's thumb is bent
+(:class:`~handle_app.core.hand.tracking.AxisTrack`).
+"""
+
+
+def neutral_thumb_axis_base() -> np.ndarray:
+    """(3,) :data:`DEFAULT_THUMB_AXIS_BASE` as an array."""
+    return np.array(DEFAULT_THUMB_AXIS_BASE)
 
 
 @dataclass(frozen=True, eq=False)
@@ -396,6 +401,7 @@ def fingers_joint_centres(
 
 
 __all__ = [
+    "DEFAULT_THUMB_AXIS_BASE",
     "FingerCentres",
     "finger_joint_centres",
     "fingers_joint_centres",

@@ -2,19 +2,23 @@
 
 Per frame set, :meth:`HandReconstructor.reconstruct`
 
-1. identifies the wrist fixture among the wrist-kind points and builds the base frame
-   and the RU centre (:mod:`~handle_app.core.hand.wrist`); without it nothing else can
-   be placed and the frame set is reported failed (a :class:`Problem`, no exception);
+1. identifies the wrist fixture among the wrist-kind points, of whatever shape, from
+   the triangle, the hand and the last frame sets, and builds the base frame and the
+   RU centre (:mod:`~handle_app.core.hand.fixture`); without it nothing else can be
+   placed and the frame set is reported failed (a :class:`Problem`, no exception);
 2. assigns each finger colour's points to the finger's joints
    (:mod:`~handle_app.core.hand.assignment`) with distance bands from the tracked bone
-   lengths (:mod:`~handle_app.core.hand.bone_lengths`);
+   lengths (:mod:`~handle_app.core.hand.bone_lengths`), the last frame sets' labels
+   deciding between labellings that fit about equally well, a chain with one missing
+   marker labelled beyond it where no other labelling competes;
 3. approximates the joint centres (:mod:`~handle_app.core.hand.joint_centres`);
 4. describes the hand in DH parameters (:mod:`~handle_app.core.hand.dh`): ``frame_1``
    from the middle MCP (or, with the middle finger missing, the mean direction of the
    MCPs reached, reported as a problem); a finger without markers gets an empty chain;
 5. offers the bone lengths of every complete, unambiguous finger to the tracker.
 
-The reconstructor's only state is the bone-length tracker: frame sets are processed in
+The reconstructor's state is one :class:`~handle_app.core.hand.tracking.HandState`
+(fixture, bone lengths, last labels, the thumb's axis): frame sets are processed in
 order. ``model_complete`` is set when the base frame and all five chains are complete.
 """
 
@@ -36,8 +40,10 @@ from handle_app.core.hand.assignment import (
 )
 from handle_app.core.hand.bone_lengths import BoneLengthTracker
 from handle_app.core.hand.dh import finger_chain, wrist_frame
-from handle_app.core.hand.joint_centres import fingers_joint_centres, neutral_thumb_axis_base
-from handle_app.core.hand.wrist import identify_wrist_fixture
+from handle_app.core.hand.fixture import FixtureIdentifier, FixtureOptions, FixtureTrack, hand_cue
+from handle_app.core.hand.joint_centres import DEFAULT_THUMB_AXIS_BASE, fingers_joint_centres
+from handle_app.core.hand.tracking import HandState
+from handle_app.core.hand.vec3 import Vec3
 from handle_app.core.imaging.blobs import MarkerKind
 from handle_app.core.session.color_thresholds import ColorThresholds
 from handle_app.core.session.hand_dimensions import HandDimensions
@@ -52,20 +58,23 @@ class ReconstructionParameters:
     """Thresholds of the hand stage.
 
     Attributes:
-        wrist_side_tolerance: mm a fixture triangle side may deviate from the glove's.
+        fixture: the wrist fixture's identification thresholds.
         assignment: the finger assignment's thresholds (thesis: 5 mm distance tolerance).
         min_plane_spread: mm RMS off a line under which a finger's markers do not fit
             its flexion plane (the prior axis is used).
-        thumb_prior_base: (3,) the thumb's neutral flexion axis in the base frame.
+        thumb_prior_base: (3,) the thumb's prior flexion axis in the base frame until
+            the session's own is learned.
+        follow_max_gap: frame sets a finger's last labels are followed over.
         tracker_window, tracker_min_samples, tracker_max_deviation: the bone-length
             tracker's running-median window, samples before it is used, and the
             relative window around the measured lengths it may never leave.
     """
 
-    wrist_side_tolerance: float = 4.0
+    fixture: FixtureOptions = field(default_factory=FixtureOptions)
     assignment: AssignmentOptions = field(default_factory=AssignmentOptions)
     min_plane_spread: float = 1.5
-    thumb_prior_base: tuple[float, float, float] = tuple(float(v) for v in neutral_thumb_axis_base())  # type: ignore[assignment]
+    thumb_prior_base: tuple[float, float, float] = DEFAULT_THUMB_AXIS_BASE
+    follow_max_gap: int = 10
     tracker_window: int = 60
     tracker_min_samples: int = 5
     tracker_max_deviation: float = 0.15
@@ -95,6 +104,7 @@ class HandReconstructor:
         dims: the subject's hand (complete: every bone, joint, fingertip and markers).
         thresholds: the colours; each finger colour's ``finger``, the ``wrist`` colour.
         parameters: thresholds of the stage.
+        state: the state to continue from (a new one by default).
 
     Raises:
         ProcessingError: incomplete hand dimensions or colours without fingers.
@@ -106,6 +116,7 @@ class HandReconstructor:
         thresholds: ColorThresholds,
         *,
         parameters: ReconstructionParameters = ReconstructionParameters(),
+        state: HandState | None = None,
     ) -> None:
         gaps = dims.missing()
         if gaps:
@@ -121,16 +132,33 @@ class HandReconstructor:
             c.name: c.finger for c in thresholds.colors if c.finger is not None
         }
         self.wrist_color = thresholds.wrist_color.name
-        self.tracker = BoneLengthTracker.from_dimensions(
-            dims,
-            window=parameters.tracker_window,
-            min_samples=parameters.tracker_min_samples,
-            max_relative_deviation=parameters.tracker_max_deviation,
-        )
+        if state is None:
+            state = HandState(
+                fixture=FixtureTrack.of(dims),
+                bones=BoneLengthTracker.from_dimensions(
+                    dims,
+                    window=parameters.tracker_window,
+                    min_samples=parameters.tracker_min_samples,
+                    max_relative_deviation=parameters.tracker_max_deviation,
+                ),
+            )
+        self.state = state
+        self._fixture = FixtureIdentifier(dims, options=parameters.fixture, track=state.fixture)
         self._offsets = {f: marker_offsets(f, dims) for f in FINGERS}
         self._band_models = {f: DistanceBandModel(f, dims, options=parameters.assignment) for f in FINGERS}
         self._thumb_prior_base = np.array(parameters.thumb_prior_base)
         self.last_fingers: dict[Finger, FingerResult] = {}
+
+    @property
+    def tracker(self) -> BoneLengthTracker:
+        """The bone-length tracker of :attr:`state`."""
+        return self.state.bones
+
+    def thumb_prior_base(self) -> np.ndarray:
+        """(3,) the thumb's prior flexion axis in the base frame: the session's learned
+        mean axis once there is one, else the parameters'."""
+        learned = self.state.thumb_axis.mean()
+        return self._thumb_prior_base if learned is None else np.array(learned)
 
     # -----------------------------------------------------------------------------
     def reconstruct(
@@ -167,9 +195,7 @@ class HandReconstructor:
         wrist_points = [positions[row] for row in wrist_rows]
         by_finger = {f: positions.take(rows, axis=0) for f, rows in finger_rows.items()}
 
-        fixture = identify_wrist_fixture(
-            positions.take(wrist_rows, axis=0), self.dims, tolerance=self.parameters.wrist_side_tolerance
-        )
+        fixture = self._fixture.identify(positions.take(wrist_rows, axis=0), hand_cue(by_finger), frame=frame)
         self.last_fingers = {}
         if not fixture.ok or fixture.base2ref is None:
             problems.append(Problem(STAGE, f"frame {frame}: no base frame: {fixture.reason}"))
@@ -198,11 +224,19 @@ class HandReconstructor:
         for finger in FINGERS:
             candidates = candidates_of[finger] = by_finger[finger]
             limits = self._band_models[finger].limits(self.tracker.lengths(finger))
+            track = self.state.fingers[finger]
             assignment = assign_finger_with_limits(
-                finger, candidates, ru, limits, options=self.parameters.assignment
+                finger,
+                candidates,
+                ru,
+                limits,
+                options=self.parameters.assignment,
+                previous=track.recent(frame, self.parameters.follow_max_gap),
             )
             assignments[finger] = assignment
-            chosen = set(assignment.indices)
+            slots = assignment.labelled()
+            track.update({slot: _vec(candidates[i]) for slot, i in slots.items()}, frame)
+            chosen = set(slots.values())
             unassigned.extend(candidates[i] for i in range(len(candidates)) if i not in chosen)
             if not assignment.complete:
                 problems.append(
@@ -212,6 +246,10 @@ class HandReconstructor:
                         f"{assignment.reason}",
                     )
                 )
+            markers.extend(
+                LabelledPoint(finger.value, name, candidates[i].copy())
+                for name, i in zip(assignment.joints_after_gap, assignment.after_gap, strict=True)
+            )
             if not assignment.indices:
                 continue
             labelled[finger] = candidates.take(
@@ -227,8 +265,12 @@ class HandReconstructor:
             ru,
             base2ref,
             min_plane_spread=self.parameters.min_plane_spread,
-            thumb_prior_base=self._thumb_prior_base,
+            thumb_prior_base=self.thumb_prior_base(),
         )
+        thumb = results.get(Finger.THUMB)
+        if thumb is not None and thumb.axis_from_plane:
+            ax, ay, az = (base2ref[:3, :3].T @ thumb.axis).tolist()
+            self.state.thumb_axis.add((ax, ay, az))
         for finger in FINGERS:
             result = results.get(finger)
             if result is None:
@@ -255,7 +297,8 @@ class HandReconstructor:
             self.last_fingers[finger] = FingerResult(
                 assignments[finger], candidates_of[finger].copy(), centres, chains[finger]
             )
-            if assignments[finger].complete and not assignments[finger].ambiguous:
+            done = assignments[finger]
+            if done.complete and not done.ambiguous and not done.followed:
                 self.tracker.update(finger, _bone_lengths(ru, centres))
 
         complete = all(assignments[f].complete for f in FINGERS) and bool(wrist_chain)
@@ -314,6 +357,11 @@ def _positions(points: list[MarkerPoint]) -> tuple[np.ndarray, list[bool]]:
                 positions[row] = position
     finite: list[bool] = np.all(np.isfinite(positions), axis=1).tolist()
     return positions, finite
+
+
+def _vec(row: np.ndarray) -> Vec3:
+    x, y, z = row.tolist()
+    return (x, y, z)
 
 
 def _bone_lengths(ru: np.ndarray, centres: np.ndarray) -> list[float]:

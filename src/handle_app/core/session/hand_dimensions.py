@@ -6,6 +6,7 @@ All lengths in mm.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -24,6 +25,8 @@ from handle_app.core.session.xmlio import (
 )
 
 FILE_NAME = "hand_dimensions.xml"
+FIXTURE_MARKERS: tuple[str, ...] = ("w1", "w2", "w3")
+"""The wrist fixture's marker names (``w1`` radial, ``w2`` ulnar end of the base, ``w3`` apex)."""
 
 
 @dataclass
@@ -52,6 +55,36 @@ class MarkerDimensions:
     extras: XmlExtras = NO_EXTRAS
 
 
+@dataclass(frozen=True)
+class MeasuredFixture:
+    """The optional ``<fixture>`` of ``<wrist>``: the measured wrist-fixture triangle.
+
+    Attributes:
+        markers: ``w1 w2 w3`` -> (x, y, z) marker centre, mm, in the base frame with its
+            origin at the fixture's reference point ``P`` (``../shared/session-format.md``,
+            "The wrist fixture and the base frame").
+    """
+
+    markers: dict[str, tuple[float, float, float]]
+    extras: XmlExtras = NO_EXTRAS
+    marker_extras: dict[str, XmlExtras] = field(default_factory=dict)
+
+    def side(self, a: str, b: str) -> float:
+        """Distance (mm) between the markers ``a`` and ``b``."""
+        return math.dist(self.markers[a], self.markers[b])
+
+    def apex_height(self) -> float:
+        """Distance (mm) of ``w3`` from the line ``w1 w2`` (0 for no triangle)."""
+        (ax, ay, az), (bx, by, bz), (cx, cy, cz) = (self.markers[n] for n in FIXTURE_MARKERS)
+        ux, uy, uz = ax - bx, ay - by, az - bz
+        vx, vy, vz = cx - bx, cy - by, cz - bz
+        base = math.sqrt(ux * ux + uy * uy + uz * uz)
+        if base == 0.0:
+            return 0.0
+        area2 = math.sqrt((uy * vz - uz * vy) ** 2 + (uz * vx - ux * vz) ** 2 + (ux * vy - uy * vx) ** 2)
+        return area2 / base
+
+
 @dataclass
 class HandDimensions:
     """The whole ``hand_dimensions.xml``.
@@ -62,6 +95,8 @@ class HandDimensions:
         wrist_offset: distance of the wrist joint from the wrist fixture, mm.
         wrist_diameter: diameter of the radioulnar (RU) wrist joint, mm.
         markers: marker sizes; None only in a partial file (``<markers>`` absent).
+        fixture: the measured wrist-fixture triangle, None where not measured (then
+            the hand stage learns it from the session).
     """
 
     fingers: dict[Finger, FingerDimensions]
@@ -72,6 +107,7 @@ class HandDimensions:
     bone_dimensions_extras: XmlExtras = NO_EXTRAS
     joint_dimensions_extras: XmlExtras = NO_EXTRAS
     wrist_extras: XmlExtras = NO_EXTRAS
+    fixture: MeasuredFixture | None = None
 
     @classmethod
     def thesis(cls) -> HandDimensions:
@@ -212,6 +248,8 @@ def read_hand_dimensions(
     if len(ru_nodes) != 1:
         raise wrist.error('needs exactly one <joint name="ru"> with the wrist joint\'s diameter')
     wrist_diameter = _positive(ru_nodes[0], ru_nodes[0].float_child("diameter"), "wrist ru diameter")
+    fixture_node = wrist.optional_child("fixture")
+    fixture = None if fixture_node is None else _read_fixture(fixture_node)
     wrist_extras = wrist.extras()
 
     for finger in FINGERS:
@@ -258,6 +296,7 @@ def read_hand_dimensions(
         bone_dimensions_extras=bones_node.extras(),
         joint_dimensions_extras=joints_node.extras(),
         wrist_extras=wrist_extras,
+        fixture=fixture,
     )
     if not partial:
         gaps = dimensions.missing()
@@ -266,6 +305,35 @@ def read_hand_dimensions(
                 label, f"{gaps[0]} is missing" + (f" (and {len(gaps) - 1} more)" if len(gaps) > 1 else "")
             )
     return dimensions
+
+
+def _read_fixture(node: Node) -> MeasuredFixture:
+    """``<fixture>``: one ``<marker name=...>`` with ``<x> <y> <z>`` for each of ``w1 w2 w3``."""
+    markers: dict[str, tuple[float, float, float]] = {}
+    marker_extras: dict[str, XmlExtras] = {}
+    for marker in node.children("marker"):
+        name = marker.attr("name")
+        if name not in FIXTURE_MARKERS:
+            raise marker.error(
+                f"the fixture has no marker '{name}'; its markers are {', '.join(FIXTURE_MARKERS)}"
+            )
+        if name in markers:
+            raise marker.error(f"fixture marker '{name}' is given twice")
+        marker.path = f"{node.path}/marker[@name='{name}']"
+        markers[name] = marker.xyz()
+        extras = marker.extras()
+        if extras:
+            marker_extras[name] = extras
+    absent = [name for name in FIXTURE_MARKERS if name not in markers]
+    if absent:
+        raise node.error(
+            f"fixture marker '{absent[0]}' is missing; give all of {', '.join(FIXTURE_MARKERS)} "
+            "or remove <fixture> (handle-app measure-fixture writes it)"
+        )
+    fixture = MeasuredFixture(markers=markers, extras=node.extras(), marker_extras=marker_extras)
+    if fixture.apex_height() <= 0.0:
+        raise node.error("the fixture's markers lie on one line (no triangle); measure the fixture again")
+    return fixture
 
 
 # writing ---------------------------------------------------------------------------
@@ -290,6 +358,8 @@ def hand_dimensions_tree(dimensions: HandDimensions) -> etree._Element:
     wrist = sub(joints, "wrist")
     sub(wrist, "offset", fmt_float(dimensions.wrist_offset))
     sub(sub(wrist, "joint", name="ru"), "diameter", fmt_float(dimensions.wrist_diameter))
+    if dimensions.fixture is not None:
+        _write_fixture(sub(wrist, "fixture"), dimensions.fixture)
     dimensions.wrist_extras.apply(wrist)
     for finger in FINGERS:
         dims = dimensions.fingers.get(finger)
@@ -311,6 +381,15 @@ def hand_dimensions_tree(dimensions: HandDimensions) -> etree._Element:
         dimensions.markers.extras.apply(markers)
     dimensions.extras.apply(root)
     return root
+
+
+def _write_fixture(node: etree._Element, fixture: MeasuredFixture) -> None:
+    for name in FIXTURE_MARKERS:
+        marker = sub(node, "marker", name=name)
+        for axis, value in zip(("x", "y", "z"), fixture.markers[name], strict=True):
+            sub(marker, axis, fmt_float(value))
+        fixture.marker_extras.get(name, NO_EXTRAS).apply(marker)
+    fixture.extras.apply(node)
 
 
 def write_hand_dimensions(path: Path, dimensions: HandDimensions) -> None:
