@@ -12,7 +12,14 @@ import traceback
 from collections.abc import Sequence
 
 from handle_app import __version__
-from handle_app.cli import calibration_commands, gui_command, record_command, session_commands, synth_command
+from handle_app.cli import (
+    calibration_commands,
+    fixture_command,
+    gui_command,
+    record_command,
+    session_commands,
+    synth_command,
+)
 from handle_app.cli.exit_codes import ExitCode
 from handle_app.core.errors import HandleError
 
@@ -38,6 +45,7 @@ def build_parser() -> argparse.ArgumentParser:
     session_commands.add_check(subparsers)
     session_commands.add_process(subparsers)
     session_commands.add_export(subparsers)
+    fixture_command.add_measure_fixture(subparsers)
     synth_command.add_synth(subparsers)
     calibration_commands.add_calibration_commands(subparsers)
     gui_command.add_gui(subparsers)
