@@ -74,7 +74,7 @@ def test_a_loose_fixture_is_not_rigid() -> None:
 def test_a_few_outliers_are_left_out() -> None:
     rng = np.random.default_rng(5)
     frames = recording(rng, 40)
-    frames[7] = {k: v + rng.normal(0.0, 6.0, 3) for k, v in frames[7].items()}  # type: ignore[union-attr]
+    frames[7] = {k: v + rng.normal(0.0, 6.0, 3) for k, v in frames[7].items()}
     result = measure_fixture(frames, marker_diameter=15.0)
     assert result.ok and result.outliers == 1
 
