@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from handle_app.core.hand.anatomy import FINGERS, Finger
-from handle_app.core.hand.assignment import assign_finger, distance_bands
+from handle_app.core.hand.assignment import assign_finger, choose_labelling, distance_bands
 from handle_app.core.hand.bone_lengths import BoneLengthTracker
 from handle_app.core.hand.reconstruction import HandReconstructor
 from handle_app.core.hand.skeleton import hand_skeleton
@@ -145,3 +145,42 @@ def test_tracker_rejects_outliers_and_cannot_drift_out_of_its_window() -> None:
         tracker.update(Finger.MIDDLE, anchor * (1.0 + 0.005 * step))
     assert np.all(tracker.lengths(Finger.MIDDLE) <= anchor * 1.1 + 1e-9)
     assert tracker.rejected > 0
+
+
+def test_close_labellings_are_decided_by_the_last_frame_set() -> None:
+    nodes = [[0.0, 0.0, 0.0], [0.0, 40.0, 0.0], [0.0, 42.0, 20.0], [0.0, 60.0, 25.0]]
+    # two hypotheses as good as each other: points 1 and 2 swap the PIP and DIP
+    found = [((), 0.0, 0), ((0, 1, 2, 3), 1.0, 4), ((0, 2, 1, 3), 1.2, 4)]
+    alone = choose_labelling(Finger.INDEX, found, n_points=4)
+    assert alone.ambiguous and alone.indices == (0,)
+    last = {0: (0.5, 0.0, 0.0), 1: (0.0, 41.0, 0.5), 2: (0.0, 42.5, 19.0), 3: (0.0, 60.0, 24.0)}
+    followed = choose_labelling(Finger.INDEX, found, n_points=4, nodes=nodes, previous=last)
+    assert followed.followed and not followed.ambiguous and followed.indices == (0, 1, 2, 3)
+    swapped = {0: last[0], 1: last[2], 2: last[1], 3: last[3]}
+    assert choose_labelling(Finger.INDEX, found, n_points=4, nodes=nodes, previous=swapped).indices == (
+        0,
+        2,
+        1,
+        3,
+    )
+    # moved too far to tell (between a quarter and a half of the markers' spacing)
+    fast = {k: (x + 6.0, y, z) for k, (x, y, z) in last.items()}
+    too_fast = choose_labelling(Finger.INDEX, found, n_points=4, nodes=nodes, previous=fast)
+    assert too_fast.ambiguous and not too_fast.followed
+
+
+@pytest.mark.parametrize("missing", ["pip", "dip"])
+def test_a_chain_with_a_missing_middle_marker_still_labels_its_tip(poses, missing: str) -> None:
+    rng = np.random.default_rng(14)
+    reconstructor = HandReconstructor(DIMS, THRESHOLDS)
+    tips = 0
+    frames = poses[Motion.FINGER_FLEX]
+    for index, pose in enumerate(frames):
+        points, names, _ = glove_points(pose, DIMS, rng, drop=[("index", missing)])
+        config = reconstructor.reconstruct(points, frame=index)
+        index_labels = {m.name: m.position for m in config.markers if m.finger == "index"}
+        assert missing not in index_labels
+        for name, position in index_labels.items():
+            assert true_name(position, points, names) == ("index", name)
+        tips += "tip" in index_labels
+    assert tips >= 0.9 * len(frames)

@@ -503,10 +503,10 @@ def choose_labelling(
 
     Where close hypotheses compete, the one that moves each marker by less than
     :data:`FOLLOW_NEAR` of the shortest spacing of the ``previous`` labelled markers
-    (at least two) while every other moves one by more than :data:`FOLLOW_FAR` wins
-    (the finger is followed); else only the prefix the close hypotheses agree on is
-    labelled. A chain that reaches the tip with one missing marker is labelled beyond
-    the gap where no other hypothesis competes.
+    (at least two) while every other moves one by more than :data:`FOLLOW_FAR`, or puts
+    a point where another slot's marker was, wins (the finger is followed); else only
+    the prefix the close hypotheses agree on is labelled. A chain that reaches the tip
+    with one missing marker is labelled beyond the gap where no other hypothesis competes.
 
     Args:
         finger: the finger.
@@ -581,15 +581,28 @@ def _followed(
         return None
     last = list(previous.values())
     spacing = min(math.dist(a, b) for a, b in itertools.combinations(last, 2))
+    near_mm, far_mm = FOLLOW_NEAR * spacing, FOLLOW_FAR * spacing
     near: list[tuple[int, ...]] = []
     for slots in close:
-        moved = [math.dist(nodes[p], previous[k]) for k, p in enumerate(slots) if p >= 0 and k in previous]
+        moved: list[float] = []
+        contradicted = False  # a point where another slot's marker was
+        for k, p in enumerate(slots):
+            if p < 0:
+                continue
+            for j, q in previous.items():
+                d = math.dist(nodes[p], q)
+                if j == k:
+                    moved.append(d)
+                elif d < near_mm:
+                    contradicted = True
+        if contradicted:
+            continue
         if not moved:
             return None  # a hypothesis the last labels say nothing about
         farthest = max(moved)
-        if farthest < FOLLOW_NEAR * spacing:
+        if farthest < near_mm:
             near.append(slots)
-        elif farthest <= FOLLOW_FAR * spacing:
+        elif farthest <= far_mm:
             return None  # neither near nor clearly away: the motion is too fast to follow
     return near[0] if len(near) == 1 else None
 
