@@ -7,12 +7,16 @@ fixture, marker assignment, joint centres, DH chains, bone-length tracking) fram
 after frame set, as the pipeline runs it. Thesis table 6.2 for comparison: hand model
 reconstruction 0.2 ms per frame set (C++, without the labelling's checks).
 
+The wrist fixture is learned from the frame sets (no ``<fixture>``, as a session without
+a measurement) unless ``--measured-fixture`` gives the hand stage the glove's triangle.
+
     .venv/bin/python benchmarks/bench_hand.py --frames 300 --motion tip-to-tip
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import statistics
 import time
 
@@ -23,8 +27,14 @@ from handle_app.core.hand.reconstruction import HandReconstructor
 from handle_app.core.hand.skeleton import hand_skeleton
 from handle_app.core.imaging.blobs import MarkerKind
 from handle_app.core.session import HandDimensions
+from handle_app.core.session.hand_dimensions import MeasuredFixture
 from handle_app.core.stereo.points import MarkerPoint
-from handle_app.core.synth.glove import FINGER_COLORS, WRIST_COLOR, glove_marker_positions
+from handle_app.core.synth.glove import (
+    FINGER_COLORS,
+    FIXTURE_OFFSETS_BASE,
+    WRIST_COLOR,
+    glove_marker_positions,
+)
 from handle_app.core.synth.glove_thresholds import glove_color_thresholds
 from handle_app.core.synth.motions import HAND_MOTIONS, Motion, motion_frames
 
@@ -54,9 +64,17 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=300)
     parser.add_argument("--motion", type=Motion, default=Motion.TIP_TO_TIP, choices=sorted(HAND_MOTIONS))
+    parser.add_argument(
+        "--measured-fixture",
+        action="store_true",
+        help="give the hand stage the glove's triangle as <fixture>",
+    )
     args = parser.parse_args()
     sets = point_sets(args.motion, args.frames)
     dims = HandDimensions.thesis()
+    if args.measured_fixture:
+        measured = {k: (float(v[0]), float(v[1]), float(v[2])) for k, v in FIXTURE_OFFSETS_BASE.items()}
+        dims = dataclasses.replace(dims, fixture=MeasuredFixture(markers=measured))
     thresholds = glove_color_thresholds()
     start = time.perf_counter()
     reconstructor = HandReconstructor(dims, thresholds)
@@ -67,7 +85,11 @@ def main() -> None:
         config = reconstructor.reconstruct(points, frame=index)
         times.append((time.perf_counter() - start) * 1000.0)
         complete += config.model_complete
-    print(f"hand stage: {len(sets)} frame sets of {args.motion.value}, 23 points each, {complete} complete")
+    fixture = "measured" if args.measured_fixture else "learned"
+    print(
+        f"hand stage: {len(sets)} frame sets of {args.motion.value}, 23 points each, {complete} complete, "
+        f"fixture {fixture}"
+    )
     print(
         f"  {statistics.mean(times):.2f} ms per frame set (median {statistics.median(times):.2f}, "
         f"std {statistics.pstdev(times):.2f}, max {max(times):.2f}); set-up {setup_ms:.1f} ms per session"
