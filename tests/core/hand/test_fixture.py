@@ -234,3 +234,19 @@ def test_a_triangle_unlike_the_measured_one_is_rejected(poses) -> None:
     result = identify_wrist_fixture(wrist, dataclasses.replace(DIMS, fixture=measured), cue=cue)
     assert not result.ok
     assert "measured" in result.reason
+
+
+def test_the_hand_cue_points_to_the_hand_and_radially(poses) -> None:
+    rng = np.random.default_rng(26)
+    for pose in poses:
+        points, _, skeleton = glove_points(pose, DIMS, rng)
+        stray = dataclasses.replace(
+            next(p for p in points if p.kind is MarkerKind.FINGER and p.color == THRESHOLDS.wrist_color.name),
+            position=skeleton.fixture_point - 400.0 * skeleton.base2ref[:3, 0],
+        )
+        _, cue = _wrist_and_cue([*points, stray])  # a stray thumb-coloured point far behind the wrist
+        assert cue is not None and cue.radial is not None
+        x, y = skeleton.base2ref[:3, 0], skeleton.base2ref[:3, 1]
+        assert np.dot(np.array(cue.centroid) - skeleton.fixture_point, x) > 50.0
+        radial = np.array(cue.radial)
+        assert np.dot(radial, y) > np.cos(np.radians(30.0)) * np.linalg.norm(radial)

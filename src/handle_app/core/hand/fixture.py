@@ -136,7 +136,7 @@ class HandCue:
     """Where the hand is, from the finger markers' colours (reference frame, mm).
 
     Attributes:
-        centroid: (x, y, z) mean of every finger marker point.
+        centroid: (x, y, z) where the finger markers are (:func:`hand_cue`).
         radial: direction from the ulnar to the radial fingers (not unit), or None
             where fewer than two of index to little (or thumb and one) were seen.
     """
@@ -146,10 +146,11 @@ class HandCue:
 
 
 def hand_cue(points_of: Mapping[Finger, np.ndarray]) -> HandCue | None:
-    """The :class:`HandCue` of each finger's (n, 3) candidate points; None without any."""
+    """The :class:`HandCue` of each finger's (n, 3) candidate points; None without any.
+
+    The centroid is the per-coordinate median of the fingers' means (a stray point of
+    one colour moves one mean, not the side of the triangle the hand is on)."""
     means: dict[Finger, Vec3] = {}
-    total = [0.0, 0.0, 0.0]
-    count = 0
     for finger in FINGERS:
         pts = points_of.get(finger)
         if pts is None or len(pts) == 0:
@@ -157,11 +158,10 @@ def hand_cue(points_of: Mapping[Finger, np.ndarray]) -> HandCue | None:
         rows = np.asarray(pts, dtype=np.float64).reshape(-1, 3)
         sx, sy, sz = rows.sum(axis=0).tolist()
         means[finger] = (sx / len(rows), sy / len(rows), sz / len(rows))
-        total = [total[0] + sx, total[1] + sy, total[2] + sz]
-        count += len(rows)
-    if not count:
+    if not means:
         return None
-    centroid = (total[0] / count, total[1] / count, total[2] / count)
+    columns = list(zip(*means.values(), strict=True))
+    centroid = (_median(columns[0]), _median(columns[1]), _median(columns[2]))
     long_fingers = [f for f in _RADIAL_WEIGHT if f in means]
     radial: Vec3 | None = None
     if len(long_fingers) >= 2:

@@ -43,7 +43,6 @@ from handle_app.core.hand.dh import finger_chain, wrist_frame
 from handle_app.core.hand.fixture import FixtureIdentifier, FixtureOptions, FixtureTrack, hand_cue
 from handle_app.core.hand.joint_centres import DEFAULT_THUMB_AXIS_BASE, fingers_joint_centres
 from handle_app.core.hand.tracking import HandState
-from handle_app.core.hand.vec3 import Vec3
 from handle_app.core.imaging.blobs import MarkerKind
 from handle_app.core.session.color_thresholds import ColorThresholds
 from handle_app.core.session.hand_dimensions import HandDimensions
@@ -235,7 +234,9 @@ class HandReconstructor:
             )
             assignments[finger] = assignment
             slots = assignment.labelled()
-            track.update({slot: _vec(candidates[i]) for slot, i in slots.items()}, frame)
+            if slots:
+                rows = candidates.tolist()
+                track.update({slot: (rows[i][0], rows[i][1], rows[i][2]) for slot, i in slots.items()}, frame)
             chosen = set(slots.values())
             unassigned.extend(candidates[i] for i in range(len(candidates)) if i not in chosen)
             if not assignment.complete:
@@ -357,11 +358,6 @@ def _positions(points: list[MarkerPoint]) -> tuple[np.ndarray, list[bool]]:
                 positions[row] = position
     finite: list[bool] = np.all(np.isfinite(positions), axis=1).tolist()
     return positions, finite
-
-
-def _vec(row: np.ndarray) -> Vec3:
-    x, y, z = row.tolist()
-    return (x, y, z)
 
 
 def _bone_lengths(ru: np.ndarray, centres: np.ndarray) -> list[float]:
