@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections import deque
+from collections.abc import Iterator
 
 import numpy as np
 import pytest
@@ -154,14 +155,21 @@ def _wrist_and_cue(points: list[MarkerPoint]) -> tuple[np.ndarray, HandCue | Non
     return wrist, hand_cue(by_finger)
 
 
+def _fixture_frames(
+    poses: list, fixture: dict[str, np.ndarray], rng: np.random.Generator
+) -> Iterator[tuple[int, np.ndarray, HandCue | None, dict[str, np.ndarray]]]:
+    """Per pose: its index, the wrist points, the hand's cue and the true wrist markers."""
+    for index, pose in enumerate(poses):
+        points, names, _ = glove_points(pose, DIMS, rng, fixture=fixture)
+        wrist, cue = _wrist_and_cue(points)
+        yield index, wrist, cue, true_wrist(points, names)
+
+
 def test_an_equilateral_fixture_is_followed_through_frames_without_a_hand(poses) -> None:
     rng = np.random.default_rng(21)
     fixture = triangle("near-equilateral", rng)
     identifier = FixtureIdentifier(DIMS)
-    for index, pose in enumerate(poses[:12]):
-        points, names, _ = glove_points(pose, DIMS, rng, fixture=fixture)
-        wrist, cue = _wrist_and_cue(points)
-        truth = true_wrist(points, names)
+    for index, wrist, cue, truth in _fixture_frames(poses[:12], fixture, rng):
         # every third frame set shows no finger: only the last frame set can decide
         result = identifier.identify(wrist, None if index % 3 == 2 else cue, frame=index)
         assert result.ok, result.reason
@@ -189,14 +197,12 @@ def test_a_persistent_disagreement_of_the_hand_relabels_a_learned_triangle(poses
     wrong = (right[1], right[2], right[0])  # the labels turned by one vertex
     identifier = FixtureIdentifier(DIMS, track=FixtureTrack(samples=deque([wrong] * 10)))
     sources = []
-    for index, pose in enumerate(poses[:30]):
-        points, names, _ = glove_points(pose, DIMS, rng, fixture=fixture)
-        wrist, cue = _wrist_and_cue(points)
+    for index, wrist, cue, truth in _fixture_frames(poses[:30], fixture, rng):
         result = identifier.identify(wrist, cue, frame=index)
         sources.append(result.source)
-    truth = true_wrist(points, names)
-    for name in WRIST_MARKERS:
-        np.testing.assert_array_equal(result.markers[name], truth[name])
+        if index == 29:  # relabelled by then
+            for name in WRIST_MARKERS:
+                np.testing.assert_array_equal(result.markers[name], truth[name])
     assert LabelSource.HAND in sources
 
 
@@ -204,13 +210,11 @@ def test_a_spurious_wrist_point_stays_unused_and_fewer_than_three_fail(poses) ->
     rng = np.random.default_rng(24)
     fixture = triangle("isosceles-apex", rng)
     identifier = FixtureIdentifier(DIMS)
-    for index, pose in enumerate(poses[:8]):
-        points, names, _ = glove_points(pose, DIMS, rng, fixture=fixture)
-        wrist, cue = _wrist_and_cue(points)
-        truth = true_wrist(points, names)
-        if index >= 6:  # the triangle is learned: a fourth point is no fixture marker
-            wrist = np.vstack([wrist, truth["w1"] + np.array([45.0, -20.0, 10.0])])
-        result = identifier.identify(wrist, cue, frame=index)
+    for index, wrist, cue, truth in _fixture_frames(poses[:8], fixture, rng):
+        # once the triangle is learned, a fourth point is no fixture marker
+        spurious = truth["w1"] + np.array([45.0, -20.0, 10.0])
+        candidates = wrist if index < 6 else np.vstack([wrist, spurious])
+        result = identifier.identify(candidates, cue, frame=index)
         assert result.ok, result.reason
         for name in WRIST_MARKERS:
             np.testing.assert_array_equal(result.markers[name], truth[name])
