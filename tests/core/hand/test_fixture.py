@@ -254,3 +254,21 @@ def test_the_hand_cue_points_to_the_hand_and_radially(poses) -> None:
         assert np.dot(np.array(cue.centroid) - skeleton.fixture_point, x) > 50.0
         radial = np.array(cue.radial)
         assert np.dot(radial, y) > np.cos(np.radians(30.0)) * np.linalg.norm(radial)
+
+
+def test_a_triangle_learned_from_wrong_frame_sets_is_learned_again(poses) -> None:
+    rng = np.random.default_rng(27)
+    identifier = FixtureIdentifier(DIMS)
+    wrong_shape = triangle("scalene", rng)
+    fixture = {k: 1.4 * v for k, v in wrong_shape.items()}  # the real one: 40 % larger
+    for index, wrist, cue, _ in _fixture_frames(poses[:6], wrong_shape, rng):
+        assert identifier.identify(wrist, cue, frame=index).ok
+    results = [
+        (identifier.identify(wrist, cue, frame=index), truth)
+        for index, wrist, cue, truth in _fixture_frames(poses[6:40], fixture, rng)
+    ]
+    assert not results[0][0].ok and "learned from this session" in results[0][0].reason
+    result, truth = results[-1]
+    assert result.ok, result.reason
+    for name in WRIST_MARKERS:
+        np.testing.assert_array_equal(result.markers[name], truth[name])

@@ -26,7 +26,9 @@ the three choices of the apex; they are told apart by, in this order:
 A learned triangle starts from the hand's labelling; where the hand's confident
 choice disagrees with the learned labels for ``relabel_after`` frame sets in a row,
 the learned triangle is relabelled (one ambiguous frame set never swaps labels, a
-persistent disagreement does). More wrist-sized points than three (a reflection, a
+persistent disagreement does); where exactly three wrist points fail to match the
+learned triangle ``relabel_after`` times in a row, it is learned again (it was learned
+from frame sets that were wrong). More wrist-sized points than three (a reflection, a
 split marker) are searched triple by triple with the same rules.
 
 The state (:class:`FixtureTrack`) is small and explicit: the side samples, the last
@@ -87,7 +89,7 @@ class FixtureOptions:
         max_gap: frame sets after which the last labelled markers are not followed.
         min_hand_margin_deg: the hand's lead (degrees) over the next labelling.
         relabel_after: confident disagreements of the hand in a row that relabel a
-            learned triangle.
+            learned triangle, and mismatching frame sets in a row that make it learned again.
     """
 
     side_tolerance: float = 4.0
@@ -108,6 +110,8 @@ class FixtureTrack:
         last_markers: ``w1 w2 w3`` -> (x, y, z) of the last labelled frame set.
         last_frame: its frame index.
         disagreements: confident hand choices in a row that differ from the labels.
+        rejections: frame sets in a row whose three wrist points do not match the
+            learned triangle.
     """
 
     measured: Sides | None = None
@@ -115,6 +119,7 @@ class FixtureTrack:
     last_markers: dict[str, Vec3] = field(default_factory=dict)
     last_frame: int | None = None
     disagreements: int = 0
+    rejections: int = 0
 
     @classmethod
     def of(cls, dims: HandDimensions) -> FixtureTrack:
@@ -343,6 +348,11 @@ class FixtureIdentifier:
         if not candidates:
             if known is None:
                 return WristFixture(False, f"the {n} wrist markers form no triangle")
+            if track.measured is None and n == 3:
+                track.rejections += 1
+                if track.rejections >= options.relabel_after:
+                    track.samples.clear()  # the learned triangle is not this session's: learn again
+                    track.rejections = 0
             return WristFixture(
                 False,
                 f"no three of the {n} wrist markers match the fixture triangle "
@@ -354,6 +364,7 @@ class FixtureIdentifier:
         if chosen is None:
             return WristFixture(False, reason)
         labelling, error = chosen
+        track.rejections = 0
         self._update(labelling, rows, frame, known)
         indices = dict(zip(WRIST_MARKERS, labelling.indices, strict=True))
         markers = {name: pts[i].copy() for name, i in indices.items()}
