@@ -184,3 +184,15 @@ def test_a_chain_with_a_missing_middle_marker_still_labels_its_tip(poses, missin
             assert true_name(position, points, names) == ("index", name)
         tips += "tip" in index_labels
     assert tips >= 0.9 * len(frames)
+
+
+def test_a_point_where_another_marker_was_ends_the_labels() -> None:
+    # one plausible chain, MCP then PIP; but its "MCP" point is where the DIP was
+    nodes = [[0.0, 66.0, 10.0], [0.0, 90.0, 12.0]]
+    found = [((), 0.0, 0), ((0, 1), 0.5, 2)]
+    last = {0: (0.0, 40.0, 0.0), 1: (0.0, 60.0, 0.0), 2: (0.0, 67.0, 9.0)}
+    alone = choose_labelling(Finger.INDEX, found, n_points=2)
+    assert alone.indices == (0, 1)
+    vetoed = choose_labelling(Finger.INDEX, found, n_points=2, nodes=nodes, previous=last)
+    assert vetoed.indices == ()
+    assert "mcp point lies where its dip marker was" in vetoed.reason

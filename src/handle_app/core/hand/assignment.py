@@ -550,7 +550,17 @@ def choose_labelling(
         chosen = tuple(common)
     joints = finger.marker_joints
     reason = ""
-    if len(chosen) < n_slots:
+    if nodes is not None and previous:
+        labelled = {k: p for k, p in enumerate(chosen)}
+        labelled.update({len(chosen) + 1 + k: p for k, p in enumerate(after_gap)})
+        cut = _contradicted_slot(labelled, nodes, previous)
+        if cut is not None:  # the labels end before a point where another marker was
+            slot, was = cut
+            prefix = len(chosen)
+            after_gap = after_gap[: slot - prefix - 1] if slot > prefix else ()
+            chosen = chosen[:slot]
+            reason = f"its {joints[slot]} point lies where its {joints[was]} marker was in the last frame set"
+    if len(chosen) < n_slots and not reason:
         if ambiguous:
             reason = f"{len(close)} labellings fit its {n} point(s) about equally well"
         elif -1 in best:
@@ -570,6 +580,28 @@ def choose_labelling(
         after_gap=after_gap,
         followed=followed,
     )
+
+
+def _contradicted_slot(
+    labelled: Mapping[int, int], nodes: Sequence[Sequence[float]], previous: Mapping[int, Vec3]
+) -> tuple[int, int] | None:
+    """The first slot whose point lies within :data:`FOLLOW_NEAR` of the markers' spacing
+    of where another slot's marker was, and not near its own slot's last position (more
+    than :data:`FOLLOW_FAR` away, or never seen); with the other slot. None: no such slot."""
+    if len(previous) < 2:
+        return None
+    last = list(previous.values())
+    spacing = min(math.dist(a, b) for a, b in itertools.combinations(last, 2))
+    near_mm, far_mm = FOLLOW_NEAR * spacing, FOLLOW_FAR * spacing
+    for k in sorted(labelled):
+        point = nodes[labelled[k]]
+        own = previous.get(k)
+        if own is not None and math.dist(point, own) <= far_mm:
+            continue
+        for j, q in previous.items():
+            if j != k and math.dist(point, q) < near_mm:
+                return k, j
+    return None
 
 
 def _followed(
