@@ -173,3 +173,17 @@ def test_a_nearly_straight_thumb_still_has_its_angles(reconstructor) -> None:
     truth = {d.label: float(np.degrees(v)) for d, v in pose.as_dict().items()}
     for label in ("thumb.mcp.flexion", "thumb.ip.flexion", "thumb.mcp.abduction"):
         assert abs(angles[label] - truth[label]) <= 2.0, label
+
+
+def test_the_state_carries_the_session_from_one_reconstructor_to_the_next(frames) -> None:
+    rng = np.random.default_rng(44)
+    content = frames[Motion.FINGER_FLEX]
+    point_sets = [glove_points(f.pose, DIMS, rng, drop=[("index", "pip")])[0] for f in content]
+    one = HandReconstructor(DIMS, THRESHOLDS)
+    whole = [one.reconstruct(points, frame=k) for k, points in enumerate(point_sets)]
+    first = HandReconstructor(DIMS, THRESHOLDS)
+    halves = [first.reconstruct(points, frame=k) for k, points in enumerate(point_sets[:12])]
+    second = HandReconstructor(DIMS, THRESHOLDS, state=first.state)
+    halves += [second.reconstruct(points, frame=k + 12) for k, points in enumerate(point_sets[12:])]
+    assert halves == whole
+    assert len(first.state.fixture.samples) == len(point_sets)  # the learned triangle's samples
