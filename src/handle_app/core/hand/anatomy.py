@@ -32,7 +32,7 @@ class Finger(StrEnum):
     @property
     def marker_joints(self) -> tuple[str, ...]:
         """Names of the glove's markers on this finger: the joints and ``tip``."""
-        return (*self.joints, "tip")
+        return THUMB_MARKERS if self is Finger.THUMB else FINGER_MARKERS
 
     @property
     def bones(self) -> tuple[str, ...]:
@@ -45,6 +45,8 @@ THUMB_JOINTS: tuple[str, ...] = ("cmc", "mcp", "ip")
 FINGER_JOINTS: tuple[str, ...] = ("mcp", "pip", "dip")
 THUMB_BONES: tuple[str, ...] = ("carpal", "metacarpal", "proximal", "distal")
 FINGER_BONES: tuple[str, ...] = ("metacarpal", "proximal", "middle", "distal")
+THUMB_MARKERS: tuple[str, ...] = (*THUMB_JOINTS, "tip")
+FINGER_MARKERS: tuple[str, ...] = (*FINGER_JOINTS, "tip")
 WRIST = "wrist"
 WRIST_MARKERS: tuple[str, ...] = ("w1", "w2", "w3")
 WRIST_JOINT = "ru"
