@@ -308,6 +308,7 @@ class FixtureIdentifier:
         self.dims = dims
         self.options = options
         self.track = FixtureTrack.of(dims) if track is None else track
+        self._computed: dict[tuple[int, int, int], _Labelling] = {}  # this frame set's labellings
 
     def identify(self, points: np.ndarray, cue: HandCue | None, *, frame: int) -> WristFixture:
         """Label the fixture among the (N, 3) wrist-kind ``points`` (mm, reference frame)
@@ -326,6 +327,7 @@ class FixtureIdentifier:
         known = track.sides(options)
         orders = _ORDERS if cue is None else _ORDERS[:3]
         candidates: list[tuple[_Labelling, float]] = []
+        self._computed = {}
         for triple in combinations(range(n), 3):
             for order in orders:
                 labelling = _labelling(rows, (triple[order[0]], triple[order[1]], triple[order[2]]))
@@ -339,6 +341,7 @@ class FixtureIdentifier:
                     if flipped is None:
                         continue
                     labelling = flipped
+                self._computed[labelling.indices] = labelling
                 error = math.nan
                 if known is not None:
                     error = max(abs(a - b) for a, b in zip(labelling.sides, known, strict=True))
@@ -422,7 +425,9 @@ class FixtureIdentifier:
         labelling = chosen[0]
         i, j, k = labelling.indices
         rotations = [
-            r for r in (_labelling(rows, o) for o in ((i, j, k), (j, k, i), (k, i, j))) if r is not None
+            r
+            for r in (self._computed.get(o) or _labelling(rows, o) for o in ((i, j, k), (j, k, i), (k, i, j)))
+            if r is not None
         ]
         by_hand = self._by_hand([(r, math.nan) for r in rotations], cue)
         if by_hand is None:

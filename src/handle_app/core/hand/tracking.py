@@ -59,20 +59,22 @@ class AxisTrack:
     window: int = 60
     min_samples: int = 5
     samples: deque[Vec3] = field(default_factory=deque)
+    _sum: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0], repr=False)
 
     def add(self, axis: Vec3) -> None:
         """Add one unit axis."""
         self.samples.append(axis)
+        total = self._sum
+        total[0], total[1], total[2] = total[0] + axis[0], total[1] + axis[1], total[2] + axis[2]
         while len(self.samples) > self.window:
-            self.samples.popleft()
+            ox, oy, oz = self.samples.popleft()
+            total[0], total[1], total[2] = total[0] - ox, total[1] - oy, total[2] - oz
 
     def mean(self) -> Vec3 | None:
         """The unit mean axis, None before ``min_samples`` axes (or for a zero mean)."""
         if len(self.samples) < self.min_samples:
             return None
-        x = sum(a[0] for a in self.samples)
-        y = sum(a[1] for a in self.samples)
-        z = sum(a[2] for a in self.samples)
+        x, y, z = self._sum
         length = math.sqrt(x * x + y * y + z * z)
         return None if length == 0.0 else (x / length, y / length, z / length)
 
