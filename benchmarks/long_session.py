@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import shutil
 from pathlib import Path
 
@@ -35,3 +36,24 @@ def long_session(source: Path, target: Path, frame_sets: int) -> Session:
         frames.frames = records
     session.save()
     return Session.open(target)
+
+
+def replicate_outputs(source: Session, target: Session) -> int:
+    """Give ``target`` (made by :func:`long_session` from ``source``) processed results.
+
+    Frame set ``i`` gets the source's output of frame set ``i % n`` with its own frame
+    number and timestamp, as if processing had written it. Returns the files written.
+    """
+    originals = sorted(source.output_folder.glob("*.xml"))
+    if not originals:
+        raise SystemExit(f"{source.path}: is not processed; run `handle-app process` on it first")
+    texts = [path.read_bytes() for path in originals]
+    header = re.compile(rb'<hand_configuration frame="\d+" timestamp="[^"]*"')
+    target.output_folder.mkdir(exist_ok=True)
+    written = 0
+    for frame_set in target.frame_sets():
+        text = texts[frame_set.index % len(texts)]
+        stamp = f'<hand_configuration frame="{frame_set.index}" timestamp="{frame_set.timestamp:.6f}"'
+        (target.output_path(frame_set.index)).write_bytes(header.sub(stamp.encode(), text, count=1))
+        written += 1
+    return written

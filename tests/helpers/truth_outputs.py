@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from handle_app.core.pipeline.results_index import refresh_results_index
 from handle_app.core.session import BaseFrame, HandConfiguration, LabelledPoint, Session
 from handle_app.core.synth.ground_truth import FILE_NAME, FrameTruth, read_ground_truth
 
@@ -56,6 +57,7 @@ def write_truth_outputs(
             continue
         session.write_output(configuration_from_truth(frame, drop=(drop or {}).get(frame.index, ())))
         written.append(frame.index)
+    refresh_results_index(session)  # as processing writes it
     return written
 
 

@@ -10,6 +10,8 @@ from handle_app.cli.exit_codes import ExitCode
 from handle_app.cli.progress import ProgressBar
 from handle_app.core.session import Session, Severity
 
+MAX_LISTED = 10
+
 
 def add_check(subparsers: argparse._SubParsersAction) -> None:
     """Register ``check``."""
@@ -76,9 +78,30 @@ def open_and_report(path: Path) -> tuple[Session, bool]:
     return session, any(i.severity in (Severity.WARNING, Severity.ERROR) for i in issues)
 
 
+def report_results(session: Session) -> bool:
+    """Print what ``output/`` holds (from the results index); True where a file is unreadable."""
+    from handle_app.core.pipeline.results_index import refresh_results_index  # noqa: PLC0415
+
+    results = refresh_results_index(session)
+    if not len(results):
+        print("not processed (no output/ results)")
+        return False
+    counts = ", ".join(f"{outcome.value}: {n}" for outcome, n in results.counts().items())
+    counts += f", unreadable: {len(results.unreadable)}" if results.unreadable else ""
+    print(f"results: {len(results)} frame sets ({counts})")
+    for _frame, message in sorted(results.unreadable.items())[:MAX_LISTED]:
+        print(f"error: {message}", file=sys.stderr)
+    if len(results.unreadable) > MAX_LISTED:
+        print(
+            f"error: {len(results.unreadable) - MAX_LISTED} more output files are unreadable", file=sys.stderr
+        )
+    return bool(results.unreadable)
+
+
 def run_check(args: argparse.Namespace) -> int:
     """Run ``check``."""
-    _session, has_findings = open_and_report(args.session)
+    session, has_findings = open_and_report(args.session)
+    has_findings = report_results(session) or has_findings
     if not has_findings:
         print("session is valid")
     return ExitCode.PROBLEMS if has_findings else ExitCode.OK

@@ -6,12 +6,16 @@ widgets bind to its signals:
 
 - ``session_changed``: another session was opened (or the same one reloaded).
 - ``frame_changed(int)``: the current frame set changed.
-- ``outputs_changed``: the session's ``output/`` files changed (after processing).
+- ``outputs_changed``: the session's ``output/`` files changed (after processing), or
+  more of them is known: a session whose results index is stale or missing opens at
+  once and its trajectories fill in as a background thread reads the files.
 """
 
 from __future__ import annotations
 
 import gc
+import threading
+import time
 from collections import OrderedDict
 from collections.abc import Callable, Hashable, Iterator
 from concurrent.futures import ThreadPoolExecutor
@@ -24,14 +28,17 @@ from PySide6.QtCore import QObject, Signal
 
 from handle_app.core.errors import CalibrationError, HandleError, ImageError
 from handle_app.core.imaging.decode import read_image
+from handle_app.core.pipeline.results_index import ResultsIndex, refresh_results_index, session_trajectories
 from handle_app.core.session import FrameSet, HandConfiguration, Session, SessionIssue, Severity
-from handle_app.core.session.trajectories import SessionTrajectories, load_trajectories, session_frame_rate
+from handle_app.core.session.trajectories import SessionTrajectories, session_frame_rate
 from handle_app.core.stereo.projection import CameraProjection, RectifiedPairView, camera_projections
 
 IMAGE_CACHE_MB = 64.0
 """Decoded images kept by :meth:`SessionModel.images` (a frame set of three is 2.8 MB)."""
 OUTPUT_CACHE_FRAME_SETS = 64
 MB = 1024 * 1024
+FILL_INTERVAL_S = 0.5
+"""How often the trajectories are re-made while stale output files are read."""
 DEFAULT_FPS = 60.0
 CAMERAS = (1, 2, 3)
 
@@ -146,12 +153,43 @@ def _images_nbytes(images: dict[int, CameraImage]) -> int:
     return sum(image.image.nbytes for image in images.values() if image.image is not None)
 
 
+class _IndexRefresh:
+    """Brings a session's results index up to date on a thread of its own.
+
+    ``on_progress`` and ``on_done`` are called on that thread (the model relays them
+    to the GUI thread by a queued signal); :meth:`stop` makes the thread end soon.
+    """
+
+    def __init__(self, session: Session, on_progress: Callable[[ResultsIndex, bool], None]) -> None:
+        self._stop = threading.Event()
+        self._on_progress = on_progress
+        self._last = 0.0
+        self._thread = threading.Thread(target=self._run, args=(session,), name="results-index", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        """Ask the thread to end (it returns after the file it is reading)."""
+        self._stop.set()
+
+    def _run(self, session: Session) -> None:
+        index = refresh_results_index(session, progress=self._progress, stop_requested=self._stop.is_set)
+        if not self._stop.is_set():
+            self._on_progress(index, True)
+
+    def _progress(self, _done: int, _total: int, index: ResultsIndex) -> None:
+        now = time.monotonic()
+        if now - self._last >= FILL_INTERVAL_S and not self._stop.is_set():
+            self._last = now
+            self._on_progress(index, False)
+
+
 class SessionModel(QObject):
     """The open session, its current frame set, and the data the tabs show of it."""
 
     session_changed = Signal()
     frame_changed = Signal(int)
     outputs_changed = Signal()
+    _index_progress = Signal(object, object, bool)  # session, ResultsIndex, complete
 
     def __init__(self, parent: QObject | None = None, *, image_cache_mb: float = IMAGE_CACHE_MB) -> None:
         super().__init__(parent)
@@ -168,6 +206,8 @@ class SessionModel(QObject):
         self._outputs: BoundedLru[int, OutputState] = BoundedLru(OUTPUT_CACHE_FRAME_SETS)
         self._fps = DEFAULT_FPS
         self._decoders = ThreadPoolExecutor(max_workers=len(CAMERAS), thread_name_prefix="decode")
+        self._refresh: _IndexRefresh | None = None
+        self._index_progress.connect(self._on_index_progress)
 
     # the session -------------------------------------------------------------
     @property
@@ -196,7 +236,7 @@ class SessionModel(QObject):
         self._images.clear()
         self._outputs.clear()
         self._fps = (session_frame_rate(session) if session is not None else None) or DEFAULT_FPS
-        self._trajectories = load_trajectories(session) if session is not None else None
+        self._load_results()
         self._current = self._frames[0] if self._frames else None
         self.session_changed.emit()
         if self._current is not None:
@@ -347,10 +387,41 @@ class SessionModel(QObject):
         """Frame sets with a readable output."""
         return self._trajectories.processed_count if self._trajectories is not None else 0
 
+    @property
+    def loading_results(self) -> bool:
+        """Output files are still being read into the trajectories (they fill in)."""
+        return self._refresh is not None
+
     def reload_outputs(self) -> None:
         """Re-read ``output/`` (after processing) and tell the widgets."""
         if self._session is None:
             return
         self._outputs.clear()
-        self._trajectories = load_trajectories(self._session)
+        self._load_results()
+        self.outputs_changed.emit()
+
+    def _load_results(self) -> None:
+        """Trajectories from the results index where it is up to date; else start reading
+        the stale files in the background and show what is known meanwhile."""
+        if self._refresh is not None:
+            self._refresh.stop()
+            self._refresh = None
+        session = self._session
+        if session is None:
+            self._trajectories = None
+            return
+        frames = np.asarray(self._frames, dtype=np.int64)
+        index = refresh_results_index(session, stop_requested=lambda: True)  # rows still valid, no reading
+        self._trajectories = session_trajectories(index, frames)
+        if np.any(index.pending):
+            self._refresh = _IndexRefresh(
+                session, lambda found, done: self._index_progress.emit(session, found, done)
+            )
+
+    def _on_index_progress(self, session: Session, index: ResultsIndex, complete: bool) -> None:
+        if session is not self._session:
+            return
+        if complete:
+            self._refresh = None
+        self._trajectories = session_trajectories(index, np.asarray(self._frames, dtype=np.int64))
         self.outputs_changed.emit()

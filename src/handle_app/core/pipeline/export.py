@@ -24,21 +24,22 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from handle_app.core.errors import ProcessingError
-from handle_app.core.hand.anatomy import FINGERS, WRIST, WRIST_JOINT
-from handle_app.core.hand.angles import fingertip_distances, joint_angles
-from handle_app.core.hand.limits import JOINT_DOFS
-from handle_app.core.pipeline.runner import outcome_of
-from handle_app.core.session import HandConfiguration, Session
+from handle_app.core.pipeline.results_index import (
+    ANGLE_LABELS,
+    DISTANCE_LABELS,
+    JOINT_KEYS,
+    ResultsIndex,
+    refresh_results_index,
+)
+from handle_app.core.session import Session
 from handle_app.core.session.xmlio import write_bytes_atomic
 
-ANGLE_COLUMNS: tuple[str, ...] = tuple(d.label for d in JOINT_DOFS)
-DISTANCE_COLUMNS: tuple[str, ...] = tuple(f"thumb.tip-{f.value}.tip" for f in FINGERS[1:])
-JOINT_NAMES: tuple[tuple[str, str], ...] = (
-    (WRIST, WRIST_JOINT),
-    *((f.value, j) for f in FINGERS for j in f.marker_joints),
-)
-CENTRE_COLUMNS: tuple[str, ...] = tuple(f"{f}.{j}.{axis}" for f, j in JOINT_NAMES for axis in "xyz")
+ANGLE_COLUMNS = ANGLE_LABELS
+DISTANCE_COLUMNS = DISTANCE_LABELS
+CENTRE_COLUMNS: tuple[str, ...] = tuple(f"{key}.{axis}" for key in JOINT_KEYS for axis in "xyz")
 HEADER: tuple[str, ...] = (
     "frame",
     "timestamp",
@@ -66,34 +67,36 @@ def _cell(value: float | None) -> str:
     return "0.000000" if text == "-0.000000" else text
 
 
-def export_row(index: int, timestamp: float | None, config: HandConfiguration | None) -> list[str]:
-    """One CSV row for frame set ``index`` (``config`` None: not processed)."""
-    if config is None:
+def export_row(index: int, timestamp: float | None, results: ResultsIndex, row: int | None) -> list[str]:
+    """One CSV row for frame set ``index`` from ``results``' ``row`` (None: not processed)."""
+    if row is None:
         return [str(index), _cell(timestamp), "unprocessed", "", *([""] * (len(HEADER) - 4))]
-    angles = joint_angles(config) if config.base_frame is not None else {}
-    distances = fingertip_distances(config) if config.base_frame is not None else {}
-    centres = {(j.finger, j.name): j.position for j in config.joint_centres}
-    row = [
+    outcome = results.outcome(row)
+    assert outcome is not None, "unreadable rows are refused before"
+    written = float(results.timestamps[row])
+    cells = [
         str(index),
-        _cell(config.timestamp if config.timestamp is not None else timestamp),
-        outcome_of(config).value,
-        "1" if config.model_complete else "0",
+        _cell(written if math.isfinite(written) else timestamp),
+        outcome.value,
+        "1" if results.model_complete[row] else "0",
     ]
-    row += [_cell(angles.get(label)) for label in ANGLE_COLUMNS]
-    row += [_cell(distances.get(label)) for label in DISTANCE_COLUMNS]
-    for name in JOINT_NAMES:
-        position = centres.get(name)
-        row += ["", "", ""] if position is None else [_cell(float(v)) for v in position]
-    return row
+    values = (results.angles[row], results.distances[row], results.joint_centres[row].ravel())
+    cells += [_cell(v) for v in np.concatenate(values).tolist()]
+    return cells
 
 
 def export_csv(session: Session, path: Path) -> ExportSummary:
     """Write the CSV of ``session``'s processed frame sets to ``path`` (atomically).
 
+    Values come from the session's results index (:mod:`~handle_app.core.pipeline.results_index`),
+    brought up to date with the output files first.
+
     Raises:
         ProcessingError: the session has not been processed (no output files).
+        SessionFormatError: an output file cannot be read (it names the file).
     """
-    if not session.output_folder.is_dir() or not any(session.output_folder.glob("*.xml")):
+    results = refresh_results_index(session)
+    if not len(results):
         raise ProcessingError(
             f"{session.path.name}: no output/ results to export; run `handle-app process` first"
         )
@@ -102,9 +105,12 @@ def export_csv(session: Session, path: Path) -> ExportSummary:
     writer.writerow(HEADER)
     rows = processed = 0
     for frame_set in session.frame_sets():
-        config = session.read_output(frame_set.index)
-        processed += config is not None
-        writer.writerow(export_row(frame_set.index, frame_set.timestamp, config))
+        row = results.row(frame_set.index)
+        if row is not None and results.outcome(row) is None:
+            session.read_output(frame_set.index)  # raises the reader's error, naming the file
+            row = None  # it became readable meanwhile: not in this export
+        processed += row is not None
+        writer.writerow(export_row(frame_set.index, frame_set.timestamp, results, row))
         rows += 1
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

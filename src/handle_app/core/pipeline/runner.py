@@ -265,6 +265,8 @@ def process_session(
         ProcessingError: the session has no frame sets (in the range).
         SessionExistsError: results exist and ``options.overwrite`` is off.
     """
+    from handle_app.core.pipeline.results_index import ResultsIndexBuilder  # noqa: PLC0415 (imports this module)
+
     options = options or ProcessingOptions()
     frame_sets = [fs for fs in session.frame_sets() if fs.index in options.frames]
     if not frame_sets:
@@ -276,6 +278,7 @@ def process_session(
     summary = ProcessingSummary()
     started = time.perf_counter()
     try:
+        index = ResultsIndexBuilder()
         hand = HandReconstructor(session.calibration.hand_dimensions, session.calibration.color_thresholds)
         timestamps = {fs.index: fs.timestamp for fs in frame_sets}
         for result in _frame_results(_tasks(session, frame_sets), session, options):
@@ -290,6 +293,7 @@ def process_session(
             with times.measure(Stage.OUTPUT):
                 # staged files are made durable together when committed (_make_durable)
                 write_hand_configuration(staging / output_file_name(result.index), config, durable=False)
+                index.add(result.index, staging / output_file_name(result.index))
             for problem in config.problems:
                 summary.note(result.index, problem)
             summary.outcomes[outcome_of(config)] += 1
@@ -301,6 +305,7 @@ def process_session(
                 summary.cancelled = True
                 break
         _commit_output(session, staging, options)
+        index.commit(session)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise

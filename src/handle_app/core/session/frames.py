@@ -3,14 +3,17 @@
 from __future__ import annotations
 
 import bisect
+import math
+import re
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import cast
 
 from lxml import etree
 
 from handle_app.core.session.paths import check_relative_path
-from handle_app.core.session.xmlio import NO_EXTRAS, XmlExtras, read_root, sub, write_xml_atomic
+from handle_app.core.session.xmlio import NO_EXTRAS, Node, XmlExtras, read_root, sub, write_xml_atomic
 
 FILE_NAME = "data.xml"
 
@@ -67,27 +70,92 @@ def _frame_index(record: FrameRecord) -> int:
     return record.index
 
 
+_FRAME_ATTRIBUTES = frozenset({"index", "file", "timestamp", "sequence"})
+_PLAIN_FILE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
+"""A file name in the camera's folder that needs no path check (no ``/``, ``\\``, ``..``)."""
+
+
+_XPATH = {
+    query: etree.XPath(query, smart_strings=False)
+    for query in (
+        "count(frame)",
+        "count(frame/@*)",
+        "count(frame/node())",
+        *(f"frame/@{name}" for name in _FRAME_ATTRIBUTES),
+    )
+}
+
+
+def _count(root: etree._Element, query: str) -> int:
+    return int(cast(float, _XPATH[query](root)))
+
+
+def _strings(root: etree._Element, query: str) -> list[str]:
+    return cast(list[str], _XPATH[query](root))
+
+
+def _plain_records(root: etree._Element) -> list[FrameRecord] | None:
+    """Every ``<frame>``'s record where each holds only the contract's attributes, plainly
+    written (read in bulk); None for anything else (then read with every check)."""
+    count = _count(root, "count(frame)")
+    indices, files, timestamps, sequences = (
+        _strings(root, f"frame/@{name}") for name in ("index", "file", "timestamp", "sequence")
+    )
+    attributes = _count(root, "count(frame/@*)")
+    if (
+        len(indices) != count
+        or len(files) != count
+        or len(timestamps) != count
+        or len(sequences) not in (0, count)
+        or attributes != 3 * count + len(sequences)
+        or _count(root, "count(frame/node())")
+    ):
+        return None
+    if not all(map(_PLAIN_FILE.fullmatch, files)) or any(".." in f for f in files):
+        return None
+    try:
+        index_values = list(map(int, indices))
+        time_values = list(map(float, timestamps))
+        sequence_values = list(map(int, sequences)) if sequences else [None] * count
+    except ValueError:
+        return None
+    if not all(map(math.isfinite, time_values)):
+        return None
+    return list(map(FrameRecord, index_values, files, time_values, sequence_values))
+
+
+def _checked_record(node: Node) -> FrameRecord:
+    index = node.attr_int("index")
+    node.path = f"frame[@index='{index}']"
+    return FrameRecord(
+        index=index,
+        file=check_relative_path(node, node.attr("file"), "file"),
+        timestamp=node.attr_float("timestamp"),
+        sequence=node.optional_attr_int("sequence"),
+        extras=node.extras(),
+    )
+
+
 def read_camera_frames(path: Path, label: str, *, named_by: str | None = None) -> CameraFrames:
-    """Read a data.xml; frame indices must be non-negative and strictly increasing."""
+    """Read a data.xml; frame indices must be non-negative and strictly increasing.
+
+    A file of plain ``<frame>`` elements (the contract's attributes only) is read in
+    bulk, any other through the checking reader, element by element: a
+    108,000-frame file reads in a fraction of the time.
+    """
     root = read_root(Path(path), label, "data", named_by=named_by)
     camera = root.attr_int("camera")
-    frames: list[FrameRecord] = []
+    elements = root.take_child_elements("frame")
+    plain = _plain_records(root.element)
+    frames = plain if plain is not None else [_checked_record(Node(e, root.file, "frame")) for e in elements]
     previous = -1
-    for node in root.children("frame"):
-        index = node.attr_int("index")
-        node.path = f"frame[@index='{index}']"
-        if index <= previous:
-            raise node.error(f"frame index {index} follows {previous}; indices must be unique and increasing")
-        previous = index
-        frames.append(
-            FrameRecord(
-                index=index,
-                file=check_relative_path(node, node.attr("file"), "file"),
-                timestamp=node.attr_float("timestamp"),
-                sequence=node.optional_attr_int("sequence"),
-                extras=node.extras(),
+    for record in frames:
+        if record.index <= previous:
+            node = Node(root.element, root.file, f"frame[@index='{record.index}']")
+            raise node.error(
+                f"frame index {record.index} follows {previous}; indices must be unique and increasing"
             )
-        )
+        previous = record.index
     return CameraFrames(camera=camera, frames=frames, extras=root.extras())
 
 

@@ -8,6 +8,7 @@ between cameras, missing image files), for the user to see before processing.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
@@ -262,6 +263,20 @@ class Session:
         return path
 
     # checks ---------------------------------------------------------------------
+    def _missing_images(self, camera_id: int, frames: CameraFrames) -> list[FrameRecord]:
+        """The frames of ``camera_id`` whose image file is missing (one listing of the folder)."""
+        folder = self.camera_folder(camera_id)
+        try:
+            with os.scandir(folder) as entries:
+                files = {entry.name for entry in entries if entry.is_file()}
+        except OSError:
+            files = set()
+        return [
+            f
+            for f in frames.frames
+            if f.file not in files and ("/" not in f.file or not self.image_path(camera_id, f).is_file())
+        ]
+
     def check(self, *, images: bool = True) -> list[SessionIssue]:
         """What is usable but imperfect: differing frame counts, incomplete sets, missing images."""
         issues: list[SessionIssue] = []
@@ -281,7 +296,7 @@ class Session:
             if not frames.frames:
                 issues.append(SessionIssue(Severity.WARNING, label, "lists no frames"))
             if images:
-                missing = [f for f in frames.frames if not self.image_path(camera_id, f).is_file()]
+                missing = self._missing_images(camera_id, frames)
                 for frame in missing[:MAX_LISTED]:
                     issues.append(
                         SessionIssue(

@@ -104,6 +104,7 @@ class Node:
         self.path = path or str(element.tag)
         self._used_attributes: set[str] = set()
         self._used_children: set[int] = set()
+        self._used_tags: set[str] = set()
 
     # errors -----------------------------------------------------------------
     def error(self, problem: str) -> SessionFormatError:
@@ -150,6 +151,11 @@ class Node:
     def children(self, tag: str | None = None) -> list[Node]:
         """Every child element with ``tag`` (every child element when None), in order."""
         return [self._wrap(i, c, None) for i, c in self._elements() if tag is None or c.tag == tag]
+
+    def take_child_elements(self, tag: str) -> Iterator[etree._Element]:
+        """Every child element ``tag``, marked as read but not wrapped (for long, plain lists)."""
+        self._used_tags.add(tag)
+        return self.element.iterchildren(tag)
 
     def children_where(self, accept: Callable[[str], bool]) -> list[Node]:
         """Child elements whose tag ``accept`` takes, in order."""
@@ -214,7 +220,7 @@ class Node:
         children = tuple(
             etree.tostring(c)
             for i, c in enumerate(self.element)
-            if isinstance(c.tag, str) and i not in self._used_children
+            if isinstance(c.tag, str) and i not in self._used_children and c.tag not in self._used_tags
         )
         return XmlExtras(attributes, children)
 
