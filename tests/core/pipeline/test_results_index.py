@@ -17,7 +17,7 @@ from handle_app.core.pipeline.results_index import (
     session_trajectories,
 )
 from handle_app.core.pipeline.runner import FrameOutcome, FrameRange, ProcessingOptions, process_session
-from handle_app.core.session import Session
+from handle_app.core.session import HandConfiguration, Session
 from handle_app.core.session.trajectories import load_trajectories
 
 SAMPLE = Path(__file__).parents[3] / "sessions_sample" / "finger-flex"
@@ -43,7 +43,7 @@ def _reads(monkeypatch: pytest.MonkeyPatch) -> list[Path]:
     seen: list[Path] = []
     real = results_index.read_hand_configuration
 
-    def counting(path: Path, label: str | None = None):  # type: ignore[no-untyped-def]
+    def counting(path: Path, label: str | None = None) -> HandConfiguration:
         seen.append(Path(path))
         return real(path, label)
 
