@@ -1,0 +1,207 @@
+"""Opening a processed session in the viewer, and the CLI's check and export, on long sessions.
+
+Goals (issue 13): a processed 3,600-frame-set session shows its first frame set in
+the viewer within 2 s, a 108,000-frame-set one within 5 s. Run it under Xvfb::
+
+    xvfb-run -a -s "-screen 0 1600x1000x24" .venv/bin/python benchmarks/bench_open.py
+
+It makes the sessions once in ``--workdir`` (kept for the next run; a 108,000-frame
+session is 324,000 hard links and 108,000 output files, about 1.1 GB): the sample
+session processed, extended with :mod:`long_session` (hard-linked images, its
+outputs repeated with their own frame numbers) and given the results index that
+processing writes. Each measurement is a cold start of the open in a fresh process
+(the interpreter and Qt started, the viewer tab shown, no session open yet):
+
+- "first frame set": from ``SessionModel.open`` until every part of the viewer
+  has painted the first frame set (images decoded, 3D view, plot marker) with the
+  trajectories from the index;
+- with ``--without-index`` also the same with the index deleted first: the first
+  frame set as soon, the plots filling in while the files are read;
+- ``handle-app check`` and ``handle-app export`` wall time (each a new process).
+
+The OS page cache is warm (the files were just made or read): the machine is
+shared, so the benchmark does not drop it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+os.environ.setdefault("QT_QPA_PLATFORM", "xcb")
+ROOT = Path(__file__).resolve().parents[1]
+SAMPLE = ROOT / "sessions_sample" / "tip-to-tip"
+WINDOW = (1500, 900)
+TIMEOUT_S = 600.0
+READY = ".bench-open-ready"
+
+
+def _load() -> str:
+    one, five, fifteen = os.getloadavg()
+    return f"load average {one:.2f} {five:.2f} {fifteen:.2f} on {os.cpu_count()} cores"
+
+
+def _source(workdir: Path) -> Path:
+    from handle_app.core.pipeline.runner import ProcessingOptions, process_session  # noqa: PLC0415
+    from handle_app.core.session import Session  # noqa: PLC0415
+
+    path = workdir / "source"
+    if not (path / READY).exists():
+        shutil.rmtree(path, ignore_errors=True)
+        shutil.copytree(SAMPLE, path, ignore=shutil.ignore_patterns("output", ".output-*"))
+        process_session(Session.open(path), ProcessingOptions(workers=1))
+        (path / READY).touch()
+    return path
+
+
+def _long(workdir: Path, source_path: Path, frame_sets: int) -> Path:
+    """A processed session of ``frame_sets`` frame sets with the index processing writes."""
+    import numpy as np  # noqa: PLC0415
+
+    from handle_app.core.pipeline.results_index import ResultsIndex, output_stamps  # noqa: PLC0415
+    from handle_app.core.session import Session  # noqa: PLC0415
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from long_session import long_session, replicate_outputs  # noqa: PLC0415
+
+    path = workdir / f"long-{frame_sets}"
+    if (path / READY).exists():
+        return path
+    shutil.rmtree(path, ignore_errors=True)
+    started = time.perf_counter()
+    source = Session.open(source_path)
+    target = long_session(source_path, path, frame_sets)
+    replicate_outputs(source, target)
+    # the index processing writes, its rows repeated as the outputs are
+    original = ResultsIndex.load(source.output_folder)
+    assert original is not None, "processing wrote no results index"
+    rows = np.arange(frame_sets) % len(original)
+    index = original.select(rows)
+    index.frames[:] = np.arange(frame_sets)
+    index.timestamps[:] = [fs.timestamp for fs in target.frame_sets()]
+    stamps = output_stamps(target.output_folder)
+    index.sizes[:] = [stamps[i].size for i in range(frame_sets)]
+    index.mtimes_ns[:] = [stamps[i].mtime_ns for i in range(frame_sets)]
+    index.save(target.output_folder)
+    (path / READY).touch()
+    print(f"  made {path.name} in {time.perf_counter() - started:.0f} s", flush=True)
+    return path
+
+
+def _child(path: Path) -> None:
+    """Open ``path`` in a viewer tab; print the times as JSON."""
+    from PySide6.QtCore import QEventLoop, QTimer  # noqa: PLC0415
+
+    from handle_app.gui.app import application  # noqa: PLC0415
+    from handle_app.gui.session_model import SessionModel  # noqa: PLC0415
+    from handle_app.gui.viewer.viewer_tab import ViewerTab  # noqa: PLC0415
+
+    app = application()
+    model = SessionModel()
+    tab = ViewerTab(model)
+    tab.resize(*WINDOW)
+    tab.show()
+    for _ in range(20):
+        app.processEvents()
+        time.sleep(0.01)
+    watchdog = QTimer()
+    watchdog.start(10)
+
+    def shown(frame: int) -> bool:
+        views = tab.camera_views.views()
+        return (
+            all(view.painted == (frame, True) for view in views)
+            and all(view.image_frame == frame for view in views if view.image is not None)
+            and tab.gl_view.painted_frame == frame
+            and all(plot.painted_current == frame for plot in tab.trajectories.plots.values())
+        )
+
+    def wait(done: object) -> float:
+        while not done():  # type: ignore[operator]
+            app.processEvents(QEventLoop.ProcessEventsFlag.WaitForMoreEvents)
+            if time.perf_counter() - start > TIMEOUT_S:
+                raise SystemExit(f"{path}: not shown within {TIMEOUT_S} s")
+        return time.perf_counter() - start
+
+    start = time.perf_counter()
+    model.open(path)
+    opened = time.perf_counter() - start
+    first = wait(lambda: model.current_frame is not None and shown(model.current_frame))
+    processed_at_first = model.processed_count
+    complete = wait(lambda: not model.loading_results)
+    result = {
+        "frame_sets": len(model.frames),
+        "model_open_s": opened,
+        "first_frame_s": first,
+        "processed_at_first": processed_at_first,
+        "plots_complete_s": complete,
+        "processed": model.processed_count,
+    }
+    watchdog.stop()
+    tab.close()
+    tab.camera_views.loader.shutdown()
+    print(json.dumps(result))
+
+
+def _run_child(path: Path) -> dict[str, float]:
+    output = subprocess.run(
+        [sys.executable, __file__, "--child", str(path)], capture_output=True, text=True, check=True
+    ).stdout
+    return dict(json.loads(output.strip().splitlines()[-1]))
+
+
+def _cli_seconds(*args: str) -> float:
+    started = time.perf_counter()
+    subprocess.run(
+        [str(Path(sys.executable).with_name("handle-app")), *args], capture_output=True, check=False
+    )
+    return time.perf_counter() - started
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--frames", type=int, nargs="+", default=[3600, 108_000])
+    parser.add_argument(
+        "--workdir", type=Path, default=Path(tempfile.gettempdir()) / "handle-app-bench-open"
+    )
+    parser.add_argument("--without-index", action="store_true", help="also open with the index deleted")
+    parser.add_argument("--child", type=Path, help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.child is not None:
+        _child(args.child)
+        return
+    print(_load(), flush=True)
+    args.workdir.mkdir(parents=True, exist_ok=True)
+    source = _source(args.workdir)
+    for frame_sets in args.frames:
+        path = _long(args.workdir, source, frame_sets)
+        result = _run_child(path)
+        print(
+            f"{frame_sets:>7} frame sets: first frame set shown {result['first_frame_s']:.2f} s "
+            f"(model open {result['model_open_s']:.2f} s; {result['processed_at_first']} processed "
+            f"frame sets plotted at once)",
+            flush=True,
+        )
+        check = _cli_seconds("check", str(path))
+        export = _cli_seconds("export", str(path), "--output", str(args.workdir / f"export-{frame_sets}.csv"))
+        print(f"{'':>7} handle-app check {check:.2f} s, handle-app export {export:.2f} s", flush=True)
+        if args.without_index:
+            (path / "output" / ".results-index.npz").unlink()
+            result = _run_child(path)
+            print(
+                f"{'':>7} without the index: first frame set shown {result['first_frame_s']:.2f} s, "
+                f"plots complete {result['plots_complete_s']:.1f} s (the index written back)",
+                flush=True,
+            )
+    print(_load())
+
+
+if __name__ == "__main__":
+    main()
