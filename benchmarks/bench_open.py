@@ -166,11 +166,11 @@ def _cli_seconds(*args: str) -> float:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--frames", type=int, nargs="+", default=[3600, 108_000])
-    parser.add_argument(
-        "--workdir", type=Path, default=Path(tempfile.gettempdir()) / "handle-app-bench-open"
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
+    parser.add_argument("--frames", type=int, nargs="+", default=[3600, 108_000])
+    parser.add_argument("--workdir", type=Path, default=Path(tempfile.gettempdir()) / "handle-app-bench-open")
     parser.add_argument("--without-index", action="store_true", help="also open with the index deleted")
     parser.add_argument("--child", type=Path, help=argparse.SUPPRESS)
     args = parser.parse_args()

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import numpy as np
 import pytest
-from PySide6.QtCore import QPoint, QPointF, Qt
+from PySide6.QtCore import QPoint, Qt
 from PySide6.QtGui import QImage
 
 from handle_app.core.session import Session
@@ -74,17 +75,39 @@ def test_keyboard_scrubbing(tab: ViewerTab, qtbot) -> None:
     assert model.current_frame == 1
 
 
-def test_space_plays_at_the_session_rate(tab: ViewerTab, qtbot) -> None:
+def test_space_plays_in_real_time(tab: ViewerTab, qtbot) -> None:
     model = tab.model
     model.set_frame(50)
+    tab.slider.set_speed(0.5)
+    started = time.monotonic()
     qtbot.keyClick(tab, Qt.Key.Key_Space)
     assert tab.slider.playing
-    assert tab.slider.timer.interval() == round(1000 / 60)
     qtbot.waitUntil(lambda: model.current_frame == 59, timeout=5000)
+    # never ahead of the recording's own time: 9 frame intervals at half speed
+    assert time.monotonic() - started >= 2 * float(model.times[59] - model.times[50]) - 0.02
     qtbot.waitUntil(lambda: not tab.slider.playing, timeout=2000)  # stops at the end
     qtbot.keyClick(tab, Qt.Key.Key_Space)
     assert tab.slider.playing and model.current_frame == 0  # restarts from the beginning
     qtbot.keyClick(tab, Qt.Key.Key_Space)
+    assert not tab.slider.playing
+
+
+def test_loop_plays_on_from_the_start(tab: ViewerTab, qtbot) -> None:
+    model = tab.model
+    model.set_frame(55)
+    tab.slider.set_speed(2.0)
+    tab.slider.loop_box.setChecked(True)
+    seen: list[int] = []
+    model.frame_changed.connect(seen.append)
+    try:
+        tab.slider.toggle_play()
+        qtbot.waitUntil(lambda: any(f < 20 for f in seen), timeout=5000)  # from 55: only by wrapping
+        assert tab.slider.playing
+    finally:
+        tab.slider.toggle_play()
+        tab.slider.loop_box.setChecked(False)
+        tab.slider.set_speed(1.0)
+        model.frame_changed.disconnect(seen.append)
     assert not tab.slider.playing
 
 
@@ -130,11 +153,13 @@ def test_trajectory_click_jumps_to_the_frame(tab: ViewerTab, qtbot) -> None:
     assert (
         np.count_nonzero(np.isfinite(plot.curves[0].values)) == 58
     )  # 12 unprocessed, 30 lacks the index tip
-    rect = plot._plot_rect()
-    x = rect.left() + rect.width() * 45 / 59
-    qtbot.mouseClick(plot, Qt.MouseButton.LeftButton, pos=QPoint(round(x), round(rect.center().y())))
+    seconds = float(tab.model.times[45])
+    scene = plot.scene_position_of(seconds, float(np.nanmean(plot.curves[0].values)))
+    point = plot.widget.mapFromScene(scene)
+    qtbot.mouseClick(plot.widget.viewport(), Qt.MouseButton.LeftButton, pos=point)
     assert tab.model.current_frame == 45
-    assert plot.frame_at(QPointF(rect.left(), 0).x()) == 0
+    assert plot.frame_at_time(0.0) == 0
+    assert plot.item.getAxis("bottom").labelUnits == "s"  # time in seconds, not frame numbers
 
 
 def test_gl_view_changes_with_the_frame_and_keeps_the_view(tab: ViewerTab, qtbot) -> None:

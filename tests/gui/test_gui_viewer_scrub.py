@@ -150,24 +150,22 @@ def test_trajectory_background_is_drawn_once_for_many_frames(
     tab.model.set_frame(10)
     qtbot.waitUntil(lambda: plot.painted_current == 10, timeout=5000)
     at_10 = _pixels(plot.grab().toImage())
+    items = list(plot._items)
     drawn: list[int] = []
-    real = trajectory_plot.TrajectoryPlot._draw_background
-
-    def counted(self: trajectory_plot.TrajectoryPlot, ratio: float):
-        drawn.append(1)
-        return real(self, ratio)
-
-    monkeypatch.setattr(trajectory_plot.TrajectoryPlot, "_draw_background", counted)
+    real = trajectory_plot.TrajectoryPlot.set_data
+    monkeypatch.setattr(
+        trajectory_plot.TrajectoryPlot,
+        "set_data",
+        lambda self, *a, **k: (drawn.append(1), real(self, *a, **k)),
+    )
     for frame in range(11, 20):
         tab.model.set_frame(frame)
         qtbot.waitUntil(lambda frame=frame: plot.painted_current == frame, timeout=5000)
-    assert drawn == []
+    assert drawn == [] and plot._items == items  # the curves stay: only the marker moves
     at_19 = _pixels(plot.grab().toImage())
     columns = (at_10 != at_19).reshape(at_10.shape[0], -1, 3).any(axis=(0, 2))  # (W,)
     changed = np.flatnonzero(columns)
-    assert 0 < len(changed) <= 12  # only the marker moved: its old and new columns
-    plot.resize(plot.width() - 40, plot.height())
-    qtbot.waitUntil(lambda: len(drawn) > 0, timeout=5000)  # a new size draws it anew
+    assert 0 < len(changed) <= 12  # the marker's old and new columns
 
 
 def test_3d_view_renders_only_when_something_changed(tab: ViewerTab, qtbot) -> None:

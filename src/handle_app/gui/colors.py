@@ -1,24 +1,112 @@
-"""Display colours of the fingers: the glove's marker colours (sRGB), shared by every view."""
+"""The one palette of the application: a colour per finger and per joint, used by every view.
+
+A finger's colour is the hue of its markers' colour in the session's
+``color_thresholds.xml`` (the middle of its hue ranges, on a circle: red's ranges
+wrap around 0), at a saturation and value that read well on screen; the joints of a
+finger share its hue and get lighter from the hand outwards (``mcp`` darkest,
+``tip`` lightest), so a joint has one colour in the plots, the camera overlays and
+the 3D view. The wrist (``ru`` and the fixture markers) is the wrist colour's hue,
+paler. Without a session (or thresholds that do not give a finger) a fixed hue per
+finger stands in.
+"""
 
 from __future__ import annotations
 
-from handle_app.core.hand.anatomy import WRIST, Finger
-from handle_app.core.synth.glove import FINGER_COLORS, WRIST_COLOR, srgb_encode
+import colorsys
+import math
+from dataclasses import dataclass, field
 
-UNASSIGNED_RGB = (0.85, 0.85, 0.85)
-BONE_RGB = (0.78, 0.74, 0.70)
+from handle_app.core.hand.anatomy import FINGERS, WRIST, WRIST_JOINT, Finger
+from handle_app.core.session import ColorThresholds, Session
+from handle_app.core.session.color_thresholds import HUE_MAX
+
+RGB = tuple[float, float, float]
+
+UNASSIGNED_RGB: RGB = (0.85, 0.85, 0.85)
+BONE_RGB: RGB = (0.78, 0.74, 0.70)
+DISTANCE_RGB: RGB = (0.35, 0.35, 0.35)
+FALLBACK_HUES = {
+    Finger.THUMB.value: 0.0,
+    Finger.INDEX.value: 55.0,
+    Finger.MIDDLE.value: 120.0,
+    Finger.RING.value: 210.0,
+    Finger.LITTLE.value: 285.0,
+    WRIST: 25.0,
+}
+"""Hues (degrees) where the session gives none."""
+SATURATION, VALUE = 0.85, 0.95
+WRIST_SATURATION = 0.35
+DARKEST, LIGHTEST = 0.55, 1.0
+"""Value of a finger's first and last joint."""
 
 
-def finger_rgb(finger: str) -> tuple[float, float, float]:
-    """(r, g, b) in [0, 1] of ``finger`` (a finger name or ``wrist``; anything else: grey)."""
-    if finger == WRIST:
-        color = WRIST_COLOR
-    elif finger in {f.value for f in Finger}:
-        color = FINGER_COLORS[Finger(finger)]
-    else:
-        return UNASSIGNED_RGB
-    r, g, b = (float(c) for c in srgb_encode(color.albedo))
+def _mean_hue(thresholds: ColorThresholds, finger: Finger | None) -> float | None:
+    """Degrees: the circular mean of the middles of the colour's hue ranges, or None."""
+    try:
+        color = thresholds.wrist_color if finger is None else thresholds.for_finger(finger)
+    except KeyError:
+        return None
+    if not color.ranges:
+        return None
+    angles = [math.radians((r.lower.hue + r.upper.hue) / 2.0 * 360.0 / HUE_MAX) for r in color.ranges]
+    x = sum(math.cos(a) for a in angles)
+    y = sum(math.sin(a) for a in angles)
+    return math.degrees(math.atan2(y, x)) % 360.0
+
+
+def _rgb(hue_deg: float, saturation: float, value: float) -> RGB:
+    r, g, b = colorsys.hsv_to_rgb(hue_deg / 360.0, saturation, value)
     return (r, g, b)
+
+
+@dataclass(frozen=True)
+class Palette:
+    """Hue per finger name and ``wrist`` (degrees); colours as (r, g, b) in [0, 1]."""
+
+    hues: dict[str, float] = field(default_factory=lambda: dict(FALLBACK_HUES))
+
+    @classmethod
+    def of_thresholds(cls, thresholds: ColorThresholds | None) -> Palette:
+        """The palette of a session's colour thresholds (fallback hues where they give none)."""
+        hues = dict(FALLBACK_HUES)
+        if thresholds is not None:
+            for finger in FINGERS:
+                hue = _mean_hue(thresholds, finger)
+                if hue is not None:
+                    hues[finger.value] = hue
+            wrist = _mean_hue(thresholds, None)
+            if wrist is not None:
+                hues[WRIST] = wrist
+        return cls(hues)
+
+    @classmethod
+    def of_session(cls, session: Session | None) -> Palette:
+        """The palette of ``session`` (the fallback without one)."""
+        return cls.of_thresholds(session.calibration.color_thresholds if session is not None else None)
+
+    def finger(self, finger: str) -> RGB:
+        """The colour of ``finger`` (a finger name or ``wrist``; anything else: grey)."""
+        if finger == WRIST:
+            return _rgb(self.hues[WRIST], WRIST_SATURATION, VALUE)
+        if finger not in self.hues:
+            return UNASSIGNED_RGB
+        return _rgb(self.hues[finger], SATURATION, VALUE)
+
+    def joint(self, finger: str, name: str) -> RGB:
+        """The colour of joint (or marker) ``name`` of ``finger``: the finger's hue, lighter outwards."""
+        if finger == WRIST or finger not in self.hues:
+            return self.finger(finger)
+        names = Finger(finger).marker_joints
+        if name not in names:
+            return self.finger(finger)
+        share = names.index(name) / max(len(names) - 1, 1)
+        value = DARKEST + (LIGHTEST - DARKEST) * share
+        return _rgb(self.hues[finger], SATURATION, value)
+
+    def joint_key(self, key: str) -> RGB:
+        """The colour of joint ``finger.joint`` (``index.pip``, ``wrist.ru``)."""
+        finger, _, name = key.partition(".")
+        return self.joint(finger, name or WRIST_JOINT)
 
 
 def short_label(finger: str, name: str) -> str:

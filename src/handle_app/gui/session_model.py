@@ -30,7 +30,7 @@ from handle_app.core.errors import CalibrationError, HandleError, ImageError
 from handle_app.core.imaging.decode import read_image
 from handle_app.core.pipeline.results_index import ResultsIndex, refresh_results_index, session_trajectories
 from handle_app.core.session import FrameSet, HandConfiguration, Session, SessionIssue, Severity
-from handle_app.core.session.trajectories import SessionTrajectories, session_frame_rate
+from handle_app.core.session.trajectories import SessionTrajectories, frame_set_times, session_frame_rate
 from handle_app.core.stereo.projection import CameraProjection, RectifiedPairView, camera_projections
 
 IMAGE_CACHE_MB = 64.0
@@ -205,6 +205,7 @@ class SessionModel(QObject):
         )
         self._outputs: BoundedLru[int, OutputState] = BoundedLru(OUTPUT_CACHE_FRAME_SETS)
         self._fps = DEFAULT_FPS
+        self._times = np.zeros(0)
         self._decoders = ThreadPoolExecutor(max_workers=len(CAMERAS), thread_name_prefix="decode")
         self._refresh: _IndexRefresh | None = None
         self._index_progress.connect(self._on_index_progress)
@@ -236,6 +237,9 @@ class SessionModel(QObject):
         self._images.clear()
         self._outputs.clear()
         self._fps = (session_frame_rate(session) if session is not None else None) or DEFAULT_FPS
+        self._times = (
+            frame_set_times(session, np.asarray(self._frames)) if session is not None else np.zeros(0)
+        )
         self._load_results()
         self._current = self._frames[0] if self._frames else None
         self.session_changed.emit()
@@ -262,6 +266,11 @@ class SessionModel(QObject):
     def frames(self) -> list[int]:
         """The session's frame-set indices, ascending."""
         return list(self._frames)
+
+    @property
+    def times(self) -> np.ndarray:
+        """(F,) seconds from the first frame set to each of :attr:`frames` (its timestamps)."""
+        return self._times
 
     @property
     def fps(self) -> float:

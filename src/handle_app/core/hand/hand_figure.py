@@ -8,7 +8,7 @@ reconstructed: its chain stops at the first joint centre the output lacks.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -18,6 +18,13 @@ from handle_app.core.session.output import HandConfiguration
 
 BONE_RADIUS_SHARE = 0.45
 """A bone's cylinder radius as a share of the smaller of its two joints' radii."""
+
+PALM_OUTLINE: tuple[tuple[str, str], ...] = (
+    (WRIST, WRIST_JOINT),
+    (Finger.THUMB.value, "cmc"),
+    *((f.value, "mcp") for f in FINGERS[1:]),
+)
+"""The joints round the palm, in order."""
 
 DEFAULT_JOINT_DIAMETER_MM = 12.0
 """Sphere diameter of a joint whose diameter ``hand_dimensions.xml`` does not give."""
@@ -37,6 +44,8 @@ class HandFigure:
         markers: (K, 3) labelled markers; marker_fingers: (K,) their finger (or ``wrist``).
         unassigned: (U, 3) markers no finger was assigned.
         complete: the output's ``model_complete``.
+        palm: (P, 3) the palm's outline, wrist outwards and round (RU, thumb CMC,
+            index to little MCP: those reconstructed), P = 0 with fewer than three.
     """
 
     joints: np.ndarray
@@ -51,6 +60,7 @@ class HandFigure:
     marker_fingers: tuple[str, ...]
     unassigned: np.ndarray
     complete: bool
+    palm: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
     @property
     def empty(self) -> bool:
@@ -128,4 +138,10 @@ def hand_figure(config: HandConfiguration, dims: HandDimensions) -> HandFigure:
         marker_fingers=tuple(m.finger for m in config.markers),
         unassigned=np.array(config.unassigned, dtype=np.float64).reshape(-1, 3),
         complete=config.model_complete,
+        palm=_palm(by_key),
     )
+
+
+def _palm(by_key: dict[tuple[str, str], np.ndarray]) -> np.ndarray:
+    outline = [by_key[key] for key in PALM_OUTLINE if key in by_key]
+    return np.array(outline, dtype=np.float64).reshape(-1, 3) if len(outline) >= 3 else np.zeros((0, 3))

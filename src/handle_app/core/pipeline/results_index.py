@@ -18,7 +18,6 @@ from __future__ import annotations
 import contextlib
 import io
 import os
-import re
 import tempfile
 import zipfile
 from collections.abc import Callable, Iterable
@@ -44,7 +43,7 @@ DISTANCE_LABELS: tuple[str, ...] = tuple(f"thumb.tip-{f.value}.tip" for f in FIN
 OUTCOMES: tuple[FrameOutcome, ...] = tuple(FrameOutcome)
 UNREADABLE = -1
 """The outcome code of a file that could not be read."""
-_OUTPUT_NAME = re.compile(r"(\d{6,})\.xml")
+OUTPUT_DIGITS = len(output_file_name(0)) - len(".xml")
 
 RefreshProgress = Callable[[int, int, "ResultsIndex"], None]
 """Called with (files read, files to read, the index so far) while stale files are read."""
@@ -73,12 +72,16 @@ def output_stamps(folder: Path) -> dict[int, FileStamp]:
         return stamps
     with entries:
         for entry in entries:
-            match = _OUTPUT_NAME.fullmatch(entry.name)
-            if match is None or output_file_name(int(match.group(1))) != entry.name:
+            name = entry.name
+            digits = name[:-4]
+            if not (name.endswith(".xml") and digits.isdigit() and digits.isascii()):
+                continue
+            frame = int(digits)
+            if len(digits) != OUTPUT_DIGITS and output_file_name(frame) != name:
                 continue
             with contextlib.suppress(OSError):
                 stat = entry.stat()
-                stamps[int(match.group(1))] = FileStamp(stat.st_size, stat.st_mtime_ns)
+                stamps[frame] = FileStamp(stat.st_size, stat.st_mtime_ns)
     return stamps
 
 
@@ -196,6 +199,13 @@ class ResultsIndex:
         frame = int(source.frames[source_row])
         if frame in source.unreadable:
             self.unreadable[frame] = source.unreadable[frame]
+
+    def copy_rows(self, rows: np.ndarray, source: ResultsIndex, source_rows: np.ndarray) -> None:
+        """Make ``rows`` copies of ``source``'s ``source_rows`` (arrays of row numbers)."""
+        for name in _COLUMNS:
+            getattr(self, name)[rows] = getattr(source, name)[source_rows]
+        copied = set(source.frames[source_rows].tolist())
+        self.unreadable.update({f: m for f, m in source.unreadable.items() if f in copied})
 
     def select(self, rows: np.ndarray) -> ResultsIndex:
         """A new index of ``rows`` (a bool mask or row numbers) of this one."""
@@ -343,21 +353,27 @@ def refresh_results_index(
     """
     folder = session.output_folder
     stamps = output_stamps(folder)
-    frames = sorted(stamps)
-    sources = [s for s in (known, ResultsIndex.load(folder)) if s is not None]
+    frames = np.array(sorted(stamps), dtype=np.int64)
+    sizes = np.array([stamps[f].size for f in frames.tolist()], dtype=np.int64)
+    mtimes = np.array([stamps[f].mtime_ns for f in frames.tolist()], dtype=np.int64)
+    on_disk = ResultsIndex.load(folder)
     index = ResultsIndex.empty(len(frames))
     index.frames[:] = frames  # rows not read yet: unreadable without a message (pending)
-    stale: list[tuple[int, int]] = []
-    for row, frame in enumerate(frames):
-        for source in sources:
-            source_row = source.row(frame)
-            if source_row is not None and source.stamp(source_row) == stamps[frame]:
-                index.copy_row(row, source, source_row)
-                break
-        else:
-            stale.append((row, frame))
-    on_disk = sources[-1] if sources and sources[-1] is not known else None
-    changed = bool(stale) or on_disk is None or len(on_disk) != len(index)
+    assigned = np.zeros(len(frames), dtype=bool)
+    changed = on_disk is None or len(on_disk) != len(index)
+    for source in (s for s in (known, on_disk) if s is not None and len(s)):
+        rows = np.minimum(np.searchsorted(source.frames, frames), len(source) - 1)
+        match = (
+            ~assigned
+            & (source.frames[rows] == frames)
+            & (source.sizes[rows] == sizes)
+            & (source.mtimes_ns[rows] == mtimes)
+        )
+        index.copy_rows(np.flatnonzero(match), source, rows[match])
+        assigned |= match
+        changed = changed or (source is not on_disk and bool(match.any()))
+    stale = [(int(row), int(frames[row])) for row in np.flatnonzero(~assigned)]
+    changed = changed or bool(stale)
     _read_rows(session, index, stale, stamps, progress=progress, stop_requested=stop_requested)
     if stop_requested is not None and stop_requested():
         return index

@@ -48,6 +48,8 @@ class SessionTrajectories:
         angles: angle label (``index.pip.flexion``) -> (F,) degrees, NaN where missing.
         angles_note: why there are no angles (the angle module is not in this build),
             else None.
+        filled: angle label or ``distance`` -> (F,) bool, True where the value was
+            filled in (gap filling), not measured; the plots draw those dashed.
     """
 
     frames: np.ndarray
@@ -57,6 +59,7 @@ class SessionTrajectories:
     unreadable: dict[int, str] = field(default_factory=dict)
     angles: dict[str, np.ndarray] = field(default_factory=dict)
     angles_note: str | None = None
+    filled: dict[str, np.ndarray] = field(default_factory=dict)
 
     @property
     def processed_count(self) -> int:
@@ -157,3 +160,28 @@ def session_frame_rate(session: Session) -> float | None:
     if len(intervals) == 0:
         return None
     return float(1.0 / np.median(intervals))
+
+
+def frame_set_times(session: Session, frames: np.ndarray | None = None) -> np.ndarray:
+    """(F,) seconds from the first frame set to each of ``frames`` (default: every frame set).
+
+    A frame set's time is its reference camera's timestamp, else the first camera's
+    that has it (as :attr:`FrameSet.timestamp`); NaN where no camera gives one.
+    """
+    frames = np.asarray(session.frame_set_indices() if frames is None else frames, dtype=np.int64)
+    times = np.full(len(frames), np.nan)
+    for camera in (2, 1, 3):
+        records = session.frames.get(camera)
+        if records is None or not records.frames:
+            continue
+        indices = np.fromiter((r.index for r in records.frames), dtype=np.int64, count=len(records.frames))
+        stamps = np.fromiter(
+            (r.timestamp for r in records.frames), dtype=np.float64, count=len(records.frames)
+        )
+        rows = np.minimum(np.searchsorted(indices, frames), len(indices) - 1)
+        found = (indices[rows] == frames) & np.isnan(times)
+        times[found] = stamps[rows[found]]
+    finite = np.isfinite(times)
+    if not finite.any():
+        return np.zeros(len(frames))
+    return times - float(times[finite][0])

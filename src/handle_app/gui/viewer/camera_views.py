@@ -9,19 +9,35 @@ on a frame change the overlay of the new frame set is drawn at once; its picture
 comes from the cache or, a few milliseconds later, from a worker. A view never
 shows another frame set's picture: while it waits it shows none ("loading"), or
 the same frame set's picture at another size.
+
+Each view zooms with the wheel (about the cursor) and pans by dragging; a double
+click enlarges it over the others of its tab (and back). Marker labels are off, on,
+or shown for the marker under the cursor only (:class:`LabelMode`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from enum import Enum
 
 import numpy as np
 from PySide6.QtCore import QLineF, QPointF, QRectF, Qt, Signal
-from PySide6.QtGui import QColor, QFont, QImage, QPainter, QPaintEvent, QPen, QResizeEvent, QStaticText
+from PySide6.QtGui import (
+    QColor,
+    QFont,
+    QImage,
+    QMouseEvent,
+    QPainter,
+    QPaintEvent,
+    QPen,
+    QResizeEvent,
+    QStaticText,
+    QWheelEvent,
+)
 from PySide6.QtWidgets import QGridLayout, QSizePolicy, QTabWidget, QWidget
 
 from handle_app.core.stereo.rectification import Side
-from handle_app.gui.colors import short_label
+from handle_app.gui.colors import Palette, short_label
 from handle_app.gui.session_model import SessionModel
 from handle_app.gui.viewer.frame_images import (
     DEFAULT_EXTENT,
@@ -33,7 +49,6 @@ from handle_app.gui.viewer.frame_images import (
     ImageSet,
 )
 from handle_app.gui.viewer.frame_info import FrameInfo
-from handle_app.gui.viewer.hand_gl_view import finger_rgb
 
 MARKER_RADIUS_PX = 7.0
 EPIPOLAR_COLOR = QColor(255, 255, 255, 70)
@@ -41,6 +56,18 @@ TITLE_HEIGHT = 16
 LABEL_POINT_SIZE = 7.5
 REDUCED_DECODE = 2
 """Images shown at half their recorded size or smaller are decoded at half size."""
+ZOOM_PER_WHEEL_STEP = 1.25
+MAX_ZOOM = 16.0
+HOVER_RADIUS_PX = 14.0
+"""How near the cursor a marker's centre must be for its label to show on hover."""
+
+
+class LabelMode(Enum):
+    """Which marker labels are drawn over the images."""
+
+    OFF = "off"
+    ON = "on"
+    HOVER = "on hover"
 
 
 @dataclass
@@ -93,6 +120,8 @@ class ImageView(QWidget):
     """
 
     resized = Signal()
+    """The image's size on screen changed (the widget was resized or zoomed)."""
+    enlarge_toggled = Signal()
 
     def __init__(self, title: str, parent: QWidget | None = None) -> None:
         super().__init__(parent)
@@ -105,6 +134,15 @@ class ImageView(QWidget):
         self.loading = False
         self.painted: tuple[int | None, bool] | None = None
         self.overlay = ImageOverlay()
+        self.label_mode = LabelMode.HOVER
+        self.zoom = 1.0
+        self.pan = QPointF(0.0, 0.0)
+        """Widget pixels the zoomed image is moved by."""
+        self.hovered: int | None = None
+        """The overlay point under the cursor (its label shows in :attr:`LabelMode.HOVER`)."""
+        self._drag: QPointF | None = None
+        self._centres = np.zeros((0, 2))
+        self.setMouseTracking(True)
         self.setMinimumSize(160, 120)
         self.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Expanding)
         self.setAttribute(Qt.WidgetAttribute.WA_OpaquePaintEvent)
@@ -147,12 +185,93 @@ class ImageView(QWidget):
         """The picture shown (its size may be a reduction of the recorded image's)."""
         return self._image
 
-    def target_rect(self) -> QRectF:
-        """Where the recorded image's extent is drawn, in widget coordinates."""
+    def fit_rect(self) -> QRectF:
+        """Where the whole image is drawn unzoomed, in widget coordinates."""
         width, height = self._extent
-        scale = min(self.width() / width, (self.height() - TITLE_HEIGHT) / height)
+        scale = min(self.width() / width, max(self.height() - TITLE_HEIGHT, 1) / height)
         w, h = width * scale, height * scale
         return QRectF((self.width() - w) / 2, TITLE_HEIGHT + (self.height() - TITLE_HEIGHT - h) / 2, w, h)
+
+    def target_rect(self) -> QRectF:
+        """Where the recorded image's extent is drawn (zoomed and panned), in widget coordinates."""
+        fit = self.fit_rect()
+        w, h = fit.width() * self.zoom, fit.height() * self.zoom
+        centre = fit.center() + self.pan
+        return QRectF(centre.x() - w / 2, centre.y() - h / 2, w, h)
+
+    def set_zoom(self, zoom: float, anchor: QPointF | None = None) -> None:
+        """Zoom to ``zoom`` (1: the whole image), keeping widget point ``anchor`` where it is."""
+        zoom = float(np.clip(zoom, 1.0, MAX_ZOOM))
+        if zoom == 1.0:
+            self.pan = QPointF(0.0, 0.0)
+        elif anchor is not None:
+            centre = self.fit_rect().center() + self.pan
+            self.pan += (anchor - centre) * (1.0 - zoom / self.zoom)
+        self.zoom = zoom
+        self._clamp_pan()
+        self.update()
+        self.resized.emit()
+
+    def reset_zoom(self) -> None:
+        """Show the whole image."""
+        self.set_zoom(1.0)
+
+    def _clamp_pan(self) -> None:
+        fit = self.fit_rect()
+        limit_x = fit.width() * (self.zoom - 1.0) / 2
+        limit_y = fit.height() * (self.zoom - 1.0) / 2
+        self.pan = QPointF(
+            float(np.clip(self.pan.x(), -limit_x, limit_x)), float(np.clip(self.pan.y(), -limit_y, limit_y))
+        )
+
+    def set_label_mode(self, mode: LabelMode) -> None:
+        """Draw marker labels off, on, or for the marker under the cursor."""
+        self.label_mode = mode
+        self.update()
+
+    # mouse -------------------------------------------------------------------------
+    def wheelEvent(self, event: QWheelEvent) -> None:
+        steps = event.angleDelta().y() / 120.0
+        self.set_zoom(self.zoom * ZOOM_PER_WHEEL_STEP**steps, event.position())
+        event.accept()
+
+    def mousePressEvent(self, event: QMouseEvent) -> None:
+        if event.button() == Qt.MouseButton.LeftButton:
+            self._drag = event.position()
+
+    def mouseMoveEvent(self, event: QMouseEvent) -> None:
+        position = event.position()
+        if self._drag is not None and self.zoom > 1.0:
+            self.pan += position - self._drag
+            self._clamp_pan()
+            self._drag = position
+            self.update()
+        hovered = self._point_near(position)
+        if hovered != self.hovered:
+            self.hovered = hovered
+            if self.label_mode is LabelMode.HOVER:
+                self.update()
+
+    def mouseReleaseEvent(self, _event: QMouseEvent) -> None:
+        self._drag = None
+
+    def mouseDoubleClickEvent(self, _event: QMouseEvent) -> None:
+        self.enlarge_toggled.emit()
+
+    def leaveEvent(self, _event: object) -> None:
+        if self.hovered is not None:
+            self.hovered = None
+            self.update()
+
+    def _point_near(self, position: QPointF) -> int | None:
+        centres = self._centres
+        if len(centres) == 0:
+            return None
+        with np.errstate(invalid="ignore"):
+            distance = np.hypot(centres[:, 0] - position.x(), centres[:, 1] - position.y())
+        distance = np.where(np.isfinite(distance), distance, np.inf)
+        nearest = int(np.argmin(distance))
+        return nearest if distance[nearest] <= HOVER_RADIUS_PX else None
 
     def shows_reduced(self, reduction: int) -> bool:
         """The picture is drawn at ``1 / reduction`` of its recorded size or smaller."""
@@ -176,12 +295,21 @@ class ImageView(QWidget):
                 QRectF(4, 0, self.width() - 8, TITLE_HEIGHT), Qt.AlignmentFlag.AlignRight, "loading…"
             )
         target = self.target_rect()
+        painter.setClipRect(QRectF(0, TITLE_HEIGHT, self.width(), self.height() - TITLE_HEIGHT))
         if self._image is not None:
             painter.drawImage(target, self._image)
         self._paint_overlay(painter, target)
+        painter.setClipping(False)
         if self._message:
             painter.setPen(QColor(255, 200, 120))
-            painter.drawText(target.adjusted(8, 8, -8, -8), Qt.TextFlag.TextWordWrap, self._message)
+            painter.drawText(self.fit_rect().adjusted(8, 8, -8, -8), Qt.TextFlag.TextWordWrap, self._message)
+        if self.zoom > 1.0:
+            painter.setPen(QColor(150, 150, 150))
+            painter.drawText(
+                QRectF(4, 0, self.width() - 80, TITLE_HEIGHT),
+                Qt.AlignmentFlag.AlignRight,
+                f"{self.zoom:.1f}x",
+            )
         painter.end()
         self.painted = (self.frame, not self.loading)
 
@@ -197,6 +325,7 @@ class ImageView(QWidget):
                 [QLineF(left, y, right, y) for y in ys[(ys >= target.top()) & (ys <= target.bottom())]]
             )
         if len(overlay.points) == 0:
+            self._centres = np.zeros((0, 2))
             return
         centres = np.column_stack(
             [
@@ -204,6 +333,7 @@ class ImageView(QWidget):
                 target.top() + (overlay.points[:, 1] + 0.5) * scale,
             ]
         )  # (N, 2) widget coordinates
+        self._centres = centres
         with np.errstate(invalid="ignore"):
             shown = (
                 np.isfinite(centres).all(axis=1)
@@ -217,12 +347,13 @@ class ImageView(QWidget):
         painter.setFont(font)
         radius = MARKER_RADIUS_PX * scale + 2
         ascent = painter.fontMetrics().ascent()
+        mode = self.label_mode
         for index in np.flatnonzero(shown):
             x, y = float(centres[index, 0]), float(centres[index, 1])
             painter.setPen(_pen(overlay.colors[index]))
             painter.drawEllipse(QPointF(x, y), radius, radius)
             label = overlay.labels[index]
-            if label:
+            if label and (mode is LabelMode.ON or (mode is LabelMode.HOVER and index == self.hovered)):
                 painter.drawStaticText(QPointF(x + 6, y - 6 - ascent), _LABELS.get(label))
 
 
@@ -232,7 +363,9 @@ class CameraViews(QTabWidget):
     def __init__(self, model: SessionModel, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.model = model
-        self.show_labels = True
+        self.label_mode = LabelMode.HOVER
+        self.joint_palette = Palette.of_session(model.session)
+        self.enlarged: ImageView | None = None
         self.loader = FrameImageLoader(model, self)
         self.camera_views = {c: ImageView(f"camera {c}") for c in (1, 2, 3)}
         self.pair_views = {
@@ -261,11 +394,37 @@ class CameraViews(QTabWidget):
         self.loader.ready.connect(self._on_ready)
         for view in self.views(ImageSet.CAMERAS) + self.views(ImageSet.PAIRS):
             view.resized.connect(self._on_view_resized)
+            view.enlarge_toggled.connect(lambda view=view: self.toggle_enlarged(view))
         self.currentChanged.connect(lambda _i: self.refresh())
-        model.session_changed.connect(self.refresh)
+        model.session_changed.connect(self._on_session)
         model.frame_changed.connect(lambda _f: self.refresh())
         model.outputs_changed.connect(self.refresh)
         self.refresh()
+
+    def _on_session(self) -> None:
+        self.joint_palette = Palette.of_session(self.model.session)
+        for view in self.views(ImageSet.CAMERAS) + self.views(ImageSet.PAIRS):
+            view.reset_zoom()
+        self.refresh()
+
+    def set_label_mode(self, mode: LabelMode) -> None:
+        """Marker labels off, on, or on hover, in every view."""
+        self.label_mode = mode
+        for view in self.views(ImageSet.CAMERAS) + self.views(ImageSet.PAIRS):
+            view.set_label_mode(mode)
+
+    def toggle_enlarged(self, view: ImageView) -> None:
+        """Show ``view`` alone in its tab, or all of them again."""
+        enlarge = self.enlarged is not view
+        self.enlarged = view if enlarge else None
+        siblings = (
+            self.camera_views.values() if view in self.camera_views.values() else self.pair_views.values()
+        )
+        for other in siblings:
+            other.setVisible(not enlarge or other is view)
+        if view in self.camera_views.values():
+            self.frame_info.setVisible(not enlarge)
+        view.reset_zoom()
 
     @property
     def image_set(self) -> ImageSet:
@@ -302,13 +461,13 @@ class CameraViews(QTabWidget):
         config = state.config
         points = [m.position for m in config.markers] + list(config.unassigned)
         labels = [short_label(m.finger, m.name) for m in config.markers] + ["?"] * len(config.unassigned)
-        colors = [finger_rgb(m.finger) for m in config.markers] + [finger_rgb("")] * len(config.unassigned)
+        palette = self.joint_palette
+        colors = [palette.joint(m.finger, m.name) for m in config.markers]
+        colors += [palette.finger("")] * len(config.unassigned)
         return np.array(points, dtype=np.float64).reshape(-1, 3), labels, colors, ""
 
     def _make_overlays(self, image_set: ImageSet) -> tuple[dict[ImageKey, ImageOverlay], str]:
         points, labels, colors, note = self._points()
-        if not self.show_labels:
-            labels = [""] * len(labels)
         overlays: dict[ImageKey, ImageOverlay] = {}
         if image_set is ImageSet.CAMERAS:
             for camera in ImageSet.CAMERAS.keys:

@@ -1,7 +1,11 @@
 """The OpenGL 3D view of one frame set's hand (thesis figure 5.13).
 
-Joints as spheres of the subject's joint diameters, bones as cylinders, the base
-frame's axes, and the raw marker cloud (labelled and unassigned) as a toggle.
+Joints as spheres of the subject's joint diameters (one colour per joint, the
+application's :class:`~handle_app.gui.colors.Palette`), bones as cylinders, the palm
+as a translucent surface through RU, the thumb's CMC and the MCPs, the base frame's
+axes, and the raw marker cloud (labelled and unassigned) as a toggle. A legend in
+the corner shows the reference frame's axes (camera 2: x right, y down, z forward)
+as the view turns them, and names the base frame's axis colours.
 Legacy fixed-function OpenGL (compatibility profile), rendered offscreen
 (:mod:`~handle_app.gui.viewer.offscreen_gl`) and painted as a picture, so the
 window stays a raster window. A frame change places every joint and bone on the
@@ -13,20 +17,27 @@ zooms, a double click resets the view; the view is kept while scrubbing.
 
 from __future__ import annotations
 
-import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from OpenGL import GL
 from OpenGL.error import Error as GLError
 from PySide6.QtCore import QPoint, QPointF, QSize, Qt
-from PySide6.QtGui import QColor, QImage, QMouseEvent, QPainter, QPaintEvent, QResizeEvent, QWheelEvent
+from PySide6.QtGui import (
+    QColor,
+    QImage,
+    QMouseEvent,
+    QPainter,
+    QPaintEvent,
+    QPen,
+    QResizeEvent,
+    QWheelEvent,
+)
 from PySide6.QtWidgets import QLabel, QWidget
 
 from handle_app.core.hand.hand_figure import HandFigure, hand_figure
 from handle_app.core.session import HandConfiguration, HandDimensions
-from handle_app.gui.colors import BONE_RGB, UNASSIGNED_RGB
-from handle_app.gui.colors import finger_rgb as _finger_rgb
+from handle_app.gui.colors import BONE_RGB, UNASSIGNED_RGB, Palette
 from handle_app.gui.session_model import SessionModel
 from handle_app.gui.viewer.gl_meshes import (
     Mesh,
@@ -40,8 +51,11 @@ from handle_app.gui.viewer.gl_meshes import (
 from handle_app.gui.viewer.offscreen_gl import OffscreenGL
 from handle_app.gui.viewer.orbit_camera import OrbitCamera
 
-finger_rgb = functools.cache(_finger_rgb)  # sRGB encoding per call costs more than the drawing
 AXIS_LENGTH_MM = 60.0
+AXIS_RGB = ((1.0, 0.2, 0.2), (0.2, 1.0, 0.2), (0.3, 0.5, 1.0))
+"""x, y, z: the base frame's axes and the legend's."""
+PALM_RGBA = (0.85, 0.80, 0.72, 0.35)
+LEGEND_LENGTH_PX = 28.0
 VIEW_MARGIN = 1.6
 BACKGROUND = (0.13, 0.14, 0.16, 1.0)
 ORBIT_DEG_PER_PX = 0.4
@@ -68,16 +82,26 @@ class HandScene:
     marker_spheres: tuple[Instance, ...] = ()
     base2ref: np.ndarray | None = None
     frame: int | None = None
+    palm: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    """(P, 3) the palm's outline (a fan from its first point)."""
 
 
 def scene_of(
-    figure: HandFigure, *, marker_diameter: float, wrist_marker_diameter: float, frame: int | None = None
+    figure: HandFigure,
+    *,
+    marker_diameter: float,
+    wrist_marker_diameter: float,
+    frame: int | None = None,
+    palette: Palette | None = None,
 ) -> HandScene:
     """The instances of frame set ``frame``'s ``figure``: joints, bones, markers (sized by the marker
-    diameters)."""
+    diameters), coloured by ``palette``."""
+    palette = palette or Palette()
     spheres = tuple(
-        Instance(sphere_transform(p, r), finger_rgb(f))
-        for p, r, f in zip(figure.joints, figure.joint_radii, figure.joint_fingers, strict=True)
+        Instance(sphere_transform(p, r), palette.joint(f, n))
+        for p, r, f, n in zip(
+            figure.joints, figure.joint_radii, figure.joint_fingers, figure.joint_names, strict=True
+        )
     )
     cylinders = tuple(
         Instance(segment_transform(figure.joints[a], figure.joints[b], r), BONE_RGB)
@@ -86,14 +110,14 @@ def scene_of(
     markers = [
         Instance(
             sphere_transform(p, (wrist_marker_diameter if f == "wrist" else marker_diameter) / 2.0),
-            finger_rgb(f),
+            palette.finger(f),
         )
         for p, f in zip(figure.markers, figure.marker_fingers, strict=True)
     ]
     markers += [
         Instance(sphere_transform(p, marker_diameter / 2.0), UNASSIGNED_RGB) for p in figure.unassigned
     ]
-    return HandScene(spheres, cylinders, tuple(markers), figure.base2ref, frame)
+    return HandScene(spheres, cylinders, tuple(markers), figure.base2ref, frame, figure.palm)
 
 
 def _placed(mesh: Mesh, instances: tuple[Instance, ...]) -> MeshBatch:
@@ -161,6 +185,7 @@ class _GpuBatch:
         GL.glDrawArrays(GL.GL_TRIANGLES, 0, self.count)
 
 
+LEGEND_TEXT = "axes: camera 2 (reference) · thick lines: base frame (x red, y green, z blue)"
 HINT = "drag: orbit · right drag: pan · wheel: zoom · double click: reset"
 
 
@@ -183,6 +208,7 @@ class HandGLView(QWidget):
         self.model = model
         self.camera = OrbitCamera()
         self.show_markers = False
+        self.joint_palette = Palette.of_session(model.session)
         self.scene = HandScene()
         self.message = ""
         self.gl_error: str | None = None
@@ -212,6 +238,7 @@ class HandGLView(QWidget):
     # model -> scene ---------------------------------------------------------------
     def _on_session(self) -> None:
         self._view_set = False
+        self.joint_palette = Palette.of_session(self.model.session)
         self.refresh()
 
     def refresh(self) -> None:
@@ -230,9 +257,11 @@ class HandGLView(QWidget):
         *,
         frame: int | None,
         message: str = "",
+        palette: Palette | None = None,
     ) -> None:
         """Draw ``config`` (a hand of ``dims``), or nothing with ``message`` where it is None
-        (:meth:`refresh` shows the model's frame set; the live hand shows its own)."""
+        (:meth:`refresh` shows the model's frame set; the live hand shows its own). Colours
+        from ``palette`` (default: the model's session's)."""
         if config is None or dims is None:
             self.scene = HandScene(frame=frame)
             self.message = message
@@ -244,6 +273,7 @@ class HandGLView(QWidget):
                 marker_diameter=markers.finger_diameter if markers else 6.0,
                 wrist_marker_diameter=markers.wrist_diameter if markers else 15.0,
                 frame=frame,
+                palette=palette or self.joint_palette,
             )
             self.message = "" if figure.complete else "degraded: drawn as far as reconstructed"
             if figure.empty:
@@ -337,8 +367,25 @@ class HandGLView(QWidget):
             painter.fillRect(self.rect(), QColor.fromRgbF(*BACKGROUND))
         else:
             painter.drawImage(QPointF(0, 0), picture)
+        self._paint_legend(painter)
         painter.end()
         self.painted_frame = self.scene.frame
+
+    def _paint_legend(self, painter: QPainter) -> None:
+        """The reference frame's axes as the view turns them, and what the colours mean."""
+        rotation = self.camera.ref2view()[:3, :3]  # (3, 3) ref axes in view coordinates (y up)
+        origin = QPointF(16.0 + LEGEND_LENGTH_PX, self.height() - 40.0 - LEGEND_LENGTH_PX)
+        painter.setRenderHint(QPainter.RenderHint.Antialiasing)
+        order = np.argsort(rotation[2])  # far axes first
+        for axis in order:
+            x, y = rotation[0, axis], rotation[1, axis]
+            tip = QPointF(origin.x() + LEGEND_LENGTH_PX * x, origin.y() - LEGEND_LENGTH_PX * y)
+            color = QColor.fromRgbF(*AXIS_RGB[axis])
+            painter.setPen(QPen(color, 2.0))
+            painter.drawLine(origin, tip)
+            painter.drawText(QPointF(tip.x() + 3 * x - 3, tip.y() - 3 * y + 4), "xyz"[axis])
+        painter.setPen(QColor(170, 170, 170))
+        painter.drawText(QPointF(8, self.height() - 28.0), LEGEND_TEXT)
 
     def _draw(self, size: QSize) -> None:
         hand, markers = self._hand, self._markers
@@ -380,23 +427,41 @@ class HandGLView(QWidget):
             GL.glDisableClientState(GL.GL_NORMAL_ARRAY)
             GL.glDisableClientState(GL.GL_COLOR_ARRAY)
         GL.glDisable(GL.GL_LIGHTING)
+        self._draw_palm()
         GL.glDisable(GL.GL_DEPTH_TEST)  # the base frame's axes stay visible through the wrist
         if self.scene.base2ref is not None:
             GL.glLineWidth(3.0)
             GL.glBegin(GL.GL_LINES)
             origin = self.scene.base2ref[:3, 3]
-            for axis, rgb in ((0, (1.0, 0.2, 0.2)), (1, (0.2, 1.0, 0.2)), (2, (0.3, 0.5, 1.0))):
+            for axis, rgb in enumerate(AXIS_RGB):
                 GL.glColor3f(*rgb)
                 GL.glVertex3d(*origin)
                 GL.glVertex3d(*(origin + AXIS_LENGTH_MM * self.scene.base2ref[:3, axis]))
             GL.glEnd()
         GL.glFinish()
 
+    def _draw_palm(self) -> None:
+        """The palm: a translucent fan over its outline, behind nothing it should hide."""
+        palm = self.scene.palm
+        if len(palm) < 3:
+            return
+        GL.glEnable(GL.GL_BLEND)
+        GL.glBlendFunc(GL.GL_SRC_ALPHA, GL.GL_ONE_MINUS_SRC_ALPHA)
+        GL.glDepthMask(GL.GL_FALSE)  # the joints behind it still show through
+        GL.glColor4f(*PALM_RGBA)
+        GL.glBegin(GL.GL_TRIANGLE_FAN)
+        for point in palm:
+            GL.glVertex3d(*point)
+        GL.glEnd()
+        GL.glDepthMask(GL.GL_TRUE)
+        GL.glDisable(GL.GL_BLEND)
+
     def resizeEvent(self, event: QResizeEvent) -> None:
         """Keep the overlay labels along the top and bottom edges."""
         super().resizeEvent(event)
         self.message_label.setGeometry(8, 4, self.width() - 16, 40)
         self.hint_label.setGeometry(8, self.height() - 22, self.width() - 16, 18)
+        self.update()
 
     # mouse ------------------------------------------------------------------------
     def mousePressEvent(self, event: QMouseEvent) -> None:

@@ -1,9 +1,11 @@
-"""A small plot of values over a session's frame sets, the current frame marked, click to jump.
+"""A plot of values over a session's time, built on pyqtgraph: the current frame set marked.
 
-Drawn with QPainter (no plotting library) once into a cached pixmap; a frame
-change paints the pixmap and the current-frame marker only. Curves break where a
-value is NaN (an unprocessed or degraded frame set). Used for the thesis's figures 6.9-6.13:
-flexion of the thumb's and index finger's joints and the fingertip centre distance.
+Time in seconds from the session's first frame set on the x axis (with ticks), the
+wheel zooms and a drag pans (the panel links the plots' time axes), a crosshair
+follows the mouse with a read-out of the time and value, and a click makes the
+nearest frame set current. Curves break where a value is NaN (an unprocessed or
+degraded frame set); samples a curve marks as filled (``Curve.filled``, e.g. by gap
+filling) are drawn dashed. Long sessions are drawn downsampled to the view's width.
 """
 
 from __future__ import annotations
@@ -11,33 +13,66 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from PySide6.QtCore import QPointF, QRectF, Qt, Signal
-from PySide6.QtGui import (
-    QColor,
-    QMouseEvent,
-    QPainter,
-    QPainterPath,
-    QPaintEvent,
-    QPen,
-    QPixmap,
-    QResizeEvent,
-)
-from PySide6.QtWidgets import QSizePolicy, QWidget
+import pyqtgraph as pg
+from PySide6.QtCore import QPointF, QSize, Qt, Signal
+from PySide6.QtGui import QColor, QPainter, QPen
+from PySide6.QtWidgets import QGraphicsItem, QGraphicsSceneMouseEvent, QVBoxLayout, QWidget
 
-MARGIN_LEFT, MARGIN_RIGHT, MARGIN_TOP, MARGIN_BOTTOM = 46, 8, 18, 16
+BACKGROUND = "#fafafa"
+CURRENT_COLOR = QColor(220, 40, 40)
+CROSSHAIR_COLOR = QColor(120, 120, 120)
+LINE_WIDTH = 1.6
+LONG_SERIES = 5000
+"""Series longer than this are drawn with 1-px lines: Qt's raster engine draws wider
+antialiased lines some 50x slower (2.5 s for a 108,000-sample session's plot)."""
+
+pg.setConfigOptions(antialias=True, foreground="#404040", background=BACKGROUND)
 
 
 @dataclass(frozen=True, eq=False)
 class Curve:
-    """One series: (F,) values over the plot's frames, NaN where missing."""
+    """One series: (F,) ``values`` over the plot's frame sets, NaN where missing.
+
+    ``filled``: (F,) bool, True where a value was filled in rather than measured
+    (drawn dashed), or None where every value is measured.
+    """
 
     label: str
     values: np.ndarray
     color: tuple[float, float, float]
+    filled: np.ndarray | None = None
+
+
+def split_filled(values: np.ndarray, filled: np.ndarray | None) -> tuple[np.ndarray, np.ndarray | None]:
+    """(measured, filled) copies of (F,) ``values``, NaN elsewhere; each filled run keeps the
+    measured samples either side, so its dashes join the solid line."""
+    if filled is None or not np.any(filled):
+        return values, None
+    filled = np.asarray(filled, dtype=bool)
+    measured = np.where(filled, np.nan, values)
+    reach = filled.copy()
+    reach[:-1] |= filled[1:]
+    reach[1:] |= filled[:-1]
+    return measured, np.where(reach, values, np.nan)
+
+
+class _CurrentLine(pg.InfiniteLine):
+    """The current-frame line; it tells its plot which frame set its last paint marked."""
+
+    def __init__(self, plot: TrajectoryPlot) -> None:
+        super().__init__(angle=90, movable=False, pen=pg.mkPen(CURRENT_COLOR, width=1.5))
+        self._plot = plot
+
+    def paint(self, painter: QPainter, *args: object) -> None:
+        super().paint(painter, *args)
+        self._plot.painted_current = self._plot.current
 
 
 class TrajectoryPlot(QWidget):
-    """Curves over frame sets; ``frame_clicked(int)`` when the user clicks a frame set."""
+    """Curves over the session's time; ``frame_clicked(int)`` when the user clicks a frame set.
+
+    ``painted_current`` is the frame set the current-frame line showed when last painted.
+    """
 
     frame_clicked = Signal(int)
 
@@ -46,155 +81,162 @@ class TrajectoryPlot(QWidget):
         self.title = title
         self.unit = unit
         self.frames = np.zeros(0, dtype=np.int64)
+        self.times = np.zeros(0)
         self.curves: list[Curve] = []
         self.note = ""
         self.current: int | None = None
         self.painted_current: int | None = None
-        """The frame set the last paint marked."""
-        self._background: QPixmap | None = None
-        self.setMinimumHeight(90)
-        self.setAttribute(Qt.WidgetAttribute.WA_OpaquePaintEvent)
-        self.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Expanding)
-        self.setCursor(Qt.CursorShape.PointingHandCursor)
+        self.widget = pg.PlotWidget()
+        self.widget.setMinimumHeight(90)
+        self.item = self.widget.getPlotItem()
+        self.item.setTitle(title, size="9pt", justify="left")
+        self.item.setLabel("left", unit)
+        self.item.setLabel("bottom", "time", units="s")
+        self.item.showGrid(x=True, y=True, alpha=0.15)
+        self.item.setDownsampling(auto=True, mode="peak")
+        self.item.setClipToView(True)
+        self.item.setMenuEnabled(False)
+        self.legend = self.item.addLegend(offset=(6, 2), labelTextSize="8pt", colCount=4)
+        self.current_line = _CurrentLine(self)
+        self.current_line.setVisible(False)
+        self.crosshair_x = pg.InfiniteLine(angle=90, movable=False, pen=pg.mkPen(CROSSHAIR_COLOR, width=1))
+        self.crosshair_y = pg.InfiniteLine(angle=0, movable=False, pen=pg.mkPen(CROSSHAIR_COLOR, width=1))
+        self.readout = pg.TextItem(color="#303030", anchor=(0, 1))
+        self.message = pg.TextItem(color="#787878", anchor=(0.5, 0.5))
+        for item in (self.current_line, self.crosshair_x, self.crosshair_y):
+            self.item.addItem(item, ignoreBounds=True)
+        self.item.addItem(self.readout, ignoreBounds=True)
+        self.item.addItem(self.message, ignoreBounds=True)
+        self.set_crosshair(None)
+        self._items: list[pg.PlotDataItem] = []
+        self._span: tuple[float, float] | None = None
+        self.widget.scene().sigMouseMoved.connect(self._on_mouse_moved)
+        self.widget.scene().sigMouseClicked.connect(self._on_mouse_clicked)
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(0, 0, 0, 0)
+        layout.addWidget(self.widget)
 
-    def set_data(self, frames: np.ndarray, curves: list[Curve], *, note: str = "") -> None:
-        """Plot ``curves`` over (F,) ``frames``; ``note`` is shown where there is nothing to plot."""
+    def sizeHint(self) -> QSize:
+        """Small: the images and the 3D view come first (pyqtgraph's own hint is 600 x 480)."""
+        return QSize(400, 140)
+
+    # data --------------------------------------------------------------------------
+    def set_data(
+        self, frames: np.ndarray, curves: list[Curve], *, times: np.ndarray | None = None, note: str = ""
+    ) -> None:
+        """Plot ``curves`` over (F,) ``frames`` at (F,) ``times`` (seconds; default: the frame
+        numbers); ``note`` is shown where there is nothing to plot."""
         self.frames = np.asarray(frames, dtype=np.int64)
+        self.times = np.asarray(times if times is not None else self.frames, dtype=np.float64)
         self.curves = curves
         self.note = note
-        self._background = None
-        self.update()
+        for item in self._items:
+            self.item.removeItem(item)
+        self.legend.clear()
+        self._items = []
+        span = (
+            (float(self.times[0]), float(max(self.times[-1], self.times[0] + 1e-3)))
+            if len(self.times)
+            else None
+        )
+        if span is not None and span != self._span:  # a new session: all of it (a refill keeps the zoom)
+            self.item.setXRange(*span, padding=0.01)  # before the curves: they downsample to it
+        self._span = span
+        plotted = False
+        width = LINE_WIDTH if len(self.times) <= LONG_SERIES else 1.0
+        for curve in curves:
+            measured, filled = split_filled(np.asarray(curve.values, dtype=np.float64), curve.filled)
+            color = QColor.fromRgbF(*curve.color)
+            solid = pg.PlotDataItem(
+                self.times,
+                measured,
+                pen=pg.mkPen(color, width=width),
+                connect="finite",
+                name=curve.label,
+            )
+            self._add(solid)
+            if filled is not None:
+                dashed = pg.mkPen(color, width=width, style=Qt.PenStyle.DashLine)
+                self._add(pg.PlotDataItem(self.times, filled, pen=dashed, connect="finite"))
+            plotted = plotted or bool(np.isfinite(curve.values).any())
+        self.message.setText("" if plotted else (note or "no data"))
+        self.item.enableAutoRange(axis="y")
+        self._place_message()
+        self.set_current(self.current)
+
+    def _add(self, item: pg.PlotDataItem) -> None:
+        # kept as a picture: moving the current-frame line over a curve repaints no path
+        item.curve.setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
+        self.item.addItem(item)
+        item.viewRangeChanged()  # downsampled to the view now that it has one
+        self._items.append(item)
+
+    def _place_message(self) -> None:
+        (x0, x1), (y0, y1) = self.item.viewRange()
+        self.message.setPos((x0 + x1) / 2, (y0 + y1) / 2)
+
+    def time_of(self, frame: int) -> float | None:
+        """The time of frame set ``frame`` on the x axis, or None if the plot has no such set."""
+        row = int(np.searchsorted(self.frames, frame))
+        if row < len(self.frames) and int(self.frames[row]) == frame:
+            return float(self.times[row])
+        return None
+
+    def frame_at_time(self, seconds: float) -> int | None:
+        """The frame set nearest to time ``seconds``."""
+        if len(self.frames) == 0:
+            return None
+        return int(self.frames[int(np.argmin(np.abs(self.times - seconds)))])
 
     def set_current(self, frame: int | None) -> None:
         """Mark frame set ``frame``."""
         self.current = frame
-        self.update()
+        seconds = self.time_of(frame) if frame is not None else None
+        self.current_line.setVisible(seconds is not None)
+        if seconds is not None:
+            self.current_line.setValue(seconds)
+        else:
+            self.painted_current = frame  # nothing to mark: nothing to wait for
 
-    def resizeEvent(self, event: QResizeEvent) -> None:
-        super().resizeEvent(event)
-        self._background = None
+    # mouse --------------------------------------------------------------------------
+    def set_crosshair(self, point: QPointF | None) -> None:
+        """Put the crosshair on data point ``point`` (x seconds, y value), or hide it."""
+        for item in (self.crosshair_x, self.crosshair_y, self.readout):
+            item.setVisible(point is not None)
+        if point is None:
+            return
+        self.crosshair_x.setValue(point.x())
+        self.crosshair_y.setValue(point.y())
+        frame = self.frame_at_time(point.x())
+        suffix = f" · frame set {frame}" if frame is not None else ""
+        self.readout.setText(f"{point.x():.3f} s, {point.y():.1f} {self.unit}{suffix}")
+        self.readout.setPos(point)
 
-    # geometry -------------------------------------------------------------------
-    def _plot_rect(self) -> QRectF:
-        return QRectF(
-            MARGIN_LEFT,
-            MARGIN_TOP,
-            max(1.0, self.width() - MARGIN_LEFT - MARGIN_RIGHT),
-            max(1.0, self.height() - MARGIN_TOP - MARGIN_BOTTOM),
-        )
+    def _on_mouse_moved(self, position: QPointF) -> None:
+        view = self.item.vb
+        if not self.item.sceneBoundingRect().contains(position) or len(self.frames) == 0:
+            self.set_crosshair(None)
+            return
+        self.set_crosshair(view.mapSceneToView(position))
 
-    def _frame_range(self) -> tuple[float, float]:
-        if len(self.frames) == 0:
-            return 0.0, 1.0
-        first, last = float(self.frames[0]), float(self.frames[-1])
-        return first, max(last, first + 1.0)
-
-    def _value_range(self) -> tuple[float, float] | None:
-        finite = [c.values[np.isfinite(c.values)] for c in self.curves]
-        values = np.concatenate(finite) if finite else np.zeros(0)
-        if len(values) == 0:
-            return None
-        low, high = float(values.min()), float(values.max())
-        pad = max(1.0, 0.08 * (high - low))
-        return low - pad, high + pad
-
-    def frame_at(self, x: float) -> int | None:
-        """The frame set nearest to widget x-coordinate ``x``."""
-        if len(self.frames) == 0:
-            return None
-        rect = self._plot_rect()
-        first, last = self._frame_range()
-        frame = first + (x - rect.left()) / rect.width() * (last - first)
-        return int(self.frames[int(np.argmin(np.abs(self.frames - frame)))])
-
-    def mousePressEvent(self, event: QMouseEvent) -> None:
-        frame = self.frame_at(event.position().x())
+    def _on_mouse_clicked(self, event: QGraphicsSceneMouseEvent) -> None:
+        if event.button() != Qt.MouseButton.LeftButton:
+            return
+        point = self.item.vb.mapSceneToView(event.scenePos())
+        frame = self.frame_at_time(point.x())
         if frame is not None:
             self.frame_clicked.emit(frame)
 
-    # drawing ---------------------------------------------------------------------
-    def paintEvent(self, _event: QPaintEvent) -> None:
-        ratio = self.devicePixelRatioF()
-        background = self._background
-        if background is None or background.devicePixelRatio() != ratio:
-            background = self._background = self._draw_background(ratio)
-        painter = QPainter(self)
-        painter.drawPixmap(0, 0, background)
-        if self.current is not None and len(self.frames):
-            rect = self._plot_rect()
-            first, last = self._frame_range()
-            x = rect.left() + (float(self.current) - first) / (last - first) * rect.width()
-            painter.setRenderHint(QPainter.RenderHint.Antialiasing)
-            painter.setPen(QPen(QColor(220, 40, 40), 1.5))
-            painter.drawLine(QPointF(x, rect.top()), QPointF(x, rect.bottom()))
-        painter.end()
-        self.painted_current = self.current
+    def click_time(self, seconds: float) -> None:
+        """What a click at time ``seconds`` does (for keyboard-free tests and scripts)."""
+        frame = self.frame_at_time(seconds)
+        if frame is not None:
+            self.frame_clicked.emit(frame)
 
-    def _draw_background(self, ratio: float) -> QPixmap:
-        """Everything but the current-frame marker, at device pixel ratio ``ratio``."""
-        pixmap = QPixmap(max(1, round(self.width() * ratio)), max(1, round(self.height() * ratio)))
-        pixmap.setDevicePixelRatio(ratio)
-        painter = QPainter(pixmap)
-        painter.setFont(self.font())
-        painter.setRenderHint(QPainter.RenderHint.Antialiasing)
-        painter.fillRect(self.rect(), QColor(250, 250, 250))
-        rect = self._plot_rect()
-        painter.setPen(QColor(40, 40, 40))
-        painter.drawText(
-            QRectF(MARGIN_LEFT, 0, rect.width(), MARGIN_TOP), Qt.AlignmentFlag.AlignLeft, self.title
-        )
-        painter.setPen(QPen(QColor(160, 160, 160), 1.0))
-        painter.drawRect(rect)
-        first, last = self._frame_range()
-        value_range = self._value_range()
+    def scene_position_of(self, seconds: float, value: float) -> QPointF:
+        """Scene coordinates of data point (``seconds``, ``value``)."""
+        return self.item.vb.mapViewToScene(QPointF(seconds, value))
 
-        def x_of(frame: float) -> float:
-            return rect.left() + (frame - first) / (last - first) * rect.width()
-
-        if value_range is None:
-            painter.setPen(QColor(120, 120, 120))
-            painter.drawText(
-                rect, Qt.AlignmentFlag.AlignCenter | Qt.TextFlag.TextWordWrap, self.note or "no data"
-            )
-        else:
-            low, high = value_range
-
-            def y_of(value: float) -> float:
-                return rect.bottom() - (value - low) / (high - low) * rect.height()
-
-            painter.setPen(QColor(90, 90, 90))
-            for value in np.linspace(low, high, 3):
-                y = y_of(float(value))
-                painter.drawText(
-                    QRectF(0, y - 8, MARGIN_LEFT - 4, 16), Qt.AlignmentFlag.AlignRight, f"{value:.0f}"
-                )
-            painter.drawText(
-                QRectF(2, rect.bottom(), MARGIN_LEFT, MARGIN_BOTTOM), Qt.AlignmentFlag.AlignLeft, self.unit
-            )
-            legend_x = rect.left() + 6
-            for curve in self.curves:
-                path = QPainterPath()
-                pen_down = False
-                for frame, value in zip(self.frames, curve.values, strict=True):
-                    if not np.isfinite(value):
-                        pen_down = False
-                        continue
-                    point = QPointF(x_of(float(frame)), y_of(float(value)))
-                    if pen_down:
-                        path.lineTo(point)
-                    else:
-                        path.moveTo(point)
-                        pen_down = True
-                color = QColor.fromRgbF(*curve.color)
-                painter.setPen(QPen(color, 1.6))
-                painter.drawPath(path)
-                painter.drawText(QPointF(legend_x, rect.top() + 12), curve.label)
-                legend_x += painter.fontMetrics().horizontalAdvance(curve.label) + 14
-        painter.setPen(QColor(90, 90, 90))
-        painter.drawText(
-            QRectF(rect.left(), rect.bottom(), rect.width(), MARGIN_BOTTOM),
-            Qt.AlignmentFlag.AlignRight,
-            f"frame set {int(first)}-{int(last)}",
-        )
-        painter.end()
-        return pixmap
+    def pen_styles(self) -> list[Qt.PenStyle]:
+        """The line style of each drawn series, in order (solid, dashed for filled samples)."""
+        return [QPen(item.opts["pen"]).style() for item in self._items]
