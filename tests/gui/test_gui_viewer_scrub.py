@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -153,11 +154,12 @@ def test_trajectory_background_is_drawn_once_for_many_frames(
     items = list(plot._items)
     drawn: list[int] = []
     real = trajectory_plot.TrajectoryPlot.set_data
-    monkeypatch.setattr(
-        trajectory_plot.TrajectoryPlot,
-        "set_data",
-        lambda self, *a, **k: (drawn.append(1), real(self, *a, **k)),
-    )
+
+    def counted(self: trajectory_plot.TrajectoryPlot, *args: Any, **kwargs: Any) -> None:
+        drawn.append(1)
+        real(self, *args, **kwargs)
+
+    monkeypatch.setattr(trajectory_plot.TrajectoryPlot, "set_data", counted)
     for frame in range(11, 20):
         tab.model.set_frame(frame)
         qtbot.waitUntil(lambda frame=frame: plot.painted_current == frame, timeout=5000)
