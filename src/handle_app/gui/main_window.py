@@ -11,20 +11,23 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from PySide6.QtCore import QSettings
+from PySide6.QtCore import QDateTime, QSettings
 from PySide6.QtGui import QAction, QCloseEvent, QKeySequence
 from PySide6.QtWidgets import (
     QFileDialog,
     QLabel,
     QMainWindow,
+    QMenu,
     QMessageBox,
     QProgressBar,
     QPushButton,
     QTabWidget,
+    QToolButton,
     QWidget,
 )
 
 from handle_app.core.errors import HandleError
+from handle_app.core.progress_eta import EtaEstimator, format_duration
 from handle_app.core.session import CalibrationSet, Session
 from handle_app.gui import session_actions
 from handle_app.gui.calibration.calibration_tab import CalibrationTab
@@ -37,6 +40,9 @@ from handle_app.gui.thresholds.thresholds_tab import ThresholdsTab
 from handle_app.gui.viewer.viewer_tab import ViewerTab
 from handle_app.gui.workers import ErrorSink, WorkContext, Worker, WorkerPool
 
+MESSAGE_MS = 10_000
+"""How long a status message stays (every one is also kept in the message log)."""
+MAX_MESSAGES = 50
 RECENT_KEY = "recent_sessions"
 MAX_RECENT = 8
 TAB_TITLES = {
@@ -90,6 +96,15 @@ class MainWindow(QMainWindow):
         self.progress.setMaximumWidth(260)
         self.progress.setFormat("%v / %m")
         self.cancel_button = QPushButton("Cancel")
+        self.messages: list[str] = []
+        """Every status message, oldest first (the log keeps the last :data:`MAX_MESSAGES`)."""
+        self.log_button = QToolButton()
+        self.log_button.setText("messages")
+        self.log_button.setToolTip("the status messages so far")
+        self.log_button.setPopupMode(QToolButton.ToolButtonPopupMode.InstantPopup)
+        self.log_button.setMenu(QMenu(self.log_button))
+        self.log_button.setEnabled(False)
+        self._eta = EtaEstimator()
         self.statusBar().addWidget(self.session_label, 1)
         self.recording_indicator = QLabel()
         self.recording_indicator.setStyleSheet("color: #d22; font-weight: bold;")
@@ -98,6 +113,7 @@ class MainWindow(QMainWindow):
         self.recording.indicator_changed.connect(self._show_recording)
         self.statusBar().addPermanentWidget(self.progress)
         self.statusBar().addPermanentWidget(self.cancel_button)
+        self.statusBar().addPermanentWidget(self.log_button)
         self.cancel_button.clicked.connect(self.cancel_work)
         self._set_busy(None)
         self._current_worker: Worker | None = None
@@ -245,9 +261,22 @@ class MainWindow(QMainWindow):
         ):
             button.setEnabled(title is None and self.model.session is not None)
 
+    def show_message(self, text: str) -> None:
+        """Show ``text`` in the status bar for a while and keep it in the message log."""
+        stamp = QDateTime.currentDateTime().toString("HH:mm:ss")
+        self.messages = [*self.messages, f"{stamp}  {text}"][-MAX_MESSAGES:]
+        menu = self.log_button.menu()
+        menu.clear()
+        for entry in reversed(self.messages):
+            menu.addAction(entry).setEnabled(False)
+        self.log_button.setEnabled(True)
+        self.statusBar().showMessage(text, MESSAGE_MS)
+
     def _on_progress(self, done: int, total: int) -> None:
         self.progress.setRange(0, max(total, 1))
         self.progress.setValue(done)
+        left = self._eta.update(done, total)
+        self.progress.setFormat("%v / %m" + (f" · {format_duration(left)} left" if left is not None else ""))
 
     def _run(self, title: str, function: Any, on_success: Any) -> Worker | None:
         if self._current_worker is not None:
@@ -257,12 +286,15 @@ class MainWindow(QMainWindow):
             return None
         worker = Worker(function, title=title)
         self._current_worker = worker
+        self._eta = EtaEstimator()
+        self.progress.setFormat("%v / %m")
         self._set_busy(title)
 
         def finished() -> None:
             self._current_worker = None
             self._set_busy(None)
-            self.statusBar().clearMessage()
+            if self.statusBar().currentMessage() == title:  # not the result a success showed
+                self.statusBar().clearMessage()
 
         return self.workers.start(
             worker, on_success=on_success, on_progress=self._on_progress, on_finished=finished
@@ -295,7 +327,9 @@ class MainWindow(QMainWindow):
         def done(summary: Any) -> None:
             self.model.reload_outputs()
             if getattr(summary, "cancelled", False):
-                self.statusBar().showMessage("processing cancelled; results so far were kept", 8000)
+                self.show_message("processing cancelled; results so far were kept")
+            elif summary is not None:
+                self.show_message(f"processed {session.description.name}")
 
         return self._run(f"Processing {session.description.name}", work, done)
 
@@ -321,7 +355,7 @@ class MainWindow(QMainWindow):
         return self._run(
             f"Exporting {kind.value.upper()}",
             work,
-            lambda _r: self.statusBar().showMessage(f"exported to {target}", 8000),
+            lambda _r: self.show_message(f"exported to {target}"),
         )
 
     def _open_recorded(self, path: Path) -> None:

@@ -11,6 +11,7 @@ from PySide6.QtCore import Qt, Signal
 from PySide6.QtGui import QKeyEvent
 from PySide6.QtWidgets import (
     QCheckBox,
+    QComboBox,
     QHBoxLayout,
     QLabel,
     QPushButton,
@@ -21,7 +22,7 @@ from PySide6.QtWidgets import (
 
 from handle_app.gui.session_actions import ExportKind
 from handle_app.gui.session_model import SessionModel
-from handle_app.gui.viewer.camera_views import CameraViews
+from handle_app.gui.viewer.camera_views import CameraViews, LabelMode
 from handle_app.gui.viewer.frame_slider import PAGE_STEP, FrameSlider
 from handle_app.gui.viewer.hand_gl_view import HandGLView
 from handle_app.gui.viewer.trajectory_panel import TrajectoryPanel
@@ -43,15 +44,29 @@ class ViewerTab(QWidget):
         self.export_xml_button = QPushButton("Export configurations (XML)…")
         self.markers_box = QCheckBox("marker cloud")
         self.markers_box.setToolTip("show the reconstructed markers, labelled and unassigned")
+        self.labels_box = QComboBox()
+        for mode in LabelMode:
+            self.labels_box.addItem(f"labels {mode.value}", mode)
+        self.labels_box.setCurrentIndex(list(LabelMode).index(LabelMode.HOVER))
+        self.labels_box.setToolTip(
+            "marker labels over the images: off, on, or for the marker under the cursor"
+        )
         self.frame_status = QLabel()
         self.frame_status.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
-        for button in (self.process_button, self.export_csv_button, self.export_xml_button, self.markers_box):
+        for button in (
+            self.process_button,
+            self.export_csv_button,
+            self.export_xml_button,
+            self.markers_box,
+            self.labels_box,
+        ):
             button.setFocusPolicy(Qt.FocusPolicy.NoFocus)
         tools = QHBoxLayout()
         tools.addWidget(self.process_button)
         tools.addWidget(self.export_csv_button)
         tools.addWidget(self.export_xml_button)
         tools.addWidget(self.markers_box)
+        tools.addWidget(self.labels_box)
         tools.addWidget(self.frame_status, 1)
 
         self.camera_views = CameraViews(model)
@@ -78,6 +93,9 @@ class ViewerTab(QWidget):
         self.export_csv_button.clicked.connect(lambda: self.export_requested.emit(ExportKind.CSV))
         self.export_xml_button.clicked.connect(lambda: self.export_requested.emit(ExportKind.XML))
         self.markers_box.toggled.connect(self.gl_view.set_show_markers)
+        self.labels_box.currentIndexChanged.connect(
+            lambda _i: self.camera_views.set_label_mode(self.labels_box.currentData())
+        )
         model.session_changed.connect(self._update_status)
         model.frame_changed.connect(lambda _f: self._update_status())
         model.outputs_changed.connect(self._update_status)
