@@ -94,7 +94,10 @@ def test_labels_off_on_and_on_hover(tab: ViewerTab, qtbot) -> None:
     marker = QPoint(round(fit.left() + (x + 0.5) * scale), round(fit.top() + (y + 0.5) * scale))
     qtbot.mouseMove(view, marker)
     qtbot.waitUntil(lambda: view.hovered is not None, timeout=3000)
-    assert view.overlay.labels[view.hovered].startswith("I.")  # the index finger's markers are close
+    hovered = view.hovered
+    assert hovered is not None and view.overlay.labels[hovered].startswith(
+        "I."
+    )  # the index finger's markers are close
     tab.labels_box.setCurrentIndex(list(LabelMode).index(LabelMode.ON))
     assert all(v.label_mode is LabelMode.ON for v in tab.camera_views.views())
     tab.labels_box.setCurrentIndex(list(LabelMode).index(LabelMode.OFF))
@@ -147,7 +150,7 @@ def test_crosshair_follows_the_mouse_and_reads_out(tab: ViewerTab, qtbot) -> Non
     value = float(np.nanmean(plot.curves[0].values))
     point = plot.widget.mapFromScene(plot.scene_position_of(seconds, value))
     qtbot.mouseMove(plot.widget.viewport(), point)
-    qtbot.waitUntil(lambda: plot.crosshair_x.isVisible(), timeout=3000)
+    qtbot.waitUntil(plot.crosshair_x.isVisible, timeout=3000)
     assert plot.crosshair_x.value() == pytest.approx(seconds, abs=0.02)
     assert "frame set 30" in plot.readout.toPlainText() and " s, " in plot.readout.toPlainText()
 

@@ -32,6 +32,7 @@ def test_speed_is_clamped_and_changes_without_a_jump() -> None:
     clock = PlaybackClock(TIMES)
     clock.start(0, now=0.0)
     before = clock.position(0.25)
+    assert before is not None
     clock.set_speed(2.0, now=0.25)
     assert clock.position(0.25) == before
     assert clock.position(0.25 + 0.1) == pytest.approx(before + 12, abs=1)
