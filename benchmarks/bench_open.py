@@ -20,7 +20,9 @@ processing writes. Each measurement is a cold start of the open in a fresh proce
 - ``handle-app check`` and ``handle-app export`` wall time (each a new process).
 
 The OS page cache is warm (the files were just made or read): the machine is
-shared, so the benchmark does not drop it.
+shared, so the benchmark does not drop it. Each time comes with the CPU time it
+took (the process's own; on a loaded machine the wall time is longer by the share
+of the cores the process got).
 """
 
 from __future__ import annotations
@@ -87,8 +89,8 @@ def _long(workdir: Path, source_path: Path, frame_sets: int) -> Path:
     index.frames[:] = np.arange(frame_sets)
     index.timestamps[:] = [fs.timestamp for fs in target.frame_sets()]
     stamps = output_stamps(target.output_folder)
-    index.sizes[:] = [stamps[i].size for i in range(frame_sets)]
-    index.mtimes_ns[:] = [stamps[i].mtime_ns for i in range(frame_sets)]
+    assert stamps.frames.tolist() == list(range(frame_sets))
+    index.sizes[:], index.mtimes_ns[:] = stamps.sizes, stamps.mtimes_ns
     index.save(target.output_folder)
     (path / READY).touch()
     print(f"  made {path.name} in {time.perf_counter() - started:.0f} s", flush=True)
@@ -131,15 +133,18 @@ def _child(path: Path) -> None:
         return time.perf_counter() - start
 
     start = time.perf_counter()
+    cpu_start = time.process_time()
     model.open(path)
     opened = time.perf_counter() - start
     first = wait(lambda: model.current_frame is not None and shown(model.current_frame))
+    first_cpu = time.process_time() - cpu_start
     processed_at_first = model.processed_count
     complete = wait(lambda: not model.loading_results)
     result = {
         "frame_sets": len(model.frames),
         "model_open_s": opened,
         "first_frame_s": first,
+        "first_frame_cpu_s": first_cpu,
         "processed_at_first": processed_at_first,
         "plots_complete_s": complete,
         "processed": model.processed_count,
@@ -157,12 +162,16 @@ def _run_child(path: Path) -> dict[str, float]:
     return dict(json.loads(output.strip().splitlines()[-1]))
 
 
-def _cli_seconds(*args: str) -> float:
+def _cli_seconds(*args: str) -> tuple[float, float]:
+    """Wall and CPU seconds of ``handle-app ARGS``."""
     started = time.perf_counter()
+    before = os.times()
     subprocess.run(
         [str(Path(sys.executable).with_name("handle-app")), *args], capture_output=True, check=False
     )
-    return time.perf_counter() - started
+    after = os.times()
+    cpu = (after.children_user - before.children_user) + (after.children_system - before.children_system)
+    return time.perf_counter() - started, cpu
 
 
 def main() -> None:
@@ -185,13 +194,18 @@ def main() -> None:
         result = _run_child(path)
         print(
             f"{frame_sets:>7} frame sets: first frame set shown {result['first_frame_s']:.2f} s "
-            f"(model open {result['model_open_s']:.2f} s; {result['processed_at_first']} processed "
-            f"frame sets plotted at once)",
+            f"({result['first_frame_cpu_s']:.2f} s CPU; model open {result['model_open_s']:.2f} s; "
+            f"{result['processed_at_first']} processed frame sets plotted at once)",
             flush=True,
         )
-        check = _cli_seconds("check", str(path))
-        export = _cli_seconds("export", str(path), "--output", str(args.workdir / f"export-{frame_sets}.csv"))
-        print(f"{'':>7} handle-app check {check:.2f} s, handle-app export {export:.2f} s", flush=True)
+        check, check_cpu = _cli_seconds("check", str(path))
+        export_csv = str(args.workdir / f"export-{frame_sets}.csv")
+        export, export_cpu = _cli_seconds("export", str(path), "--output", export_csv)
+        print(
+            f"{'':>7} handle-app check {check:.2f} s ({check_cpu:.2f} s CPU), "
+            f"handle-app export {export:.2f} s ({export_cpu:.2f} s CPU)",
+            flush=True,
+        )
         if args.without_index:
             (path / "output" / ".results-index.npz").unlink()
             result = _run_child(path)

@@ -3,20 +3,24 @@ one colour per joint, the palm, a session whose results are still being read."""
 
 from __future__ import annotations
 
+import os
 import shutil
 from pathlib import Path
 
 import numpy as np
 import pytest
-from PySide6.QtCore import QPoint, QPointF, Qt
-from PySide6.QtGui import QWheelEvent
+from PySide6.QtCore import QPoint, QPointF, QSettings, Qt
+from PySide6.QtGui import QImage, QWheelEvent
 from PySide6.QtWidgets import QApplication
 
 from handle_app.core.hand.anatomy import Finger
 from handle_app.core.pipeline.results_index import INDEX_FILE, ResultsIndex
 from handle_app.core.pipeline.runner import FrameRange, ProcessingOptions, process_session
 from handle_app.core.session import Session
+from handle_app.gui.app import save_screenshot
 from handle_app.gui.colors import Palette
+from handle_app.gui.main_window import MainWindow
+from handle_app.gui.placeholders import TabName
 from handle_app.gui.viewer.camera_views import ImageView, LabelMode
 from handle_app.gui.viewer.trajectory_plot import Curve, TrajectoryPlot, split_filled
 from handle_app.gui.viewer.viewer_tab import ViewerTab
@@ -106,10 +110,10 @@ def test_labels_off_on_and_on_hover(tab: ViewerTab, qtbot) -> None:
 
 @pytest.fixture(scope="module")
 def pipeline_processed(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The sample's first frame sets processed by the pipeline (with DH chains, so angles)."""
+    """The sample processed by the pipeline (with DH chains, so joint angles)."""
     path = tmp_path_factory.mktemp("pipeline") / "tip"
     shutil.copytree(SAMPLE_SESSION, path, ignore=shutil.ignore_patterns("output", ".output-*"))
-    process_session(Session.open(path), ProcessingOptions(workers=1, frames=FrameRange(0, 4)))
+    process_session(Session.open(path), ProcessingOptions(workers=1))
     return path
 
 
@@ -194,3 +198,34 @@ def test_a_session_without_its_index_opens_at_once_and_fills_in(
     assert np.count_nonzero(np.isfinite(distance)) == 58  # the plots filled in (frame 30 lacks its tip)
     written = ResultsIndex.load(copy / "output")
     assert written is not None and len(written) == 59  # and the index is back for next time
+
+
+def test_viewer_screenshot(qtbot, pipeline_processed: Path, tmp_path: Path) -> None:
+    """The README's picture, as a user sees the viewer: set ``HANDLE_APP_SCREENSHOTS`` to a
+    folder (``docs/screenshots``) to renew ``viewer.png`` there."""
+    folder = Path(os.environ.get("HANDLE_APP_SCREENSHOTS", tmp_path))
+    window = MainWindow(settings=QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat))
+    qtbot.addWidget(window)
+    window.resize(1500, 950)
+    window.show()
+    assert window.open_session(pipeline_processed)
+    window.show_tab(TabName.VIEWER)
+    tab = window.viewer
+    tab.model.set_frame(40)
+    views = tab.camera_views
+    qtbot.waitUntil(lambda: all(v.painted == (40, True) for v in views.views()), timeout=10000)
+    view = views.camera_views[2]
+    tip = view.overlay.labels.index("T.tip")
+    target = view.target_rect()
+    scale = target.width() / 640
+    x, y = view.overlay.points[tip]
+    qtbot.mouseMove(
+        view, QPoint(round(target.left() + (x + 0.5) * scale), round(target.top() + (y + 0.5) * scale))
+    )
+    qtbot.waitUntil(lambda: view.hovered is not None, timeout=3000)
+    qtbot.waitUntil(lambda: tab.gl_view.painted_frame == 40, timeout=5000)
+    path = folder / "viewer.png"
+    save_screenshot(window, path)
+    window.close()
+    image = QImage(str(path))
+    assert (image.width(), image.height()) == (1500, 950)

@@ -3,8 +3,8 @@
 A finger's colour is the hue of its markers' colour in the session's
 ``color_thresholds.xml`` (the middle of its hue ranges, on a circle: red's ranges
 wrap around 0), at a saturation and value that read well on screen; the joints of a
-finger share its hue and get lighter from the hand outwards (``mcp`` darkest,
-``tip`` lightest), so a joint has one colour in the plots, the camera overlays and
+finger keep near its hue and get lighter and paler from the hand outwards
+(the first joint darkest, ``tip`` palest), so a joint has one colour in the plots, the camera overlays and
 the 3D view. The wrist (``ru`` and the fixture markers) is the wrist colour's hue,
 paler. Without a session (or thresholds that do not give a finger) a fixed hue per
 finger stands in.
@@ -36,8 +36,12 @@ FALLBACK_HUES = {
 """Hues (degrees) where the session gives none."""
 SATURATION, VALUE = 0.85, 0.95
 WRIST_SATURATION = 0.35
-DARKEST, LIGHTEST = 0.55, 1.0
+DARKEST, LIGHTEST = 0.45, 1.0
 """Value of a finger's first and last joint."""
+PALEST = 0.45
+"""Saturation of a finger's last joint (its first has :data:`SATURATION`)."""
+HUE_SPREAD = 40.0
+"""Degrees the hue turns from a finger's first joint to its last (joints stay apart in plots)."""
 
 
 def _mean_hue(thresholds: ColorThresholds, finger: Finger | None) -> float | None:
@@ -100,8 +104,10 @@ class Palette:
         if name not in names:
             return self.finger(finger)
         share = names.index(name) / max(len(names) - 1, 1)
+        hue = (self.hues[finger] + HUE_SPREAD * (share - 0.5)) % 360.0
         value = DARKEST + (LIGHTEST - DARKEST) * share
-        return _rgb(self.hues[finger], SATURATION, value)
+        saturation = SATURATION + (PALEST - SATURATION) * share
+        return _rgb(hue, saturation, value)
 
     def joint_key(self, key: str) -> RGB:
         """The colour of joint ``finger.joint`` (``index.pip``, ``wrist.ru``)."""

@@ -55,3 +55,27 @@ def test_unprocessed_session(tmp_path: Path) -> None:
     shutil.copytree(SAMPLE, target, ignore=shutil.ignore_patterns("output", ".output-*"))
     with pytest.raises(ProcessingError, match="run `handle-app process` first"):
         export_csv(Session.open(target), tmp_path / "x.csv")
+
+
+def test_every_cell_is_the_output_files_value(processed: Session, tmp_path: Path) -> None:
+    """The export (from the results index) against each file read and computed on its own."""
+    from handle_app.core.hand.angles import fingertip_distances  # noqa: PLC0415
+
+    export_csv(processed, tmp_path / "all.csv")
+    with (tmp_path / "all.csv").open() as handle:
+        rows = list(csv.DictReader(handle))
+    for row in rows:
+        config = processed.read_output(int(row["frame"]))
+        if config is None:
+            assert row["outcome"] == "unprocessed" and row["index.tip.x"] == ""
+            continue
+        expected = {**joint_angles(config), **fingertip_distances(config)}
+        expected |= {
+            f"{j.finger}.{j.name}.{axis}": float(v)
+            for j in config.joint_centres
+            for axis, v in zip("xyz", j.position, strict=True)
+        }
+        for column in HEADER[4:]:
+            value = expected.get(column)
+            text = "" if value is None else f"{value:.6f}".replace("-0.000000", "0.000000")
+            assert row[column] == text, (row["frame"], column)

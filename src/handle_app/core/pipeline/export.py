@@ -67,22 +67,33 @@ def _cell(value: float | None) -> str:
     return "0.000000" if text == "-0.000000" else text
 
 
-def export_row(index: int, timestamp: float | None, results: ResultsIndex, row: int | None) -> list[str]:
-    """One CSV row for frame set ``index`` from ``results``' ``row`` (None: not processed)."""
+_VALUES_FORMAT = ",".join(["%.6f"] * (len(HEADER) - 4))
+"""Every value cell of a processed row, formatted in one operation (as :func:`_cell` does)."""
+
+
+def _values_text(values: list[float]) -> str:
+    """The value cells of a row: six decimals, empty where not finite, never ``-0.000000``."""
+    text = _VALUES_FORMAT % tuple(values)
+    # the cells hold exactly six decimals, so these are whole cells only
+    return text.replace("-0.000000", "0.000000").replace("nan", "").replace("-inf", "").replace("inf", "")
+
+
+def export_row(index: int, timestamp: float | None, results: ResultsIndex, row: int | None) -> str:
+    """One CSV line (no line end) for frame set ``index`` from ``results``' ``row`` (None: not
+    processed). No cell needs quoting: numbers, and the outcome's word."""
     if row is None:
-        return [str(index), _cell(timestamp), "unprocessed", "", *([""] * (len(HEADER) - 4))]
+        return ",".join([str(index), _cell(timestamp), "unprocessed", "", *([""] * (len(HEADER) - 4))])
     outcome = results.outcome(row)
     assert outcome is not None, "unreadable rows are refused before"
     written = float(results.timestamps[row])
-    cells = [
+    values = np.concatenate((results.angles[row], results.distances[row], results.joint_centres[row].ravel()))
+    head = [
         str(index),
         _cell(written if math.isfinite(written) else timestamp),
         outcome.value,
         "1" if results.model_complete[row] else "0",
     ]
-    values = (results.angles[row], results.distances[row], results.joint_centres[row].ravel())
-    cells += [_cell(v) for v in np.concatenate(values).tolist()]
-    return cells
+    return ",".join(head) + "," + _values_text(values.tolist())
 
 
 def export_csv(session: Session, path: Path) -> ExportSummary:
@@ -101,8 +112,7 @@ def export_csv(session: Session, path: Path) -> ExportSummary:
             f"{session.path.name}: no output/ results to export; run `handle-app process` first"
         )
     buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(HEADER)
+    csv.writer(buffer, lineterminator="\n").writerow(HEADER)
     rows = processed = 0
     for frame_set in session.frame_sets():
         row = results.row(frame_set.index)
@@ -110,7 +120,7 @@ def export_csv(session: Session, path: Path) -> ExportSummary:
             session.read_output(frame_set.index)  # raises the reader's error, naming the file
             row = None  # it became readable meanwhile: not in this export
         processed += row is not None
-        writer.writerow(export_row(frame_set.index, frame_set.timestamp, results, row))
+        buffer.write(export_row(frame_set.index, frame_set.timestamp, results, row) + "\n")
         rows += 1
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

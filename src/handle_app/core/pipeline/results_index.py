@@ -63,26 +63,55 @@ class FileStamp:
         return cls(stat.st_size, stat.st_mtime_ns)
 
 
-def output_stamps(folder: Path) -> dict[int, FileStamp]:
-    """Frame set -> the stamp of its ``NNNNNN.xml`` in ``folder`` (empty without a folder)."""
-    stamps: dict[int, FileStamp] = {}
+@dataclass(frozen=True, eq=False)
+class OutputStamps:
+    """The stamps of a folder's ``NNNNNN.xml`` files: (N,) arrays, ascending frame set."""
+
+    frames: np.ndarray
+    sizes: np.ndarray
+    mtimes_ns: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.frames)
+
+    def stamp(self, row: int) -> FileStamp:
+        """The stamp of the file of ``row``."""
+        return FileStamp(int(self.sizes[row]), int(self.mtimes_ns[row]))
+
+
+def output_stamps(folder: Path) -> OutputStamps:
+    """The stamps of every ``NNNNNN.xml`` in ``folder`` (none without a folder): one listing,
+    one ``stat`` per file."""
+    frames: list[int] = []
+    sizes: list[int] = []
+    mtimes: list[int] = []
     try:
         entries = os.scandir(folder)
     except (FileNotFoundError, NotADirectoryError):
-        return stamps
-    with entries:
-        for entry in entries:
-            name = entry.name
-            digits = name[:-4]
-            if not (name.endswith(".xml") and digits.isdigit() and digits.isascii()):
-                continue
-            frame = int(digits)
-            if len(digits) != OUTPUT_DIGITS and output_file_name(frame) != name:
-                continue
-            with contextlib.suppress(OSError):
-                stat = entry.stat()
-                stamps[frame] = FileStamp(stat.st_size, stat.st_mtime_ns)
-    return stamps
+        entries = None
+    if entries is not None:
+        with entries:
+            for entry in entries:
+                name = entry.name
+                digits = name[:-4]
+                if not (name.endswith(".xml") and digits.isdigit() and digits.isascii()):
+                    continue
+                frame = int(digits)
+                if len(digits) != OUTPUT_DIGITS and output_file_name(frame) != name:
+                    continue
+                try:
+                    stat = entry.stat()
+                except OSError:
+                    continue
+                frames.append(frame)
+                sizes.append(stat.st_size)
+                mtimes.append(stat.st_mtime_ns)
+    order = np.argsort(np.array(frames, dtype=np.int64), kind="stable")
+    return OutputStamps(
+        np.array(frames, dtype=np.int64)[order],
+        np.array(sizes, dtype=np.int64)[order],
+        np.array(mtimes, dtype=np.int64)[order],
+    )
 
 
 @dataclass(eq=False)
@@ -353,9 +382,7 @@ def refresh_results_index(
     """
     folder = session.output_folder
     stamps = output_stamps(folder)
-    frames = np.array(sorted(stamps), dtype=np.int64)
-    sizes = np.array([stamps[f].size for f in frames.tolist()], dtype=np.int64)
-    mtimes = np.array([stamps[f].mtime_ns for f in frames.tolist()], dtype=np.int64)
+    frames, sizes, mtimes = stamps.frames, stamps.sizes, stamps.mtimes_ns
     on_disk = ResultsIndex.load(folder)
     index = ResultsIndex.empty(len(frames))
     index.frames[:] = frames  # rows not read yet: unreadable without a message (pending)
@@ -387,7 +414,7 @@ def _read_rows(
     session: Session,
     index: ResultsIndex,
     rows: Iterable[tuple[int, int]],
-    stamps: dict[int, FileStamp],
+    stamps: OutputStamps,
     *,
     progress: RefreshProgress | None,
     stop_requested: Callable[[], bool] | None,
@@ -396,7 +423,7 @@ def _read_rows(
     for done, (row, frame) in enumerate(todo, start=1):
         if stop_requested is not None and stop_requested():
             return
-        _read_row(index, row, frame, session.output_path(frame), stamps[frame])
+        _read_row(index, row, frame, session.output_path(frame), stamps.stamp(row))
         if progress is not None and (done % PROGRESS_EVERY == 0 or done == len(todo)):
             progress(done, len(todo), index)
 

@@ -52,6 +52,7 @@ from handle_app.gui.viewer.frame_info import FrameInfo
 
 MARKER_RADIUS_PX = 7.0
 EPIPOLAR_COLOR = QColor(255, 255, 255, 70)
+LABEL_BACKGROUND = QColor(0, 0, 0, 190)
 TITLE_HEIGHT = 16
 LABEL_POINT_SIZE = 7.5
 REDUCED_DECODE = 2
@@ -347,14 +348,27 @@ class ImageView(QWidget):
         painter.setFont(font)
         radius = MARKER_RADIUS_PX * scale + 2
         ascent = painter.fontMetrics().ascent()
-        mode = self.label_mode
-        for index in np.flatnonzero(shown):
-            x, y = float(centres[index, 0]), float(centres[index, 1])
+        drawn = np.flatnonzero(shown)
+        for index in drawn:
             painter.setPen(_pen(overlay.colors[index]))
-            painter.drawEllipse(QPointF(x, y), radius, radius)
+            painter.drawEllipse(QPointF(float(centres[index, 0]), float(centres[index, 1])), radius, radius)
+        if self.label_mode is LabelMode.ON:
+            labelled = drawn
+        elif self.label_mode is LabelMode.HOVER and self.hovered is not None and shown[self.hovered]:
+            labelled = np.array([self.hovered])
+        else:
+            labelled = np.zeros(0, dtype=np.int64)
+        for index in labelled:  # over every circle, so none hides a label
             label = overlay.labels[index]
-            if label and (mode is LabelMode.ON or (mode is LabelMode.HOVER and index == self.hovered)):
-                painter.drawStaticText(QPointF(x + 6, y - 6 - ascent), _LABELS.get(label))
+            if not label:
+                continue
+            corner = QPointF(float(centres[index, 0]) + 6, float(centres[index, 1]) - 6 - ascent)
+            if self.label_mode is LabelMode.HOVER:
+                text = _LABELS.get(label)
+                box = QRectF(corner, text.size()).adjusted(-2, -1, 2, 1)
+                painter.fillRect(box, LABEL_BACKGROUND)
+            painter.setPen(_pen(overlay.colors[index]))
+            painter.drawStaticText(corner, _LABELS.get(label))
 
 
 class CameraViews(QTabWidget):

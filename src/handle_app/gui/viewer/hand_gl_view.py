@@ -54,7 +54,7 @@ from handle_app.gui.viewer.orbit_camera import OrbitCamera
 AXIS_LENGTH_MM = 60.0
 AXIS_RGB = ((1.0, 0.2, 0.2), (0.2, 1.0, 0.2), (0.3, 0.5, 1.0))
 """x, y, z: the base frame's axes and the legend's."""
-PALM_RGBA = (0.85, 0.80, 0.72, 0.35)
+PALM_RGBA = (0.96, 0.78, 0.62, 0.30)
 LEGEND_LENGTH_PX = 28.0
 VIEW_MARGIN = 1.6
 BACKGROUND = (0.13, 0.14, 0.16, 1.0)
@@ -427,8 +427,8 @@ class HandGLView(QWidget):
             GL.glDisableClientState(GL.GL_NORMAL_ARRAY)
             GL.glDisableClientState(GL.GL_COLOR_ARRAY)
         GL.glDisable(GL.GL_LIGHTING)
+        GL.glDisable(GL.GL_DEPTH_TEST)  # the palm and the base frame's axes show through the bones
         self._draw_palm()
-        GL.glDisable(GL.GL_DEPTH_TEST)  # the base frame's axes stay visible through the wrist
         if self.scene.base2ref is not None:
             GL.glLineWidth(3.0)
             GL.glBegin(GL.GL_LINES)
@@ -441,19 +441,17 @@ class HandGLView(QWidget):
         GL.glFinish()
 
     def _draw_palm(self) -> None:
-        """The palm: a translucent fan over its outline, behind nothing it should hide."""
+        """The palm: a translucent fan over its outline, over the metacarpals that lie in it."""
         palm = self.scene.palm
         if len(palm) < 3:
             return
         GL.glEnable(GL.GL_BLEND)
         GL.glBlendFunc(GL.GL_SRC_ALPHA, GL.GL_ONE_MINUS_SRC_ALPHA)
-        GL.glDepthMask(GL.GL_FALSE)  # the joints behind it still show through
         GL.glColor4f(*PALM_RGBA)
         GL.glBegin(GL.GL_TRIANGLE_FAN)
         for point in palm:
             GL.glVertex3d(*point)
         GL.glEnd()
-        GL.glDepthMask(GL.GL_TRUE)
         GL.glDisable(GL.GL_BLEND)
 
     def resizeEvent(self, event: QResizeEvent) -> None:

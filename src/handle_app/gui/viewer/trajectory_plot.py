@@ -92,6 +92,7 @@ class TrajectoryPlot(QWidget):
         self.item.setTitle(title, size="9pt", justify="left")
         self.item.setLabel("left", unit)
         self.item.setLabel("bottom", "time", units="s")
+        self.item.getAxis("bottom").enableAutoSIPrefix(False)  # seconds, never ms or ks
         self.item.showGrid(x=True, y=True, alpha=0.15)
         self.item.setDownsampling(auto=True, mode="peak")
         self.item.setClipToView(True)
