@@ -15,7 +15,7 @@ from PySide6.QtWidgets import QApplication
 
 from handle_app.core.hand.anatomy import Finger
 from handle_app.core.pipeline.results_index import INDEX_FILE, ResultsIndex
-from handle_app.core.pipeline.runner import FrameRange, ProcessingOptions, process_session
+from handle_app.core.pipeline.runner import ProcessingOptions, process_session
 from handle_app.core.session import Session
 from handle_app.gui.app import save_screenshot
 from handle_app.gui.colors import Palette

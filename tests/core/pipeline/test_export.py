@@ -10,7 +10,7 @@ import pytest
 
 from handle_app.cli.main import main
 from handle_app.core.errors import ProcessingError
-from handle_app.core.hand.angles import joint_angles
+from handle_app.core.hand.angles import fingertip_distances, joint_angles
 from handle_app.core.pipeline.export import HEADER, export_csv
 from handle_app.core.pipeline.runner import FrameRange, ProcessingOptions, process_session
 from handle_app.core.session import Session
@@ -59,8 +59,6 @@ def test_unprocessed_session(tmp_path: Path) -> None:
 
 def test_every_cell_is_the_output_files_value(processed: Session, tmp_path: Path) -> None:
     """The export (from the results index) against each file read and computed on its own."""
-    from handle_app.core.hand.angles import fingertip_distances  # noqa: PLC0415
-
     export_csv(processed, tmp_path / "all.csv")
     with (tmp_path / "all.csv").open() as handle:
         rows = list(csv.DictReader(handle))
