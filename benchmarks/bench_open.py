@@ -116,15 +116,6 @@ def _child(path: Path) -> None:
     watchdog = QTimer()
     watchdog.start(10)
 
-    def shown(frame: int) -> bool:
-        views = tab.camera_views.views()
-        return (
-            all(view.painted == (frame, True) for view in views)
-            and all(view.image_frame == frame for view in views if view.image is not None)
-            and tab.gl_view.painted_frame == frame
-            and all(plot.painted_current == frame for plot in tab.trajectories.plots.values())
-        )
-
     def wait(done: object) -> float:
         while not done():  # type: ignore[operator]
             app.processEvents(QEventLoop.ProcessEventsFlag.WaitForMoreEvents)
@@ -136,7 +127,7 @@ def _child(path: Path) -> None:
     cpu_start = time.process_time()
     model.open(path)
     opened = time.perf_counter() - start
-    first = wait(lambda: model.current_frame is not None and shown(model.current_frame))
+    first = wait(lambda: model.current_frame is not None and tab.shows(model.current_frame))
     first_cpu = time.process_time() - cpu_start
     processed_at_first = model.processed_count
     complete = wait(lambda: not model.loading_results)

@@ -105,20 +105,11 @@ def main() -> None:
             watchdog = QTimer()  # wakes the waiting loop; a real event wakes it sooner
             watchdog.start(10)
 
-            def shown(frame: int, tab: ViewerTab = tab) -> bool:
-                views = tab.camera_views.views()
-                return (
-                    all(view.painted == (frame, True) for view in views)
-                    and all(view.image_frame == frame for view in views if view.image is not None)
-                    and tab.gl_view.painted_frame == frame
-                    and all(plot.painted_current == frame for plot in tab.trajectories.plots.values())
-                )
-
             def change_to(position: int, tab: ViewerTab = tab, model: SessionModel = model) -> float:
                 frame = model.frames[position]
                 start = time.perf_counter()
                 model.set_position(position)
-                while not shown(frame):
+                while not tab.shows(frame):
                     app.processEvents(QEventLoop.ProcessEventsFlag.WaitForMoreEvents)
                     if time.perf_counter() - start > TIMEOUT_S:
                         raise SystemExit(f"frame set {frame} was not shown within {TIMEOUT_S} s")

@@ -101,6 +101,17 @@ class ViewerTab(QWidget):
         model.outputs_changed.connect(self._update_status)
         self._update_status()
 
+    def shows(self, frame: int) -> bool:
+        """Every visible part's last paint showed frame set ``frame`` in full: each image view
+        its picture (or why there is none), the 3D view its scene, each plot its marker."""
+        views = self.camera_views.views()
+        return (
+            all(view.painted == (frame, True) for view in views)
+            and all(view.image_frame == frame for view in views if view.image is not None)
+            and self.gl_view.painted_frame == frame
+            and all(plot.painted_current == frame for plot in self.trajectories.plots.values())
+        )
+
     def _update_status(self) -> None:
         has_session = self.model.session is not None
         for widget in (self.process_button, self.export_csv_button, self.export_xml_button):
