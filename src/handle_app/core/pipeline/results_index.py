@@ -32,7 +32,12 @@ from handle_app.core.hand.angles import fingertip_distances, joint_angles
 from handle_app.core.hand.limits import JOINT_DOFS
 from handle_app.core.pipeline.runner import FrameOutcome, outcome_of
 from handle_app.core.session import HandConfiguration, Session
-from handle_app.core.session.output import OUTPUT_FOLDER, output_file_name, read_hand_configuration
+from handle_app.core.session.output import (
+    OUTPUT_FOLDER,
+    as_read_back,
+    output_file_name,
+    read_hand_configuration,
+)
 from handle_app.core.session.trajectories import JOINT_KEYS, SessionTrajectories
 
 INDEX_FILE = ".results-index.npz"
@@ -335,18 +340,20 @@ class ResultsIndexBuilder:
     def __len__(self) -> int:
         return self._count
 
-    def add(self, frame: int, written: Path) -> None:
-        """The row of frame set ``frame``, whose file was just written to ``written``.
+    def add(self, config: HandConfiguration, written: Path) -> None:
+        """The row of ``config`` (which names its frame set), just written to ``written``.
 
-        The file is read back (from the page cache): the row holds what the file says,
-        rounded as it is, not the unrounded values the configuration had in memory.
+        The row holds what the file says (:func:`as_read_back`: its numbers rounded as
+        written), not the unrounded values in memory, and no file is read.
         """
+        if config.frame is None:
+            raise ValueError("a configuration in the results index must name its frame set")
         if self._count == len(self._index):
             grown = ResultsIndex.empty(2 * len(self._index))
             for name in _COLUMNS:
                 getattr(grown, name)[: self._count] = getattr(self._index, name)
             self._index = grown
-        _read_row(self._index, self._count, frame, written, FileStamp.of(written))
+        self._index.set_row(self._count, config.frame, FileStamp.of(written), as_read_back(config))
         self._count += 1
 
     def build(self) -> ResultsIndex:

@@ -293,7 +293,7 @@ def process_session(
             with times.measure(Stage.OUTPUT):
                 # staged files are made durable together when committed (_make_durable)
                 write_hand_configuration(staging / output_file_name(result.index), config, durable=False)
-                index.add(result.index, staging / output_file_name(result.index))
+                index.add(config, staging / output_file_name(result.index))
             for problem in config.problems:
                 summary.note(result.index, problem)
             summary.outcomes[outcome_of(config)] += 1

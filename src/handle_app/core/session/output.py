@@ -327,6 +327,79 @@ def read_hand_configuration(path: Path, label: str | None = None) -> HandConfigu
     )
 
 
+def _as_read(value: float, written: float, read: float) -> float:
+    """``value`` as the reader gets it back: written as ``value * written`` with six
+    decimals, divided by the scale factor ``read`` as read."""
+    return float(f"{value * written:.6f}") / read
+
+
+def _xyz_as_read(xyz: np.ndarray, written: float = 1.0, read: float = 1.0) -> np.ndarray:
+    x, y, z = np.asarray(xyz, dtype=np.float64).reshape(3).tolist()
+    values = [float(f"{x * written:.6f}"), float(f"{y * written:.6f}"), float(f"{z * written:.6f}")]
+    return np.array(values) / read
+
+
+def _angle_as_read(radians: float) -> float:
+    return math.radians(float(f"{math.degrees(radians):.6f}"))
+
+
+def _chain_as_read(frames: list[DHFrame], written: float, read: float) -> list[DHFrame]:
+    return [
+        DHFrame(
+            f.number,
+            _angle_as_read(f.theta),
+            _as_read(float(f.d), written, read),
+            _as_read(float(f.a), written, read),
+            _angle_as_read(f.alpha),
+            f.extras,
+        )
+        for f in frames
+    ]
+
+
+def as_read_back(config: HandConfiguration) -> HandConfiguration:
+    """``config``'s numbers as :func:`read_hand_configuration` gets them from the file
+    :func:`write_hand_configuration` writes (six decimals of each written number), without
+    writing or reading: what a reader of the results sees, for whoever keeps what was
+    written (the results index). Texts (problems) are kept as they are."""
+    written = config.scale_factor
+    read = float(f"{written:.6f}")
+    base = config.base_frame
+    if base is not None:
+        base = BaseFrame(
+            _xyz_as_read(base.origin, written, read),
+            _xyz_as_read(base.x_axis),
+            _xyz_as_read(base.y_axis),
+            _xyz_as_read(base.z_axis),
+            base.extras,
+        )
+
+    def points(items: list[LabelledPoint]) -> list[LabelledPoint]:
+        return [
+            LabelledPoint(p.finger, p.name, _xyz_as_read(p.position, written, read), p.extras) for p in items
+        ]
+
+    dh = config.has_dh_parameters
+    return HandConfiguration(
+        model_complete=config.model_complete,
+        frame=config.frame,
+        timestamp=None if config.timestamp is None else float(f"{config.timestamp:.6f}"),
+        scale_factor=read,
+        base_frame=base,
+        wrist_chain=_chain_as_read(config.wrist_chain, written, read) if dh else [],
+        chains={f: _chain_as_read(c, written, read) for f, c in config.chains.items()} if dh else {},
+        markers=points(config.markers),
+        unassigned=[_xyz_as_read(u, written, read) for u in config.unassigned],
+        joint_centres=points(config.joint_centres),
+        problems=list(config.problems),
+        has_dh_parameters=dh,
+        extras=config.extras,
+        dh_extras=config.dh_extras,
+        markers_extras=config.markers_extras,
+        joint_centres_extras=config.joint_centres_extras,
+    )
+
+
 # writing -------------------------------------------------------------------------
 
 
