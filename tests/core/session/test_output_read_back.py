@@ -37,8 +37,8 @@ def configurations() -> list[HandConfiguration]:
 
 @pytest.mark.parametrize("scale", [0.1, 1.0, 1 / 3])
 def test_equals_the_file_read_back(configurations, tmp_path: Path, scale: float) -> None:
-    for config in configurations:
-        config = dataclasses.replace(config, scale_factor=scale)
+    for original in configurations:
+        config = dataclasses.replace(original, scale_factor=scale)
         path = tmp_path / f"{config.frame:06d}.xml"
         write_hand_configuration(path, config, durable=False)
         read = read_hand_configuration(path)
