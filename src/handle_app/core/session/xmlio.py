@@ -19,7 +19,7 @@ from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO
+from typing import IO, cast
 
 from lxml import etree
 
@@ -217,11 +217,18 @@ class Node:
         attributes = tuple(
             (str(k), str(v)) for k, v in self.element.attrib.items() if k not in self._used_attributes
         )
-        children = tuple(
-            etree.tostring(c)
-            for i, c in enumerate(self.element)
-            if isinstance(c.tag, str) and i not in self._used_children and c.tag not in self._used_tags
-        )
+        if self._used_tags:  # a long list taken whole: find the few others without walking it
+            condition = " and ".join(f"not(self::{tag})" for tag in sorted(self._used_tags))
+            others = cast(list[etree._Element], self.element.xpath(f"*[{condition}]"))
+            children = tuple(
+                etree.tostring(c) for c in others if self.element.index(c) not in self._used_children
+            )
+        else:
+            children = tuple(
+                etree.tostring(c)
+                for i, c in enumerate(self.element)
+                if isinstance(c.tag, str) and i not in self._used_children
+            )
         return XmlExtras(attributes, children)
 
     # conversions -------------------------------------------------------------
