@@ -19,7 +19,7 @@ from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO
+from typing import IO, cast
 
 from lxml import etree
 
@@ -104,6 +104,7 @@ class Node:
         self.path = path or str(element.tag)
         self._used_attributes: set[str] = set()
         self._used_children: set[int] = set()
+        self._used_tags: set[str] = set()
 
     # errors -----------------------------------------------------------------
     def error(self, problem: str) -> SessionFormatError:
@@ -150,6 +151,11 @@ class Node:
     def children(self, tag: str | None = None) -> list[Node]:
         """Every child element with ``tag`` (every child element when None), in order."""
         return [self._wrap(i, c, None) for i, c in self._elements() if tag is None or c.tag == tag]
+
+    def take_child_elements(self, tag: str) -> Iterator[etree._Element]:
+        """Every child element ``tag``, marked as read but not wrapped (for long, plain lists)."""
+        self._used_tags.add(tag)
+        return self.element.iterchildren(tag)
 
     def children_where(self, accept: Callable[[str], bool]) -> list[Node]:
         """Child elements whose tag ``accept`` takes, in order."""
@@ -211,11 +217,18 @@ class Node:
         attributes = tuple(
             (str(k), str(v)) for k, v in self.element.attrib.items() if k not in self._used_attributes
         )
-        children = tuple(
-            etree.tostring(c)
-            for i, c in enumerate(self.element)
-            if isinstance(c.tag, str) and i not in self._used_children
-        )
+        if self._used_tags:  # a long list taken whole: find the few others without walking it
+            condition = " and ".join(f"not(self::{tag})" for tag in sorted(self._used_tags))
+            others = cast(list[etree._Element], self.element.xpath(f"*[{condition}]"))
+            children = tuple(
+                etree.tostring(c) for c in others if self.element.index(c) not in self._used_children
+            )
+        else:
+            children = tuple(
+                etree.tostring(c)
+                for i, c in enumerate(self.element)
+                if isinstance(c.tag, str) and i not in self._used_children
+            )
         return XmlExtras(attributes, children)
 
     # conversions -------------------------------------------------------------
