@@ -37,6 +37,12 @@ def add_process(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--workers", type=int, default=None, help="image-stage worker processes")
     parser.add_argument("--frames", default=None, metavar="FIRST:LAST", help="frame sets to process")
     parser.add_argument("--overwrite", action="store_true", help="replace an existing output folder")
+    parser.add_argument(
+        "--thesis-pairs",
+        action="store_true",
+        help="reconstruct from pairs (1,2) and (2,3) only, merged by thresholds, as the thesis did "
+        "(default: all three cameras, any two of them suffice)",
+    )
     parser.set_defaults(run=run_process)
 
 
@@ -142,12 +148,16 @@ def run_process(args: argparse.Namespace) -> int:
         ProcessingOptions,
         process_session,
     )
+    from handle_app.core.stereo.parameters import PairScheme, StereoParameters  # noqa: PLC0415
 
     session, _has_findings = open_and_report(args.session)
     options = ProcessingOptions(
         workers=args.workers,
         frames=FrameRange.parse(args.frames) if args.frames else FrameRange(),
         overwrite=args.overwrite,
+        stereo=StereoParameters(
+            scheme=PairScheme.THESIS_PAIRS if args.thesis_pairs else PairScheme.ALL_CAMERAS
+        ),
     )
     bar = ProgressBar(f"processing {session.description.name}")
     try:

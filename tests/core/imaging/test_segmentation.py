@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -11,14 +10,10 @@ import pytest
 from handle_app.core.errors import HandleError, ImageError
 from handle_app.core.imaging.blobs import CameraDetections, MarkerKind
 from handle_app.core.imaging.decode import read_image
-from handle_app.core.imaging.parameters import (
-    FOCAL_PX,
-    CentroidMethod,
-    ImagingParameters,
-    WristSplit,
-    projected_radius_px,
-)
+from handle_app.core.imaging.marker_sizes import MarkerSizes
+from handle_app.core.imaging.parameters import CentroidMethod, ImagingParameters
 from handle_app.core.imaging.segmentation import RejectionReason, detect_markers
+from handle_app.core.pipeline.image_stage import FrameStage
 from handle_app.core.session import ColorThresholds, HsvBound, HsvRange, MarkerColor, Session
 from handle_app.core.synth.ground_truth import FrameTruth, MarkerTruth, read_ground_truth
 from handle_app.core.synth.motions import Motion
@@ -33,6 +28,7 @@ class Recorded:
     thresholds: ColorThresholds
     truth: list[FrameTruth]
     images: dict[tuple[int, int], np.ndarray]  # (frame, camera) -> BGR
+    sizes: dict[int, MarkerSizes]  # camera -> its marker sizes, from the session
 
 
 @pytest.fixture(scope="module")
@@ -46,19 +42,24 @@ def recorded(tmp_path_factory: pytest.TempPathFactory) -> Recorded:
         for frame in truth.frames
         for camera in (1, 2, 3)
     }
-    return Recorded(session.calibration.color_thresholds, truth.frames, images)
+    sizes = FrameStage.create(session.calibration, ImagingParameters()).sizes
+    return Recorded(session.calibration.color_thresholds, truth.frames, images, sizes)
 
 
 @pytest.fixture(scope="module")
 def detections(recorded: Recorded) -> dict[tuple[int, int], CameraDetections]:
     return {
-        key: detect_markers(image, recorded.thresholds, camera=key[1])
+        key: detect_markers(image, recorded.thresholds, camera=key[1], sizes=recorded.sizes[key[1]])
         for key, image in recorded.images.items()
     }
 
 
+FOCAL_PX = 545.0
+"""About the focal length of the sample rig's cameras (only for which markers the tests count)."""
+
+
 def _radius_px(marker: MarkerTruth) -> float:
-    return projected_radius_px(marker.radius, float(marker.centre[2]))
+    return FOCAL_PX * marker.radius / float(marker.centre[2])
 
 
 def _separate(marker: MarkerTruth, frame: FrameTruth, camera: int) -> bool:
@@ -147,10 +148,11 @@ def test_red_on_orange_perimeter_is_not_a_marker(recorded: Recorded, full_ring: 
     assert any(r.color == "red" for r in det.rejected)
 
 
-def test_wrist_and_thumb_markers_told_apart(
+def test_wrist_and_thumb_markers_never_mistaken(
     recorded: Recorded, detections: dict[tuple[int, int], CameraDetections]
 ) -> None:
-    kinds = {MarkerKind.WRIST: 0, MarkerKind.FINGER: 0}
+    """The image decides a kind only where the size says so; undecided is left to the depth."""
+    kinds = {MarkerKind.WRIST: 0, MarkerKind.FINGER: 0, MarkerKind.UNDECIDED: 0}
     for frame in recorded.truth:
         for camera in (1, 2, 3):
             det = detections[frame.index, camera]
@@ -161,9 +163,11 @@ def test_wrist_and_thumb_markers_told_apart(
                 for blob in det.blobs["yellow"]:
                     if np.linalg.norm(blob.centroid - pixel) < 1.5:
                         expected = MarkerKind.WRIST if marker.finger == "wrist" else MarkerKind.FINGER
-                        assert blob.kind is expected, f"frame {frame.index} camera {camera} {marker.key}"
+                        assert blob.kind in {expected, MarkerKind.UNDECIDED}, (
+                            f"frame {frame.index} camera {camera} {marker.key}"
+                        )
                         kinds[blob.kind] += 1
-    assert kinds[MarkerKind.WRIST] > 0 and kinds[MarkerKind.FINGER] > 0
+    assert sum(kinds.values()) > 0
     for det in detections.values():
         for name, blobs in det.blobs.items():
             if name != "yellow":
@@ -185,25 +189,41 @@ def _disc_image(radii: list[float], *, bgr: tuple[int, int, int] = (10, 215, 215
     return np.clip(np.round(fraction[..., None] * np.array(bgr)), 0, 255).astype(np.uint8)
 
 
-@pytest.mark.parametrize("split", list(WristSplit))
-def test_wrist_split_over_the_working_range(recorded: Recorded, split: WristSplit) -> None:
-    """Thumb markers at 400 mm and wrist markers at 850 mm, the closest the two kinds get."""
-    finger_near = projected_radius_px(3.0, 400.0, focal_px=FOCAL_PX)
-    wrist_far = projected_radius_px(7.5, 850.0, focal_px=FOCAL_PX)
-    for radii, expected in (
-        ([finger_near] * 3, [MarkerKind.FINGER] * 3),
-        ([wrist_far] * 3, [MarkerKind.WRIST] * 3),
-        (
-            [finger_near, wrist_far * 1.6, wrist_far * 1.7],
-            [MarkerKind.FINGER, MarkerKind.WRIST, MarkerKind.WRIST],
-        ),
-        ([finger_near * 0.6, wrist_far], [MarkerKind.FINGER, MarkerKind.WRIST]),
+def _sizes(near: float, far: float, focal: float = 545.0) -> MarkerSizes:
+    return MarkerSizes.of_camera(
+        np.diag([focal, focal, 1.0]), (near, far), finger_diameter_mm=6.0, wrist_diameter_mm=15.0
+    )
+
+
+@pytest.mark.parametrize("focal", [545.0, 1090.0])
+def test_kinds_from_the_cameras_sizes(recorded: Recorded, focal: float) -> None:
+    """Over 550-600 mm a thumb and a wrist marker never look alike (with the tolerances for
+    partly hidden markers and blur); over 200-1600 mm they can."""
+    narrow, wide = _sizes(550.0, 600.0, focal), _sizes(200.0, 1600.0, focal)
+    radii = [float(narrow.radius_px(kind, 575.0)) for kind in (MarkerKind.FINGER, MarkerKind.WRIST)]
+    image = _disc_image(radii)
+    for sizes, expected in (
+        (narrow, [MarkerKind.FINGER, MarkerKind.WRIST]),
+        (wide, [MarkerKind.UNDECIDED, MarkerKind.UNDECIDED]),
+        (None, [MarkerKind.UNDECIDED, MarkerKind.UNDECIDED]),
     ):
-        det = detect_markers(
-            _disc_image(radii), recorded.thresholds, camera=2, parameters=ImagingParameters(wrist_split=split)
-        )
+        det = detect_markers(image, recorded.thresholds, camera=2, sizes=sizes)
         blobs = sorted(det.blobs["yellow"], key=lambda b: b.centroid[0])
-        assert [b.kind for b in blobs] == expected, radii
+        assert [b.kind for b in blobs] == expected, (sizes, radii)
+    # a finger colour knows one kind only, whatever the size range
+    red = _disc_image(radii, bgr=(0, 0, 230))
+    det = detect_markers(red, recorded.thresholds, camera=2, sizes=wide)
+    assert [b.kind for b in det.blobs["red"]] == [MarkerKind.FINGER] * 2
+
+
+def test_area_limits_follow_the_camera(recorded: Recorded) -> None:
+    """A disc too big for any marker at 545 px focal length is a marker at twice the focal length."""
+    radius = 1.5 * float(_sizes(400.0, 850.0).radius_px(MarkerKind.WRIST, 400.0))
+    image = _disc_image([radius])
+    small = detect_markers(image, recorded.thresholds, camera=1, sizes=_sizes(400.0, 850.0))
+    assert small.blobs["yellow"] == [] and [r.reason for r in small.rejected] == [RejectionReason.TOO_BIG]
+    big = detect_markers(image, recorded.thresholds, camera=1, sizes=_sizes(400.0, 850.0, 1090.0))
+    assert [b.kind for b in big.blobs["yellow"]] == [MarkerKind.WRIST]
 
 
 def test_centroid_methods_all_accurate(recorded: Recorded) -> None:
@@ -234,7 +254,11 @@ def test_rejections_say_why(recorded: Recorded) -> None:
     image[300:304, 400:440] = (0, 0, 230)  # a bar: too eccentric
     image[20:60, 500:560] = (0, 0, 230)  # a plate: too big
     det = detect_markers(
-        image, recorded.thresholds, camera=2, parameters=ImagingParameters(closing_iterations=0)
+        image,
+        recorded.thresholds,
+        camera=2,
+        parameters=ImagingParameters(closing_iterations=0),
+        sizes=recorded.sizes[2],
     )
     reasons = {
         (round(r.centroid[0]), round(r.centroid[1])): r.reason for r in det.rejected if r.color == "red"
@@ -286,11 +310,13 @@ def test_bad_options(recorded: Recorded) -> None:
     for options in (
         {"median_size": 4},
         {"max_eccentricity": 0.5},
-        {"min_finger_area": 90.0},
+        {"min_area": -1.0},
+        {"area_tolerance": 0.5},
+        {"min_visible_share": 0.0},
+        {"max_merged": 0},
         {"median_passes": -1},
     ):
         with pytest.raises(HandleError, match="imaging"):
             ImagingParameters(**options)
-    assert math.isclose(
-        ImagingParameters().wrist_area_min, math.pi * ImagingParameters().wrist_radius_px ** 2
-    )
+    with pytest.raises(HandleError, match="markers"):
+        MarkerSizes.of_camera(np.eye(3), (400.0, 850.0), finger_diameter_mm=15.0, wrist_diameter_mm=6.0)

@@ -17,11 +17,12 @@ import pytest
 
 from handle_app.core.imaging.blobs import MarkerKind
 from handle_app.core.stereo.correspondence import match_pair, reprojection_rms
-from handle_app.core.stereo.parameters import StereoParameters
+from handle_app.core.stereo.parameters import PairScheme, StereoParameters
 from handle_app.core.stereo.points import MarkerPoint, StereoResult, marker_point
 from handle_app.core.stereo.reconstruct import reconstruct
 from handle_app.core.stereo.rectification import PairGeometry, rectified_pair_is_row_aligned
 from handle_app.core.stereo.rig import StereoRig
+from handle_app.core.stereo.working_volume import rig_volume
 from helpers.stereo_scenes import ScenePoint, film, synth_stereo_rig
 
 COLORS = ("red", "blue", "green", "orange", "yellow")
@@ -106,7 +107,7 @@ def _scene(seed: int) -> list[ScenePoint]:
 
 def test_batched_reprojection_errors_are_reprojection_rms(rig: StereoRig) -> None:
     detections, _ = film(_scene(1), noise_px=0.2, rng=np.random.default_rng(1))
-    result = reconstruct(detections, rig)
+    result = reconstruct(detections, rig, parameters=StereoParameters(scheme=PairScheme.THESIS_PAIRS))
     merged = [p for p in result.points if len(p.pairs) == 2]
     assert len(merged) > 10 and any(len(p.pairs) == 1 for p in result.points)
 
@@ -131,7 +132,13 @@ def test_match_pair_makes_the_points_reconstruct_keeps(rig: StereoRig, pair_id: 
     left, right = (1, 2) if pair_id == 1 else (2, 3)
     third = detections[rig.third_camera(pair_id)]
     alone = match_pair(
-        rig, pair_id, detections[left], detections[right], third, parameters=StereoParameters()
+        rig,
+        pair_id,
+        detections[left],
+        detections[right],
+        third,
+        parameters=StereoParameters(),
+        depth_range=rig_volume(rig, None).pair_depths[pair_id],
     )
     kept = reconstruct(detections, rig).per_pair[pair_id]
     assert len(alone.points) == len(kept) > 0

@@ -10,6 +10,7 @@ from handle_app.core.stereo.correspondence import match_pair
 from handle_app.core.stereo.parameters import StereoParameters
 from handle_app.core.stereo.reconstruct import reconstruct
 from handle_app.core.stereo.rig import StereoRig
+from handle_app.core.stereo.working_volume import rig_volume
 from handle_app.core.synth.rig import thesis_rig
 from handle_app.core.transforms import invert_rigid, transform_points
 from helpers.stereo_scenes import ScenePoint, film, synth_stereo_rig
@@ -73,13 +74,26 @@ def test_wrong_sign_disparity_is_rejected(rig: StereoRig, pair: int) -> None:
     assert result.points == []
 
 
-def test_disparity_outside_the_working_volume_is_rejected(rig: StereoRig) -> None:
+@pytest.mark.parametrize("stated", [None, (300.0, 1200.0)])
+def test_disparity_outside_the_working_volume_is_rejected(
+    rig: StereoRig, stated: tuple[float, float] | None
+) -> None:
+    """The window is the rig's own (derived from where two cameras see) or the stated one."""
     point = np.array([10.0, -15.0, 600.0])
-    low, high = rig.pair(1).disparity_bounds((300.0, 1200.0))
+    parameters = StereoParameters(depth_range_mm=stated)
+    depths = stated or rig_volume(rig, 3.0).pair_depths[1]
+    low, high = rig.pair(1).disparity_bounds(depths)
     left_pixel = RIG.camera(1).project(point.reshape(1, 3))[0]
-    for disparity, kept in ((low * 0.8, False), (low * 1.2, True), (high * 0.9, True)):
+    for disparity, kept in ((low * 0.8, False), (low * 1.2, True), (high * 0.9, True), (high * 1.1, False)):
         right = right_pixel_at_disparity(rig, 1, point, disparity)
-        result = reconstruct(two_camera_detections(left_pixel, right, 1), rig)
+        if not (0 <= right[0] < 640 and 0 <= right[1] < 480):
+            continue  # the derived window's near end lies outside camera 2's image
+        result = reconstruct(
+            two_camera_detections(left_pixel, right, 1),
+            rig,
+            parameters=parameters,
+            marker_radii_mm=(3.0, 7.5),
+        )
         assert len(result.per_pair[1]) == int(kept), disparity
 
 
@@ -114,6 +128,7 @@ def test_markers_on_one_row_are_told_apart_by_the_third_view(rig: StereoRig, pai
         detections[geometry.right_camera],
         third,
         parameters=StereoParameters(),
+        depth_range=rig_volume(rig, None).pair_depths[pair],
     )
     assert matches.candidates == 4  # each left blob could be either right blob
     assert len(matches.points) == 2
@@ -151,7 +166,7 @@ def test_an_undecidable_match_is_left_out_not_guessed(rig: StereoRig) -> None:
     np.testing.assert_allclose(point.position, centres[0], atol=1e-6)
 
 
-def test_colours_and_kinds_are_matched_separately(rig: StereoRig) -> None:
+def test_colours_and_decided_kinds_are_matched_separately(rig: StereoRig) -> None:
     centres = same_row_points(rig, 1, dx=70.0, dz=20.0)
     from handle_app.core.imaging.blobs import MarkerKind
 

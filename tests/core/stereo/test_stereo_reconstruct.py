@@ -9,7 +9,7 @@ from conftest import SessionFactory
 from handle_app.core.errors import CalibrationError, ProcessingError
 from handle_app.core.imaging.blobs import Blob, CameraDetections
 from handle_app.core.session import CalibrationSet, StereoCalibration
-from handle_app.core.stereo.parameters import StereoParameters
+from handle_app.core.stereo.parameters import PairScheme, StereoParameters
 from handle_app.core.stereo.reconstruct import reconstruct
 from handle_app.core.stereo.rig import StereoRig
 from handle_app.core.synth.rig import thesis_rig
@@ -17,6 +17,7 @@ from helpers.sessions import thesis_calibration
 from helpers.stereo_scenes import ScenePoint, film, synth_stereo_rig, working_volume_points
 
 COLORS = ("red", "blue", "green", "orange", "yellow")
+THESIS = StereoParameters(scheme=PairScheme.THESIS_PAIRS)
 
 
 @pytest.fixture(scope="module")
@@ -34,14 +35,18 @@ def marker_of(point_blobs: dict[int, int], color: str, truth: dict[tuple[int, st
     return markers.pop()
 
 
-def test_all_three_cameras_merge_both_pairs(rig: StereoRig) -> None:
+@pytest.mark.parametrize(("parameters", "pairs"), [(THESIS, {1, 2}), (StereoParameters(), {1, 2, 3})])
+def test_all_three_cameras_merge_the_pairs(
+    rig: StereoRig, parameters: StereoParameters, pairs: set[int]
+) -> None:
     points = scene(np.random.default_rng(1))
     detections, truth = film(points)
-    result = reconstruct(detections, rig)
-    assert len(result.per_pair[1]) == len(result.per_pair[2]) == len(points)
+    result = reconstruct(detections, rig, parameters=parameters)
+    assert set(result.per_pair) == pairs
+    assert all(len(result.per_pair[pair]) == len(points) for pair in pairs)
     assert len(result.points) == len(points)
     for p in result.points:
-        assert p.pairs == frozenset({1, 2})
+        assert p.pairs == frozenset(pairs)
         assert sorted(p.blobs) == [1, 2, 3]
         np.testing.assert_allclose(p.position, points[marker_of(p.blobs, p.color, truth)].centre, atol=1e-6)
         assert p.reprojection_error < 1e-6
@@ -53,7 +58,7 @@ def test_noisy_centroids_merged_median_error(rig: StereoRig) -> None:
     for _ in range(40):
         points = scene(rng)
         detections, truth = film(points, noise_px=0.15, rng=rng)
-        for p in reconstruct(detections, rig).points:
+        for p in reconstruct(detections, rig, parameters=THESIS).points:
             errors.append(np.linalg.norm(p.position - points[marker_of(p.blobs, p.color, truth)].centre))
             reprojection.append(p.reprojection_error)
     assert len(errors) == 200
@@ -61,13 +66,22 @@ def test_noisy_centroids_merged_median_error(rig: StereoRig) -> None:
     assert 0.0 < np.median(reprojection) < 0.5
 
 
-@pytest.mark.parametrize(("cameras", "pairs"), [((2, 3), [2]), ((1, 2), [1]), ((1, 3), [])])
+@pytest.mark.parametrize(
+    ("cameras", "pairs", "parameters"),
+    [
+        ((2, 3), [2], THESIS),
+        ((1, 2), [1], THESIS),
+        ((1, 3), [], THESIS),
+        ((2, 3), [2], StereoParameters()),
+        ((1, 3), [3], StereoParameters()),
+    ],
+)
 def test_a_missing_camera_leaves_the_pair_that_has_both(
-    rig: StereoRig, cameras: tuple[int, ...], pairs: list[int]
+    rig: StereoRig, cameras: tuple[int, ...], pairs: list[int], parameters: StereoParameters
 ) -> None:
     points = scene(np.random.default_rng(3))
     detections, truth = film(points, cameras=cameras)
-    result = reconstruct(detections, rig)
+    result = reconstruct(detections, rig, parameters=parameters)
     assert sorted(result.per_pair) == pairs
     assert len(result.points) == (len(points) if pairs else 0)
     for p in result.points:
@@ -77,19 +91,26 @@ def test_a_missing_camera_leaves_the_pair_that_has_both(
 
 def test_a_marker_seen_by_one_pair_only_is_kept(rig: StereoRig) -> None:
     rng = np.random.default_rng(4)
-    points = scene(rng, 3)
+    points = scene(rng, 4)
     points[0] = ScenePoint(points[0].centre, points[0].color, cameras=(1, 2))  # hidden from camera 3
     points[1] = ScenePoint(points[1].centre, points[1].color, cameras=(2, 3))  # hidden from camera 1
+    points[3] = ScenePoint(points[3].centre, points[3].color, cameras=(1, 3))  # hidden from camera 2
     detections, truth = film(points)
-    result = reconstruct(detections, rig)
+    result = reconstruct(detections, rig, parameters=THESIS)
     pairs = {marker_of(p.blobs, p.color, truth): p.pairs for p in result.points}
     assert pairs == {0: frozenset({1}), 1: frozenset({2}), 2: frozenset({1, 2})}
+    result = reconstruct(detections, rig)
+    pairs = {marker_of(p.blobs, p.color, truth): p.pairs for p in result.points}
+    assert pairs == {0: frozenset({1}), 1: frozenset({2}), 2: frozenset({1, 2, 3}), 3: frozenset({3})}
+    for p in result.points:
+        np.testing.assert_allclose(p.position, points[marker_of(p.blobs, p.color, truth)].centre, atol=1e-6)
 
 
 def test_no_blobs_give_an_empty_result(rig: StereoRig) -> None:
-    result = reconstruct({c: CameraDetections(c) for c in (1, 2, 3)}, rig)
+    result = reconstruct({c: CameraDetections(c) for c in (1, 2, 3)}, rig, parameters=THESIS)
     assert result.points == []
     assert result.per_pair == {1: [], 2: []}
+    assert reconstruct({c: CameraDetections(c) for c in (1, 2, 3)}, rig).per_pair == {1: [], 2: [], 3: []}
     assert reconstruct({}, rig).points == []
 
 
@@ -100,7 +121,11 @@ def test_merge_thresholds_come_from_the_calibration(rig: StereoRig) -> None:
     # tiny thresholds: the (exact) points still merge, noisy ones stop merging
     points = scene(np.random.default_rng(5))
     detections, _ = film(points, noise_px=0.3, rng=np.random.default_rng(6))
-    tight = reconstruct(detections, rig, parameters=StereoParameters(merge_thresholds_mm=(1e-3, 1e-3, 1e-3)))
+    tight = reconstruct(
+        detections,
+        rig,
+        parameters=StereoParameters(scheme=PairScheme.THESIS_PAIRS, merge_thresholds_mm=(1e-3, 1e-3, 1e-3)),
+    )
     assert all(len(p.pairs) == 1 for p in tight.points)
     assert len(tight.points) == 2 * len(points)
 

@@ -18,11 +18,13 @@ from handle_app.core.calibration.rod import RodFrame
 from handle_app.core.errors import ImageError
 from handle_app.core.imaging.blobs import CameraDetections, MarkerKind
 from handle_app.core.imaging.decode import read_image
+from handle_app.core.imaging.parameters import ImagingParameters
 from handle_app.core.imaging.segmentation import detect_markers
+from handle_app.core.pipeline.image_stage import FrameStage
 from handle_app.core.session import Session
+from handle_app.core.stereo.parameters import PairScheme, StereoParameters
 from handle_app.core.stereo.points import MarkerPoint
 from handle_app.core.stereo.reconstruct import reconstruct
-from handle_app.core.stereo.rig import StereoRig
 
 ProgressCallback = Callable[[int, int], None]
 
@@ -45,7 +47,10 @@ def rod_frames(
     calibration = session.calibration
     thresholds = calibration.color_thresholds
     color = thresholds.wrist_color.name
-    rig = StereoRig.from_calibration(calibration)
+    # the thesis's two pairs and their merge (table 6.9); sizes and depths from the session
+    stage = FrameStage.create(
+        calibration, ImagingParameters(), stereo=StereoParameters(scheme=PairScheme.THESIS_PAIRS)
+    )
     frames: list[RodFrame] = []
     problems: list[str] = []
     indices = session.frame_set_indices()
@@ -60,8 +65,16 @@ def rod_frames(
             except ImageError as error:
                 problems.append(str(error))
                 continue
-            detections[camera] = detect_markers(image, thresholds, camera=camera)
-        result = reconstruct(detections, rig)
+            detections[camera] = detect_markers(
+                image, thresholds, camera=camera, sizes=stage.sizes.get(camera)
+            )
+        result = reconstruct(
+            detections,
+            stage.rig,
+            parameters=stage.stereo,
+            volume=stage.volume,
+            marker_radii_mm=stage.marker_radii_mm,
+        )
         pairs = {}
         for pair, points in result.per_pair.items():
             spheres = _spheres(points, color)

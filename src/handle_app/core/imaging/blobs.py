@@ -14,8 +14,11 @@ import numpy as np
 class MarkerKind(StrEnum):
     """Which kind of marker a blob is, told apart by size (thesis 5.2.6)."""
 
-    FINGER = "finger"  # the glove's 6 mm markers
-    WRIST = "wrist"  # the wrist fixture's 15 mm markers (the wrist colour only)
+    FINGER = "finger"  # the glove's small markers
+    WRIST = "wrist"  # the wrist fixture's larger markers (the wrist colour only)
+    UNDECIDED = "undecided"  # a blob of the wrist colour the image alone cannot tell (its
+    # size fits both kinds somewhere in the depth range); the stereo stage decides by its
+    # size at its triangulated depth, so a reconstructed point is never undecided
 
 
 @dataclass(frozen=True, eq=False)
@@ -28,7 +31,7 @@ class Blob:
         area: region area in pixels (zeroth moment).
         eccentricity: thesis eq. 2.16 (1 for a circle).
         color: the colour's name in color_thresholds.xml.
-        kind: finger or wrist marker.
+        kind: finger or wrist marker, or undecided (:mod:`~handle_app.core.imaging.marker_sizes`).
     """
 
     centroid: np.ndarray

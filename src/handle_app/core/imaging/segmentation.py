@@ -9,8 +9,10 @@ and for each the moments of the region inside it (holes filled,
 eccentric than ``max_eccentricity`` (thesis: 3), hollow (less than ``min_solidity`` of
 the filled region in the mask: a ring) or bigger than their kind allows are rejected
 with the reason; this removes the red slivers and rings on an orange marker's
-perimeter (thesis 5.2.6). Blobs of the wrist colour are split into wrist and thumb
-markers by size (:mod:`~handle_app.core.imaging.parameters`).
+perimeter (thesis 5.2.6). How big a marker can be comes from the camera's
+:class:`~handle_app.core.imaging.marker_sizes.MarkerSizes` (its K, the marker
+diameters and its depth range); blobs of the wrist colour are wrist or thumb markers
+where their size says so, else undecided (the stereo stage decides at their depth).
 
 All of this runs only inside regions of interest (:mod:`~handle_app.core.imaging.roi`),
 which gives exactly the full-image result at a fraction of the time.
@@ -29,8 +31,6 @@ for the binary centroid and 0.25 px for the plain value-weighted one; it costs
 from __future__ import annotations
 
 import functools
-import itertools
-import math
 from dataclasses import dataclass, replace
 from enum import StrEnum
 
@@ -39,13 +39,13 @@ import numpy as np
 
 from handle_app.core.errors import HandleError, ImageError
 from handle_app.core.imaging.blobs import Blob, CameraDetections, MarkerKind, RejectedRegion
+from handle_app.core.imaging.marker_sizes import MarkerSizes
 from handle_app.core.imaging.mask_mosaic import MaskWindow, mask_mosaic
 from handle_app.core.imaging.moments import RegionMoments, eccentricity, region_moments
 from handle_app.core.imaging.parameters import (
     CentroidMethod,
     ClosingElement,
     ImagingParameters,
-    WristSplit,
 )
 from handle_app.core.imaging.region_table import region_table
 from handle_app.core.imaging.roi import Box, regions_of_interest
@@ -307,21 +307,6 @@ def _segment_box(
     )
 
 
-def _wrist_radius(radii: list[float], parameters: ImagingParameters) -> float:
-    """The equivalent radius from which a blob of the wrist colour is a wrist marker."""
-    if parameters.wrist_split is WristSplit.LARGEST_GAP and len(radii) >= 2:
-        ordered = sorted(radii)
-        ratios = [b / a for a, b in itertools.pairwise(ordered)]
-        k = int(np.argmax(ratios))
-        split = math.sqrt(ordered[k] * ordered[k + 1])
-        if (
-            ratios[k] >= parameters.min_gap_ratio
-            and parameters.gap_split_min_px <= split <= parameters.gap_split_max_px
-        ):
-            return split
-    return parameters.wrist_radius_px
-
-
 def _rejected(region: _Region, reason: RejectionReason) -> RejectedRegion:
     m = region.moments
     return RejectedRegion(
@@ -330,14 +315,18 @@ def _rejected(region: _Region, reason: RejectionReason) -> RejectedRegion:
 
 
 def _classify(
-    regions: list[_Region], thresholds: ColorThresholds, camera: int, parameters: ImagingParameters
+    regions: list[_Region],
+    thresholds: ColorThresholds,
+    camera: int,
+    parameters: ImagingParameters,
+    sizes: MarkerSizes | None,
 ) -> CameraDetections:
     detections = CameraDetections(camera=camera, blobs={c.name: [] for c in thresholds.colors})
     wrist_name = next((c.name for c in thresholds.colors if c.wrist), None)
     by_color: dict[str, list[_Region]] = {c.name: [] for c in thresholds.colors}
     for region in regions:
         m = region.moments
-        if m.area < parameters.min_finger_area:
+        if m.area < parameters.min_area:
             detections.rejected.append(_rejected(region, RejectionReason.TOO_SMALL))
         elif m.eccentricity > parameters.max_eccentricity:
             detections.rejected.append(_rejected(region, RejectionReason.TOO_ECCENTRIC))
@@ -346,15 +335,17 @@ def _classify(
         else:
             by_color[region.color].append(region)
     for name, candidates in by_color.items():
-        split = math.inf
-        if name == wrist_name:
-            split = _wrist_radius([r.moments.equivalent_radius for r in candidates], parameters)
+        wrist_color = name == wrist_name
         for region in sorted(candidates, key=lambda r: (r.moments.centroid[1], r.moments.centroid[0])):
             m = region.moments
-            kind = MarkerKind.WRIST if m.equivalent_radius >= split else MarkerKind.FINGER
-            limit = parameters.max_wrist_area if kind is MarkerKind.WRIST else parameters.max_finger_area
-            if m.area > limit:
-                detections.rejected.append(_rejected(region, RejectionReason.TOO_BIG))
+            if sizes is None:  # nothing known of the camera: every size, the kind undecided
+                kinds = [MarkerKind.FINGER, MarkerKind.WRIST] if wrist_color else [MarkerKind.FINGER]
+            else:
+                kinds = sizes.kinds_of_area(m.area, wrist_color=wrist_color)
+            if not kinds:
+                small = sizes is not None and m.area < sizes.area_range(MarkerKind.FINGER)[0]
+                reason = RejectionReason.TOO_SMALL if small else RejectionReason.TOO_BIG
+                detections.rejected.append(_rejected(region, reason))
                 continue
             detections.blobs[name].append(
                 Blob(
@@ -362,7 +353,7 @@ def _classify(
                     area=m.area,
                     eccentricity=m.eccentricity,
                     color=name,
-                    kind=kind,
+                    kind=kinds[0] if len(kinds) == 1 else MarkerKind.UNDECIDED,
                 )
             )
     return detections
@@ -383,6 +374,7 @@ def detect_markers(
     *,
     camera: int,
     parameters: ImagingParameters = DEFAULT_PARAMETERS,
+    sizes: MarkerSizes | None = None,
     regions_of_interest_only: bool = True,
 ) -> CameraDetections:
     """The marker blobs of every colour in one camera image.
@@ -392,6 +384,9 @@ def detect_markers(
         thresholds: the session's colours.
         camera: 1, 2 or 3 (recorded in the result and named in errors).
         parameters: the image stage's settings.
+        sizes: the camera's marker sizes (from the session); None knows nothing of
+            the camera: any region above the noise floor is a marker and every blob
+            of the wrist colour is undecided.
         regions_of_interest_only: False processes the whole image (the reference the
             region-of-interest path equals; slower).
 
@@ -418,4 +413,4 @@ def detect_markers(
     regions: list[_Region] = []
     for box in boxes:
         regions.extend(_segment_box(array, box, matchers, parameters))
-    return _classify(regions, thresholds, camera, parameters)
+    return _classify(regions, thresholds, camera, parameters, sizes)

@@ -15,16 +15,19 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from handle_app.core.errors import ImageError
+from handle_app.core.errors import ImageError, ProcessingError
 from handle_app.core.imaging.blobs import CameraDetections
 from handle_app.core.imaging.decode import read_image
+from handle_app.core.imaging.marker_sizes import MarkerSizes
 from handle_app.core.imaging.segmentation import ImagingParameters, detect_markers
 from handle_app.core.pipeline.timing import Stage, StageTimes
 from handle_app.core.processes import reuse_freed_memory
 from handle_app.core.session import CalibrationSet, Problem
+from handle_app.core.stereo.parameters import StereoParameters
 from handle_app.core.stereo.points import StereoResult
 from handle_app.core.stereo.reconstruct import reconstruct
-from handle_app.core.stereo.rig import StereoRig
+from handle_app.core.stereo.rig import CAMERAS, StereoRig
+from handle_app.core.stereo.working_volume import WorkingVolume
 
 
 @dataclass(frozen=True)
@@ -51,6 +54,10 @@ class FrameStageResult:
 class FrameStage:
     """The image and stereo stages, set up once per process.
 
+    Every fact of the rig comes from the session: the stereo rig from the calibration,
+    its working volume (the depth ranges) from the rig, each camera's marker sizes
+    from its K, that volume and hand_dimensions.xml's marker diameters.
+
     ``keep_detections`` keeps each camera's detections and the stereo pairs' own points
     (``StereoResult.per_pair``) in the result, for evaluation; without it the result
     carries only what the hand stage reads, so it crosses the process boundary cheaply.
@@ -59,14 +66,56 @@ class FrameStage:
     calibration: CalibrationSet
     parameters: ImagingParameters
     rig: StereoRig
+    volume: WorkingVolume
+    sizes: dict[int, MarkerSizes]
+    stereo: StereoParameters = field(default_factory=StereoParameters)
     keep_detections: bool = False
 
     @classmethod
     def create(
-        cls, calibration: CalibrationSet, parameters: ImagingParameters, *, keep_detections: bool = False
+        cls,
+        calibration: CalibrationSet,
+        parameters: ImagingParameters,
+        *,
+        stereo: StereoParameters | None = None,
+        keep_detections: bool = False,
     ) -> FrameStage:
-        """Build the stereo rig of ``calibration``."""
-        return cls(calibration, parameters, StereoRig.from_calibration(calibration), keep_detections)
+        """Build the stereo rig, its working volume and the cameras' marker sizes.
+
+        Raises:
+            ProcessingError: hand_dimensions.xml has no ``<markers>``.
+            CalibrationError: the calibration gives no usable rig.
+        """
+        stereo = stereo or StereoParameters()
+        markers = calibration.hand_dimensions.markers
+        if markers is None:
+            raise ProcessingError(
+                "hand_dimensions.xml has no <markers>: processing needs the marker diameters"
+            )
+        rig = StereoRig.from_calibration(calibration)
+        if stereo.depth_range_mm is not None:
+            volume = WorkingVolume.stated(rig, stereo.depth_range_mm)
+        else:
+            volume = WorkingVolume.of_rig(rig, finger_marker_radius_mm=markers.finger_diameter / 2.0)
+        sizes = {
+            camera: MarkerSizes.of_camera(
+                rig.view(camera).K,
+                volume.camera_depths[camera],
+                finger_diameter_mm=markers.finger_diameter,
+                wrist_diameter_mm=markers.wrist_diameter,
+                min_visible_share=parameters.min_visible_share,
+                area_tolerance=parameters.area_tolerance,
+            )
+            for camera in CAMERAS
+            if camera in volume.camera_depths
+        }
+        return cls(calibration, parameters, rig, volume, sizes, stereo, keep_detections)
+
+    @property
+    def marker_radii_mm(self) -> tuple[float, float]:
+        """(finger, wrist) marker sphere radii, mm."""
+        sizes = next(iter(self.sizes.values()))
+        return (sizes.finger_radius_mm, sizes.wrist_radius_mm)
 
     def run(self, task: ImageTask) -> FrameStageResult:
         """Decode, segment and reconstruct ``task``; a bad image becomes a Problem."""
@@ -98,10 +147,20 @@ class FrameStage:
         for camera, image in sorted(images.items()):
             with times.measure(Stage.IMAGE):
                 detections[camera] = detect_markers(
-                    image, thresholds, camera=camera, parameters=self.parameters
+                    image,
+                    thresholds,
+                    camera=camera,
+                    parameters=self.parameters,
+                    sizes=self.sizes.get(camera),
                 )
         with times.measure(Stage.STEREO):
-            stereo = reconstruct(detections, self.rig)
+            stereo = reconstruct(
+                detections,
+                self.rig,
+                parameters=self.stereo,
+                volume=self.volume,
+                marker_radii_mm=self.marker_radii_mm,
+            )
         if not self.keep_detections:  # the hand stage needs the merged points only
             stereo = StereoResult(points=stereo.points, ambiguous=stereo.ambiguous)
         return FrameStageResult(
@@ -119,13 +178,15 @@ class FrameStage:
 _STAGE: FrameStage | None = None
 
 
-def init_worker(calibration: CalibrationSet, parameters: ImagingParameters) -> None:
+def init_worker(
+    calibration: CalibrationSet, parameters: ImagingParameters, stereo: StereoParameters | None = None
+) -> None:
     """Worker initializer: set the stages up once, one OpenCV thread per worker, freed
     image buffers reused (:func:`~handle_app.core.processes.reuse_freed_memory`)."""
     global _STAGE  # noqa: PLW0603  (per-process state of a worker)
     cv2.setNumThreads(1)
     reuse_freed_memory()
-    _STAGE = FrameStage.create(calibration, parameters)
+    _STAGE = FrameStage.create(calibration, parameters, stereo=stereo)
 
 
 def run_in_worker(task: ImageTask) -> FrameStageResult:

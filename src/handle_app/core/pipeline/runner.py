@@ -39,6 +39,7 @@ from handle_app.core.processes import process_pool
 from handle_app.core.session import FrameSet, HandConfiguration, Problem, Session
 from handle_app.core.session.output import OUTPUT_FOLDER, output_file_name, write_hand_configuration
 from handle_app.core.session.xmlio import fsync_directory
+from handle_app.core.stereo.parameters import StereoParameters
 
 ProgressCallback = Callable[[int, int], None]
 StopRequested = Callable[[], bool]
@@ -91,12 +92,15 @@ class ProcessingOptions:
         workers: image-stage processes; None one per core, 0 or 1 in this process.
         frames: which frame sets (all by default).
         overwrite: replace existing results in ``output/``.
+        imaging: the image stage's settings.
+        stereo: the stereo stage's settings (``scheme``: all cameras or the thesis's pairs).
     """
 
     workers: int | None = None
     frames: FrameRange = FrameRange()
     overwrite: bool = False
     imaging: ImagingParameters = field(default_factory=ImagingParameters)
+    stereo: StereoParameters = field(default_factory=StereoParameters)
 
 
 @dataclass
@@ -177,13 +181,13 @@ def _frame_results(
     """
     workers = options.workers if options.workers is not None else (os.cpu_count() or 1)
     if workers <= 1:
-        stage = FrameStage.create(session.calibration, options.imaging)
+        stage = FrameStage.create(session.calibration, options.imaging, stereo=options.stereo)
         for task in tasks:
             yield stage.run(task)
         return
     chunks = _chunks(tasks, TASKS_PER_CHUNK)
     with process_pool(
-        workers, initializer=init_worker, initargs=(session.calibration, options.imaging)
+        workers, initializer=init_worker, initargs=(session.calibration, options.imaging, options.stereo)
     ) as pool:
         pending = deque(
             pool.submit(run_chunk_in_worker, c) for c in islice(chunks, LOOKAHEAD_PER_WORKER * workers)

@@ -3,36 +3,42 @@
 The stereo stage looks at every camera's blobs several times per frame set (the
 detections check, both pairs' correspondences, the third-view check of the other
 pair, the reprojection errors of merged points). :class:`BlobTable` reads each blob
-once: all centroids in one array, grouped by colour and marker kind, with each
-blob's index in its ``CameraDetections.blobs[color]`` list.
+once: all centroids in one array, grouped by colour, with each blob's index in its
+``CameraDetections.blobs[color]`` list, its equivalent radius and its kind (a blob of
+the wrist colour may be either kind: the stereo stage decides at its depth).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from handle_app.core.imaging.blobs import CameraDetections, MarkerKind
 
-GroupKey = tuple[str, MarkerKind]
-"""A colour and marker kind: the blobs that can be one marker's images."""
+GroupKey = str
+"""A colour: the blobs that can be one marker's images."""
+KIND_CODES = {MarkerKind.FINGER: 0, MarkerKind.WRIST: 1, MarkerKind.UNDECIDED: 2}
+"""``BlobTable.kinds`` codes."""
+CODE_KINDS = {code: kind for kind, code in KIND_CODES.items()}
 
 
 @dataclass(frozen=True, eq=False)
 class BlobTable:
-    """One camera's blobs grouped by (colour, kind).
+    """One camera's blobs grouped by colour.
 
     Attributes:
         camera: 1, 2 or 3.
-        keys: the groups, in the order their first blobs appear (colour by colour in
-            the detections' order, then blob by blob).
+        keys: the colours that have blobs, in the detections' order.
         indices: group -> each member's index in ``blobs[color]``, in list order.
         starts: group -> its first row in ``centroids``.
         centroids: (N, 2) distorted pixel centroids of all blobs, group after group
             in ``keys`` order, each group's members in list order.
         by_color: colour -> its blobs' centroids as ``[x, y]`` lists, in list order
             (for looking blobs up by index).
+        radii: (N,) equivalent radii ``sqrt(area / pi)``, in ``centroids`` order.
+        kinds: (N,) int :data:`KIND_CODES` of the image stage's kinds, in that order.
     """
 
     camera: int
@@ -41,6 +47,8 @@ class BlobTable:
     starts: dict[GroupKey, int]
     centroids: np.ndarray
     by_color: dict[str, list[list[float]]]
+    radii: np.ndarray
+    kinds: np.ndarray
 
     @classmethod
     def from_detections(cls, detections: CameraDetections, centroids: np.ndarray | None = None) -> BlobTable:
@@ -55,26 +63,27 @@ class BlobTable:
             centroids = np.array([blob.centroid for blob in blobs], dtype=np.float64).reshape(-1, 2)
         flat: list[list[float]] = centroids.tolist()
         indices: dict[GroupKey, list[int]] = {}
-        rows: dict[GroupKey, list[int]] = {}
+        starts: dict[GroupKey, int] = {}
         by_color: dict[str, list[list[float]]] = {}
         row = 0
         for color, listed in detections.blobs.items():
             by_color[color] = flat[row : row + len(listed)]
-            for index, blob in enumerate(listed):
-                key = (color, blob.kind)
-                if key not in indices:
-                    indices[key], rows[key] = [], []
-                indices[key].append(index)
-                rows[key].append(row + index)
+            if listed:
+                indices[color] = list(range(len(listed)))
+                starts[color] = row
             row += len(listed)
-        keys = tuple(indices)
-        starts: dict[GroupKey, int] = {}
-        order: list[int] = []
-        for key in keys:
-            starts[key] = len(order)
-            order.extend(rows[key])
-        grouped = centroids if order == list(range(len(order))) else centroids[order]
-        return cls(detections.camera, keys, indices, starts, grouped.reshape(-1, 2), by_color)
+        radii = np.sqrt(np.array([blob.area for blob in blobs], dtype=np.float64) / math.pi)
+        kinds = np.array([KIND_CODES[blob.kind] for blob in blobs], dtype=np.int64)
+        return cls(
+            detections.camera,
+            tuple(indices),
+            indices,
+            starts,
+            centroids.reshape(-1, 2),
+            by_color,
+            radii,
+            kinds,
+        )
 
     def size(self, key: GroupKey) -> int:
         """How many blobs group ``key`` has (0 for a group the camera did not see)."""

@@ -1,19 +1,25 @@
 """Correspondences of one stereo pair's blobs, colour by colour (thesis 3.4, 3.6, 5.2.6).
 
-For every colour and marker kind, each left blob is a candidate partner of each right
-blob of that colour and kind that
+For every colour, each left blob is a candidate partner of each right blob of that
+colour and a compatible kind (equal, or one of them undecided) that
 
 - lies on the same rectified row within the row tolerance (the epipolar constraint
   of the rectified pair), and
-- has a disparity of the right sign that puts the point inside the working
-  volume's depth range.
+- has a disparity of the right sign that puts the point inside the pair's depth
+  range (the rig's working volume, :mod:`~handle_app.core.stereo.working_volume`).
+
+Where the marker diameters are known, each candidate's blobs are measured at its
+triangulated depth (:func:`~handle_app.core.imaging.marker_sizes.kind_scores`): an
+undecided kind becomes the one whose size the two blobs fit better (finger or wrist:
+they differ by the diameters' ratio at equal depth), and two blobs whose sizes
+disagree at that depth cost ``SIZE_COST * (score difference)^2``.
 
 Every candidate is triangulated and projected into the third camera (full lens
 model): where the projection falls inside that camera's image, a blob of the same
 colour and kind near it confirms the candidate, none contradicts it (or the marker
 is hidden from that camera). Each candidate costs
 
-    (row difference / row tolerance)^2 + third-view cost
+    (row difference / row tolerance)^2 + size cost + third-view cost
 
 with third-view cost ``(distance / tolerance)^2`` when confirmed, ``MISS_COST`` when
 contradicted and ``UNKNOWN_COST`` when the third camera cannot tell (missing, or the
@@ -34,8 +40,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from handle_app.core.imaging.blobs import CameraDetections, MarkerKind
+from handle_app.core.imaging.marker_sizes import kind_scores
 from handle_app.core.stereo.assignment import Candidate, single_outcome, solve_assignment
-from handle_app.core.stereo.blob_table import BlobTable, GroupKey
+from handle_app.core.stereo.blob_table import CODE_KINDS, KIND_CODES, BlobTable, GroupKey
 from handle_app.core.stereo.parameters import StereoParameters
 from handle_app.core.stereo.points import MarkerPoint, marker_point
 from handle_app.core.stereo.rectification import Side
@@ -45,6 +52,10 @@ MISS_COST = 1.0
 """Third-view cost of a candidate the third camera should see but sees no blob near."""
 UNKNOWN_COST = 0.5
 """Third-view cost of a candidate the third camera cannot judge."""
+SIZE_COST = 0.5
+"""Cost of two blobs a marker kind apart in size at the candidate's depth."""
+_UNDECIDED = KIND_CODES[MarkerKind.UNDECIDED]
+_WRIST = KIND_CODES[MarkerKind.WRIST]
 
 
 @dataclass(eq=False)
@@ -140,15 +151,20 @@ def match_pair(
     third: CameraDetections | None,
     *,
     parameters: StereoParameters,
+    depth_range: tuple[float, float],
+    marker_radii_mm: tuple[float, float] | None = None,
 ) -> PairMatches:
     """Match and triangulate one pair's blobs (module docstring).
 
     Args:
         rig: the rig.
-        pair_id: 1 or 2.
+        pair_id: 1, 2 or 3.
         left, right: the detections of the pair's left and right camera.
         third: the detections of the other camera, None where it is missing.
         parameters: tolerances and costs.
+        depth_range: (near, far) mm rectified depth of the pair's working volume.
+        marker_radii_mm: (finger, wrist) sphere radii; None: blobs' kinds are the
+            image stage's (an undecided blob then cannot be matched).
 
     Returns:
         The pair's marker points and how the matching went.
@@ -160,6 +176,8 @@ def match_pair(
         BlobTable.from_detections(right),
         BlobTable.from_detections(third) if third is not None else None,
         parameters=parameters,
+        depth_range=depth_range,
+        marker_radii_mm=marker_radii_mm,
     )
 
 
@@ -171,9 +189,20 @@ def match_tables(
     third: BlobTable | None,
     *,
     parameters: StereoParameters,
+    depth_range: tuple[float, float],
+    marker_radii_mm: tuple[float, float] | None = None,
 ) -> PairMatches:
     """:func:`match_pair` of the cameras' :class:`BlobTable` (built once per frame set)."""
-    choice = choose_pair(rig, pair_id, left, right, third, parameters=parameters)
+    choice = choose_pair(
+        rig,
+        pair_id,
+        left,
+        right,
+        third,
+        parameters=parameters,
+        depth_range=depth_range,
+        marker_radii_mm=marker_radii_mm,
+    )
     geometry = rig.pair(pair_id)
     errors = reprojection_rms_of(
         rig,
@@ -202,6 +231,7 @@ class PairChoice:
         positions: (K, 3) mm, reference frame, of the K matches.
         found: per match, its colour, kind and left and right blob index.
         left_centroids, right_centroids: (K, 2) the matched blobs' distorted centroids.
+        costs: (K,) each match's own cost (row, size and third-view residuals).
         candidates, ambiguous, exact: as in :class:`PairMatches`.
     """
 
@@ -210,6 +240,7 @@ class PairChoice:
     found: list[tuple[str, MarkerKind, int, int]] = field(default_factory=list)
     left_centroids: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     right_centroids: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    costs: np.ndarray = field(default_factory=lambda: np.zeros(0))
     candidates: int = 0
     ambiguous: int = 0
     exact: bool = True
@@ -235,20 +266,26 @@ def choose_pair(
     third: BlobTable | None,
     *,
     parameters: StereoParameters,
+    depth_range: tuple[float, float],
+    marker_radii_mm: tuple[float, float] | None = None,
 ) -> PairChoice:
     """The matching of :func:`match_pair`, its points' reprojection errors left to the
     caller (who can project all pairs' and merged points camera by camera at once)."""
     geometry = rig.pair(pair_id)
     row_tolerance = parameters.row_tolerance(geometry.calibration.rms)
-    d_min, d_max = geometry.disparity_bounds(parameters.depth_range_mm)
+    d_min, d_max = geometry.disparity_bounds(depth_range)
 
-    # Every candidate of every group, rectified and filtered by row and disparity.
+    # Every candidate of every group, rectified and filtered by row, disparity and kind.
     keys: list[GroupKey] = [k for k in left.keys if k in right.indices]
     result = PairChoice(pair=pair_id)
     if not keys:
         return result
-    raw_left = _grouped(left, keys)
-    raw_right = _grouped(right, keys)
+    left_rows = _group_rows(left, keys)
+    right_rows = _group_rows(right, keys)
+    raw_left = left.centroids[left_rows]
+    raw_right = right.centroids[right_rows]
+    kinds_left = left.kinds[left_rows]
+    kinds_right = right.kinds[right_rows]
     all_left = geometry.rectify(Side.LEFT, raw_left)
     all_right = geometry.rectify(Side.RIGHT, raw_right)
     # The epipolar and disparity tests of all left against all right blobs at once,
@@ -267,6 +304,8 @@ def choose_pair(
     disparity = (all_left[:, None, 0] - geometry.P1[0, 2]) - (all_right[None, :, 0] - geometry.P2[0, 2])
     ok = (left_group[:, None] == right_group[None, :]) & (rows <= row_tolerance)
     ok &= (disparity >= d_min) & (disparity <= d_max)
+    kl, kr = kinds_left[:, None], kinds_right[None, :]
+    ok &= (kl == kr) | (kl == _UNDECIDED) | (kr == _UNDECIDED)
     candidate_left, candidate_right = np.nonzero(ok)
     result.candidates = len(candidate_left)
     if not result.candidates:
@@ -277,11 +316,28 @@ def choose_pair(
     pairs_left = all_left[candidate_left]
     pairs_right = all_right[candidate_right]
     triangulation = geometry.triangulate(pairs_left, pairs_right)
-    third_costs = _third_view_costs(
-        rig, pair_id, triangulation.points_ref, candidate_group, keys, third=third, parameters=parameters
-    )
     row = np.abs(pairs_left[:, 1] - pairs_right[:, 1]) / row_tolerance
-    costs = (row * row + third_costs).tolist()
+    kinds, size_costs = _kinds_at_depth(
+        rig,
+        pair_id,
+        triangulation.points_ref,
+        kinds=(kinds_left[candidate_left], kinds_right[candidate_right]),
+        radii=(left.radii[left_rows][candidate_left], right.radii[right_rows][candidate_right]),
+        marker_radii_mm=marker_radii_mm,
+    )
+    third_costs = _third_view_costs(
+        rig,
+        pair_id,
+        triangulation.points_ref,
+        candidate_group,
+        candidate_kind=kinds,
+        keys=keys,
+        third=third,
+        parameters=parameters,
+    )
+    # an undecided kind (no marker sizes known) is never matched: it could be either
+    cost_array = np.where(kinds == _UNDECIDED, np.inf, row * row + size_costs + third_costs)
+    costs = cost_array.tolist()
     groups = candidate_group.tolist()
     lefts = (candidate_left - left_start[candidate_group]).tolist()
     rights = (candidate_right - right_start[candidate_group]).tolist()
@@ -317,23 +373,64 @@ def choose_pair(
     picked.sort()  # group by group, in each by left blob (one match per left blob)
     chosen = [n for _, _, n in picked]
     found: list[tuple[str, MarkerKind, int, int]] = []  # colour, kind, left and right blob index
+    kind_list = kinds.tolist()
     for g, _, n in picked:
         key = keys[g]
-        found.append((key[0], key[1], left.indices[key][lefts[n]], right.indices[key][rights[n]]))
+        found.append(
+            (key, CODE_KINDS[kind_list[n]], left.indices[key][lefts[n]], right.indices[key][rights[n]])
+        )
     if not chosen:
         return result
     result.positions = triangulation.points_ref.take(chosen, axis=0)
     result.found = found
     result.left_centroids = raw_left.take(candidate_left.take(chosen), axis=0)
     result.right_centroids = raw_right.take(candidate_right.take(chosen), axis=0)
+    result.costs = cost_array.take(chosen)
     return result
 
 
-def _grouped(table: BlobTable, keys: list[GroupKey]) -> np.ndarray:
-    """(N, 2) centroids of the groups ``keys`` of ``table``, group after group."""
-    if list(table.keys[: len(keys)]) == keys:  # the usual case: the first groups, in order
-        return table.centroids[: sum(table.size(k) for k in keys)]
-    return np.concatenate([np.zeros((0, 2)), *(table.group_centroids(k) for k in keys)])
+def _group_rows(table: BlobTable, keys: list[GroupKey]) -> slice | np.ndarray:
+    """The rows of ``table`` of the groups ``keys``, group after group: a slice where they
+    are its first groups in order (the usual case: views, no copies)."""
+    if list(table.keys[: len(keys)]) == keys:
+        return slice(0, sum(table.size(k) for k in keys))
+    parts = [np.arange(table.starts[k], table.starts[k] + table.size(k)) for k in keys]
+    return np.concatenate([np.zeros(0, dtype=np.int64), *parts])
+
+
+def _kinds_at_depth(
+    rig: StereoRig,
+    pair_id: int,
+    points_ref: np.ndarray,
+    *,
+    kinds: tuple[np.ndarray, np.ndarray],
+    radii: tuple[np.ndarray, np.ndarray],
+    marker_radii_mm: tuple[float, float] | None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(N,) kind codes and (N,) size costs of the candidates (module doc).
+
+    Args:
+        points_ref: (N, 3) triangulated candidates, reference frame.
+        kinds: (N,) kind codes of their left and right blobs (compatible).
+        radii: (N,) equivalent radii of their left and right blobs, pixels.
+        marker_radii_mm: (finger, wrist) sphere radii, or None (no sizes known: the
+            image stage's kinds, undecided ones left undecided, no size cost).
+    """
+    kind_left, kind_right = kinds
+    decided = np.where(kind_left != _UNDECIDED, kind_left, kind_right)
+    if marker_radii_mm is None:
+        return decided, np.zeros(len(points_ref))
+    geometry = rig.pair(pair_id)
+    scores = []
+    for camera, blob_radii in zip((geometry.left_camera, geometry.right_camera), radii, strict=True):
+        view = rig.pair_view(pair_id, camera)
+        depth = points_ref @ view.ref2cam[2, :3] + view.ref2cam[2, 3]  # (N,) z in that camera
+        focal = 0.5 * (view.K[0, 0] + view.K[1, 1])
+        scores.append(kind_scores(blob_radii, depth, np.full(len(depth), focal), marker_radii_mm))
+    mean = 0.5 * (scores[0] + scores[1])
+    by_size = np.where(mean > 0.5, _WRIST, KIND_CODES[MarkerKind.FINGER])
+    difference = scores[0] - scores[1]
+    return np.where(decided != _UNDECIDED, decided, by_size), SIZE_COST * difference * difference
 
 
 def _third_view_costs(
@@ -341,16 +438,18 @@ def _third_view_costs(
     pair_id: int,
     points_ref: np.ndarray,
     candidate_group: np.ndarray,
-    keys: list[GroupKey],
     *,
+    candidate_kind: np.ndarray,
+    keys: list[GroupKey],
     third: BlobTable | None,
     parameters: StereoParameters,
 ) -> np.ndarray:
     """(N,) third-view cost of every candidate (module docstring).
 
-    ``candidate_group`` is each candidate's index into ``keys``; the distance to the
-    nearest third-camera blob of its group is taken for all candidates and blobs at
-    once (a (candidates, blobs) array, other groups' blobs masked out).
+    ``candidate_group`` is each candidate's index into ``keys``, ``candidate_kind`` its
+    kind code; the distance to the nearest third-camera blob of its group and a
+    compatible kind is taken for all candidates and blobs at once (a (candidates,
+    blobs) array, other blobs masked out).
     """
     costs = np.full(len(points_ref), UNKNOWN_COST)
     if third is None:
@@ -369,7 +468,9 @@ def _third_view_costs(
     rows = np.nonzero(judged)[0]
     difference = third.centroids[None, :, :] - pixels[rows][:, None, :]  # (C, B, 2)
     distances = np.sqrt(np.sum(difference * difference, axis=2))
-    distances[third_group[None, :] != candidate_group[rows][:, None]] = np.inf
+    third_kind = third.kinds[None, :]
+    compatible = (third_kind == candidate_kind[rows][:, None]) | (third_kind == _UNDECIDED)
+    distances[(third_group[None, :] != candidate_group[rows][:, None]) | ~compatible] = np.inf
     nearest = distances.min(axis=1) if distances.shape[1] else np.full(len(rows), np.inf)
     costs[rows] = np.where(nearest <= tolerance, (nearest / tolerance) ** 2, MISS_COST)
     return costs

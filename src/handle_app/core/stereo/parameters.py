@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from enum import StrEnum
 
 from handle_app.core.errors import ProcessingError
 from handle_app.core.stereo.assignment import AssignmentOptions
@@ -13,6 +14,13 @@ ROW_TOLERANCE_PER_RMS = 10.0
 """The default row tolerance is this many times the pair's stereo RMS, if larger."""
 
 
+class PairScheme(StrEnum):
+    """Which camera pairs reconstruct (:mod:`~handle_app.core.stereo.reconstruct`)."""
+
+    ALL_CAMERAS = "all-cameras"  # pairs (1, 2), (2, 3) and (1, 3); three-view points
+    THESIS_PAIRS = "thesis-pairs"  # pairs (1, 2) and (2, 3), merged by thresholds (thesis 3.6)
+
+
 @dataclass(frozen=True)
 class StereoParameters:
     """How the stereo stage matches and merges (thesis 3.6, 5.2.6).
@@ -20,8 +28,13 @@ class StereoParameters:
     Attributes:
         row_tolerance_px: largest row difference (rectified px) of a correspondence;
             None derives it per pair: ``max(2 px, 10 x the pair's stereo RMS)``.
-        depth_range_mm: (near, far) rectified depth of the working volume; candidate
-            correspondences whose disparity puts them outside are refused.
+        depth_range_mm: (near, far) rectified depth of the working volume, stated;
+            candidate correspondences whose disparity puts them outside are refused.
+            None derives each pair's from the rig
+            (:mod:`~handle_app.core.stereo.working_volume`).
+        scheme: which pairs reconstruct.
+        three_view_tolerance_px: a three-camera point whose reprojection RMS exceeds
+            this is not one marker; its best pair's point is kept instead.
         third_view_tolerance_px: a candidate 3D point that projects within this
             distance of a same-colour blob in the third camera is confirmed by it.
         third_view_margin_px: the third camera is only asked when the projection
@@ -32,7 +45,9 @@ class StereoParameters:
     """
 
     row_tolerance_px: float | None = None
-    depth_range_mm: tuple[float, float] = (300.0, 1200.0)
+    depth_range_mm: tuple[float, float] | None = None
+    scheme: PairScheme = PairScheme.ALL_CAMERAS
+    three_view_tolerance_px: float = 4.0
     third_view_tolerance_px: float = 8.0
     third_view_margin_px: float = 2.0
     assignment: AssignmentOptions = field(default_factory=AssignmentOptions)
@@ -41,9 +56,12 @@ class StereoParameters:
     def __post_init__(self) -> None:
         if self.row_tolerance_px is not None and not self.row_tolerance_px > 0:
             raise ProcessingError(f"the row tolerance must be positive pixels, is {self.row_tolerance_px}")
-        near, far = self.depth_range_mm
-        if not 0 < near < far:
+        if self.depth_range_mm is not None and not 0 < self.depth_range_mm[0] < self.depth_range_mm[1]:
             raise ProcessingError(f"the depth range must be 0 < near < far mm, is {self.depth_range_mm}")
+        if not self.three_view_tolerance_px > 0:
+            raise ProcessingError(
+                f"the three-view tolerance must be positive pixels, is {self.three_view_tolerance_px}"
+            )
         if not self.third_view_tolerance_px > 0:
             raise ProcessingError(
                 f"the third-view tolerance must be positive pixels, is {self.third_view_tolerance_px}"

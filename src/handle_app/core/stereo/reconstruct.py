@@ -3,10 +3,19 @@
 :func:`reconstruct` runs, for every pair whose two cameras have detections, the
 correspondence search and triangulation of :mod:`handle_app.core.stereo.correspondence`
 (rectified centroids, the optimal Hartley-Sturm correction and triangulation of a
-rectified pair, thesis 3.4-3.6), then merges the two pairs' points
-(:mod:`handle_app.core.stereo.merge`). A frame set without camera 1 or 3 is
-reconstructed by the pair that has both of its cameras; without camera 2 (in both
-pairs) it yields no points.
+rectified pair, thesis 3.4-3.6), the third camera as referee. Then, by
+``StereoParameters.scheme``:
+
+- ``ALL_CAMERAS`` (the default): pairs (1, 2), (2, 3) and the composed outer pair
+  (1, 3); the pairs' matches are joined into one track per marker by the blobs they
+  share (:mod:`handle_app.core.stereo.tracks`). A marker all three cameras see is
+  placed by the three-view least-squares refinement (:mod:`handle_app.core.stereo.multiview`)
+  where its reprojection RMS stays within ``three_view_tolerance_px`` (else its best
+  pair's point is kept); a marker two cameras see is that pair's point. Any two
+  cameras suffice: camera 2 is not needed.
+- ``THESIS_PAIRS``: pairs (1, 2) and (2, 3) only, merged by the per-axis thresholds
+  (:mod:`handle_app.core.stereo.merge`, thesis 3.6): without camera 2 a frame set
+  yields no points.
 
 Each camera's blobs are read once (:class:`~handle_app.core.stereo.blob_table.BlobTable`),
 and the reprojection errors of both pairs' points and of the merged points are taken
@@ -22,13 +31,17 @@ import numpy as np
 
 from handle_app.core.errors import ProcessingError
 from handle_app.core.imaging.blobs import CameraDetections, MarkerKind
+from handle_app.core.imaging.marker_sizes import kind_scores
 from handle_app.core.session.calibration_index import PAIR_CAMERAS
 from handle_app.core.stereo.blob_table import BlobTable
-from handle_app.core.stereo.correspondence import PairChoice, choose_pair
+from handle_app.core.stereo.correspondence import PairChoice, choose_pair, reprojection_rms_of
 from handle_app.core.stereo.merge import MergeSide, merge_options, partners_of
-from handle_app.core.stereo.parameters import StereoParameters
-from handle_app.core.stereo.points import StereoResult, marker_point
-from handle_app.core.stereo.rig import CAMERAS, StereoRig
+from handle_app.core.stereo.multiview import refine_points, undistorted
+from handle_app.core.stereo.parameters import PairScheme, StereoParameters
+from handle_app.core.stereo.points import MarkerPoint, StereoResult, marker_point
+from handle_app.core.stereo.rig import CAMERAS, RIG_PAIRS, StereoRig
+from handle_app.core.stereo.tracks import Track, build_tracks
+from handle_app.core.stereo.working_volume import WorkingVolume, rig_volume
 
 
 def check_detections(detections: Mapping[int, CameraDetections], rig: StereoRig) -> None:
@@ -117,6 +130,8 @@ def reconstruct(
     rig: StereoRig,
     *,
     parameters: StereoParameters | None = None,
+    volume: WorkingVolume | None = None,
+    marker_radii_mm: tuple[float, float] | None = None,
 ) -> StereoResult:
     """Reconstruct one frame set's markers (module docstring).
 
@@ -124,25 +139,46 @@ def reconstruct(
         detections: camera (1, 2, 3) -> what the image stage found; a missing
             camera (an incomplete frame set) leaves out the pairs it belongs to.
         rig: the rectified rig (:meth:`StereoRig.from_calibration`).
-        parameters: tolerances, costs and merge thresholds.
+        parameters: tolerances, costs, merge thresholds and the pair scheme.
+        volume: the rig's working volume (the pairs' depth windows); None: the
+            stated ``parameters.depth_range_mm``, else derived from the rig.
+        marker_radii_mm: (finger, wrist) marker sphere radii (hand_dimensions.xml):
+            undecided blobs get their kind from their size at their depth; None: only
+            blobs whose kind the image stage decided are matched.
 
     Returns:
-        The merged points (merged, then pair 1's and pair 2's unmerged ones) and each
-        pair's own points in ``per_pair`` (every pair that could run, possibly
-        empty); no blobs give an empty result.
+        The points (thesis scheme: merged, then pair 1's and pair 2's unmerged ones;
+        all cameras: one per track) and each pair's own points in ``per_pair``
+        (every pair that could run, possibly empty); no blobs give an empty result.
 
     Raises:
         ProcessingError: the detections are unusable (:func:`check_detections`).
     """
     parameters = parameters or StereoParameters()
     tables = _tables(detections, rig)
+    if volume is None:
+        if parameters.depth_range_mm is not None:
+            volume = WorkingVolume.stated(rig, parameters.depth_range_mm)
+        else:
+            volume = rig_volume(rig, marker_radii_mm[0] if marker_radii_mm else None)
+    thesis = parameters.scheme is PairScheme.THESIS_PAIRS
     choices: dict[int, PairChoice] = {}
-    for pair_id, (left, right) in PAIR_CAMERAS.items():
-        if left in tables and right in tables:
+    for pair_id in PAIR_CAMERAS if thesis else RIG_PAIRS:
+        left, right = RIG_PAIRS[pair_id]
+        if left in tables and right in tables and pair_id in rig.pairs:
             third = tables.get(rig.third_camera(pair_id))
             choices[pair_id] = choose_pair(
-                rig, pair_id, tables[left], tables[right], third, parameters=parameters
+                rig,
+                pair_id,
+                tables[left],
+                tables[right],
+                third,
+                parameters=parameters,
+                depth_range=volume.pair_depths[pair_id],
+                marker_radii_mm=marker_radii_mm,
             )
+    if not thesis:
+        return _all_camera_result(rig, tables, choices, parameters, marker_radii_mm)
     thresholds = parameters.merge_thresholds_mm or rig.merge_thresholds
     first, second = choices.get(1), choices.get(2)
     partner: dict[int, int] = {}
@@ -237,3 +273,80 @@ def _result(rig: StereoRig, choices: dict[int, PairChoice], partner: dict[int, i
     merged.extend(b for j, b in enumerate(two) if j not in taken)
     result.points = merged
     return result
+
+
+def _all_camera_result(
+    rig: StereoRig,
+    tables: Mapping[int, BlobTable],
+    choices: Mapping[int, PairChoice],
+    parameters: StereoParameters,
+    marker_radii_mm: tuple[float, float] | None,
+) -> StereoResult:
+    """The ``ALL_CAMERAS`` points (module doc): one per track of the pairs' matches."""
+    result = StereoResult()
+    for pair_id, choice in choices.items():
+        left, right = RIG_PAIRS[pair_id]
+        errors = reprojection_rms_of(
+            rig,
+            choice.positions,
+            [(left, slice(None), choice.left_centroids), (right, slice(None), choice.right_centroids)],
+            pair=pair_id,
+        )
+        result.per_pair[pair_id] = choice.points(left, right, errors.tolist())
+        result.ambiguous[pair_id] = choice.ambiguous
+    tracks = build_tracks(choices)
+    seen_by_all = [t for t in tracks if len(t.blobs) == len(CAMERAS)]
+    refined: dict[int, tuple[np.ndarray, float]] = {}  # id(track) -> (position, reprojection RMS)
+    if seen_by_all:
+        start = np.array(
+            [np.mean([choices[p].positions[k] for p, k in t.members], axis=0) for t in seen_by_all]
+        )
+        views = [rig.view(c) for c in CAMERAS]
+        observed = [
+            np.array([tables[c].by_color[t.color][t.blobs[c]] for t in seen_by_all], dtype=np.float64)
+            for c in CAMERAS
+        ]
+        positions = refine_points(
+            start, views, [undistorted(v, o) for v, o in zip(views, observed, strict=True)]
+        )
+        squares = sum(
+            np.sum((v.pixels(positions) - o) ** 2, axis=1) for v, o in zip(views, observed, strict=True)
+        )
+        rms = np.sqrt(np.asarray(squares) / len(CAMERAS)).tolist()
+        refined = {id(t): (positions[n], rms[n]) for n, t in enumerate(seen_by_all)}
+    points: list[MarkerPoint] = []
+    for track in tracks:
+        three = refined.get(id(track))
+        if three is not None and three[1] <= parameters.three_view_tolerance_px:
+            position, error = three
+            kind = _track_kind(rig, tables, track, position, marker_radii_mm)
+            pairs = frozenset(pair for pair, _ in track.members)
+            points.append(
+                marker_point(position, track.color, kind, pairs, error, dict(sorted(track.blobs.items())))
+            )
+            continue
+        pair, k = min(track.members, key=lambda member: float(choices[member[0]].costs[member[1]]))
+        points.append(result.per_pair[pair][k])
+    result.points = points
+    return result
+
+
+def _track_kind(
+    rig: StereoRig,
+    tables: Mapping[int, BlobTable],
+    track: Track,
+    position: np.ndarray,
+    marker_radii_mm: tuple[float, float] | None,
+) -> MarkerKind:
+    """The kind of a three-camera track: its members' where they agree, else by the size
+    of all its blobs at ``position`` (the first member's where sizes are not known)."""
+    if len(set(track.kinds)) == 1 or marker_radii_mm is None:
+        return track.kinds[0]
+    radii, depths, focals = [], [], []
+    for camera, blob in track.blobs.items():
+        table, view = tables[camera], rig.view(camera)
+        radii.append(table.radii[table.starts[track.color] + blob])
+        depths.append(float(view.ref2cam[2, :3] @ position + view.ref2cam[2, 3]))
+        focals.append(0.5 * (view.K[0, 0] + view.K[1, 1]))
+    scores = kind_scores(np.array(radii), np.array(depths), np.array(focals), marker_radii_mm)
+    return MarkerKind.WRIST if float(np.mean(scores)) > 0.5 else MarkerKind.FINGER

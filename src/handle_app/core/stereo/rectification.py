@@ -115,16 +115,35 @@ class PairGeometry:
         object.__setattr__(self, "_row_aligned", rectified_pair_is_row_aligned(self.P1, self.P2))
 
     @classmethod
-    def from_calibration(cls, pair: int, calibration: StereoCalibration) -> PairGeometry:
-        """Rectify pair ``pair`` (1 or 2) with ``cv2.stereoRectify``.
+    def from_calibration(
+        cls,
+        pair: int,
+        calibration: StereoCalibration,
+        *,
+        cameras: tuple[int, int] | None = None,
+        left2ref: np.ndarray | None = None,
+    ) -> PairGeometry:
+        """Rectify pair ``pair`` with ``cv2.stereoRectify``.
+
+        Args:
+            pair: 1 or 2 (a calibrated pair), or another id with ``cameras`` and
+                ``left2ref`` given (pair 3 = cameras 1 and 3, composed by the rig).
+            calibration: the pair's calibration.
+            cameras: (left, right) camera numbers; None: the calibrated pair's.
+            left2ref: (4, 4) the left camera frame to the reference frame; None: the
+                calibrated pair's (pair 1: its own transform; pair 2: identity).
 
         Raises:
-            CalibrationError: ``pair`` is not 1 or 2, or the baseline is not mainly
-                horizontal (the rig's cameras stand side by side).
+            CalibrationError: ``pair`` is not 1 or 2 and ``cameras`` is not given, or
+                the baseline is not mainly horizontal (the rig's cameras stand side by side).
         """
-        if pair not in PAIR_CAMERAS:
-            raise CalibrationError(f"there is no stereo pair {pair}; pairs are 1 and 2")
-        left_camera, right_camera = PAIR_CAMERAS[pair]
+        if cameras is None or left2ref is None:
+            if pair not in PAIR_CAMERAS:
+                raise CalibrationError(f"there is no stereo pair {pair}; pairs are 1 and 2")
+            cameras = PAIR_CAMERAS[pair]
+            # Pair 1: camera 1 -> camera 2 is the pair's own transform; pair 2's left is camera 2.
+            left2ref = calibration.left2right if pair == 1 else np.eye(4)
+        left_camera, right_camera = cameras
         c = calibration
         try:
             R1, R2, P1, P2, _Q, _roi1, _roi2 = cv2.stereoRectify(
@@ -149,8 +168,6 @@ class PairGeometry:
                 f"(T = {c.T.round(1).tolist()} mm); "
                 "handle-app needs side-by-side pairs, left camera first"
             )
-        # Pair 1: camera 1 -> camera 2 is the pair's own transform; pair 2's left is camera 2.
-        left2ref = c.left2right if pair == 1 else np.eye(4)
         rect_left2left = rigid(R1.T, np.zeros(3))
         return cls(
             pair=pair,

@@ -1,8 +1,12 @@
-"""The calibrated three-camera rig as the stereo stage uses it: two rectified pairs.
+"""The calibrated three-camera rig as the stereo stage uses it: three rectified pairs.
 
-:class:`StereoRig` holds both pairs' :class:`PairGeometry` and a :class:`CameraView`
+:class:`StereoRig` holds the pairs' :class:`PairGeometry` and a :class:`CameraView`
 of every camera in the reference frame (camera 2) for projecting 3D points with the
-full lens model: the third-view check and reprojection errors.
+full lens model: the third-view check and reprojection errors. Besides the two
+calibrated pairs (1: cameras 1 and 2, 2: cameras 2 and 3) it rectifies the outer
+pair 3 (cameras 1 and 3), whose transform is the two pairs' composed
+(:func:`outer_pair`): ``X_3 = R_2 (R_1 X_1 + T_1) + T_2``, so a marker camera 2 does
+not see is still reconstructed from the other two.
 
 Camera 2 is calibrated twice, as pair 1's right and pair 2's left camera, with
 slightly different intrinsics. A pair's own points are projected with that pair's
@@ -26,6 +30,33 @@ from handle_app.core.stereo.rectification import PairGeometry
 from handle_app.core.transforms import invert_rigid, transform_points
 
 CAMERAS = (1, 2, 3)
+OUTER_PAIR = 3
+"""The pair of cameras 1 and 3, composed from the calibrated pairs 1 and 2."""
+RIG_PAIRS: dict[int, tuple[int, int]] = {**PAIR_CAMERAS, OUTER_PAIR: (1, 3)}
+"""Every pair of the rig: id -> (left camera, right camera)."""
+
+
+def outer_pair(first: StereoCalibration, second: StereoCalibration) -> StereoCalibration:
+    """Cameras 1 and 3 as one stereo pair: pair 1's camera 1, pair 2's camera 3 and the
+    two transforms composed (``X_3 = R_2 (R_1 X_1 + T_1) + T_2``).
+
+    Its RMS, where both pairs have one, is the two added in quadrature (the errors of
+    both calibrations enter it). The image size is pair 1's (the rig checks that the
+    cameras record the size their pairs were calibrated for).
+    """
+    rms = None
+    if first.rms is not None and second.rms is not None:
+        rms = float(np.hypot(first.rms, second.rms))
+    return StereoCalibration(
+        image_size=first.image_size,
+        K_left=first.K_left,
+        D_left=first.D_left,
+        K_right=second.K_right,
+        D_right=second.D_right,
+        R=second.R @ first.R,
+        T=second.R @ first.T + second.T,
+        rms=rms,
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -121,10 +152,10 @@ class CameraView:
 
 @dataclass(frozen=True, eq=False)
 class StereoRig:
-    """Both stereo pairs of the rig, rectified, and every camera in the reference frame.
+    """The rig's stereo pairs, rectified, and every camera in the reference frame.
 
     Attributes:
-        pairs: pair id (1, 2) -> its geometry.
+        pairs: pair id (1, 2 and, where composed, 3) -> its geometry.
         merge_thresholds: (x, y, z) mm per-axis merge thresholds (thesis 3.6).
     """
 
@@ -133,7 +164,7 @@ class StereoRig:
     _views: dict[tuple[int, int], CameraView] = field(default_factory=dict, init=False, repr=False)
 
     def __post_init__(self) -> None:
-        if sorted(self.pairs) != [1, 2]:
+        if not {1, 2} <= set(self.pairs) <= set(RIG_PAIRS):
             raise CalibrationError(
                 f"the rig needs stereo pairs 1 and 2; it has {sorted(self.pairs) or 'none'}"
             )
@@ -212,11 +243,18 @@ class StereoRig:
         geometries = {
             pair_id: PairGeometry.from_calibration(pair_id, stereo) for pair_id, stereo in pairs.items()
         }
+        if 1 in pairs and 2 in pairs:
+            geometries[OUTER_PAIR] = PairGeometry.from_calibration(
+                OUTER_PAIR,
+                outer_pair(pairs[1], pairs[2]),
+                cameras=RIG_PAIRS[OUTER_PAIR],
+                left2ref=geometries[1].left2ref,
+            )
         x, y, z = (float(t) for t in merge_thresholds)
         return cls(geometries, (x, y, z))
 
     def pair(self, pair_id: int) -> PairGeometry:
-        """Pair 1 or 2."""
+        """Pair 1, 2 or 3."""
         return self.pairs[pair_id]
 
     def pair_view(self, pair_id: int, camera: int) -> CameraView:
@@ -228,6 +266,6 @@ class StereoRig:
         return self._views[(1, 1)] if camera == 1 else self._views[(2, camera)]
 
     def third_camera(self, pair_id: int) -> int:
-        """The camera that is not in pair ``pair_id``: 3 for pair 1, 1 for pair 2."""
-        (camera,) = set(CAMERAS) - set(PAIR_CAMERAS[pair_id])
+        """The camera that is not in pair ``pair_id``: 3 for pair 1, 1 for pair 2, 2 for pair 3."""
+        (camera,) = set(CAMERAS) - set(RIG_PAIRS[pair_id])
         return camera

@@ -1,0 +1,71 @@
+"""Triangulation from several views: least-squares reprojection refinement (HZ 12.2, 18.1).
+
+A marker all three cameras see is placed where its projections fall closest to its
+three blob centroids: Gauss-Newton on the reprojection residuals in undistorted
+pixels (each camera's normalised coordinates times its focal length), started from
+the pairs' points, for all points at once. The lens distortion is taken out of the
+observations once (``cv2.undistortPoints``), so each step is a pinhole projection.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import cv2
+import numpy as np
+
+from handle_app.core.stereo.rig import CameraView
+
+ITERATIONS = 4
+"""Gauss-Newton steps (the pairs' points start within a fraction of a millimetre)."""
+
+
+def undistorted(view: CameraView, pixels: np.ndarray) -> np.ndarray:
+    """(N, 2) distorted pixels of ``view`` to (N, 2) undistorted normalised coordinates."""
+    pixels = np.asarray(pixels, dtype=np.float64).reshape(-1, 2)
+    if len(pixels) == 0:
+        return np.zeros((0, 2))
+    criteria = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 50, 1e-12)
+    out = cv2.undistortPoints(pixels.reshape(-1, 1, 2), view.K, view.D, criteria=criteria)
+    return np.asarray(out, dtype=np.float64).reshape(-1, 2)
+
+
+def refine_points(
+    start: np.ndarray, views: Sequence[CameraView], observations: Sequence[np.ndarray]
+) -> np.ndarray:
+    """Least-squares points seen by every one of ``views``.
+
+    Args:
+        start: (N, 3) mm, reference frame, the starting points.
+        views: the cameras (two or more).
+        observations: per view, (N, 2) undistorted normalised coordinates of each point
+            (:func:`undistorted`).
+
+    Returns:
+        (N, 3) mm, reference frame: the points minimising the sum of squared
+        undistorted pixel residuals over the views.
+    """
+    points = np.array(start, dtype=np.float64).reshape(-1, 3)
+    if len(points) == 0:
+        return points
+    for _ in range(ITERATIONS):
+        normal = np.zeros((len(points), 3, 3))
+        gradient = np.zeros((len(points), 3))
+        for view, observed in zip(views, observations, strict=True):
+            rotation, translation = view.ref2cam[:3, :3], view.ref2cam[:3, 3]
+            focal = 0.5 * (view.K[0, 0] + view.K[1, 1])
+            camera = points @ rotation.T + translation  # (N, 3)
+            z = np.where(np.abs(camera[:, 2]) > 1e-9, camera[:, 2], 1e-9)
+            projected = camera[:, :2] / z[:, None]  # (N, 2)
+            residual = focal * (projected - observed)  # (N, 2)
+            # d(x, y)/dX = (R[0:2] - (x, y) R[2]) / z, scaled by the focal length: (N, 2, 3)
+            jacobian = (rotation[None, :2, :] - projected[:, :, None] * rotation[None, 2:3, :]) * (focal / z)[
+                :, None, None
+            ]
+            normal += np.einsum("nij,nik->njk", jacobian, jacobian)
+            gradient += np.einsum("nij,ni->nj", jacobian, residual)
+        step = np.linalg.solve(normal + 1e-9 * np.eye(3), -gradient[:, :, None])[:, :, 0]
+        points = points + step
+        if float(np.max(np.abs(step))) < 1e-6:
+            break
+    return points
