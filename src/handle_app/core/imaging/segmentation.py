@@ -31,6 +31,7 @@ for the binary centroid and 0.25 px for the plain value-weighted one; it costs
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass, replace
 from enum import StrEnum
 
@@ -39,6 +40,7 @@ import numpy as np
 
 from handle_app.core.errors import HandleError, ImageError
 from handle_app.core.imaging.blobs import Blob, CameraDetections, MarkerKind, RejectedRegion
+from handle_app.core.imaging.disc_split import maybe_merged, split_discs
 from handle_app.core.imaging.marker_sizes import MarkerSizes
 from handle_app.core.imaging.mask_mosaic import MaskWindow, mask_mosaic
 from handle_app.core.imaging.moments import RegionMoments, eccentricity, region_moments
@@ -93,6 +95,64 @@ class _Region:
     solidity: float  # the mask's share of the filled region (1: no holes)
 
 
+@dataclass(frozen=True)
+class _SplitLimits:
+    """One colour's marker sizes in one camera, for splitting merged regions
+    (:mod:`~handle_app.core.imaging.disc_split`): the least area of one marker and its
+    (least, most) radius, pixels."""
+
+    least_area: float
+    radius_range: tuple[float, float]
+
+
+def _split_limits(
+    thresholds: ColorThresholds, sizes: MarkerSizes | None, parameters: ImagingParameters
+) -> dict[str, _SplitLimits | None]:
+    """Colour -> its :class:`_SplitLimits` (None: merged regions are not split)."""
+    limits: dict[str, _SplitLimits | None] = {}
+    for color in thresholds.colors:
+        if not parameters.split_merged or parameters.max_merged < 2:
+            limits[color.name] = None
+            continue
+        if sizes is None:
+            least, most = parameters.min_area, math.inf
+        else:
+            kinds = [MarkerKind.FINGER, MarkerKind.WRIST] if color.wrist else [MarkerKind.FINGER]
+            ranges = [sizes.area_range(kind) for kind in kinds]
+            least, most = min(r[0] for r in ranges), max(r[1] for r in ranges)
+        least = max(least, parameters.min_area)
+        limits[color.name] = _SplitLimits(least, (math.sqrt(least / math.pi), math.sqrt(most / math.pi)))
+    return limits
+
+
+def _disc_regions(
+    region: np.ndarray,
+    *,
+    corner: tuple[float, float],
+    color: str,
+    solidity: float,
+    limits: _SplitLimits,
+    max_discs: int,
+) -> list[_Region] | None:
+    """The discs of a merged region as regions (None: it is one disc).
+
+    ``region``: (h, w) uint8 filled region with a border of one empty pixel, its
+    ``[0, 0]`` at ``corner`` (x, y) in the image.
+    """
+    discs = split_discs(region, radius_range=limits.radius_range, max_discs=max_discs)
+    if discs is None:
+        return None
+    regions = []
+    for disc in discs:
+        area = math.pi * disc.radius**2
+        second = area * disc.radius**2 / 4.0  # a disc's central second moment per axis
+        moments = RegionMoments(
+            area=area, centroid=(corner[0] + disc.x, corner[1] + disc.y), mu20=second, mu02=second, mu11=0.0
+        )
+        regions.append(_Region(color, moments, solidity))
+    return regions
+
+
 @functools.cache
 def _coverage_table() -> np.ndarray:
     """(256, 256) float32: ``[v, v_ref] -> min(1, v / v_ref) ** COVERAGE_GAMMA``, 0 where ``v_ref`` is 0."""
@@ -132,11 +192,13 @@ def _regions_in_mask(
     padded_value: np.ndarray | None,
     parameters: ImagingParameters,
     split_fused: bool = True,
+    limits: _SplitLimits | None = None,
 ) -> list[_Region]:
     """Regions inside the outer contours of the (h, w) uint8 ``mask``; ``origin`` (x, y) of mask[0, 0].
 
     A region too eccentric whose unclosed mask ``unclosed`` falls apart into several
-    pieces (markers the closing fused) is replaced by those pieces.
+    pieces (markers the closing fused) is replaced by those pieces; a region that is
+    several touching discs (``limits``: the colour's marker sizes) by those discs.
     """
     contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     weighted = parameters.centroid is CentroidMethod.VALUE_WEIGHTED
@@ -168,8 +230,25 @@ def _regions_in_mask(
                         padded_value=padded_value,
                         parameters=parameters,
                         split_fused=False,
+                        limits=limits,
                     )
                 )
+                continue
+        window = unclosed[y : y + h, x : x + w]
+        inside = cv2.countNonZero(cv2.bitwise_and(window, window, mask=local))
+        if limits is not None and maybe_merged(
+            moments.area, moments.mu20, moments.mu02, least_area=limits.least_area
+        ):
+            discs = _disc_regions(
+                region,
+                corner=(origin[0] + x - 1, origin[1] + y - 1),
+                color=color,
+                solidity=inside / moments.area,
+                limits=limits,
+                max_discs=parameters.max_merged,
+            )
+            if discs is not None:
+                regions.extend(discs)
                 continue
         if padded_value is not None:
             centre = _coverage_centroid(region, padded_value[y : y + h + 2, x : x + w + 2])
@@ -177,8 +256,6 @@ def _regions_in_mask(
                 moments = replace(
                     moments, centroid=(origin[0] + x - 1 + centre[0], origin[1] + y - 1 + centre[1])
                 )
-        window = unclosed[y : y + h, x : x + w]
-        inside = cv2.countNonZero(cv2.bitwise_and(window, window, mask=local))
         regions.append(_Region(color, moments, inside / moments.area))
     return regions
 
@@ -191,12 +268,15 @@ def _measured_regions(
     value: np.ndarray,
     padded_value: np.ndarray | None,
     parameters: ImagingParameters,
+    limits: list[_SplitLimits | None],
 ) -> list[_Region]:
     """The regions :func:`_regions_in_mask` finds in each window's mask (``names[window.key]`` its
-    colour), measured all at once (:mod:`.mask_mosaic`, :mod:`.region_table`).
+    colour, ``limits[window.key]`` its sizes for splitting), measured all at once
+    (:mod:`.mask_mosaic`, :mod:`.region_table`).
 
-    A region too eccentric after the closing (maybe fused markers), or one whose
-    coverage ring may touch another region, is measured alone by :func:`_regions_in_mask`.
+    A region too eccentric after the closing (maybe fused markers), one that may be
+    several touching discs, or one whose coverage ring may touch another region, is
+    measured alone by :func:`_regions_in_mask`.
     """
     mosaic = mask_mosaic(windows, value)
     if mosaic is None:
@@ -222,7 +302,9 @@ def _measured_regions(
     )
     for k, ((x, y, w, h), area, (cx, cy), mu20, mu02, mu11, inside, shared) in enumerate(rows):
         tile = mosaic.tile_at(x)
-        if shared or (closed and eccentricity(mu20, mu02, mu11) > parameters.max_eccentricity):
+        limit = limits[tile.key]
+        merged = limit is not None and maybe_merged(area, mu20, mu02, least_area=limit.least_area)
+        if shared or merged or (closed and eccentricity(mu20, mu02, mu11) > parameters.max_eccentricity):
             # alone, in a crop of the window around it (its bounding box grown by one)
             window = by_key[tile.key]
             ox, oy = table.origin
@@ -247,6 +329,7 @@ def _measured_regions(
                     else padded_value[vy : vy + y1 - y0 + 2, vx : vx + x1 - x0 + 2],
                     parameters=parameters,
                     split_fused=closed,
+                    limits=limit,
                 )
             )
             continue
@@ -265,9 +348,14 @@ def _measured_regions(
 
 
 def _segment_box(
-    image: np.ndarray, box: Box, matchers: list[ColorMatcher], parameters: ImagingParameters
+    image: np.ndarray,
+    box: Box,
+    matchers: list[ColorMatcher],
+    parameters: ImagingParameters,
+    limits: list[_SplitLimits | None],
 ) -> list[_Region]:
-    """Every colour's regions inside ``box`` of the (H, W, 3) BGR ``image``."""
+    """Every colour's regions inside ``box`` of the (H, W, 3) BGR ``image`` (``limits``: each
+    matcher's colour's sizes for splitting merged regions)."""
     rows, cols = box.slices()
     filtered = image[rows, cols]
     for _ in range(parameters.median_passes):
@@ -304,6 +392,7 @@ def _segment_box(
         value=value,
         padded_value=padded_value,
         parameters=parameters,
+        limits=limits,
     )
 
 
@@ -410,7 +499,9 @@ def detect_markers(
         boxes = regions_of_interest(array, v_min=v_min, padding=reach + parameters.influence_radius)
     else:
         boxes = [Box(0, 0, width, height)]
+    by_name = _split_limits(thresholds, sizes, parameters)
+    split_limits = [by_name[m.name] for m in matchers]
     regions: list[_Region] = []
     for box in boxes:
-        regions.extend(_segment_box(array, box, matchers, parameters))
+        regions.extend(_segment_box(array, box, matchers, parameters, split_limits))
     return _classify(regions, thresholds, camera, parameters, sizes)

@@ -1,0 +1,157 @@
+"""Touching markers of one colour: one region that is two or three discs, split into them.
+
+Markers are spheres, so each shows as a disc; two or three wrist markers side by side
+merge into one region in a camera that sees them edge-on. :func:`maybe_merged` tells
+from a region's moments alone whether it could be more than one disc: a disc's second
+moments about its centroid sum to ``A^2 / (2 pi)`` (``A`` its area); :func:`spread_ratio`
+is the region's sum over that, 1 for a disc, 1.5 for two touching equal discs, 1.22
+for three in a triangle. Discs that merged leave necks: the region's outline has a
+concavity at least :data:`MIN_NECK_PX` deep (a whole marker hidden in part by
+something else, a half moon, has none and is never split).
+
+:func:`split_discs` then tries ``k = 2 .. max_discs`` discs: k-means on the region's
+pixels gives each disc's pixels; a circle fitted (least squares, Kasa) to each part's
+boundary pixels away from the necks, where the discs join, gives its centre and
+radius. The ``k`` discs replace the region when their union covers it much better
+than one disc does (intersection over union at least :data:`MIN_COVER` and
+:data:`MIN_GAIN` above the single disc's) and every disc has a marker's size
+(``radius_range``, from the camera's :class:`~handle_app.core.imaging.marker_sizes.MarkerSizes`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+SPREAD_TRIGGER = 1.12
+"""A region whose :func:`spread_ratio` exceeds this may be several discs."""
+MIN_COVER = 0.8
+"""The least intersection over union of the discs' union and the region."""
+MIN_GAIN = 0.08
+"""How much better than one disc the split must cover the region."""
+NECK_RATIO = 0.75
+"""Boundary pixels nearly as close to another part's centre as to their own (distance
+ratio above this) lie on a neck and are left out of the circle fits."""
+MIN_FIT_POINTS = 6
+MIN_NECK_PX = 1.0
+"""The least depth of a neck between two discs, pixels (the outline's pixel noise is less)."""
+
+
+@dataclass(frozen=True)
+class Disc:
+    """One disc of a split region: centre (x, y) and radius, pixels, in the region's window."""
+
+    x: float
+    y: float
+    radius: float
+
+
+def spread_ratio(area: float, mu20: float, mu02: float) -> float:
+    """``2 pi (mu20 + mu02) / area^2``: 1 for a disc (module doc)."""
+    return 2.0 * math.pi * (mu20 + mu02) / (area * area) if area > 0 else 0.0
+
+
+def maybe_merged(area: float, mu20: float, mu02: float, *, least_area: float) -> bool:
+    """Whether a region of these moments could be two or more discs of at least
+    ``least_area`` pixels each."""
+    return area >= 2.0 * least_area and spread_ratio(area, mu20, mu02) > SPREAD_TRIGGER
+
+
+def _circle_fit(points: np.ndarray) -> tuple[float, float, float] | None:
+    """Least-squares circle (x, y, r) through (N, 2) points (Kasa), None if degenerate."""
+    if len(points) < MIN_FIT_POINTS:
+        return None
+    x, y = points[:, 0], points[:, 1]
+    design = np.column_stack([x, y, np.ones(len(x))])
+    solution, *_ = np.linalg.lstsq(design, x * x + y * y, rcond=None)
+    cx, cy = solution[0] / 2.0, solution[1] / 2.0
+    r2 = solution[2] + cx * cx + cy * cy
+    if not r2 > 0:
+        return None
+    return float(cx), float(cy), math.sqrt(r2)
+
+
+def _cover(region: np.ndarray, discs: list[Disc]) -> float:
+    """Intersection over union of the (h, w) region and the union of ``discs``."""
+    h, w = region.shape
+    ys, xs = np.mgrid[0:h, 0:w]
+    union = np.zeros((h, w), dtype=bool)
+    for d in discs:
+        union |= (xs - d.x) ** 2 + (ys - d.y) ** 2 <= d.radius * d.radius
+    inside = region > 0
+    both = int(np.count_nonzero(union & inside))
+    either = int(np.count_nonzero(union | inside))
+    return both / either if either else 0.0
+
+
+def _split(region: np.ndarray, pixels: np.ndarray, boundary: np.ndarray, k: int) -> list[Disc] | None:
+    """``k`` discs of the region (module doc), None where a part gives no circle."""
+    criteria = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_MAX_ITER, 20, 0.01)
+    cv2.setRNGSeed(k)  # k-means++ seeding: the same split every run
+    _, _, centres = cv2.kmeans(pixels, k, None, criteria, 3, cv2.KMEANS_PP_CENTERS)
+    centres = centres.astype(np.float64)  # (k, 2)
+    distance = np.linalg.norm(boundary[:, None, :] - centres[None, :, :], axis=2)  # (M, k)
+    order = np.argsort(distance, axis=1)
+    own = order[:, 0]
+    nearest = np.take_along_axis(distance, order[:, :2], axis=1)
+    away_from_necks = nearest[:, 0] <= NECK_RATIO * nearest[:, 1]
+    discs = []
+    for part in range(k):
+        fit = _circle_fit(boundary[(own == part) & away_from_necks])
+        if fit is None:
+            return None
+        # boundary pixels' centres lie half a pixel inside the edge
+        discs.append(Disc(fit[0], fit[1], fit[2] + 0.5))
+    return discs
+
+
+def split_discs(
+    region: np.ndarray, *, radius_range: tuple[float, float], max_discs: int = 3
+) -> list[Disc] | None:
+    """The discs a merged region is made of (module doc), or None where it is one disc.
+
+    Args:
+        region: (h, w) uint8, nonzero inside the filled region, with an empty border.
+        radius_range: (least, most) radius of one marker in this camera, pixels.
+        max_discs: try up to this many discs.
+    """
+    found = cv2.findNonZero(region)
+    if found is None:
+        return None
+    pixels = found.reshape(-1, 2).astype(np.float32)
+    contours, _ = cv2.findContours(region, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    if not contours:
+        return None
+    contour = max(contours, key=len)
+    if len(contour) < 4:
+        return None
+    defects = cv2.convexityDefects(contour, cv2.convexHull(contour, returnPoints=False))
+    depths = np.zeros(0) if defects is None else np.asarray(defects).reshape(-1, 4)[:, 3] / 256.0
+    if not np.any(depths >= MIN_NECK_PX):
+        return None  # convex: one disc, maybe partly hidden
+    boundary = contour.reshape(-1, 2).astype(np.float64)
+    area = float(len(pixels))
+    centre = pixels.mean(axis=0)
+    single = _cover(region, [Disc(float(centre[0]), float(centre[1]), math.sqrt(area / math.pi))])
+    least, most = radius_range
+    best: tuple[float, list[Disc]] | None = None
+    for k in range(2, max_discs + 1):
+        if area < k * math.pi * least * least * 0.5 or len(pixels) < 3 * k:
+            break
+        discs = _split(region, pixels, boundary, k)
+        if discs is None or not all(least <= d.radius <= most for d in discs):
+            continue
+        separated = all(
+            math.hypot(a.x - b.x, a.y - b.y) >= 0.5 * (a.radius + b.radius)
+            for n, a in enumerate(discs)
+            for b in discs[n + 1 :]
+        )
+        if not separated:
+            continue
+        cover = _cover(region, discs)
+        if cover >= MIN_COVER and cover >= single + MIN_GAIN and (best is None or cover > best[0] + 0.02):
+            best = (cover, discs)
+    return best[1] if best is not None else None

@@ -1,0 +1,131 @@
+"""Touching markers of one colour split into their discs, against the discs drawn."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from handle_app.core.imaging.blobs import MarkerKind
+from handle_app.core.imaging.disc_split import split_discs, spread_ratio
+from handle_app.core.imaging.marker_sizes import MarkerSizes
+from handle_app.core.imaging.parameters import ImagingParameters
+from handle_app.core.imaging.segmentation import detect_markers
+from handle_app.core.session import ColorThresholds, HsvBound, HsvRange, MarkerColor
+
+YELLOW_BGR = (10, 215, 215)
+SUPERSAMPLE = 8
+
+
+@pytest.fixture(scope="module")
+def thresholds() -> ColorThresholds:
+    """One wrist colour, yellow (hue 30 on OpenCV's scale)."""
+    yellow = HsvRange(HsvBound(20, 120, 60), HsvBound(40, 256, 256))
+    return ColorThresholds([MarkerColor("yellow", "thumb", [yellow], wrist=True)])
+
+
+def _render(discs: list[tuple[float, float, float]], size: tuple[int, int] = (90, 120)) -> np.ndarray:
+    """(h, w, 3) BGR: area-sampled yellow discs (x, y, r) on black, lit from above (a shaded edge)."""
+    h, w = size
+    s = SUPERSAMPLE
+    y, x = np.mgrid[0 : h * s, 0 : w * s]
+    px, py = (x + 0.5) / s - 0.5, (y + 0.5) / s - 0.5
+    cover = np.zeros((h * s, w * s), dtype=bool)
+    for cx, cy, r in discs:
+        cover |= (px - cx) ** 2 + (py - cy) ** 2 <= r * r
+    fraction = cover.reshape(h, s, w, s).mean(axis=(1, 3))
+    return np.clip(np.round(fraction[..., None] * np.array(YELLOW_BGR)), 0, 255).astype(np.uint8)
+
+
+def _sizes(focal: float) -> MarkerSizes:
+    return MarkerSizes.of_camera(
+        np.diag([focal, focal, 1.0]), (350.0, 1100.0), finger_diameter_mm=6.0, wrist_diameter_mm=15.0
+    )
+
+
+def _layouts(rng: np.random.Generator) -> list[list[tuple[float, float, float]]]:
+    """Two touching or slightly overlapping discs, three in a row, three in a triangle."""
+    layouts = []
+    for _ in range(4):
+        r = rng.uniform(4.0, 9.0)
+        cx, cy = rng.uniform(45.0, 60.0), rng.uniform(40.0, 50.0)
+        angle = rng.uniform(0.0, math.pi)
+        d = r * rng.uniform(1.7, 2.05)
+        u = np.array([math.cos(angle), math.sin(angle)])
+        layouts.append([(cx, cy, r), (cx + d * u[0], cy + d * u[1], r * rng.uniform(0.9, 1.1))])
+        r3 = r * 0.7
+        layouts.append([(cx + t * 2.0 * r3 * u[0] - 20, cy + t * 2.0 * r3 * u[1], r3) for t in range(3)])
+        layouts.append(
+            [
+                (cx + 2.0 * r3 * math.cos(angle + a), cy + 2.0 * r3 * math.sin(angle + a) / 1.0, r3)
+                for a in (0.0, 2.0 * math.pi / 3.0, 4.0 * math.pi / 3.0)
+            ]
+        )
+    return layouts
+
+
+@pytest.mark.parametrize("focal", [545.0, 1090.0])
+def test_merged_discs_are_split_at_their_centres(thresholds: ColorThresholds, focal: float) -> None:
+    rng = np.random.default_rng(int(focal))
+    errors = []
+    for layout in _layouts(rng):
+        det = detect_markers(_render(layout), thresholds, camera=1, sizes=_sizes(focal))
+        blobs = det.blobs["yellow"]
+        assert len(blobs) == len(layout), layout
+        for cx, cy, r in layout:
+            nearest = min(blobs, key=lambda b: float(np.hypot(b.centroid[0] - cx, b.centroid[1] - cy)))
+            errors.append(float(np.hypot(nearest.centroid[0] - cx, nearest.centroid[1] - cy)))
+            assert math.sqrt(nearest.area / math.pi) == pytest.approx(r, abs=0.8)
+    assert float(np.median(errors)) < 0.25
+    assert max(errors) < 1.0
+
+
+def test_split_can_be_switched_off(thresholds: ColorThresholds) -> None:
+    layout = [(40.0, 40.0, 6.0), (52.0, 40.0, 6.0)]
+    det = detect_markers(
+        _render(layout),
+        thresholds,
+        camera=1,
+        sizes=_sizes(545.0),
+        parameters=ImagingParameters(split_merged=False),
+    )
+    assert det.count() == 0 and [r.reason for r in det.rejected] == ["too eccentric"]
+
+
+@pytest.mark.parametrize(
+    "layout",
+    [
+        [(50.0, 40.0, 7.0)],  # one disc
+        [(50.0, 40.0, 3.0)],  # a small one
+        [(30.0, 40.0, 6.0), (70.0, 40.0, 6.0)],  # two apart
+    ],
+)
+def test_single_discs_are_not_split(
+    thresholds: ColorThresholds, layout: list[tuple[float, float, float]]
+) -> None:
+    det = detect_markers(_render(layout), thresholds, camera=1, sizes=_sizes(545.0))
+    assert len(det.blobs["yellow"]) == len(layout)
+    for blob, (cx, cy, _) in zip(
+        sorted(det.blobs["yellow"], key=lambda b: b.centroid[0]), layout, strict=True
+    ):
+        assert np.hypot(blob.centroid[0] - cx, blob.centroid[1] - cy) < 0.3
+
+
+def test_a_partly_hidden_disc_is_not_split() -> None:
+    """A half moon is spread like two discs but has no neck."""
+    image = _render([(50.0, 40.0, 8.0)])[..., 1] > 100
+    image[:, 51:] = False
+    region = np.pad(image.astype(np.uint8), 1)
+    m_area = float(region.sum())
+    ys, xs = np.nonzero(region)
+    assert spread_ratio(m_area, float(np.var(xs)) * m_area, float(np.var(ys)) * m_area) > 1.12
+    assert split_discs(region, radius_range=(2.0, 20.0)) is None
+
+
+def test_discs_outside_a_markers_size_are_not_made(thresholds: ColorThresholds) -> None:
+    """Two touching discs smaller than any marker can be at this camera's depths stay one region."""
+    region = (_render([(40.0, 40.0, 6.0), (52.0, 40.0, 6.0)])[..., 1] > 100).astype(np.uint8)
+    assert split_discs(region, radius_range=(8.0, 20.0)) is None
+    assert split_discs(region, radius_range=(2.0, 20.0)) is not None
+    assert MarkerKind.WRIST in _sizes(545.0).kinds_of_area(math.pi * 36.0, wrist_color=True)
