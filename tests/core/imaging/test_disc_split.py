@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from handle_app.core.hand.anatomy import Finger
 from handle_app.core.imaging.blobs import MarkerKind
 from handle_app.core.imaging.disc_split import split_discs, spread_ratio
 from handle_app.core.imaging.marker_sizes import MarkerSizes
@@ -22,7 +23,7 @@ SUPERSAMPLE = 8
 def thresholds() -> ColorThresholds:
     """One wrist colour, yellow (hue 30 on OpenCV's scale)."""
     yellow = HsvRange(HsvBound(20, 120, 60), HsvBound(40, 256, 256))
-    return ColorThresholds([MarkerColor("yellow", "thumb", [yellow], wrist=True)])
+    return ColorThresholds([MarkerColor("yellow", Finger.THUMB, [yellow], wrist=True)])
 
 
 def _render(discs: list[tuple[float, float, float]], size: tuple[int, int] = (90, 120)) -> np.ndarray:
