@@ -7,15 +7,22 @@ import pytest
 
 from handle_app.core.imaging.blobs import MarkerKind
 from handle_app.core.stereo.parameters import PairScheme, StereoParameters
+from handle_app.core.stereo.points import MarkerPoint
 from handle_app.core.stereo.reconstruct import reconstruct
 from handle_app.core.stereo.working_volume import WorkingVolume
-from helpers.random_rigs import RADII_MM, film_markers, random_hand, random_rig
+from helpers.random_rigs import RADII_MM, Marker, film_markers, random_hand, random_rig
 
 SETS_PER_RIG = 6
 
 
-def _score(points, truth, markers, seen):  # type: ignore[no-untyped-def]
-    """(recalled, wrong, errors, kinds wrong) of the points against the truth."""
+def _score(
+    points: list[MarkerPoint],
+    truth: dict[tuple[int, str, int], int],
+    markers: list[Marker],
+    seen: list[set[int]],
+) -> tuple[float, int, list[float], int]:
+    """(recall, wrong points, errors in mm, wrong kinds) of the points against the truth;
+    recall is over the markers at least two cameras see."""
     found: set[int] = set()
     wrong = 0
     errors = []
