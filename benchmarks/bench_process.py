@@ -1,7 +1,9 @@
 """Processing speed: our pipeline against the thesis-order baseline, side by side.
 
-Run: ``.venv/bin/python benchmarks/bench_process.py [SESSION] [--repeat N] [--workers N]``
-(default session: the bundled ``sessions_sample/tip-to-tip``, processed into a copy).
+Run: ``.venv/bin/python benchmarks/bench_process.py [SESSION] [--repeat N] [--workers N] [--scale 2]``
+(default session: the bundled ``sessions_sample/tip-to-tip``, processed into a copy;
+``--scale 2`` first enlarges its images and calibration to 1280x960: every image
+resized, each K scaled, as a camera of twice the resolution would see the scene).
 
 Prints, for the same session in one run:
 
@@ -14,7 +16,7 @@ Prints, for the same session in one run:
    moments; single-threaded (one OpenCV thread), as the thesis did it. It decodes with
    the pipeline's decoder, so the comparison is of the order of work alone.
 3. ``handle-app process`` (the real pipeline, every stage, XML written), with the
-   default worker pool.
+   default worker pool: all three cameras (the default) and ``--thesis-pairs``.
 """
 
 from __future__ import annotations
@@ -22,9 +24,11 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import shutil
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import cv2
@@ -36,6 +40,7 @@ from handle_app.core.imaging.decode import read_image
 from handle_app.core.pipeline.runner import ProcessingOptions, process_session
 from handle_app.core.processes import process_pool, reuse_freed_memory
 from handle_app.core.session import ColorThresholds, Session, StereoCalibration
+from handle_app.core.stereo.parameters import PairScheme, StereoParameters
 from long_session import long_session
 
 SAMPLE = Path(__file__).parents[1] / "sessions_sample" / "tip-to-tip"
@@ -71,6 +76,42 @@ def decode_rate(frame_sets: list[list[Path]], workers: int, decoder: str = "ours
         with process_pool(workers) as pool:
             list(pool.map(_decode_files, chunks, [decoder] * workers))
     return len(frame_sets) / (time.perf_counter() - start)
+
+
+def _scaled_camera_matrix(K: np.ndarray, factor: int) -> np.ndarray:
+    """K of a camera with ``factor`` times the pixels (pixel centres at integers)."""
+    scaled = np.array(K, dtype=np.float64)
+    scaled[0, 0] *= factor
+    scaled[1, 1] *= factor
+    scaled[0, 2] = factor * (K[0, 2] + 0.5) - 0.5
+    scaled[1, 2] = factor * (K[1, 2] + 0.5) - 0.5
+    return scaled
+
+
+def scaled_session(source: Path, target: Path, factor: int) -> Path:
+    """A copy of ``source`` at ``factor`` times the image size: images resized, K scaled."""
+    shutil.copytree(source, target, ignore=shutil.ignore_patterns("output", ".output-*", "ground_truth.json"))
+    session = Session.open(target)
+    for camera in session.description.cameras:
+        camera.width *= factor
+        camera.height *= factor
+        for record in session.frames[camera.id].frames:
+            path = session.image_path(camera.id, record)
+            image = cv2.imdecode(np.fromfile(path, np.uint8), cv2.IMREAD_COLOR)
+            assert image is not None, path
+            big = cv2.resize(image, None, fx=factor, fy=factor, interpolation=cv2.INTER_CUBIC)
+            ok, jpeg = cv2.imencode(".jpg", big, [cv2.IMWRITE_JPEG_QUALITY, 90])
+            assert ok
+            path.write_bytes(jpeg.tobytes())
+    for pair, stereo in session.calibration.stereo.items():
+        session.calibration.stereo[pair] = replace(
+            stereo,
+            image_size=(stereo.image_size[0] * factor, stereo.image_size[1] * factor),
+            K_left=_scaled_camera_matrix(stereo.K_left, factor),
+            K_right=_scaled_camera_matrix(stereo.K_right, factor),
+        )
+    session.save()
+    return target
 
 
 class ThesisBaseline:
@@ -145,13 +186,17 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--frames", type=int, default=600, help="frame sets (the session is cycled)")
     parser.add_argument("--repeat", type=int, default=3, help="runs of each; the best is printed")
+    parser.add_argument("--scale", type=int, default=1, help="enlarge images and K by this factor first")
     args = parser.parse_args()
     print(
         f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
         f"OpenCV {cv2.__version__}; load average {os.getloadavg()[0]:.2f}"
     )
     with tempfile.TemporaryDirectory(prefix="handle-bench-") as tmp:
-        session = long_session(args.session, Path(tmp) / args.session.name, args.frames)
+        source = args.session
+        if args.scale > 1:
+            source = scaled_session(source, Path(tmp) / f"scaled-{args.session.name}", args.scale)
+        session = long_session(source, Path(tmp) / args.session.name, args.frames)
         frame_sets = _image_paths(session)
         n = len(frame_sets)
         print(f"session: {args.session} ({n} frame sets, {sum(len(f) for f in frame_sets)} images)")
@@ -159,15 +204,21 @@ def main() -> None:
         decode_1 = max(decode_rate(frame_sets, 1) for _ in range(args.repeat))
         decode_n = max(decode_rate(frame_sets, args.workers) for _ in range(args.repeat))
         baseline = max(baseline_rate(session, frame_sets) for _ in range(args.repeat))
-        ours = 0.0
+        ours = thesis_pairs = 0.0
         summary = None
+        thesis_options = ProcessingOptions(
+            workers=args.workers, overwrite=True, stereo=StereoParameters(scheme=PairScheme.THESIS_PAIRS)
+        )
         for _ in range(args.repeat):
+            thesis_summary = process_session(session, thesis_options)
+            thesis_pairs = max(thesis_pairs, thesis_summary.frame_sets / thesis_summary.seconds)
             summary = process_session(session, ProcessingOptions(workers=args.workers, overwrite=True))
             ours = max(ours, summary.frame_sets / summary.seconds)
         print(f"JPEG decode only, cv2.imdecode, 1 proc: {decode_cv2:8.1f} frame sets/s")
         print(f"JPEG decode only, 1 process:            {decode_1:8.1f} frame sets/s")
         print(f"JPEG decode only, {args.workers} processes:           {decode_n:8.1f} frame sets/s")
         print(f"thesis-order baseline (1 thread):       {baseline:8.1f} frame sets/s")
+        print(f"handle-app process --thesis-pairs:      {thesis_pairs:8.1f} frame sets/s")
         print(f"handle-app process ({args.workers} workers):         {ours:8.1f} frame sets/s")
         print(f"speed-up over the baseline: {ours / baseline:.1f}x (goal >= 3x and >= 100 frame sets/s)")
         if summary is not None:

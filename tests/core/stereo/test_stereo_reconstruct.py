@@ -43,10 +43,11 @@ def test_all_three_cameras_merge_the_pairs(
     detections, truth = film(points)
     result = reconstruct(detections, rig, parameters=parameters)
     assert set(result.per_pair) == pairs
-    assert all(len(result.per_pair[pair]) == len(points) for pair in pairs)
+    assert len(result.per_pair[1]) == len(result.per_pair[2]) == len(points)
+    assert result.per_pair.get(3) in (None, [])  # pair 3 matches only what the others left
     assert len(result.points) == len(points)
     for p in result.points:
-        assert p.pairs == frozenset(pairs)
+        assert p.pairs == frozenset({1, 2})
         assert sorted(p.blobs) == [1, 2, 3]
         np.testing.assert_allclose(p.position, points[marker_of(p.blobs, p.color, truth)].centre, atol=1e-6)
         assert p.reprojection_error < 1e-6
@@ -101,7 +102,7 @@ def test_a_marker_seen_by_one_pair_only_is_kept(rig: StereoRig) -> None:
     assert pairs == {0: frozenset({1}), 1: frozenset({2}), 2: frozenset({1, 2})}
     result = reconstruct(detections, rig)
     pairs = {marker_of(p.blobs, p.color, truth): p.pairs for p in result.points}
-    assert pairs == {0: frozenset({1}), 1: frozenset({2}), 2: frozenset({1, 2, 3}), 3: frozenset({3})}
+    assert pairs == {0: frozenset({1}), 1: frozenset({2}), 2: frozenset({1, 2}), 3: frozenset({3})}
     for p in result.points:
         np.testing.assert_allclose(p.position, points[marker_of(p.blobs, p.color, truth)].centre, atol=1e-6)
 

@@ -85,6 +85,35 @@ class BlobTable:
             kinds,
         )
 
+    def without(self, used: set[tuple[str, int]]) -> BlobTable:
+        """This table without the blobs ``used`` (colour, index in ``blobs[color]``); the
+        others keep their indices, so matches of the smaller table name the same blobs."""
+        if not used:
+            return self
+        indices: dict[GroupKey, list[int]] = {}
+        starts: dict[GroupKey, int] = {}
+        rows: list[int] = []
+        for key in self.keys:
+            kept = [
+                (row, index)
+                for row, index in enumerate(self.indices[key], start=self.starts[key])
+                if (key, index) not in used
+            ]
+            if kept:
+                starts[key] = len(rows)
+                indices[key] = [index for _, index in kept]
+                rows.extend(row for row, _ in kept)
+        return BlobTable(
+            self.camera,
+            tuple(indices),
+            indices,
+            starts,
+            self.centroids[rows].reshape(-1, 2),
+            self.by_color,
+            self.radii[rows],
+            self.kinds[rows],
+        )
+
     def size(self, key: GroupKey) -> int:
         """How many blobs group ``key`` has (0 for a group the camera did not see)."""
         return len(self.indices.get(key, ()))

@@ -16,7 +16,7 @@ import numpy as np
 
 from handle_app.core.stereo.rig import CameraView
 
-ITERATIONS = 4
+ITERATIONS = 3
 """Gauss-Newton steps (the pairs' points start within a fraction of a millimetre)."""
 
 
@@ -66,6 +66,6 @@ def refine_points(
             gradient += np.einsum("nij,ni->nj", jacobian, residual)
         step = np.linalg.solve(normal + 1e-9 * np.eye(3), -gradient[:, :, None])[:, :, 0]
         points = points + step
-        if float(np.max(np.abs(step))) < 1e-6:
+        if float(np.max(np.abs(step))) < 1e-4:  # mm
             break
     return points

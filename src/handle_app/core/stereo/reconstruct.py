@@ -7,12 +7,15 @@ rectified pair, thesis 3.4-3.6), the third camera as referee. Then, by
 ``StereoParameters.scheme``:
 
 - ``ALL_CAMERAS`` (the default): pairs (1, 2), (2, 3) and the composed outer pair
-  (1, 3); the pairs' matches are joined into one track per marker by the blobs they
-  share (:mod:`handle_app.core.stereo.tracks`). A marker all three cameras see is
-  placed by the three-view least-squares refinement (:mod:`handle_app.core.stereo.multiview`)
-  where its reprojection RMS stays within ``three_view_tolerance_px`` (else its best
-  pair's point is kept); a marker two cameras see is that pair's point. Any two
-  cameras suffice: camera 2 is not needed.
+  (1, 3), the last on the blobs of cameras 1 and 3 the first two pairs left
+  unmatched (markers camera 2 does not see; the others have all three cameras
+  already, and this keeps the stage's cost). The pairs' matches are joined into one
+  track per marker by the blobs they share (:mod:`handle_app.core.stereo.tracks`).
+  A marker all three cameras see is placed by the three-view least-squares
+  refinement (:mod:`handle_app.core.stereo.multiview`) where its reprojection RMS
+  stays within ``three_view_tolerance_px`` (else its best pair's point is kept); a
+  marker two cameras see is that pair's point. Any two cameras suffice: camera 2 is
+  not needed.
 - ``THESIS_PAIRS``: pairs (1, 2) and (2, 3) only, merged by the per-axis thresholds
   (:mod:`handle_app.core.stereo.merge`, thesis 3.6): without camera 2 a frame set
   yields no points.
@@ -39,7 +42,7 @@ from handle_app.core.stereo.merge import MergeSide, merge_options, partners_of
 from handle_app.core.stereo.multiview import refine_points, undistorted
 from handle_app.core.stereo.parameters import PairScheme, StereoParameters
 from handle_app.core.stereo.points import MarkerPoint, StereoResult, marker_point
-from handle_app.core.stereo.rig import CAMERAS, RIG_PAIRS, StereoRig
+from handle_app.core.stereo.rig import CAMERAS, OUTER_PAIR, RIG_PAIRS, StereoRig
 from handle_app.core.stereo.tracks import Track, build_tracks
 from handle_app.core.stereo.working_volume import WorkingVolume, rig_volume
 
@@ -166,13 +169,16 @@ def reconstruct(
     for pair_id in PAIR_CAMERAS if thesis else RIG_PAIRS:
         left, right = RIG_PAIRS[pair_id]
         if left in tables and right in tables and pair_id in rig.pairs:
-            third = tables.get(rig.third_camera(pair_id))
+            left_table, right_table = tables[left], tables[right]
+            if pair_id == OUTER_PAIR:  # only what pairs 1 and 2 left unexplained
+                left_table = left_table.without(_used(choices.get(1), left=True))
+                right_table = right_table.without(_used(choices.get(2), left=False))
             choices[pair_id] = choose_pair(
                 rig,
                 pair_id,
-                tables[left],
-                tables[right],
-                third,
+                left_table,
+                right_table,
+                tables.get(rig.third_camera(pair_id)),
                 parameters=parameters,
                 depth_range=volume.pair_depths[pair_id],
                 marker_radii_mm=marker_radii_mm,
@@ -273,6 +279,13 @@ def _result(rig: StereoRig, choices: dict[int, PairChoice], partner: dict[int, i
     merged.extend(b for j, b in enumerate(two) if j not in taken)
     result.points = merged
     return result
+
+
+def _used(choice: PairChoice | None, *, left: bool) -> set[tuple[str, int]]:
+    """(colour, blob index) of the blobs ``choice`` matched in its left (or right) camera."""
+    if choice is None:
+        return set()
+    return {(color, left_blob if left else right_blob) for color, _, left_blob, right_blob in choice.found}
 
 
 def _all_camera_result(
