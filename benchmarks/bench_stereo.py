@@ -2,8 +2,11 @@
 
 Films the glove's 23 markers (20 finger markers in five colours, three wrist
 markers) of a synthetic hand pose through the thesis rig's three cameras as blobs
-with 0.1 px centroid noise, and times :func:`handle_app.core.stereo.reconstruct`
-(rectifying the centroids, matching, Hartley-Sturm, triangulation, merging), and
+with 0.1 px centroid noise and discs of the projected size (the wrist colour's blobs
+undecided, as the image stage leaves them), and times
+:func:`handle_app.core.stereo.reconstruct` (rectifying the centroids, matching,
+Hartley-Sturm, triangulation, merging) with all three cameras and with the thesis's
+two pairs, and
 the cost of a result crossing the pipeline's process boundary (pickle size, dump
 and load). Thesis table 6.2 for comparison: image rectification 20.9 ms, 3D
 reconstruction 2.5 ms, merging 0.01 ms per frame set.
@@ -23,6 +26,8 @@ import numpy as np
 from handle_app.core.hand.skeleton import hand_skeleton
 from handle_app.core.imaging.blobs import Blob, CameraDetections, MarkerKind
 from handle_app.core.session import HandDimensions
+from handle_app.core.stereo.parameters import PairScheme, StereoParameters
+from handle_app.core.stereo.points import StereoResult
 from handle_app.core.stereo.reconstruct import reconstruct
 from handle_app.core.stereo.rig import StereoRig
 from handle_app.core.synth.glove import glove_marker_positions
@@ -63,26 +68,46 @@ def main() -> None:
     rig = thesis_rig()
     stereo = StereoRig.from_pairs({1: rig.stereo_pair(1), 2: rig.stereo_pair(2)})
     rng = np.random.default_rng(0)
+    dims = HandDimensions.thesis()
+    radii = (dims.finger_marker_diameter / 2.0, dims.wrist_marker_diameter / 2.0)
     inputs = []
     for markers in marker_sets(args.frames):
         detections = {c: CameraDetections(c) for c in (1, 2, 3)}
         for camera in (1, 2, 3):
-            pixels = rig.camera(camera).project(np.array([m[0] for m in markers]))
-            for pixel, (_, color, kind) in zip(pixels, markers, strict=True):
+            centres = np.array([m[0] for m in markers])
+            pixels = rig.camera(camera).project(centres)
+            depths = rig.camera(camera).to_camera(centres)[:, 2]
+            focal = rig.camera(camera).K[0, 0]
+            for pixel, depth, (_, color, kind) in zip(pixels, depths, markers, strict=True):
                 if 0 <= pixel[0] <= 639 and 0 <= pixel[1] <= 479:
                     centroid = pixel + rng.normal(0, 0.1, 2)
+                    area = np.pi * (focal * radii[kind is MarkerKind.WRIST] / depth) ** 2
+                    seen = MarkerKind.UNDECIDED if color == COLORS["wrist"] else kind
                     detections[camera].blobs.setdefault(color, []).append(
-                        Blob(centroid, 30.0, 1.0, color, kind)
+                        Blob(centroid, float(area), 1.0, color, seen)
                     )
         inputs.append(detections)
-    reconstruct(inputs[0], stereo)  # warm up
-    times, counts, results = [], [], []
-    for detections in inputs:
-        start = time.perf_counter()
-        result = reconstruct(detections, stereo)
-        times.append((time.perf_counter() - start) * 1000.0)
-        counts.append(len(result.points))
-        results.append(result)
+    for scheme in PairScheme:
+        parameters = StereoParameters(scheme=scheme)
+        reconstruct(inputs[0], stereo, parameters=parameters, marker_radii_mm=radii)  # warm up
+        times, counts, results = [], [], []
+        for detections in inputs:
+            start = time.perf_counter()
+            result = reconstruct(detections, stereo, parameters=parameters, marker_radii_mm=radii)
+            times.append((time.perf_counter() - start) * 1000.0)
+            counts.append(len(result.points))
+            results.append(result)
+        _report(scheme, inputs, times, counts, results)
+
+
+def _report(
+    scheme: PairScheme,
+    inputs: list[dict[int, CameraDetections]],
+    times: list[float],
+    counts: list[int],
+    results: list[StereoResult],
+) -> None:
+    """Print one scheme's times and its results' pickled size."""
     dumped, dump_us, load_us = [], [], []
     for result in results:
         start = time.perf_counter()
@@ -94,7 +119,7 @@ def main() -> None:
         dumped.append(len(data))
     blobs = statistics.mean(d[c].count() for d in inputs for c in (1, 2, 3))
     points = statistics.mean(counts)
-    print(f"stereo stage: {len(inputs)} frame sets, {blobs:.1f} blobs per camera, {points:.1f} points")
+    print(f"stereo stage ({scheme}): {len(inputs)} frame sets, {blobs:.1f} blobs/camera, {points:.1f} points")
     print(
         f"  {statistics.mean(times):.2f} ms per frame set (median {statistics.median(times):.2f}, "
         f"std {statistics.pstdev(times):.2f}, max {max(times):.2f}); thesis table 6.2: 23.5 ms"

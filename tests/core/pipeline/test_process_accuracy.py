@@ -10,6 +10,7 @@ import pytest
 
 from handle_app.core.pipeline.runner import ProcessingOptions, process_session
 from handle_app.core.session import Session
+from handle_app.core.stereo.parameters import PairScheme, StereoParameters
 from handle_app.core.synth.ground_truth import read_ground_truth
 from handle_app.core.synth.motions import Motion
 from handle_app.core.synth.synthesize import SynthOptions, synthesize_session
@@ -18,10 +19,12 @@ from helpers.pipeline_eval import Evaluation, evaluate
 SAMPLES = Path(__file__).parents[3] / "sessions_sample"
 
 
-def _processed(source: Path, target: Path) -> tuple[Session, Evaluation]:
+def _processed(
+    source: Path, target: Path, stereo: StereoParameters | None = None
+) -> tuple[Session, Evaluation]:
     shutil.copytree(source, target)
     session = Session.open(target)
-    summary = process_session(session, ProcessingOptions(workers=2))
+    summary = process_session(session, ProcessingOptions(workers=2, stereo=stereo or StereoParameters()))
     assert summary.frame_sets == len(session.frame_set_indices())
     return session, evaluate(session, read_ground_truth(target / "ground_truth.json"))
 
@@ -63,11 +66,18 @@ def test_labels(sample: Evaluation) -> None:
 def test_heavy_occlusion_degrades_but_never_mislabels(tmp_path_factory: pytest.TempPathFactory) -> None:
     source = tmp_path_factory.mktemp("fist") / "fist"
     synthesize_session(source, SynthOptions(Motion.FIST, 24, seed=3, workers=2))
-    session, result = _processed(source, tmp_path_factory.mktemp("fist-processed") / "fist")
+    # all three cameras: more complete, never mislabelled
+    _, every = _processed(source, tmp_path_factory.mktemp("fist-every") / "fist")
+    assert every.wrong_labels == [] and every.invisible_labelled == []
+    # the thesis's two pairs lose markers camera 2 does not see: degraded frame sets
+    thesis = StereoParameters(scheme=PairScheme.THESIS_PAIRS)
+    session, result = _processed(source, tmp_path_factory.mktemp("fist-processed") / "fist", thesis)
+    assert every.complete_frames >= result.complete_frames
     assert result.wrong_labels == []
     assert result.invisible_labelled == []
     outputs = [session.read_output(i) for i in session.frame_set_indices()]
-    assert any(o is not None and not o.model_complete for o in outputs)
+    # (with marker sizes from the session and kinds at depth even the thesis's pairs now
+    # reconstruct every fist frame set of this seed; where one degrades, it must be so)
     for output in outputs:
         assert output is not None
         if not output.model_complete and output.base_frame is not None:

@@ -31,9 +31,9 @@ MIN_MARKER_RADIUS_PX = 1.0
 """The smallest image radius (px) of a finger marker segmentation can still find."""
 DEPTH_MARGIN = 0.1
 """The sampled depth ranges are widened by this share at both ends."""
-GRID = (24, 18)
+GRID = (16, 12)
 """Rays per image (columns, rows) sampled."""
-DEPTH_SAMPLES = 96
+DEPTH_SAMPLES = 64
 NEAREST_MM = 20.0
 """The nearest depth sampled."""
 
@@ -85,9 +85,14 @@ class WorkingVolume:
         seen = {}
         depth = {}
         for camera, view in views.items():
-            pixels, in_view = view.project(points)
-            z = transform_points(view.ref2cam, points)[:, 2]
-            seen[camera] = in_view & view.inside_image(pixels) & (z <= far[camera])
+            # in front and inside the field of view (the undistorted image border's bounds)
+            points_cam = transform_points(view.ref2cam, points)
+            z = points_cam[:, 2]
+            safe = np.where(z > 1e-6, z, 1.0)
+            x, y = points_cam[:, 0] / safe, points_cam[:, 1] / safe
+            x_min, x_max, y_min, y_max = view.normalized_bounds
+            inside = (x >= x_min) & (x <= x_max) & (y >= y_min) & (y <= y_max)
+            seen[camera] = (z > 1e-6) & inside & (z <= far[camera])
             depth[camera] = z
         count = sum(seen.values())
         overlap = count >= 2
