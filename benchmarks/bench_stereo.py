@@ -12,6 +12,14 @@ and load). Thesis table 6.2 for comparison: image rectification 20.9 ms, 3D
 reconstruction 2.5 ms, merging 0.01 ms per frame set.
 
     .venv/bin/python benchmarks/bench_stereo.py --frames 500
+
+``--variants N`` instead renders N random rig variants (``core.synth.variants``:
+cameras of 640x480, 1280x720 or 1280x960 with their own K, rig geometry, marker
+sizes, hand 350-1000 mm, lighting, background), ``--variant-frames`` frame sets
+each, runs the image and stereo stages on them (every fact from the session) and
+reports, per variant and scheme, the share of markers seen cleanly by at least two
+cameras that come out as a 3D point of their colour and kind within 5 mm
+(``recall``), points near no marker of their colour (``wrong``) and the 3D error.
 """
 
 from __future__ import annotations
@@ -19,7 +27,9 @@ from __future__ import annotations
 import argparse
 import pickle
 import statistics
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -61,10 +71,79 @@ def marker_sets(n: int) -> list[list[tuple[np.ndarray, str, MarkerKind]]]:
     return sets
 
 
+WRONG_MM = 5.0
+
+
+def variant_report(seed: int, frames: int, folder: Path) -> list[str]:
+    """Lines of one variant's stereo-stage figures under both schemes."""
+    from handle_app.core.imaging.parameters import ImagingParameters  # noqa: PLC0415
+    from handle_app.core.pipeline.image_stage import FrameStage, ImageTask  # noqa: PLC0415
+    from handle_app.core.session import Session  # noqa: PLC0415
+    from handle_app.core.synth.ground_truth import read_ground_truth  # noqa: PLC0415
+    from handle_app.core.synth.synthesize import SynthOptions, synthesize_session  # noqa: PLC0415
+    from handle_app.core.synth.variants import random_variant  # noqa: PLC0415
+
+    variant = random_variant(seed)
+    path = folder / f"v{seed}"
+    synthesize_session(path, SynthOptions(Motion.TIP_TO_TIP, frames, seed=seed, variant=variant, workers=1))
+    session = Session.open(path)
+    truth = {f.index: f for f in read_ground_truth(path / "ground_truth.json").frames}
+    lines = [f"variant {seed}: {variant.summary()}"]
+    for scheme in PairScheme:
+        stage = FrameStage.create(
+            session.calibration, ImagingParameters(), stereo=StereoParameters(scheme=scheme)
+        )
+        eligible = recalled = wrong = points = 0
+        errors: list[float] = []
+        for frame_set in session.frame_sets():
+            images = {
+                c: (str(session.image_path(c, r)), session.image_label(c, r))
+                for c, r in frame_set.frames.items()
+                if r is not None
+            }
+            result = stage.run(ImageTask(frame_set.index, images)).stereo
+            markers = truth[frame_set.index].markers
+            for point in result.points:
+                points += 1
+                near = [
+                    float(np.linalg.norm(point.position - m.centre))
+                    for m in markers
+                    if m.color == point.color
+                ]
+                wrong += int(not near or min(near) > WRONG_MM)
+            for marker in markers:
+                if marker.clean_cameras < 2:
+                    continue
+                eligible += 1
+                kind = MarkerKind.WRIST if marker.finger == "wrist" else MarkerKind.FINGER
+                distances = [
+                    float(np.linalg.norm(p.position - marker.centre))
+                    for p in result.points
+                    if p.color == marker.color and p.kind is kind
+                ]
+                if distances and min(distances) <= WRONG_MM:
+                    recalled += 1
+                    errors.append(min(distances))
+        median = statistics.median(errors) if errors else float("nan")
+        lines.append(
+            f"  {scheme:13s} recall {recalled / max(1, eligible):6.1%} of {eligible}, "
+            f"wrong {wrong}/{points}, 3D error median {median:.2f} mm"
+        )
+    return lines
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=300)
+    parser.add_argument("--variants", type=int, default=0, help="evaluate N random rig variants instead")
+    parser.add_argument("--first-variant", type=int, default=1, help="seed of the first variant")
+    parser.add_argument("--variant-frames", type=int, default=6, help="frame sets per variant")
     args = parser.parse_args()
+    if args.variants:
+        with tempfile.TemporaryDirectory(prefix="handle-variants-") as tmp:
+            for seed in range(args.first_variant, args.first_variant + args.variants):
+                print("\n".join(variant_report(seed, args.variant_frames, Path(tmp))), flush=True)
+        return
     rig = thesis_rig()
     stereo = StereoRig.from_pairs({1: rig.stereo_pair(1), 2: rig.stereo_pair(2)})
     rng = np.random.default_rng(0)
