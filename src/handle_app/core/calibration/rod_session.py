@@ -1,8 +1,8 @@
 """The rod's sphere centres from a recorded session, through the image and stereo stages.
 
-Every frame set's images are segmented (:func:`handle_app.core.imaging.segmentation.detect_markers`)
-with the session's colour thresholds and reconstructed
-(:func:`handle_app.core.stereo.reconstruct.reconstruct`) with its calibration. The
+Every frame set's images are segmented and reconstructed by the pipeline's stages
+(:class:`handle_app.core.pipeline.image_stage.FrameStage`: the session's colour
+thresholds, calibration and marker sizes) with the thesis's two pairs. The
 rod's two 15 mm spheres have the wrist fixture's colour and size, so they are the
 points of the wrist colour and the wrist kind; a pair (or the merged result) counts
 for a frame set only when it holds exactly two of them.
@@ -19,12 +19,10 @@ from handle_app.core.errors import ImageError
 from handle_app.core.imaging.blobs import CameraDetections, MarkerKind
 from handle_app.core.imaging.decode import read_image
 from handle_app.core.imaging.parameters import ImagingParameters
-from handle_app.core.imaging.segmentation import detect_markers
 from handle_app.core.pipeline.image_stage import FrameStage
 from handle_app.core.session import Session
 from handle_app.core.stereo.parameters import PairScheme, StereoParameters
 from handle_app.core.stereo.points import MarkerPoint
-from handle_app.core.stereo.reconstruct import reconstruct
 
 ProgressCallback = Callable[[int, int], None]
 
@@ -45,8 +43,7 @@ def rod_frames(
         left out) and messages naming images that could not be read.
     """
     calibration = session.calibration
-    thresholds = calibration.color_thresholds
-    color = thresholds.wrist_color.name
+    color = calibration.color_thresholds.wrist_color.name
     # the thesis's two pairs and their merge (table 6.9); sizes and depths from the session
     stage = FrameStage.create(
         calibration, ImagingParameters(), stereo=StereoParameters(scheme=PairScheme.THESIS_PAIRS)
@@ -65,16 +62,8 @@ def rod_frames(
             except ImageError as error:
                 problems.append(str(error))
                 continue
-            detections[camera] = detect_markers(
-                image, thresholds, camera=camera, sizes=stage.sizes.get(camera)
-            )
-        result = reconstruct(
-            detections,
-            stage.rig,
-            parameters=stage.stereo,
-            volume=stage.volume,
-            marker_radii_mm=stage.marker_radii_mm,
-        )
+            detections[camera] = stage.detect(image, camera)
+        result = stage.reconstruct(detections)
         pairs = {}
         for pair, points in result.per_pair.items():
             spheres = _spheres(points, color)

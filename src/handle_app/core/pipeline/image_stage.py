@@ -117,6 +117,27 @@ class FrameStage:
         sizes = next(iter(self.sizes.values()))
         return (sizes.finger_radius_mm, sizes.wrist_radius_mm)
 
+    def detect(self, image: np.ndarray, camera: int) -> CameraDetections:
+        """The image stage on camera ``camera``'s (H, W, 3) BGR ``image``, with its marker sizes."""
+        return detect_markers(
+            image,
+            self.calibration.color_thresholds,
+            camera=camera,
+            parameters=self.parameters,
+            sizes=self.sizes.get(camera),
+        )
+
+    def reconstruct(self, detections: dict[int, CameraDetections]) -> StereoResult:
+        """The stereo stage on one frame set's detections, with the rig's working volume
+        and the marker sizes."""
+        return reconstruct(
+            detections,
+            self.rig,
+            parameters=self.stereo,
+            volume=self.volume,
+            marker_radii_mm=self.marker_radii_mm,
+        )
+
     def run(self, task: ImageTask) -> FrameStageResult:
         """Decode, segment and reconstruct ``task``; a bad image becomes a Problem."""
         times = StageTimes()
@@ -143,24 +164,11 @@ class FrameStage:
         times = times if times is not None else StageTimes()
         problems = problems if problems is not None else []
         detections: dict[int, CameraDetections] = {}
-        thresholds = self.calibration.color_thresholds
         for camera, image in sorted(images.items()):
             with times.measure(Stage.IMAGE):
-                detections[camera] = detect_markers(
-                    image,
-                    thresholds,
-                    camera=camera,
-                    parameters=self.parameters,
-                    sizes=self.sizes.get(camera),
-                )
+                detections[camera] = self.detect(image, camera)
         with times.measure(Stage.STEREO):
-            stereo = reconstruct(
-                detections,
-                self.rig,
-                parameters=self.stereo,
-                volume=self.volume,
-                marker_radii_mm=self.marker_radii_mm,
-            )
+            stereo = self.reconstruct(detections)
         if not self.keep_detections:  # the hand stage needs the merged points only
             stereo = StereoResult(points=stereo.points, ambiguous=stereo.ambiguous)
         return FrameStageResult(
