@@ -68,3 +68,22 @@ def test_console_script_runs(tmp_path: Path) -> None:
     )
     assert result.returncode == 2
     assert result.stderr.strip() == f"handle-app: error: {tmp_path / 'nowhere'}: no such session folder"
+
+
+@pytest.mark.parametrize(("flag", "scheme"), [([], "all-cameras"), (["--thesis-pairs"], "thesis-pairs")])
+def test_process_passes_the_pair_scheme(
+    make_session, monkeypatch: pytest.MonkeyPatch, flag: list[str], scheme: str
+) -> None:
+    from handle_app.core.pipeline import runner
+
+    seen = []
+    real = runner.process_session
+
+    def spy(session, options, **kwargs):
+        seen.append(options.stereo.scheme)
+        return real(session, options, **kwargs)
+
+    monkeypatch.setattr(runner, "process_session", spy)
+    session = make_session(frames=1)
+    assert main(["process", str(session.path), "--workers", "1", *flag]) in (0, 1)
+    assert [str(s) for s in seen] == [scheme]
