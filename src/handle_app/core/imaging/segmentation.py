@@ -13,6 +13,8 @@ perimeter (thesis 5.2.6). How big a marker can be comes from the camera's
 :class:`~handle_app.core.imaging.marker_sizes.MarkerSizes` (its K, the marker
 diameters and its depth range); blobs of the wrist colour are wrist or thumb markers
 where their size says so, else undecided (the stereo stage decides at their depth).
+A region of touching same-colour markers is split into its discs
+(:mod:`~handle_app.core.imaging.disc_split`).
 
 All of this runs only inside regions of interest (:mod:`~handle_app.core.imaging.roi`),
 which gives exactly the full-image result at a fraction of the time.

@@ -99,7 +99,7 @@ class StereoResult:
         return (_stereo_result_from_table, (columns, point_rows, pair_rows, dict(self.ambiguous)))
 
 
-_KIND_CODES = {MarkerKind.FINGER: "f", MarkerKind.WRIST: "w"}
+_KIND_CODES = {MarkerKind.FINGER: "f", MarkerKind.WRIST: "w", MarkerKind.UNDECIDED: "u"}
 _PAIR_MASKS = {frozenset({1}): 2, frozenset({2}): 4, frozenset({1, 2}): 6}
 _KINDS = {code: kind for kind, code in _KIND_CODES.items()}
 
