@@ -16,8 +16,9 @@ import numpy as np
 
 from handle_app.core.stereo.rig import CameraView
 
-ITERATIONS = 3
-"""Gauss-Newton steps (the pairs' points start within a fraction of a millimetre)."""
+ITERATIONS = 2
+"""Gauss-Newton steps: the pairs' points start within a fraction of a millimetre, and
+each step squares the remaining error."""
 
 
 def undistorted(view: CameraView, pixels: np.ndarray) -> np.ndarray:
@@ -62,10 +63,7 @@ def refine_points(
             jacobian = (rotation[None, :2, :] - projected[:, :, None] * rotation[None, 2:3, :]) * (focal / z)[
                 :, None, None
             ]
-            normal += np.einsum("nij,nik->njk", jacobian, jacobian)
-            gradient += np.einsum("nij,ni->nj", jacobian, residual)
-        step = np.linalg.solve(normal + 1e-9 * np.eye(3), -gradient[:, :, None])[:, :, 0]
-        points = points + step
-        if float(np.max(np.abs(step))) < 1e-4:  # mm
-            break
+            normal += np.matmul(jacobian.transpose(0, 2, 1), jacobian)
+            gradient += np.matmul(jacobian.transpose(0, 2, 1), residual[:, :, None])[:, :, 0]
+        points = points - np.linalg.solve(normal + 1e-9 * np.eye(3), gradient[:, :, None])[:, :, 0]
     return points

@@ -311,9 +311,8 @@ def _all_camera_result(
     seen_by_all = [t for t in tracks if len(t.blobs) == len(CAMERAS)]
     refined: dict[int, tuple[np.ndarray, float]] = {}  # id(track) -> (position, reprojection RMS)
     if seen_by_all:
-        start = np.array(
-            [np.mean([choices[p].positions[k] for p, k in t.members], axis=0) for t in seen_by_all]
-        )
+        # started from a pair's point of each (the refinement converges from there)
+        start = np.array([choices[t.members[0][0]].positions[t.members[0][1]] for t in seen_by_all])
         views = [rig.view(c) for c in CAMERAS]
         observed = [
             np.array([tables[c].by_color[t.color][t.blobs[c]] for t in seen_by_all], dtype=np.float64)
