@@ -4,8 +4,10 @@ Every covered pixel is sampled by ``S x S`` rays (``supersample``), each the exa
 inverse of the camera's distortion at its sub-sample position (cached per camera, see
 :meth:`CameraModel.subsample_rays`). Rays are intersected analytically with spheres,
 capsules, boxes and quads; a depth buffer keeps the nearest surface per sub-sample;
-surfaces are Lambert-shaded by the scene's directional light plus ambient light,
-without shadows; the background is black (thesis 5.1.4). A pixel's value is the mean
+surfaces are Lambert-shaded by the scene's directional lights plus ambient light
+(tinted or white), without shadows; the background is black (thesis 5.1.4), or a
+*backdrop* image rendered once (a wall far behind the scene) that shows through
+wherever the frame's surfaces leave a pixel or part of one uncovered. A pixel's value is the mean
 of its sub-samples, so the edge of a 5 px marker is area-sampled and its centroid is
 sub-pixel true.
 

@@ -1,10 +1,12 @@
 """Write a complete synthetic session: the rendered frames, the calibration, the truth.
 
 :func:`synthesize_session` renders a motion through the synthetic rig and writes a
-session in the session format (root.xml, calibration.xml, the thesis subject's
-hand_dimensions.xml, thresholds for the glove's colours, the rig's p1/p2_stereo.xml,
-cam_N/data.xml with JPEG frames) plus ``ground_truth.json``
-(:mod:`handle_app.core.synth.ground_truth`).
+session in the session format (root.xml, calibration.xml, the rendered subject's
+hand_dimensions.xml, thresholds for the glove's colours under the scene's lighting, the
+rig's p1/p2_stereo.xml, cam_N/data.xml with JPEG frames) plus ``ground_truth.json``
+(:mod:`handle_app.core.synth.ground_truth`). ``SynthOptions.variant`` chooses the
+cameras, rig, fixture, glove, hand, placement, lighting and background
+(:mod:`handle_app.core.synth.variants`; by default the thesis set-up).
 
 Rendering runs in worker processes, frame sets in parallel; files are written by the
 calling process in frame order. Every frame's noise comes from its own generator

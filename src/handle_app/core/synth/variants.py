@@ -701,3 +701,18 @@ def with_markers(variant: Variant, finger: float, wrist: float) -> Variant:
         variant,
         hand=replace(variant.hand, markers=MarkerDimensions(finger_diameter=finger, wrist_diameter=wrist)),
     )
+
+
+def named_variants() -> dict[str, Variant]:
+    """The cases issue 11 reports, by name: the thesis set-up as rendered, then with a
+    fixture of other sides, cameras of 1280x960 (focal length doubled), and the hand at
+    430 mm and at 880 mm; each one thing changed."""
+    thesis = Variant.thesis()
+    other_fixture = Fixture.triangle(22.0, 26.0, 38.0)
+    return {
+        "thesis": thesis,
+        "fixture": replace(thesis, name="fixture", fixture=other_fixture),
+        "1280x960": replace(with_resolution(thesis, (1280, 960)), name="1280x960"),
+        "430mm": replace(thesis, name="430mm", distance=430.0),
+        "880mm": replace(thesis, name="880mm", distance=880.0),
+    }
