@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import replace
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -11,11 +12,13 @@ import pytest
 from handle_app.core.synth.glove import GLOVE_COLORS
 from handle_app.core.synth.glove_thresholds import glove_color_thresholds
 from handle_app.core.synth.ground_truth import clean_views
+from handle_app.core.synth.motions import Motion
 from handle_app.core.synth.render import render_backdrop, render_camera, render_rig
 from handle_app.core.synth.rig import Rig, thesis_rig
 from handle_app.core.synth.scene import Light, Lighting, MarkerId, Quad, QuadTexture, Scene, Sphere
 from handle_app.core.synth.sensor import SensorModel, capture_bgr
-from handle_app.core.synth.variants import LightingKind
+from handle_app.core.synth.synthesize import SynthOptions, synthesize_session
+from handle_app.core.synth.variants import Background, LightingKind, Variant
 from handle_app.core.transforms import rigid
 
 NO_AMBIENT = Lighting(direction=np.array([0.3, -0.8, -0.5]), intensity=0.6, ambient=0.0)
@@ -129,3 +132,17 @@ def test_clean_views() -> None:
     assert clean.tolist() == [False, False, True, True, False]
     shown[1] = 0  # a marker the camera does not show merges with nothing
     assert clean_views(colors, centres, radii, shown, coverage).tolist() == [True, False, True, True, False]
+
+
+def test_each_background_is_its_own(tmp_path: Path) -> None:
+    """Backdrops are cached per worker: sessions of different walls in one process
+    must each show their own."""
+    images = {}
+    for background in (Background.GREY, Background.TEXTURED):
+        variant = replace(Variant.thesis(), name=background.value, background=background)
+        path = tmp_path / background.value
+        synthesize_session(path, SynthOptions(Motion.FIST, 1, workers=1, variant=variant))
+        images[background] = cv2.imread(str(path / "cam_2" / "000000.jpg")).astype(np.float64)
+    corner = (slice(0, 60), slice(0, 60))  # wall only
+    assert np.std(images[Background.GREY][corner]) < 3.0
+    assert np.std(images[Background.TEXTURED][corner]) > 10.0

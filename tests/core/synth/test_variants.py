@@ -73,6 +73,7 @@ def test_every_marker_of_a_random_variant_is_in_view_of_two_cameras(seed: int) -
 def test_calibration_files_are_the_rendered_cameras(mounted: tuple[Path, Variant]) -> None:
     path, variant = mounted
     session = Session.open(path)
+    assert session.check() == []
     truth = read_ground_truth(path / "ground_truth.json")
     rig = variant_rig(variant)
     width, height = variant.image_size

@@ -48,7 +48,7 @@ from handle_app.core.synth.ground_truth import (
 from handle_app.core.synth.motions import FrameContent, Motion, motion_frames
 from handle_app.core.synth.render import MarkerVisibility, Rendering, render_backdrop, render_rig
 from handle_app.core.synth.rig import Rig
-from handle_app.core.synth.scene import MarkerId, Scene
+from handle_app.core.synth.scene import MarkerId, Quad, Scene
 from handle_app.core.synth.sensor import JPEG_QUALITY, NOISE_SIGMA, SensorModel, capture_bgr, encode_jpeg
 from handle_app.core.synth.variants import (
     RigSpec,
@@ -136,9 +136,17 @@ def _worker_rig(variant: Variant) -> Rig:
 _BACKDROPS: dict[tuple[RigSpec | None, str, bytes], list[np.ndarray]] = {}
 
 
+def _quad_bytes(quad: Quad) -> bytes:
+    """Everything that makes ``quad`` look as it does, as bytes (a cache key)."""
+    numbers = np.concatenate(
+        [np.ravel(quad.quad2ref), quad.size, quad.albedo, quad.albedo_alt, [quad.square]]
+    ).astype(np.float64)
+    return numbers.tobytes() + quad.texture.value.encode()
+
+
 def _backdrops(content: FrameContent, variant: Variant, rig: Rig) -> list[np.ndarray]:
     """The backdrop of ``content`` in each camera, rendered once per worker process."""
-    key = (variant.rig, variant.lighting.value, b"".join(q.quad2ref.tobytes() for q in content.backdrop))
+    key = (variant.rig, variant.lighting.value, b"".join(_quad_bytes(q) for q in content.backdrop))
     images = _BACKDROPS.get(key)
     if images is None:
         _BACKDROPS.clear()
