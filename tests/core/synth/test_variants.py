@@ -220,3 +220,10 @@ def test_cli_renders_a_variant(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert (
         main(["synth", str(tmp_path / "w"), "--motion", "fist", "--frames", "1", "--resolution", "9x9"]) == 2
     )
+
+
+def test_random_lenses_are_valid_over_their_images() -> None:
+    """Every random variant's distortion is invertible over its images (redrawn where not)."""
+    for seed in range(100):
+        rig = variant_rig(random_variant(seed))  # raises SynthError where a lens folds back
+        assert all(camera.image_size == rig.camera(2).image_size for camera in rig.cameras)

@@ -470,6 +470,25 @@ def random_camera(rng: np.random.Generator, image_size: tuple[int, int], hfov_de
     return CameraSpec((float(fx), float(fy)), (float(cx), float(cy)), (k1, k2, float(p1), float(p2), 0.0))
 
 
+def lens_is_valid(spec: CameraSpec, image_size: tuple[int, int]) -> bool:
+    """Whether the lens model of ``spec`` is invertible over the whole image (its
+    distortion does not fold back inside the image and a margin around it)."""
+    camera = CameraModel(0, spec.camera_matrix(), np.array(spec.distortion), image_size, np.eye(4))
+    try:
+        camera.normalized_bounds()
+    except SynthError:
+        return False
+    return True
+
+
+def valid_random_camera(rng: np.random.Generator, image_size: tuple[int, int], hfov_deg: float) -> CameraSpec:
+    """:func:`random_camera`, drawn again until its lens model is valid over the image."""
+    while True:
+        spec = random_camera(rng, image_size, hfov_deg)
+        if lens_is_valid(spec, image_size):
+            return spec
+
+
 FIXTURE_SHAPES = ("scalene", "isosceles", "near-equilateral")
 
 
@@ -547,9 +566,9 @@ def random_variant(seed: int) -> Variant:
     rig = RigSpec(
         image_size=image_size,
         cameras=(
-            random_camera(rng, image_size, hfov),
-            random_camera(rng, image_size, hfov),
-            random_camera(rng, image_size, hfov),
+            valid_random_camera(rng, image_size, hfov),
+            valid_random_camera(rng, image_size, hfov),
+            valid_random_camera(rng, image_size, hfov),
         ),
         baselines=(baseline * rng.uniform(0.9, 1.1), baseline * rng.uniform(0.9, 1.1)),
         forward=float(rng.uniform(0.0, 100.0)),
