@@ -94,10 +94,11 @@ XFAIL: dict[str, str] = {
     "fixture": FIXTURE_SIDES,
     "fixture-measured": FIXTURE_SIDES + "; <fixture> is not read",
     "fixture-mounted": FIXTURE_SIDES,
-    "markers-8-18": PIXEL_SIZES,
+    "markers-8-18": PIXEL_SIZES
+    + "; all markers found but the 18 mm wrist markers miss the triangle by > 4 mm",
     "1280x720": PIXEL_SIZES,
     "1280x960": PIXEL_SIZES,
-    "430mm": PIXEL_SIZES + "; wrist markers merge in camera 2",
+    "430mm": PIXEL_SIZES + "; only 2 of the 3 wrist markers reconstructed, no base frame",
     "1000mm": PIXEL_SIZES,
     "textured-wall": WALL + ": w3 labelled 6 mm off in every frame, 3D median 0.7 mm (0.28 on black)",
     "warm-grey-wall": WALL + ": no base frame (the wrist triangle's sides off by more than 4 mm)",
