@@ -73,6 +73,7 @@ def test_every_marker_of_a_random_variant_is_in_view_of_two_cameras(seed: int) -
 def test_calibration_files_are_the_rendered_cameras(mounted: tuple[Path, Variant]) -> None:
     path, variant = mounted
     session = Session.open(path)
+    assert session.check() == []
     truth = read_ground_truth(path / "ground_truth.json")
     rig = variant_rig(variant)
     width, height = variant.image_size
@@ -219,3 +220,10 @@ def test_cli_renders_a_variant(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert (
         main(["synth", str(tmp_path / "w"), "--motion", "fist", "--frames", "1", "--resolution", "9x9"]) == 2
     )
+
+
+def test_random_lenses_are_valid_over_their_images() -> None:
+    """Every random variant's distortion is invertible over its images (redrawn where not)."""
+    for seed in range(100):
+        rig = variant_rig(random_variant(seed))  # raises SynthError where a lens folds back
+        assert all(camera.image_size == rig.camera(2).image_size for camera in rig.cameras)
