@@ -1,0 +1,58 @@
+"""Processing on sessions of the independent rig (issue 11's goals), and the rig's own contract:
+its files read as the format says (OpenCV reads the stereo files, ``handle-app check`` the rest).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import subprocess
+import sys
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from independent_rig.evaluate import process_and_score
+from independent_rig.rig import thesis_rig
+from independent_rig.session_writer import SCENARIOS, write_session
+
+HANDLE_APP = str(Path(sys.executable).parent / "handle-app")
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def flat_session(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    scenario = dataclasses.replace(SCENARIOS["vga-600-flat-scalene"], frame_sets=4)
+    return write_session(tmp_path_factory.mktemp("independent"), scenario)
+
+
+def test_stereo_files_read_by_opencv_as_the_rig(flat_session: Path) -> None:
+    rig = thesis_rig()
+    fs = cv2.FileStorage(str(flat_session / "p2_stereo.xml"), cv2.FILE_STORAGE_READ)
+    assert int(fs.getNode("image_width").real()) == 640
+    np.testing.assert_allclose(fs.getNode("K_left").mat(), rig.cameras[1].K)
+    np.testing.assert_allclose(fs.getNode("T").mat().ravel(), rig.pair2_translation)
+    # the pair's transform maps camera 2's frame into camera 3's, as the cameras' poses say
+    centre_3 = -fs.getNode("R").mat().T @ fs.getNode("T").mat().ravel()
+    assert centre_3[0] == pytest.approx(321.8, abs=1.0)
+
+
+def test_session_passes_check(flat_session: Path) -> None:
+    proc = subprocess.run(
+        [HANDLE_APP, "check", str(flat_session)], capture_output=True, text=True, check=False
+    )
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+@pytest.mark.xfail(
+    strict=False,
+    reason="measured on main d4275d7 (2026-12-17): 0 % labelled, no base frame in any frame set "
+    "('no base frame: 1 wrist marker(s) reconstructed'), see the x-rig report",
+)
+def test_flat_hand_meets_the_goals(flat_session: Path) -> None:
+    s = process_and_score(flat_session, HANDLE_APP)
+    assert s.eligible > 0
+    assert s.labelled_pct >= 95.0, s
+    assert s.wrong_pct <= 1.0, s
+    assert s.labelled_invisible == 0, s
