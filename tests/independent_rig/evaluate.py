@@ -180,18 +180,28 @@ def process_and_score(session: Path, handle_app: str = "handle-app", timeout: fl
     return score(session, proc.returncode, seconds, proc.stderr + proc.stdout[-300:])
 
 
+_COLUMNS = (
+    ("rc", "exit_code"),
+    ("elig", "eligible"),
+    ("recon%", "reconstructed_pct"),
+    ("wrist%", "wrist_reconstructed_pct"),
+    ("label%", "labelled_pct"),
+    ("wrong%", "wrong_pct"),
+    ("invis", "labelled_invisible"),
+    ("med mm", "error_median_mm"),
+    ("p95 mm", "error_p95_mm"),
+    ("base", "base_frame_found"),
+    ("ax deg", "base_frame_axis_err_deg"),
+)
+
+
 def format_table(scores: list[SessionScore]) -> str:
-    head = (
-        f"{'session':34} {'rc':>2} {'elig':>5} {'recon%':>6} {'wrist%':>6} {'label%':>6} {'wrong%':>6} "
-        f"{'invis':>5} {'med mm':>6} {'p95 mm':>6} {'base':>5} {'ax deg':>6}"
-    )
-    rows = [head]
+    """A header and one row per session of the scores' columns."""
+    rows = [f"{'session':34} " + " ".join(f"{h:>6}" for h, _ in _COLUMNS)]
     for s in scores:
-        rows.append(
-            f"{s.session:34} {s.exit_code:>2} {s.eligible:>5} {s.reconstructed_pct:>6} "
-            f"{s.wrist_reconstructed_pct:>6} {s.labelled_pct:>6} {s.wrong_pct:>6} {s.labelled_invisible:>5} "
-            f"{s.error_median_mm:>6} {s.error_p95_mm:>6} {s.base_frame_found:>2}/{s.frame_sets:<2} {s.base_frame_axis_err_deg:>6}"
-        )
+        cells = [str(getattr(s, attr)) for _, attr in _COLUMNS]
+        cells[9] += f"/{s.frame_sets}"
+        rows.append(f"{s.session:34} " + " ".join(f"{c:>6}" for c in cells))
     return "\n".join(rows)
 
 
