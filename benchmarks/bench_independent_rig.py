@@ -53,6 +53,9 @@ def main() -> int:
         print(format_table(scores))
         for s in scores:
             print(f"{s.session}: exit {s.exit_code}, {s.seconds} s; problems {s.problems}")
+            print(
+                f"  not reconstructed (eligible markers without a point within 5 mm): {s.not_reconstructed}"
+            )
         if args.json:
             args.json.write_text(json.dumps([dataclasses.asdict(s) for s in scores], indent=1))
     return 0

@@ -48,6 +48,7 @@ class SessionScore:
     base_frame_found: int = 0
     base_frame_axis_err_deg: float = float("nan")  # median of the worst axis angle
     problems: dict[str, int] = field(default_factory=dict)
+    not_reconstructed: dict[str, int] = field(default_factory=dict)  # eligible markers without a point
     stderr_tail: str = ""
 
 
@@ -99,6 +100,7 @@ def score(session: Path, exit_code: int, seconds: float, stderr: str) -> Session
     labelled = any_label = recon = wrist_elig = wrist_recon = wrong = 0
     axis_errs: list[float] = []
     problems: Counter[str] = Counter()
+    missed: Counter[str] = Counter()
     for fr in frames:
         out_path = session / "output" / f"{fr['index']:06d}.xml"
         if not out_path.exists():
@@ -122,6 +124,8 @@ def score(session: Path, exit_code: int, seconds: float, stderr: str) -> Session
                     labelled += 1
             near = any(np.linalg.norm(p - true) <= WRONG_MM for p in points)
             recon += near
+            if not near:
+                missed[f"{m['finger']}.{m['joint']}"] += 1
             if m["finger"] == "wrist":
                 wrist_elig += 1
                 wrist_recon += near
@@ -163,6 +167,7 @@ def score(session: Path, exit_code: int, seconds: float, stderr: str) -> Session
     if axis_errs:
         sc.base_frame_axis_err_deg = round(float(np.median(axis_errs)), 2)
     sc.problems = dict(problems.most_common(8))
+    sc.not_reconstructed = dict(missed.most_common(8))
     return sc
 
 
@@ -221,7 +226,7 @@ def main(argv: list[str] | None = None) -> int:
         print(format_table(scores[-1:]).splitlines()[1], flush=True)
     print(format_table(scores))
     for s in scores:
-        print(f"\n{s.session}: problems {s.problems}")
+        print(f"\n{s.session}: problems {s.problems}\n  not reconstructed {s.not_reconstructed}")
     if args.json:
         args.json.write_text(json.dumps([asdict(s) for s in scores], indent=1))
     return 0
