@@ -20,7 +20,9 @@ from pathlib import Path
 import numpy as np
 from lxml import etree
 
-from independent_rig.session_writer import TRUTH_FILE
+from independent_rig.hand import FINGER_MARKER_DIAMETER, WRIST_MARKER_DIAMETER
+from independent_rig.rig import Sensor, thesis_rig
+from independent_rig.session_writer import COLORS, TRUTH_FILE, WRIST_COLOR
 
 CLEAN = 0.9  # share of a marker's projected samples in front: seen cleanly by that camera
 SEEN_AT_ALL = 0.25  # below this in all but one camera: not visible, must not be labelled
@@ -92,6 +94,32 @@ def _problem_kind(text: str) -> str:
     return re.sub(r"-?\d+(\.\d+)?", "#", text)[:160]
 
 
+def separable_cameras(markers: list[dict], sensor: Sensor) -> list[list[bool]]:
+    """Per marker and camera: seen cleanly and its image disc at least 1 px apart from every other
+    marker of its colour (so a region of its own, no split needed)."""
+    rig = thesis_rig(sensor)
+    colors = [WRIST_COLOR if m["finger"] == "wrist" else COLORS[m["finger"]] for m in markers]
+    radii = np.array(
+        [WRIST_MARKER_DIAMETER if m["finger"] == "wrist" else FINGER_MARKER_DIAMETER for m in markers]
+    )
+    xyz = np.array([m["xyz"] for m in markers])
+    out = [[False] * 3 for _ in markers]
+    for c, cam in enumerate(rig.cameras):
+        pc = cam.to_cam(xyz)
+        uv = cam.project(pc)
+        r_px = cam.K[0, 0] * radii / 2.0 / pc[:, 2]
+        for i, m in enumerate(markers):
+            if not (m["in_image"][c] and m["unoccluded"][c] >= CLEAN):
+                continue
+            apart = all(
+                np.linalg.norm(uv[i] - uv[j]) > r_px[i] + r_px[j] + 1.0
+                for j in range(len(markers))
+                if j != i and colors[j] == colors[i]
+            )
+            out[i][c] = apart
+    return out
+
+
 def score(session: Path, exit_code: int, seconds: float, stderr: str) -> SessionScore:
     truth = json.loads((session / TRUTH_FILE).read_text())
     frames = truth["frames"]
@@ -101,7 +129,9 @@ def score(session: Path, exit_code: int, seconds: float, stderr: str) -> Session
     axis_errs: list[float] = []
     problems: Counter[str] = Counter()
     missed: Counter[str] = Counter()
+    sensor = Sensor(truth["scenario"]["sensor"])
     for fr in frames:
+        separable = separable_cameras(fr["markers"], sensor)
         out_path = session / "output" / f"{fr['index']:06d}.xml"
         if not out_path.exists():
             problems["(no output file)"] += 1
@@ -111,7 +141,7 @@ def score(session: Path, exit_code: int, seconds: float, stderr: str) -> Session
             problems[_problem_kind(p)] += 1
         points = list(out["labels"].values()) + out["unassigned"]
         truth_by_label = {(m["finger"], m["joint"]): m for m in fr["markers"]}
-        for m in fr["markers"]:
+        for k, m in enumerate(fr["markers"]):
             clean = sum(1 for u, ii in zip(m["unoccluded"], m["in_image"], strict=True) if ii and u >= CLEAN)
             if clean < 2:
                 continue
@@ -125,7 +155,9 @@ def score(session: Path, exit_code: int, seconds: float, stderr: str) -> Session
             near = any(np.linalg.norm(p - true) <= WRONG_MM for p in points)
             recon += near
             if not near:
-                missed[f"{m['finger']}.{m['joint']}"] += 1
+                apart = [c + 1 for c in range(3) if separable[k][c]]
+                why = "apart in cams " + "".join(map(str, apart)) if len(apart) >= 2 else "touches its colour"
+                missed[f"{m['finger']}.{m['joint']} ({why})"] += 1
             if m["finger"] == "wrist":
                 wrist_elig += 1
                 wrist_recon += near
