@@ -24,6 +24,9 @@ from independent_rig.hand import FINGER_MARKER_DIAMETER, WRIST_MARKER_DIAMETER
 from independent_rig.rig import Sensor, thesis_rig
 from independent_rig.session_writer import COLORS, TRUTH_FILE, WRIST_COLOR
 
+DETAILS: list[str] = []
+"""One line per refused marker of the last :func:`diagnose` run."""
+
 
 def diagnose(folder: Path, frames: list[int] | None = None) -> Counter[str]:
     """Counts of (marker kind, camera, verdict) over the frame sets."""
@@ -59,12 +62,9 @@ def diagnose(folder: Path, frames: list[int] | None = None) -> Counter[str]:
                 near = [b for b in blobs if np.linalg.norm(b.centroid - uv) <= max(1.5, 0.6 * r_px)]
                 if near:
                     b = near[0]
-                    verdict = "found" if b.kind.value == kind else f"found as {b.kind.value}"
-                    verdict += (
-                        f" (area {b.area:.0f}, expected {np.pi * r_px**2:.0f})"
-                        if b.kind.value != kind
-                        else ""
-                    )
+                    same = b.kind.value in (kind, "undecided")  # undecided: told by its depth later
+                    verdict = "found" if same else f"found as {b.kind.value}"
+                    verdict += "" if same else f" (area {b.area:.0f}, expected {np.pi * r_px**2:.0f})"
                 else:
                     rej = [
                         r
@@ -75,6 +75,11 @@ def diagnose(folder: Path, frames: list[int] | None = None) -> Counter[str]:
                     merged = any(np.linalg.norm(b.centroid - uv) <= r_px * 2.5 for b in blobs)
                     if rej:
                         verdict = "refused: " + rej[0].reason.split(":")[0][:60]
+                        r = rej[0]
+                        DETAILS.append(
+                            f"frame {fr['index']} cam{c + 1} {m['finger']}.{m['joint']}: {r.reason} "
+                            f"(area {r.area:.0f}, ecc {r.eccentricity:.2f}, expected {np.pi * r_px**2:.0f})"
+                        )
                     elif merged:
                         verdict = "in a blob centred off it (merged?)"
                     else:
@@ -91,6 +96,7 @@ def main(argv: list[str]) -> int:
     frames = [int(a) for a in argv[1:]] or None
     for key, n in sorted(diagnose(folder, frames).items()):
         print(f"{n:5d}  {key}")
+    print("\n".join(DETAILS[:40]))
     return 0
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import sys
 from dataclasses import dataclass
+from enum import Enum
 from pathlib import Path
 
 import cv2
@@ -215,29 +216,51 @@ def rig_rays(sensor: Sensor, samples: int) -> list[Rays]:
     return _RAYS[(sensor, samples)]
 
 
-def calibrate_thresholds(rig: Rig, rays: Rays) -> dict[str, list[tuple[Array, Array]]]:
-    """HSV bounds per colour from the pixels of large shaded spheres in camera 2 (JPEG decoded);
-    ``rays`` are camera 2's."""
+class ThresholdSamples(Enum):
+    """What the colour calibration samples: large colour plates (tight saturation bounds: a small
+    marker's JPEG chroma is blurred into the dark glove) or glove-size markers at 600 mm."""
+
+    PLATES = "plates"
+    MARKERS = "markers"
+
+
+def calibrate_thresholds(
+    rig: Rig, rays: Rays, samples: ThresholdSamples = ThresholdSamples.MARKERS
+) -> dict[str, list[tuple[Array, Array]]]:
+    """HSV bounds per colour from the pixels of shaded spheres in camera 2 (JPEG decoded), over the
+    dark glove; ``rays`` are camera 2's."""
     cam = rig.cameras[1]
     rng = np.random.default_rng(7)
     out: dict[str, list[tuple[Array, Array]]] = {}
-    for k, name in enumerate(ALBEDO):
-        centre = np.array([(k - 2) * 0.0, 0.0, 600.0])
-        sphere = hm.Sphere(centre, 50.0, "marker", ("plate", name), name)
-        r = render(cam, rays, [sphere], rng)
-        bgr = cv2.imdecode(np.frombuffer(encode_jpeg(r.image), np.uint8), cv2.IMREAD_COLOR)
+    if samples is ThresholdSamples.PLATES:
+        spheres = [(np.array([0.0, 0.0, 600.0]), 50.0)]
+        core, lo_pct = 0.85, 1.0
+    else:
+        spheres = [
+            (np.array([x, y, 600.0]), r)
+            for x in (-60.0, -20.0, 20.0, 60.0)
+            for y, r in ((-40.0, 3.0), (0.0, 3.0), (40.0, 7.5))
+        ]
+        core, lo_pct = 0.6, 2.0
+    glove = hm.Sphere(np.array([0.0, 0.0, 900.0]), 280.0, "glove")
+    yy, xx = np.mgrid[0 : cam.height, 0 : cam.width]
+    for name in ALBEDO:
+        markers = [hm.Sphere(c, r, "marker", ("plate", name), name) for c, r in spheres]
+        rendered = render(cam, rays, [*markers, glove], rng)
+        bgr = cv2.imdecode(np.frombuffer(encode_jpeg(rendered.image), np.uint8), cv2.IMREAD_COLOR)
         assert bgr is not None
         hsv = cv2.cvtColor(bgr, cv2.COLOR_BGR2HSV).reshape(-1, 3).astype(np.float64)
-        uv = cam.project(centre[None])[0]
-        r_px = cam.K[0, 0] * 50.0 / 600.0
-        yy, xx = np.mgrid[0 : cam.height, 0 : cam.width]
-        inside = ((xx - uv[0]) ** 2 + (yy - uv[1]) ** 2).ravel() < (0.85 * r_px) ** 2
+        inside = np.zeros(xx.size, dtype=bool)
+        for c, r in spheres:
+            uv = cam.project(c[None])[0]
+            r_px = cam.K[0, 0] * r / c[2]
+            inside |= ((xx - uv[0]) ** 2 + (yy - uv[1]) ** 2).ravel() < (core * r_px) ** 2
         px = hsv[inside]
         hue = (px[:, 0] + 90.0) % 180.0  # centred away from the wrap for the statistics
-        h_lo = np.percentile(hue, 0.5) - 4.0 - 90.0
+        h_lo = np.percentile(hue, 100.0 - 99.5) - 4.0 - 90.0
         h_hi = np.percentile(hue, 99.5) + 5.0 - 90.0
-        s_lo = max(60.0, np.percentile(px[:, 1], 1.0) - 45.0)
-        v_lo = max(45.0, np.percentile(px[:, 2], 1.0) - 30.0)
+        s_lo = max(60.0, np.percentile(px[:, 1], lo_pct) - 40.0)
+        v_lo = max(45.0, np.percentile(px[:, 2], lo_pct) - 30.0)
         pairs: list[tuple[Array, Array]] = []
         for lo, hi in ((h_lo, h_hi), (h_lo + 180.0, h_hi + 180.0), (h_lo - 180.0, h_hi - 180.0)):
             a, b = max(0.0, np.floor(lo)), min(180.0, np.ceil(hi))
@@ -245,6 +268,15 @@ def calibrate_thresholds(rig: Rig, rays: Rays) -> dict[str, list[tuple[Array, Ar
                 pairs.append((np.array([a, s_lo, v_lo]), np.array([b, 256.0, 256.0])))
         out[name] = pairs
     return out
+
+
+def rewrite_thresholds(folder: Path, samples: ThresholdSamples) -> None:
+    """Calibrate the colours again (the images stay) into an existing session's thresholds."""
+    sensor = Sensor(json.loads((folder / TRUTH_FILE).read_text())["scenario"]["sensor"])
+    rays = rig_rays(sensor, 2)
+    write_color_thresholds(
+        folder / "color_thresholds.xml", calibrate_thresholds(thesis_rig(sensor), rays[1], samples)
+    )
 
 
 # -- the session ---------------------------------------------------------------------------------
@@ -343,6 +375,10 @@ def write_session(out: Path, sc: Scenario, log: bool = False) -> Path:
 
 
 def main(argv: list[str]) -> int:
+    if argv and argv[0] == "--rethreshold":  # --rethreshold plates|markers SESSION ...
+        for folder in argv[2:]:
+            rewrite_thresholds(Path(folder), ThresholdSamples(argv[1]))
+        return 0
     out = Path(argv[0])
     names = argv[1:] or list(SCENARIOS)
     for name in names:
