@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import re
+import shutil
 import subprocess
 import sys
 import time
@@ -204,7 +205,8 @@ def score(session: Path, exit_code: int, seconds: float, stderr: str) -> Session
 
 
 def process_and_score(session: Path, handle_app: str = "handle-app", timeout: float = 1200.0) -> SessionScore:
-    """Run processing on one session (output replaced) and score it."""
+    """Run processing on one session (output removed first, so a crash scores nothing) and score it."""
+    shutil.rmtree(session / "output", ignore_errors=True)
     t0 = time.monotonic()
     proc = subprocess.run(
         [handle_app, "process", "--overwrite", str(session)],

@@ -47,11 +47,16 @@ def test_session_passes_check(flat_session: Path) -> None:
 
 @pytest.mark.xfail(
     strict=False,
-    reason="measured on main d4275d7 (2026-12-17): 0 % labelled, no base frame in any frame set "
-    "('no base frame: 1 wrist marker(s) reconstructed'), see the x-rig report",
+    reason="main e766d22 (2026-12-17), 10 frame sets each: flat 0 % labelled, no base frame (the apex w3 "
+    "merges with w1 in camera 2 and the region is refused as too eccentric: '1 wrist marker(s) "
+    "reconstructed'); tilted 21 % labelled, 38 % of labels wrong (a base frame from a ghost wrist point). "
+    "g-stereo + g-hand merged: 100 % labelled, 0 % wrong on both (x-rig report)",
 )
-def test_flat_hand_meets_the_goals(flat_session: Path) -> None:
-    s = process_and_score(flat_session, HANDLE_APP)
+@pytest.mark.parametrize("name", ["vga-600-flat-scalene", "vga-600-tilted-scalene"])
+def test_processing_meets_the_goals(name: str, tmp_path: Path) -> None:
+    scenario = dataclasses.replace(SCENARIOS[name], frame_sets=4)
+    s = process_and_score(write_session(tmp_path, scenario), HANDLE_APP)
+    assert s.exit_code in (0, 1), s.stderr_tail
     assert s.eligible > 0
     assert s.labelled_pct >= 95.0, s
     assert s.wrong_pct <= 1.0, s
