@@ -248,17 +248,25 @@ def _add_capsule(out: list[Sphere], a: Array, b: Array, ra: float, rb: float) ->
         out.append(Sphere(a + s * (b - a), ra + s * (rb - ra), "glove"))
 
 
-def hand2ref(depth: float, tilt_deg: float, turn_deg: float, shift: Array) -> tuple[Array, Array]:
+def hand2ref(
+    depth: float, tilt_deg: float, turn_deg: float, shift: Array, roll_deg: float = 0.0
+) -> tuple[Array, Array]:
     """Rotation (3x3) and translation (3,) of the hand frame into the reference camera frame.
 
     Rest: fingers up (-Y of the camera), dorsum towards the cameras (-Z), thumb on the image's
-    left; ``tilt_deg`` turns the hand about its own X axis (pronation), ``turn_deg`` about the
+    left; ``tilt_deg`` turns the hand about its own X axis (pronation), ``roll_deg`` about its own Y
+    axis (the forearm no longer upright, so the fixture's plane leaves the rows), ``turn_deg`` about the
     camera's vertical. The palm's centre (55 mm along X) sits at ``depth`` mm plus ``shift``.
     """
     R0 = np.column_stack(  # columns: the hand's X, Y, Z in the camera frame
         [[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]]
     )
-    R = _rot(np.array([0.0, 1.0, 0.0]), turn_deg) @ R0 @ _rot(np.array([1.0, 0.0, 0.0]), tilt_deg)
+    R = (
+        _rot(np.array([0.0, 1.0, 0.0]), turn_deg)
+        @ R0
+        @ _rot(np.array([0.0, 1.0, 0.0]), roll_deg)
+        @ _rot(np.array([1.0, 0.0, 0.0]), tilt_deg)
+    )
     palm = np.array([55.0, 0.0, 0.0])
     t = np.array([0.0, 0.0, depth]) + shift - R @ palm
     return R, t

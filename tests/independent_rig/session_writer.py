@@ -41,6 +41,7 @@ class Scenario:
     fixture: str
     tilt_deg: float = 0.0
     turn_deg: float = 0.0
+    roll_deg: float = 0.0  # about the hand's Y: the fixture's plane no longer along the image rows
     frame_sets: int = 10
     write_fixture: bool = False
 
@@ -54,6 +55,7 @@ SCENARIOS = {
         Scenario(
             "vga-600-tilted-scalene", Sensor.VGA, 600.0, "flat", "scalene", tilt_deg=35.0, turn_deg=15.0
         ),
+        Scenario("vga-600-inclined-isosceles", Sensor.VGA, 600.0, "pinch", "isosceles", roll_deg=30.0),
         Scenario("vga-430-flat-isosceles", Sensor.VGA, 430.0, "spread", "isosceles"),
         Scenario("vga-880-flat-scalene", Sensor.VGA, 880.0, "flat", "scalene"),
         Scenario("vga-600-flat-format-triangle", Sensor.VGA, 600.0, "flat", "format-example"),
@@ -282,7 +284,7 @@ def rewrite_thresholds(folder: Path, samples: ThresholdSamples) -> None:
 # -- the session ---------------------------------------------------------------------------------
 
 
-def _frame_pose(sc: Scenario, i: int) -> tuple[hm.Pose, Array, float, float]:
+def _frame_pose(sc: Scenario, i: int) -> tuple[hm.Pose, Array, float, float, float]:
     """The pose of frame set i: from a near-flat start towards the scenario's pose, slight drift."""
     target = hm.POSES[sc.pose]
     rest = hm.POSES["flat"]
@@ -294,7 +296,7 @@ def _frame_pose(sc: Scenario, i: int) -> tuple[hm.Pose, Array, float, float]:
     abd = {f: w * target.abduction.get(f, 0.0) for f in hm.FINGERS}
     pose = hm.Pose(target.name, flexion, abd, w * target.wrist_flexion)  # type: ignore[arg-type]
     shift = np.array([12.0 * np.sin(0.35 * i), 6.0 * np.cos(0.27 * i), 10.0 * np.sin(0.21 * i)])
-    return pose, shift, sc.tilt_deg + 3.0 * np.sin(0.3 * i), sc.turn_deg + 2.0 * np.cos(0.4 * i)
+    return pose, shift, sc.tilt_deg + 3.0 * np.sin(0.3 * i), sc.turn_deg + 2.0 * np.cos(0.4 * i), sc.roll_deg
 
 
 def write_session(out: Path, sc: Scenario, log: bool = False) -> Path:
@@ -316,9 +318,9 @@ def write_session(out: Path, sc: Scenario, log: bool = False) -> Path:
     data_roots = [etree.Element("data", camera=str(cam.number)) for cam in rig.cameras]
     truth_frames = []
     for i in range(sc.frame_sets):
-        pose, shift, tilt, turn = _frame_pose(sc, i)
+        pose, shift, tilt, turn, roll = _frame_pose(sc, i)
         state = hm.hand_state(pose, fixture, COLORS, WRIST_COLOR)
-        R, t = hm.hand2ref(sc.depth, tilt, turn, shift)
+        R, t = hm.hand2ref(sc.depth, tilt, turn, shift, roll)
         spheres_ref = [
             hm.Sphere(R @ s.centre + t, s.radius, s.kind, s.label, s.color)
             for s in state.markers + state.occluders

@@ -50,7 +50,8 @@ def test_session_passes_check(flat_session: Path) -> None:
     reason="main e766d22 (2026-12-17), 10 frame sets each: flat 0 % labelled, no base frame (the apex w3 "
     "merges with w1 in camera 2 and the region is refused as too eccentric: '1 wrist marker(s) "
     "reconstructed'); tilted 21 % labelled, 38 % of labels wrong (a base frame from a ghost wrist point). "
-    "g-stereo + g-hand merged: 100 % labelled, 0 % wrong on both (x-rig report)",
+    "g-stereo + g-hand merged: flat 100 %; tilted 75 % (frame set 0: no base frame, the three wrist "
+    "markers lie on one image row and pair (1,2) leaves w1 and w3 unmatched) (x-rig report)",
 )
 @pytest.mark.parametrize("name", ["vga-600-flat-scalene", "vga-600-tilted-scalene"])
 def test_processing_meets_the_goals(name: str, tmp_path: Path) -> None:
