@@ -134,10 +134,11 @@ def score(session: Path, exit_code: int, seconds: float, stderr: str) -> Session
     for fr in frames:
         separable = separable_cameras(fr["markers"], sensor)
         out_path = session / "output" / f"{fr['index']:06d}.xml"
-        if not out_path.exists():
+        if out_path.exists():
+            out = read_output(out_path)
+        else:  # its markers still count as eligible and missed
             problems["(no output file)"] += 1
-            continue
-        out = read_output(out_path)
+            out = {"labels": {}, "unassigned": [], "base": None, "problems": []}
         for p in out["problems"]:
             problems[_problem_kind(p)] += 1
         points = list(out["labels"].values()) + out["unassigned"]

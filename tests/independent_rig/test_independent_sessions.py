@@ -45,20 +45,30 @@ def test_session_passes_check(flat_session: Path) -> None:
     assert proc.returncode == 0, proc.stdout + proc.stderr
 
 
-@pytest.mark.xfail(
-    strict=False,
-    reason="main e766d22 (2026-12-17), 10 frame sets each: flat 0 % labelled, no base frame (the apex w3 "
-    "merges with w1 in camera 2 and the region is refused as too eccentric: '1 wrist marker(s) "
-    "reconstructed'); tilted 21 % labelled, 38 % of labels wrong (a base frame from a ghost wrist point). "
-    "g-stereo + g-hand merged: flat 100 %; tilted 75 % (frame set 0: no base frame, the three wrist "
-    "markers lie on one image row and pair (1,2) leaves w1 and w3 unmatched) (x-rig report)",
-)
-@pytest.mark.parametrize("name", ["vga-600-flat-scalene", "vga-600-tilted-scalene"])
-def test_processing_meets_the_goals(name: str, tmp_path: Path) -> None:
+def _assert_goals(name: str, out: Path) -> None:
     scenario = dataclasses.replace(SCENARIOS[name], frame_sets=4)
-    s = process_and_score(write_session(tmp_path, scenario), HANDLE_APP)
+    s = process_and_score(write_session(out, scenario), HANDLE_APP)
     assert s.exit_code in (0, 1), s.stderr_tail
     assert s.eligible > 0
     assert s.labelled_pct >= 95.0, s
     assert s.wrong_pct <= 1.0, s
     assert s.labelled_invisible == 0, s
+
+
+def test_flat_hand_meets_the_goals(tmp_path: Path) -> None:
+    """Thesis cameras, hand at 600 mm, a scalene fixture of other sides than ours (50, 25.2, 41.6 mm).
+    Main d4275d7 failed it (0 % labelled: the fixture triangle was fixed, w1 and w3 merged in
+    camera 2); main 97f6438 labels 100 %."""
+    _assert_goals("vga-600-flat-scalene", tmp_path)
+
+
+@pytest.mark.xfail(
+    strict=False,
+    reason="main 97f6438 (2026-12-17): 75 % labelled with 4 frame sets (100 % with 10): frame set 0 has no "
+    "base frame (only w2 reconstructed): the tilted hand puts the three wrist markers on one "
+    "image row, camera 3 sees w1 partly hidden and w3 merged, and w1 and w3, found as blobs in cameras 1 "
+    "and 2, get no 3D point (x-rig report)",
+)
+def test_tilted_hand_meets_the_goals(tmp_path: Path) -> None:
+    """The hand pronated 35 degrees and turned 15 (the same fixture)."""
+    _assert_goals("vga-600-tilted-scalene", tmp_path)
