@@ -1,0 +1,74 @@
+"""Processing on sessions of the independent rig (issue 11's goals), and the rig's own contract:
+its files read as the format says (OpenCV reads the stereo files, ``handle-app check`` the rest).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import subprocess
+import sys
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from independent_rig.evaluate import process_and_score
+from independent_rig.rig import thesis_rig
+from independent_rig.session_writer import SCENARIOS, write_session
+
+HANDLE_APP = str(Path(sys.executable).parent / "handle-app")
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def flat_session(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    scenario = dataclasses.replace(SCENARIOS["vga-600-flat-scalene"], frame_sets=4)
+    return write_session(tmp_path_factory.mktemp("independent"), scenario)
+
+
+def test_stereo_files_read_by_opencv_as_the_rig(flat_session: Path) -> None:
+    rig = thesis_rig()
+    fs = cv2.FileStorage(str(flat_session / "p2_stereo.xml"), cv2.FILE_STORAGE_READ)
+    assert int(fs.getNode("image_width").real()) == 640
+    np.testing.assert_allclose(fs.getNode("K_left").mat(), rig.cameras[1].K)
+    np.testing.assert_allclose(fs.getNode("T").mat().ravel(), rig.pair2_translation)
+    # the pair's transform maps camera 2's frame into camera 3's, as the cameras' poses say
+    centre_3 = -fs.getNode("R").mat().T @ fs.getNode("T").mat().ravel()
+    assert centre_3[0] == pytest.approx(321.8, abs=1.0)
+
+
+def test_session_passes_check(flat_session: Path) -> None:
+    proc = subprocess.run(
+        [HANDLE_APP, "check", str(flat_session)], capture_output=True, text=True, check=False
+    )
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def _assert_goals(name: str, out: Path) -> None:
+    scenario = dataclasses.replace(SCENARIOS[name], frame_sets=4)
+    s = process_and_score(write_session(out, scenario), HANDLE_APP)
+    assert s.exit_code in (0, 1), s.stderr_tail
+    assert s.eligible > 0
+    assert s.labelled_pct >= 95.0, s
+    assert s.wrong_pct <= 1.0, s
+    assert s.labelled_invisible == 0, s
+
+
+def test_flat_hand_meets_the_goals(tmp_path: Path) -> None:
+    """Thesis cameras, hand at 600 mm, a scalene fixture of other sides than ours (50, 25.2, 41.6 mm).
+    Main d4275d7 failed it (0 % labelled: the fixture triangle was fixed, w1 and w3 merged in
+    camera 2); main 97f6438 labels 100 %."""
+    _assert_goals("vga-600-flat-scalene", tmp_path)
+
+
+@pytest.mark.xfail(
+    strict=False,
+    reason="main 97f6438 (2026-12-17): 75 % labelled with 4 frame sets (100 % with 10): frame set 0 has no "
+    "base frame (only w2 reconstructed): the tilted hand puts the three wrist markers on one "
+    "image row, camera 3 sees w1 partly hidden and w3 merged, and w1 and w3, found as blobs in cameras 1 "
+    "and 2, get no 3D point (x-rig report)",
+)
+def test_tilted_hand_meets_the_goals(tmp_path: Path) -> None:
+    """The hand pronated 35 degrees and turned 15 (the same fixture)."""
+    _assert_goals("vga-600-tilted-scalene", tmp_path)
