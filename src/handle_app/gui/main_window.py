@@ -9,7 +9,7 @@ cancel button; every error reaches the user through one :class:`ErrorSink`.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from PySide6.QtCore import QDateTime, QSettings
 from PySide6.QtGui import QAction, QCloseEvent, QKeySequence
@@ -39,6 +39,9 @@ from handle_app.gui.session_model import SessionModel
 from handle_app.gui.thresholds.thresholds_tab import ThresholdsTab
 from handle_app.gui.viewer.viewer_tab import ViewerTab
 from handle_app.gui.workers import ErrorSink, WorkContext, Worker, WorkerPool
+
+if TYPE_CHECKING:
+    from handle_app.gui.viewer import export_dialog
 
 MESSAGE_MS = 10_000
 """How long a status message stays (every one is also kept in the message log)."""
@@ -135,6 +138,7 @@ class MainWindow(QMainWindow):
         self._add_action(file_menu, "&Quit", self.close, QKeySequence.StandardKey.Quit)
         session_menu = self.menuBar().addMenu("&Session")
         self._add_action(session_menu, "&Process session", self.process_session, "Ctrl+P")
+        self._add_action(session_menu, "&Export…", self.export_session, "Ctrl+E")
         self._add_action(
             session_menu, "Export joint angles (&CSV)…", lambda: self.export_results(ExportKind.CSV)
         )
@@ -357,6 +361,31 @@ class MainWindow(QMainWindow):
             work,
             lambda _r: self.show_message(f"exported to {target}"),
         )
+
+    def export_session(self, request: export_dialog.ExportRequest | None = None) -> Worker | None:
+        """Export in a format the :class:`ExportDialog` asks for (unless ``request`` is given);
+        a dialog then says what was written and what is missing."""
+        session = self.model.session
+        if session is None:
+            return None
+        from handle_app.gui.viewer.export_dialog import ExportDialog, report_text  # noqa: PLC0415 (scipy, ezc3d: not at start-up)
+
+        if request is None:
+            request = ExportDialog(session, self, fill_gaps=self.model.fill_gaps).ask()
+            if request is None:
+                return None
+
+        def work(context: WorkContext) -> Any:
+            return session_actions.export_session(
+                session, request.fmt, request.path, request.options, context.progress
+            )
+
+        def done(report: Any) -> None:
+            self.show_message(f"exported {request.fmt.value.upper()} to {request.path}")
+            box = QMessageBox.warning if report.finished_with_problems else QMessageBox.information
+            box(self, "Export", report_text(report))
+
+        return self._run(f"Exporting {request.fmt.value.upper()}", work, done)
 
     def _open_recorded(self, path: Path) -> None:
         if self.open_session(path):

@@ -66,3 +66,16 @@ def export(session: Session, destination: Path, kind: ExportKind) -> Any:
     """
     function = _core_function(EXPORT_MODULE, EXPORT_FUNCTIONS[kind], f"{kind.value.upper()} export")
     return function(session, destination)
+
+
+def export_session(
+    session: Session, fmt: Any, destination: Path, options: Any, progress: Callable[[int, int], None]
+) -> Any:
+    """Export ``session`` as ``fmt`` (:class:`handle_app.core.export.ExportFormat`) with
+    ``options`` to ``destination``; the core's :class:`ExportReport`.
+
+    Raises:
+        HandleError: the export is not in this build, or the core's error.
+    """
+    function = _core_function(EXPORT_MODULE, "export_session", f"{str(fmt).upper()} export")
+    return function(session, fmt, destination, options, progress=progress)

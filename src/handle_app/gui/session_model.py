@@ -189,6 +189,7 @@ class SessionModel(QObject):
     session_changed = Signal()
     frame_changed = Signal(int)
     outputs_changed = Signal()
+    fill_gaps_changed = Signal(int)
     _index_progress = Signal(object, object, bool)  # session, ResultsIndex, complete
 
     def __init__(self, parent: QObject | None = None, *, image_cache_mb: float = IMAGE_CACHE_MB) -> None:
@@ -198,6 +199,8 @@ class SessionModel(QObject):
         self._current: int | None = None
         self._issues: list[SessionIssue] = []
         self._trajectories: SessionTrajectories | None = None
+        self._fill_gaps = 0
+        self._shown: tuple[SessionTrajectories, int, SessionTrajectories] | None = None  # (read, gap, shown)
         self._projections: dict[int, CameraProjection] = {}
         self._rectified: dict[int, RectifiedPairView | str] | None = None
         self._images: BoundedLru[int, dict[int, CameraImage]] = BoundedLru(
@@ -388,8 +391,28 @@ class SessionModel(QObject):
 
     @property
     def trajectories(self) -> SessionTrajectories | None:
-        """Every output of the session as arrays over its frame sets."""
-        return self._trajectories
+        """Every output of the session as arrays over its frame sets, gaps of up to
+        :attr:`fill_gaps` frame sets filled (the core's gap filling; ``filled`` marks them)."""
+        read = self._trajectories
+        if read is None or self._fill_gaps <= 0:
+            return read
+        from handle_app.core.export.trajectory_gaps import fill_trajectory_gaps  # noqa: PLC0415 (scipy: when asked)
+
+        if self._shown is None or self._shown[0] is not read or self._shown[1] != self._fill_gaps:
+            self._shown = (read, self._fill_gaps, fill_trajectory_gaps(read, self._fill_gaps))
+        return self._shown[2]
+
+    @property
+    def fill_gaps(self) -> int:
+        """The longest gap (frame sets) the trajectories are filled across; 0: none."""
+        return self._fill_gaps
+
+    def set_fill_gaps(self, frame_sets: int) -> None:
+        """Fill gaps of up to ``frame_sets`` in the trajectories shown (0: off); tell the widgets."""
+        frame_sets = max(0, int(frame_sets))
+        if frame_sets != self._fill_gaps:
+            self._fill_gaps = frame_sets
+            self.fill_gaps_changed.emit(frame_sets)
 
     @property
     def processed_count(self) -> int:

@@ -4,7 +4,8 @@ Thumb flexion, index flexion (from the results index's joint angles) and the
 thumb-index fingertip centre distance, over the session's time in seconds; the
 three plots share their time axis (zoom one, all follow). Each joint has its
 colour of the application's palette. Clicking a plot makes that frame set current.
-While a session's output files are still being read the plots fill in.
+While a session's output files are still being read the plots fill in. Values the
+model's gap filling set (:attr:`SessionModel.fill_gaps`) are drawn dashed.
 """
 
 from __future__ import annotations
@@ -42,6 +43,7 @@ class TrajectoryPanel(QWidget):
                 plot.item.setXLink(first.item)
         model.session_changed.connect(self.refresh)
         model.outputs_changed.connect(self.refresh)
+        model.fill_gaps_changed.connect(lambda _n: self.refresh())
         model.frame_changed.connect(self._on_frame)
         self.refresh()
 

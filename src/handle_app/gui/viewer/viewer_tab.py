@@ -15,6 +15,7 @@ from PySide6.QtWidgets import (
     QHBoxLayout,
     QLabel,
     QPushButton,
+    QSpinBox,
     QSplitter,
     QVBoxLayout,
     QWidget,
@@ -26,6 +27,9 @@ from handle_app.gui.viewer.camera_views import CameraViews, LabelMode
 from handle_app.gui.viewer.frame_slider import PAGE_STEP, FrameSlider
 from handle_app.gui.viewer.hand_gl_view import HandGLView
 from handle_app.gui.viewer.trajectory_panel import TrajectoryPanel
+
+MAX_FILL_GAP = 100
+"""The longest gap (frame sets) the viewer offers to fill."""
 
 
 class ViewerTab(QWidget):
@@ -51,6 +55,15 @@ class ViewerTab(QWidget):
         self.labels_box.setToolTip(
             "marker labels over the images: off, on, or for the marker under the cursor"
         )
+        self.fill_gaps_box = QSpinBox()
+        self.fill_gaps_box.setRange(0, MAX_FILL_GAP)
+        self.fill_gaps_box.setPrefix("fill gaps up to ")
+        self.fill_gaps_box.setSuffix(" frames")
+        self.fill_gaps_box.setSpecialValueText("fill gaps: off")
+        self.fill_gaps_box.setToolTip(
+            "fill a joint missing for at most this many frame sets from its neighbours "
+            "(as the export's gap filling); filled values are drawn dashed"
+        )
         self.frame_status = QLabel()
         self.frame_status.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
         for button in (
@@ -59,6 +72,7 @@ class ViewerTab(QWidget):
             self.export_xml_button,
             self.markers_box,
             self.labels_box,
+            self.fill_gaps_box,
         ):
             button.setFocusPolicy(Qt.FocusPolicy.NoFocus)
         tools = QHBoxLayout()
@@ -67,6 +81,7 @@ class ViewerTab(QWidget):
         tools.addWidget(self.export_xml_button)
         tools.addWidget(self.markers_box)
         tools.addWidget(self.labels_box)
+        tools.addWidget(self.fill_gaps_box)
         tools.addWidget(self.frame_status, 1)
 
         self.camera_views = CameraViews(model)
@@ -96,6 +111,7 @@ class ViewerTab(QWidget):
         self.labels_box.currentIndexChanged.connect(
             lambda _i: self.camera_views.set_label_mode(self.labels_box.currentData())
         )
+        self.fill_gaps_box.valueChanged.connect(model.set_fill_gaps)
         model.session_changed.connect(self._update_status)
         model.frame_changed.connect(lambda _f: self._update_status())
         model.outputs_changed.connect(self._update_status)
