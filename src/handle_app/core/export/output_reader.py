@@ -175,4 +175,35 @@ def read_output_quickly(path: Path) -> HandConfiguration:
         return read_hand_configuration(path, label)
 
 
-__all__ = ["read_output_quickly"]
+def _quick_markers(path: Path, label: str) -> list[LabelledPoint]:
+    root = parse_xml_file(path, label)
+    scale_node, markers = root.find("scale_factor"), root.find("markers")
+    if root.tag != "hand_configuration" or scale_node is None:
+        raise _UnexpectedError
+    scale = _number(scale_node)
+    if scale <= 0:
+        raise _UnexpectedError
+    if markers is None:
+        return []
+    return _points([m for m in _children(markers) if m.tag != "unassigned"], "marker", "joint", scale)
+
+
+def read_markers_quickly(path: Path) -> list[LabelledPoint]:
+    """The labelled markers of the output file at ``path``, as :func:`read_output_quickly` reads them.
+
+    Only the ``<markers>`` element (and the scale factor) is walked: for a file the
+    strict reader has read before (a current row of the results index), whose other
+    elements are known to be well-formed. Anything unexpected in them hands the file
+    to :func:`read_output_quickly`.
+
+    Raises:
+        SessionFormatError: what the strict reader raises for the file.
+    """
+    label = f"{OUTPUT_FOLDER}/{path.name}"
+    try:
+        return _quick_markers(path, label)
+    except (_UnexpectedError, ValueError, TypeError, KeyError, IndexError, AttributeError):
+        return read_output_quickly(path).markers
+
+
+__all__ = ["read_markers_quickly", "read_output_quickly"]

@@ -23,11 +23,12 @@ from pathlib import Path
 import numpy as np
 
 from handle_app.core.errors import HandleError, ProcessingError
-from handle_app.core.export.output_reader import read_output_quickly
+from handle_app.core.export.output_reader import read_markers_quickly, read_output_quickly
 from handle_app.core.hand.anatomy import FINGERS, WRIST, WRIST_MARKERS
 from handle_app.core.hand.dh import FrameKind, frame_specs
 from handle_app.core.hand.kinematics import chain_poses, frame1_to_ref
 from handle_app.core.hand.limits import JOINT_DOFS
+from handle_app.core.pipeline.results_index import OUTCOMES, ResultsIndex, output_stamps
 from handle_app.core.pipeline.runner import outcome_of
 from handle_app.core.processes import process_pool
 from handle_app.core.session import HandConfiguration, Session
@@ -84,6 +85,7 @@ class SessionResults:
             turns about, from the DH chains; None if not loaded.
         filled: array name (``markers``, ``joints``, ``angles``, ``bone_axes``,
             ``root_rotation``) -> (n, k) True where gap filling set the value.
+        has_markers: the markers were read (an export that writes none skips them).
         problems: what is missing or could not be read, one sentence each.
     """
 
@@ -101,6 +103,7 @@ class SessionResults:
     root_rotation: np.ndarray | None = None
     bone_axes: np.ndarray | None = None
     filled: dict[str, np.ndarray] = field(default_factory=dict)
+    has_markers: bool = True
     problems: list[str] = field(default_factory=list)
 
     @property
@@ -178,11 +181,19 @@ class _Rows:
 
 
 def read_rows(
-    output_folder: Path, slots: np.ndarray, frame_sets: np.ndarray, angles: bool, kinematics: bool
+    output_folder: Path,
+    slots: np.ndarray,
+    frame_sets: np.ndarray,
+    angles: bool,
+    kinematics: bool,
+    *,
+    markers_only: np.ndarray | None = None,
 ) -> _Rows:
     """Read the output files of ``frame_sets`` (m,), to go on samples ``slots`` (m,).
 
-    Module-level (and given plain arguments) so that worker processes can run it.
+    Of the files ``markers_only`` (m,) marks (their current results-index row gives the
+    rest), only the markers are read (:func:`read_markers_quickly`). Module-level (and
+    given plain arguments) so that worker processes can run it.
     """
     from handle_app.core.hand.angles import joint_angles  # noqa: PLC0415  (FK only when asked)
 
@@ -199,8 +210,16 @@ def read_rows(
         unprocessed=[],
         unreadable=[],
     )
+    only = markers_only.tolist() if markers_only is not None else [False] * m
     for row, index in enumerate(frame_sets.tolist()):
         path = output_folder / output_file_name(index)
+        if only[row]:
+            try:
+                for point in read_markers_quickly(path):
+                    rows.markers[row, _MARKER_COLUMN[f"{point.finger}.{point.name}"]] = point.position
+            except HandleError as error:  # changed since the index was made: the index row is kept
+                rows.unreadable.append(str(error))
+            continue
         try:
             config = read_output_quickly(path) if path.exists() else None
         except HandleError as error:
@@ -228,21 +247,71 @@ def read_rows(
 
 
 def _read_all(
-    output_folder: Path, slots: np.ndarray, on_sample: np.ndarray, angles: bool, kinematics: bool
+    output_folder: Path,
+    slots: np.ndarray,
+    on_sample: np.ndarray,
+    angles: bool,
+    kinematics: bool,
+    *,
+    markers_only: np.ndarray,
 ) -> Iterator[_Rows]:
-    """:func:`read_rows` over every sample of ``slots``: in worker processes for a long session."""
+    """:func:`read_rows` over every sample of ``slots`` (``markers_only``: (n,) over samples):
+    in worker processes for a long session."""
     workers = min(os.cpu_count() or 1, MAX_WORKERS)
+    if len(slots) == 0:
+        return
     if len(slots) < PARALLEL_FROM or workers < 2:
-        yield read_rows(output_folder, slots, on_sample[slots], angles, kinematics)
+        yield read_rows(
+            output_folder, slots, on_sample[slots], angles, kinematics, markers_only=markers_only[slots]
+        )
         return
     chunks = np.array_split(slots, math.ceil(len(slots) / CHUNK))
     with process_pool(workers) as pool:
         futures = [
-            pool.submit(read_rows, output_folder, chunk, on_sample[chunk], angles, kinematics)
+            pool.submit(
+                read_rows,
+                output_folder,
+                chunk,
+                on_sample[chunk],
+                angles,
+                kinematics,
+                markers_only=markers_only[chunk],
+            )
             for chunk in chunks
         ]
         for future in futures:
             yield future.result()
+
+
+def _index_rows(
+    session: Session, frame_sets: np.ndarray, angles: bool
+) -> tuple[ResultsIndex | None, np.ndarray]:
+    """The results index and, for each of ``frame_sets`` (m,), its current row or -1.
+
+    A row is current where the file's size and modification time are the ones it was
+    made from and the file was readable; with ``angles``, also where it holds an angle
+    (a row without any is read from the file, which says why: no base frame, a chain
+    the kinematics cannot follow).
+    """
+    rows = np.full(len(frame_sets), -1, dtype=np.int64)
+    index = ResultsIndex.load(session.output_folder)
+    if index is None or not len(index) or not len(frame_sets):
+        return index, rows
+    stamps = output_stamps(session.output_folder)
+    at = np.minimum(np.searchsorted(stamps.frames, frame_sets), max(len(stamps) - 1, 0))
+    on_disk = (stamps.frames[at] == frame_sets) if len(stamps) else np.zeros(len(frame_sets), dtype=bool)
+    found = np.minimum(np.searchsorted(index.frames, frame_sets), len(index) - 1)
+    current = (
+        on_disk
+        & (index.frames[found] == frame_sets)
+        & (index.sizes[found] == stamps.sizes[at])
+        & (index.mtimes_ns[found] == stamps.mtimes_ns[at])
+        & index.readable[found]
+    )
+    if angles:
+        current &= np.isfinite(index.angles[found]).any(axis=1)
+    rows[current] = found[current]
+    return index, rows
 
 
 def load_results(
@@ -250,13 +319,20 @@ def load_results(
     *,
     angles: bool = True,
     kinematics: bool = False,
+    with_markers: bool = True,
     progress: Callable[[int, int], None] | None = None,
 ) -> SessionResults:
     """Read ``session``'s output files onto the time grid (module doc).
 
+    Where the results index (:mod:`handle_app.core.pipeline.results_index`) has a
+    current row of a file, its outcome, joint centres and angles are taken from it
+    (they are what the file gives) and only what it lacks is read: the markers (if
+    ``with_markers``), or everything for ``kinematics``. Every other file is read whole.
+
     Args:
         angles: compute the joint angles (:func:`handle_app.core.hand.angles.joint_angles`).
         kinematics: keep the base frames and the bones' DH axes (for BVH).
+        with_markers: read the markers (without: ``markers`` is all NaN and ``has_markers`` False).
         progress: called with (done, total) after each frame set.
 
     Raises:
@@ -303,8 +379,16 @@ def load_results(
     unprocessed: list[int] = []
     unreadable: list[str] = []
     slots_used = np.flatnonzero(on_sample >= 0)
-    done = 0
-    for rows in _read_all(session.output_folder, slots_used, on_sample, angles, kinematics):
+    results_index, index_rows = (None, np.full(len(slots_used), -1, dtype=np.int64))
+    if not kinematics:
+        results_index, index_rows = _index_rows(session, on_sample[slots_used], angles)
+    from_index = np.zeros(n, dtype=bool)
+    from_index[slots_used[index_rows >= 0]] = True
+    to_read = slots_used if with_markers else slots_used[~from_index[slots_used]]
+    done = len(slots_used) - len(to_read)
+    for rows in _read_all(
+        session.output_folder, to_read, on_sample, angles, kinematics, markers_only=from_index
+    ):
         at = rows.slots
         markers[at], joints[at], complete[at] = rows.markers, rows.joints, rows.complete
         if angle_values is not None and rows.angles is not None:
@@ -320,6 +404,16 @@ def load_results(
         done += len(at)
         if progress is not None:
             progress(done, len(slots_used))
+    if results_index is not None and from_index.any():
+        at, rows_at = slots_used[index_rows >= 0], index_rows[index_rows >= 0]
+        joints[at] = results_index.joint_centres[rows_at]
+        complete[at] = results_index.model_complete[rows_at]
+        if angle_values is not None:
+            angle_values[at] = results_index.angles[rows_at]
+        for slot, code in zip(at.tolist(), results_index.outcomes[rows_at].tolist(), strict=True):
+            outcomes[slot] = OUTCOMES[code].value
+    if progress is not None and not len(to_read):
+        progress(len(slots_used), len(slots_used))
     if unprocessed:
         problems.append(
             f"frame sets {frame_ranges(unprocessed)} ({len(unprocessed)} of {len(timed)}) are not "
@@ -340,6 +434,7 @@ def load_results(
         angles=angle_values,
         root_rotation=root,
         bone_axes=bone_axes,
+        has_markers=with_markers,
         problems=problems,
     )
 
@@ -351,10 +446,8 @@ def missing_summary(results: SessionResults) -> list[str]:
     """
     processed = np.array([o not in (UNPROCESSED, NO_FRAME_SET) for o in results.outcomes])
     out: list[str] = []
-    for what, keys, values in (
-        ("marker", MARKER_KEYS, results.markers),
-        ("joint centre", JOINT_KEYS, results.joints),
-    ):
+    arrays = [("marker", MARKER_KEYS, results.markers)] if results.has_markers else []
+    for what, keys, values in (*arrays, ("joint centre", JOINT_KEYS, results.joints)):
         missing = ~np.isfinite(values).all(axis=2) & processed[:, None]  # (n, k)
         for column in np.flatnonzero(missing.any(axis=0)).tolist():
             frames = results.frame_sets[missing[:, column]].tolist()

@@ -125,7 +125,8 @@ def prepare(results: SessionResults, options: ExportOptions) -> list[str]:
     notes: list[str] = []
     if options.fill_gaps > 0:
         n = options.fill_gaps
-        results.markers, results.filled["markers"] = fill_gaps(results.markers, n)
+        if results.has_markers:
+            results.markers, results.filled["markers"] = fill_gaps(results.markers, n)
         results.joints, results.filled["joints"] = fill_gaps(results.joints, n)
         if results.angles is not None:
             results.angles, results.filled["angles"] = fill_gaps(results.angles, n)
@@ -137,8 +138,9 @@ def prepare(results: SessionResults, options: ExportOptions) -> list[str]:
             results.root_rotation = _orthonormal(flat.reshape(-1, 3, 3))
         counts = {name: int(mask.sum()) for name, mask in results.filled.items()}
         notes.append(
-            f"gap filling (gaps of up to {n} samples): filled {counts['markers']} marker and "
-            f"{counts['joints']} joint-centre positions"
+            f"gap filling (gaps of up to {n} samples): filled "
+            + (f"{counts['markers']} marker and " if "markers" in counts else "")
+            + f"{counts['joints']} joint-centre positions"
             + (f", {counts['angles']} angles" if "angles" in counts else "")
         )
     if options.lowpass_hz is not None:
@@ -146,7 +148,7 @@ def prepare(results: SessionResults, options: ExportOptions) -> list[str]:
             short = 0
             for name in ("markers", "joints", "angles"):
                 values = getattr(results, name)
-                if values is not None:
+                if values is not None and (name != "markers" or results.has_markers):
                     filtered = lowpass(values, results.rate, options.lowpass_hz)
                     setattr(results, name, filtered.values)
                     short += filtered.short_stretches
@@ -224,6 +226,7 @@ def export_session(
         session,
         angles=fmt in (ExportFormat.CSV, ExportFormat.SHADOW),
         kinematics=fmt is ExportFormat.BVH,
+        with_markers=fmt not in (ExportFormat.CSV, ExportFormat.SHADOW),
         progress=progress,
     )
     notes = prepare(results, options)
