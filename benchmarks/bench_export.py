@@ -8,7 +8,8 @@ its wall time, the CPU time and the peak resident memory of its process tree (th
 export and its reading workers, sampled from /proc every 0.1 s) are printed with the
 machine's load: on a loaded machine the CPU time says what an idle one would take
 (about CPU / 2 for the reading, which two workers share, plus the rest).
-Goal: under 10 s and under 500 MB for every format.
+Goal: under 10 s and under 500 MB for every format. The long session has the results
+index processing writes (``--no-index``: without, every file read whole).
 """
 
 from __future__ import annotations
@@ -21,8 +22,11 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 sys.path.insert(0, str(Path(__file__).parent))
 
+from handle_app.core.pipeline.results_index import ResultsIndex
 from handle_app.core.pipeline.runner import ProcessingOptions, process_session
 from handle_app.core.session import Session
 from handle_app.core.session.output import output_file_name
@@ -35,16 +39,26 @@ GOAL_SECONDS = 10.0
 GOAL_MB = 500.0
 
 
-def long_processed_session(folder: Path, frame_sets: int) -> Session:
-    """The sample processed, then cycled to ``frame_sets`` with its outputs hard-linked."""
+def long_processed_session(folder: Path, frame_sets: int, *, index: bool = True) -> Session:
+    """The sample processed, then cycled to ``frame_sets`` with its outputs hard-linked.
+
+    With ``index``, the long session gets the results index processing would have written:
+    the sample's rows cycled (a hard link has its source's size and modification time).
+    """
     source = folder / "sample"
     session = long_session(SAMPLE, source, len(Session.open(SAMPLE).frame_set_indices()))
     process_session(session, ProcessingOptions(workers=1))
     outputs = sorted(session.output_folder.glob("*.xml"))
     long = long_session(source, folder / "long", frame_sets)
     long.output_folder.mkdir()
-    for index in range(frame_sets):
-        os.link(outputs[index % len(outputs)], long.output_folder / output_file_name(index))
+    for frame in range(frame_sets):
+        os.link(outputs[frame % len(outputs)], long.output_folder / output_file_name(frame))
+    if index:
+        sample_index = ResultsIndex.load(session.output_folder)
+        assert sample_index is not None, "processing wrote no results index"
+        cycled = sample_index.select(np.arange(frame_sets) % len(sample_index))
+        cycled.frames[:] = np.arange(frame_sets)
+        cycled.save(long.output_folder)
     return long
 
 
@@ -70,11 +84,15 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--frames", type=int, default=10_000)
     parser.add_argument("--formats", default=",".join(FORMATS))
+    parser.add_argument(
+        "--no-index", action="store_true", help="no results index: every output file is read whole"
+    )
     args = parser.parse_args()
     print(f"machine: {os.cpu_count()} cores, load {os.getloadavg()[0]:.2f} (1 min)")
     with tempfile.TemporaryDirectory(prefix="handle-export-") as tmp:
-        session = long_processed_session(Path(tmp), args.frames)
-        print(f"session: {args.frames} frame sets ({SAMPLE.name} cycled)")
+        session = long_processed_session(Path(tmp), args.frames, index=not args.no_index)
+        with_index = "without" if args.no_index else "with"
+        print(f"session: {args.frames} frame sets ({SAMPLE.name} cycled), {with_index} its results index")
         for fmt in args.formats.split(","):
             seconds, cpu, megabytes, code = run_export(session.path, fmt, Path(tmp) / f"export.{fmt}")
             verdict = "ok" if seconds < GOAL_SECONDS and megabytes < GOAL_MB and code in (0, 1) else "MISSED"

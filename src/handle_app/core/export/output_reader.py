@@ -87,18 +87,29 @@ def _chain(element: etree._Element, scale: float) -> list[DHFrame]:
 
 
 def _points(items: list[etree._Element], tag: str, name_attribute: str, scale: float) -> list[LabelledPoint]:
-    points = []
+    """The points of ``items``, their coordinates parsed together (one list, one array)."""
+    keys: list[tuple[str, str]] = []
+    coordinates: list[etree._Element] = []
     for item in items:
         if item.tag != tag or set(item.attrib) != {"finger", name_attribute}:
             raise _UnexpectedError
         finger, name = str(item.get("finger")), str(item.get(name_attribute))
         if name not in _POINT_NAMES.get(finger, ()):
             raise _UnexpectedError
-        points.append(LabelledPoint(finger, name, _xyz(item) / scale))
-    return points
+        keys.append((finger, name))
+        coordinates.extend(item.iterchildren(etree.Element))
+    if [c.tag for c in coordinates] != list(_XYZ) * len(items) or any(
+        c.attrib or len(c) for c in coordinates
+    ):
+        raise _UnexpectedError
+    values = [float(c.text or "") for c in coordinates]
+    if not all(map(math.isfinite, values)):
+        raise _UnexpectedError
+    xyz = np.array(values).reshape(-1, 3) / scale  # (k, 3)
+    return [LabelledPoint(finger, name, xyz[i]) for i, (finger, name) in enumerate(keys)]
 
 
-def _quick(path: Path, label: str) -> HandConfiguration:
+def _quick(path: Path, label: str, *, joint_centres: bool = True) -> HandConfiguration:
     root = parse_xml_file(path, label)
     if root.tag != "hand_configuration" or not set(root.attrib) <= {"frame", "timestamp"}:
         raise _UnexpectedError
@@ -144,7 +155,7 @@ def _quick(path: Path, label: str) -> HandConfiguration:
             if item.attrib:
                 raise _UnexpectedError
             config.unassigned.append(_xyz(item) / scale)
-    if "joint_centers" in nodes:
+    if "joint_centers" in nodes and joint_centres:
         config.joint_centres = _points(_children(nodes["joint_centers"]), "joint", "name", scale)
     if "problems" in nodes:
         for item in _children(nodes["problems"]):
@@ -162,15 +173,18 @@ def _quick(path: Path, label: str) -> HandConfiguration:
     return config
 
 
-def read_output_quickly(path: Path) -> HandConfiguration:
+def read_output_quickly(path: Path, *, joint_centres: bool = True) -> HandConfiguration:
     """The output file at ``path``, as :func:`read_hand_configuration` reads it (module doc).
+
+    Without ``joint_centres`` the ``<joint_centers>`` element is not read (for a file the
+    strict reader has read before, whose joint centres the results index holds).
 
     Raises:
         SessionFormatError: what the strict reader raises for the file.
     """
     label = f"{OUTPUT_FOLDER}/{path.name}"
     try:
-        return _quick(path, label)
+        return _quick(path, label, joint_centres=joint_centres)
     except (_UnexpectedError, ValueError, TypeError, KeyError, IndexError, AttributeError):
         return read_hand_configuration(path, label)
 

@@ -192,7 +192,8 @@ def read_rows(
     """Read the output files of ``frame_sets`` (m,), to go on samples ``slots`` (m,).
 
     Of the files ``markers_only`` (m,) marks (their current results-index row gives the
-    rest), only the markers are read (:func:`read_markers_quickly`). Module-level (and
+    rest), only the markers (:func:`read_markers_quickly`) and with ``kinematics`` the DH
+    description are read. Module-level (and
     given plain arguments) so that worker processes can run it.
     """
     from handle_app.core.hand.angles import joint_angles  # noqa: PLC0415  (FK only when asked)
@@ -215,8 +216,7 @@ def read_rows(
         path = output_folder / output_file_name(index)
         if only[row]:
             try:
-                for point in read_markers_quickly(path):
-                    rows.markers[row, _MARKER_COLUMN[f"{point.finger}.{point.name}"]] = point.position
+                _read_what_the_index_lacks(rows, row, path, kinematics)
             except HandleError as error:  # changed since the index was made: the index row is kept
                 rows.unreadable.append(str(error))
             continue
@@ -244,6 +244,24 @@ def read_rows(
         except HandleError as error:
             rows.unreadable.append(f"{OUTPUT_FOLDER}/{path.name}: {error}")
     return rows
+
+
+def _read_what_the_index_lacks(rows: _Rows, row: int, path: Path, kinematics: bool) -> None:
+    """Row ``row`` of ``rows``: the markers of the file at ``path`` and, with ``kinematics``,
+    its base frame and the bones' DH axes (the joint centres are the index's)."""
+    if not kinematics:
+        points = read_markers_quickly(path)
+    else:
+        config = read_output_quickly(path, joint_centres=False)
+        points = config.markers
+        if rows.root is not None and rows.bone_axes is not None and config.base_frame is not None:
+            try:
+                rows.root[row] = config.base_frame.base2ref[:3, :3]
+                rows.bone_axes[row] = _bone_axes(config)
+            except HandleError as error:  # as read_rows says it
+                rows.unreadable.append(f"{OUTPUT_FOLDER}/{path.name}: {error}")
+    for point in points:
+        rows.markers[row, _MARKER_COLUMN[f"{point.finger}.{point.name}"]] = point.position
 
 
 def _read_all(
@@ -327,7 +345,8 @@ def load_results(
     Where the results index (:mod:`handle_app.core.pipeline.results_index`) has a
     current row of a file, its outcome, joint centres and angles are taken from it
     (they are what the file gives) and only what it lacks is read: the markers (if
-    ``with_markers``), or everything for ``kinematics``. Every other file is read whole.
+    ``with_markers``) and, for ``kinematics``, the base frame and DH chains. Every other
+    file is read whole.
 
     Args:
         angles: compute the joint angles (:func:`handle_app.core.hand.angles.joint_angles`).
@@ -379,12 +398,10 @@ def load_results(
     unprocessed: list[int] = []
     unreadable: list[str] = []
     slots_used = np.flatnonzero(on_sample >= 0)
-    results_index, index_rows = (None, np.full(len(slots_used), -1, dtype=np.int64))
-    if not kinematics:
-        results_index, index_rows = _index_rows(session, on_sample[slots_used], angles)
+    results_index, index_rows = _index_rows(session, on_sample[slots_used], angles)
     from_index = np.zeros(n, dtype=bool)
     from_index[slots_used[index_rows >= 0]] = True
-    to_read = slots_used if with_markers else slots_used[~from_index[slots_used]]
+    to_read = slots_used if with_markers or kinematics else slots_used[~from_index[slots_used]]
     done = len(slots_used) - len(to_read)
     for rows in _read_all(
         session.output_folder, to_read, on_sample, angles, kinematics, markers_only=from_index
