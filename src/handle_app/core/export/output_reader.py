@@ -73,23 +73,41 @@ def _xyz(element: etree._Element) -> np.ndarray:
     return np.array(_values(element, _XYZ))
 
 
+def _grandchild_values(items: list[etree._Element], tags: tuple[str, ...]) -> list[float]:
+    """The numbers of each of ``items``' children, which must be ``tags`` in order: one list."""
+    values = [c for item in items for c in item.iterchildren(etree.Element)]
+    if [c.tag for c in values] != list(tags) * len(items) or any(c.attrib or len(c) for c in values):
+        raise _UnexpectedError
+    numbers = [float(c.text or "") for c in values]
+    if not all(map(math.isfinite, numbers)):
+        raise _UnexpectedError
+    return numbers
+
+
 def _chain(element: etree._Element, scale: float) -> list[DHFrame]:
     if element.attrib and set(element.attrib) != {"name"}:
         raise _UnexpectedError
-    frames: list[DHFrame] = []
-    for item in _children(element):
-        number = int(str(item.tag).removeprefix("frame_"))
-        if item.attrib or (frames and number != frames[-1].number + 1):
-            raise _UnexpectedError
-        theta, d, a, alpha = _values(item, _DH)
-        frames.append(DHFrame(number, math.radians(theta), d / scale, a / scale, math.radians(alpha)))
-    return frames
+    items = _children(element)
+    numbers = [int(str(item.tag).removeprefix("frame_")) for item in items]
+    consecutive = not numbers or numbers == list(range(numbers[0], numbers[0] + len(numbers)))
+    if any(item.attrib for item in items) or not consecutive:
+        raise _UnexpectedError
+    v = _grandchild_values(items, _DH)
+    return [
+        DHFrame(
+            number,
+            math.radians(v[4 * k]),
+            v[4 * k + 1] / scale,
+            v[4 * k + 2] / scale,
+            math.radians(v[4 * k + 3]),
+        )
+        for k, number in enumerate(numbers)
+    ]
 
 
 def _points(items: list[etree._Element], tag: str, name_attribute: str, scale: float) -> list[LabelledPoint]:
     """The points of ``items``, their coordinates parsed together (one list, one array)."""
     keys: list[tuple[str, str]] = []
-    coordinates: list[etree._Element] = []
     for item in items:
         if item.tag != tag or set(item.attrib) != {"finger", name_attribute}:
             raise _UnexpectedError
@@ -97,15 +115,7 @@ def _points(items: list[etree._Element], tag: str, name_attribute: str, scale: f
         if name not in _POINT_NAMES.get(finger, ()):
             raise _UnexpectedError
         keys.append((finger, name))
-        coordinates.extend(item.iterchildren(etree.Element))
-    if [c.tag for c in coordinates] != list(_XYZ) * len(items) or any(
-        c.attrib or len(c) for c in coordinates
-    ):
-        raise _UnexpectedError
-    values = [float(c.text or "") for c in coordinates]
-    if not all(map(math.isfinite, values)):
-        raise _UnexpectedError
-    xyz = np.array(values).reshape(-1, 3) / scale  # (k, 3)
+    xyz = np.array(_grandchild_values(items, _XYZ)).reshape(-1, 3) / scale  # (k, 3)
     return [LabelledPoint(finger, name, xyz[i]) for i, (finger, name) in enumerate(keys)]
 
 
