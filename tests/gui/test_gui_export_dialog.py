@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from PySide6.QtCore import QSettings, Qt
-from PySide6.QtWidgets import QDialog, QFileDialog, QMessageBox
+from PySide6.QtWidgets import QDialog, QFileDialog, QMenu, QMessageBox
 
 from handle_app.core.export import ExportFormat, ExportOptions, default_export_path
 from handle_app.core.export.trajectory_gaps import DISTANCE_KEY, fill_trajectory_gaps
@@ -56,6 +56,7 @@ def test_fill_gaps_box_fills_the_plots_from_the_core(qtbot, processed: Path) -> 
 
     tab.fill_gaps_box.setValue(1)
     shown = model.trajectories
+    assert read is not None
     expected = fill_trajectory_gaps(read, 1)
     np.testing.assert_array_equal(shown.joint_centres, expected.joint_centres)
     filled = shown.fingertip_distance(Finger.THUMB, Finger.INDEX)
@@ -105,7 +106,9 @@ def test_session_menu_export_runs_and_says_what_is_missing(
     monkeypatch.setattr(ExportDialog, "exec", answer)
     shown = _shown_messages(monkeypatch)
     action = next(a for a in window.menuBar().actions() if a.text() == "&Session")
-    export = next(a for a in action.menu().actions() if a.text() == "&Export…")
+    menu = action.menu()
+    assert isinstance(menu, QMenu)
+    export = next(a for a in menu.actions() if a.text() == "&Export…")
     export.trigger()
     qtbot.waitUntil(lambda: window._current_worker is None and bool(shown), timeout=60000)
     target = processed / "export" / "markers.trc"

@@ -52,5 +52,6 @@ def test_a_current_index_row_is_used_and_a_stale_one_is_not(processed_copy: Sess
     reread = load_results(processed_copy)
     (folder / INDEX_FILE).unlink()
     truth = load_results(processed_copy)  # from the files alone
+    assert shifted.angles is not None and reread.angles is not None
     np.testing.assert_allclose(shifted.angles[sample] - 1.0, reread.angles[sample], equal_nan=True, atol=1e-9)
     np.testing.assert_array_equal(reread.angles, truth.angles)
