@@ -7,9 +7,13 @@ Pipeline (nothing a capture thread does waits on disk or encoding)::
     camera 3 --capture thread--/    (full: newest discarded)                 (bounded)       JPEG + data.xml
 
 Each capture thread reads its camera, counts its drops (sequence and timestamp gaps),
-puts the frame on the common timeline (:class:`~handle_app.core.capture.matching.SlotMatcher`)
+feeds its watchdog (stalls, a camera given up, a measured rate off the granted one:
+:mod:`~handle_app.core.capture.watchdog`), puts the frame on the common grid that
+follows the cameras' own cadences (:class:`~handle_app.core.capture.matching.SlotMatcher`)
 and, while a session records, offers it to the encoders: frame set ``i`` of a session is
-slot ``first_slot + i`` of the timeline. A recorder stays open across sessions
+slot ``first_slot + i`` of the grid. Every time is on the one recording clock
+(:data:`~handle_app.core.capture.clock.CLOCK`). A recorder refuses cameras whose
+driver granted another rate than asked, stays open across sessions
 (``start_session`` / ``stop_session``), keeps the latest frames for a live view and
 takes snapshots of one matched frame set. No Qt here: the GUI wraps it.
 """
@@ -17,14 +21,14 @@ takes snapshots of one matched frame set. No Qt here: the GUI wraps it.
 from __future__ import annotations
 
 import threading
-import time
 from collections import OrderedDict
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from datetime import UTC, datetime
+from datetime import datetime
 from pathlib import Path
 
-from handle_app.core.capture.drops import DropDetector
+from handle_app.core.capture.clock import CLOCK, RecordingClock
+from handle_app.core.capture.drops import DropDetector, DropKind
 from handle_app.core.capture.encoder import (
     JPEG_QUALITY,
     EncodedFrame,
@@ -32,17 +36,20 @@ from handle_app.core.capture.encoder import (
     EncoderPool,
     encode_yuyv_jpeg,
 )
+from handle_app.core.capture.faults import CameraFault, FaultKind, FaultLog
 from handle_app.core.capture.matching import SlotMatcher
 from handle_app.core.capture.queues import BoundedQueue, EndMarker
 from handle_app.core.capture.report import DropRecord, recording_report_bytes
+from handle_app.core.capture.session_metadata import camera_extras, check_granted_rates
 from handle_app.core.capture.source import FPS, Frame, FrameSource
-from handle_app.core.capture.stats import CameraStats, PendingCounter, QueueStats, RateMeter, RecorderStats
+from handle_app.core.capture.stats import CameraStats, PendingCounter, QueueStats, RecorderStats
+from handle_app.core.capture.watchdog import CameraState, CameraWatchdog, WatchdogLimits
 from handle_app.core.capture.writer import FLUSH_INTERVAL, SessionWriter, describe_os_error
 from handle_app.core.errors import CaptureError, HandleError, SessionError
 from handle_app.core.session import CalibrationSet, CameraDescription, Session
 from handle_app.core.session.root import CAMERA_IDS
 
-READ_TIMEOUT = 0.25
+READ_TIMEOUT = 0.1
 """Seconds a capture thread waits for a frame before checking whether to stop."""
 RECENT_SLOTS = 8
 """Matched frame sets kept for snapshots."""
@@ -62,6 +69,8 @@ class RecorderOptions:
         flush_interval: seconds between data.xml rewrites (what a crash can lose).
         anchor_timeout: seconds ``start_session`` waits for every camera's first frame.
         join_timeout: seconds a stop waits for each thread.
+        watchdog: the stall, loss and rate thresholds.
+        rate_tolerance: a driver's granted rate this fraction off ``fps`` is refused.
     """
 
     fps: float = FPS
@@ -72,6 +81,8 @@ class RecorderOptions:
     flush_interval: float = FLUSH_INTERVAL
     anchor_timeout: float = 3.0
     join_timeout: float = 10.0
+    watchdog: WatchdogLimits = field(default_factory=WatchdogLimits)
+    rate_tolerance: float = 0.001
 
 
 @dataclass(frozen=True)
@@ -86,6 +97,7 @@ class RecordingReport:
         cameras: per-camera counts.
         fault: why recording stopped by itself (disk, camera), None if it was asked to.
         unlisted: images on disk that data.xml does not list (its last update failed).
+        faults: every camera fault of the session (stalls, rates, drops, losses).
     """
 
     session: Path
@@ -95,11 +107,12 @@ class RecordingReport:
     cameras: dict[int, CameraStats]
     fault: str | None = None
     unlisted: int = 0
+    faults: tuple[CameraFault, ...] = ()
 
     @property
     def ok(self) -> bool:
-        """Recording ended as asked, nothing lost by the recorder."""
-        return self.fault is None and all(c.discarded == 0 for c in self.cameras.values())
+        """Recording ended as asked, no camera fault, nothing lost by the recorder."""
+        return self.fault is None and not self.faults and all(c.discarded == 0 for c in self.cameras.values())
 
 
 @dataclass(frozen=True)
@@ -118,8 +131,8 @@ class _Camera:
     id: int
     source: FrameSource
     fps: float
+    watchdog: CameraWatchdog
     drops: DropDetector = field(init=False)
-    rate: RateMeter = field(default_factory=RateMeter)
     pending: PendingCounter = field(default_factory=PendingCounter)
     lock: threading.Lock = field(default_factory=threading.Lock)
     latest: Frame | None = None
@@ -144,6 +157,10 @@ class _Camera:
             self.last_index = -1
             self.drops.sequence_drops = self.drops.timestamp_drops = 0
             self.pending.reset_high_water()
+            if self.error is None and self.watchdog.state is not CameraState.LOST:
+                self.watchdog.state = (
+                    CameraState.RUNNING if self.watchdog.last_frame is not None else CameraState.WAITING
+                )
 
     def stats(self) -> CameraStats:
         with self.lock:
@@ -158,11 +175,12 @@ class _Camera:
                 dropped_timestamp=self.drops.timestamp_drops,
                 discarded=self.discarded,
                 collisions=self.collisions,
-                measured_fps=self.rate.fps,
+                measured_fps=self.watchdog.measured_fps,
                 max_deviation_ms=self.max_deviation * 1e3,
                 pending=self.pending.value,
                 pending_high_water=self.pending.high_water,
                 error=self.error,
+                state=self.watchdog.state.value,
             )
 
 
@@ -173,7 +191,7 @@ class _Recording:
     session: Session
     first_slot: int
     started: datetime
-    started_monotonic: float
+    started_at: float
     jobs: BoundedQueue[EncodeJob | EndMarker]
     encoded: BoundedQueue[EncodedFrame | EndMarker]
     encoders: EncoderPool | None = None
@@ -184,6 +202,7 @@ class _Recording:
     discards: dict[int, list[int]] = field(default_factory=lambda: {c: [] for c in CAMERA_IDS})
     stopped: datetime | None = None
     stopped_by: str | None = None
+    first_fault: int = 0
 
     def accepts(self, index: int) -> bool:
         if index < 0 or (self.writer is not None and self.writer.failure is not None):
@@ -200,14 +219,39 @@ class Recorder:
     Args:
         sources: camera id (1, 2, 3) -> its source.
         options: see :class:`RecorderOptions`.
+        clock: the recording clock (the one the sources stamp their frames with).
     """
 
-    def __init__(self, sources: Mapping[int, FrameSource], *, options: RecorderOptions | None = None) -> None:
+    def __init__(
+        self,
+        sources: Mapping[int, FrameSource],
+        *,
+        options: RecorderOptions | None = None,
+        clock: RecordingClock = CLOCK,
+    ) -> None:
         if sorted(sources) != list(CAMERA_IDS):
             found = ", ".join(str(c) for c in sorted(sources)) or "none"
             raise CaptureError(f"the recorder needs cameras 1, 2 and 3; it was given {found}")
         self.options = options or RecorderOptions()
-        self._cameras = {c: _Camera(c, sources[c], self.options.fps) for c in CAMERA_IDS}
+        self.clock = clock
+        self.faults = FaultLog()
+        self._origin = clock.now()
+        self._cameras = {
+            c: _Camera(
+                c,
+                sources[c],
+                self.options.fps,
+                CameraWatchdog(
+                    c,
+                    sources[c].info.device,
+                    self.options.fps,
+                    self.faults,
+                    origin=lambda: self._origin,
+                    limits=self.options.watchdog,
+                ),
+            )
+            for c in CAMERA_IDS
+        }
         self.matcher = SlotMatcher(CAMERA_IDS, fps=self.options.fps)
         self._closing = threading.Event()
         self._changed = threading.Condition()
@@ -228,21 +272,35 @@ class Recorder:
     def open(self) -> None:
         """Open and start every camera and its capture thread.
 
+        Every camera is opened first and its granted rate checked; streaming starts
+        only when all three are right.
+
         Raises:
-            CaptureError: a camera cannot be opened or started (the others are closed).
+            CaptureError: a camera cannot be opened or started, or its driver granted
+                another rate than :attr:`RecorderOptions.fps` (the others are closed).
         """
         if self._opened:
             return
-        started: list[_Camera] = []
+        opened: list[_Camera] = []
         try:
             for camera in self._cameras.values():
                 camera.source.open()
-                started.append(camera)
+                opened.append(camera)
+            check_granted_rates(
+                {c.id: c.source.info for c in self._cameras.values()},
+                self.options.fps,
+                self.options.rate_tolerance,
+            )
+            for camera in self._cameras.values():
+                camera.watchdog.device = camera.source.info.device
+                camera.watchdog.fps = camera.source.info.fps
+                camera.drops = DropDetector(fps=camera.source.info.fps)
                 camera.source.start()
         except HandleError:
-            for camera in started:
+            for camera in opened:
                 camera.source.close()
             raise
+        self._origin = self.clock.now()
         self._closing.clear()
         for camera in self._cameras.values():
             camera.thread = threading.Thread(
@@ -259,11 +317,13 @@ class Recorder:
         if self._recording is not None:
             self.stop_session()
         self._closing.set()
-        for camera in self._cameras.values():
-            camera.source.stop()
+        # the capture threads end within READ_TIMEOUT; only then is the stream stopped, so
+        # no read waits on a stream turned off under it (VIDIOC_DQBUF would fail, EINVAL)
         for camera in self._cameras.values():
             if camera.thread is not None:
                 camera.thread.join(self.options.join_timeout)
+        for camera in self._cameras.values():
+            camera.source.stop()
             camera.source.close()
         self._opened = False
 
@@ -297,36 +357,54 @@ class Recorder:
 
     # capture threads ----------------------------------------------------------------------
     def _capture(self, camera: _Camera) -> None:
+        watchdog = camera.watchdog
         try:
             while not self._closing.is_set():
-                frame = camera.source.read(READ_TIMEOUT)
+                timeout = min(READ_TIMEOUT, watchdog.seconds_to_check(self.clock.now()))
+                frame = camera.source.read(max(timeout, 0.001))
                 if frame is None:
                     if camera.source.finished:
                         break
+                    if self._faulted(camera, watchdog.check(self.clock.now())):
+                        break
                     continue
+                self._faulted(camera, watchdog.frame(frame.timestamp, frame.sequence))
                 self._take(camera, frame)
         except HandleError as error:
-            camera.error = str(error)
-            if self._fault is None:
-                self._fault = str(error)
+            self._lose(camera, str(error))
         except Exception as error:  # a bug in a source must not hang the recording
-            camera.error = (
-                f"camera {camera.id} ({camera.source.info.device}): {type(error).__name__}: {error}"
-            )
-            if self._fault is None:
-                self._fault = camera.error
+            self._lose(camera, f"{camera.watchdog.name}: {type(error).__name__}: {error}")
         finally:
             camera.ended = True
             with self._changed:
                 self._changed.notify_all()
 
+    def _faulted(self, camera: _Camera, faults: list[CameraFault]) -> bool:
+        """Note the watchdog's news; True if the camera is given up."""
+        if not faults:
+            return False
+        lost = [f for f in faults if f.kind is FaultKind.LOST]
+        if lost:
+            camera.error = lost[-1].message
+            if self._fault is None:
+                self._fault = lost[-1].message
+        with self._changed:
+            self._changed.notify_all()
+        return bool(lost)
+
+    def _lose(self, camera: _Camera, message: str) -> None:
+        camera.error = message
+        if camera.watchdog.state is not CameraState.LOST:
+            camera.watchdog.lose(self.clock.now(), message)
+        if self._fault is None:
+            self._fault = message
+
     def _take(self, camera: _Camera, frame: Frame) -> None:
-        assignment = self.matcher.assign(camera.id, frame.timestamp)
+        assignment = self.matcher.assign(camera.id, frame.timestamp, frame.sequence)
         drop = camera.drops.observe(frame.sequence, frame.timestamp)
         with camera.lock:
             camera.frames += 1
             camera.latest = frame
-            camera.rate.add(frame.timestamp)
         if assignment is None:
             return
         with self._changed:
@@ -347,6 +425,8 @@ class Recorder:
                 first = max(index - drop.count, camera.last_index + 1)
                 if first < index:
                     recording.drops[camera.id].append(DropRecord(first, index - first, drop.kind))
+                    if drop.kind is DropKind.SEQUENCE and camera.watchdog.state is CameraState.RUNNING:
+                        self._note_drop(camera, frame, index - first)
             if index <= camera.last_index:
                 camera.collisions += 1
                 return
@@ -359,6 +439,20 @@ class Recorder:
             with camera.lock:
                 camera.discarded += 1
                 recording.discards[camera.id].append(index)
+
+    def _note_drop(self, camera: _Camera, frame: Frame, count: int) -> None:
+        start = frame.timestamp - count / camera.watchdog.fps
+        self.faults.add(
+            CameraFault(
+                camera.id,
+                FaultKind.DROP,
+                start,
+                start - self._origin,
+                f"{camera.watchdog.name} lost {count} frame{'s' if count > 1 else ''} (a gap in its driver's "
+                "sequence counter); those frame sets lack it",
+                duration=count / camera.watchdog.fps,
+            )
+        )
 
     # sessions ---------------------------------------------------------------------------
     def start_session(
@@ -385,8 +479,9 @@ class Recorder:
             cameras = []
             for camera in self._cameras.values():
                 info = camera.source.info
-                described = CameraDescription.default(camera.id, device=info.device, fps=self.options.fps)
+                described = CameraDescription.default(camera.id, device=info.device, fps=info.fps)
                 described.width, described.height = info.width, info.height
+                described.extras = camera_extras(info, camera.source.controls())
                 cameras.append(described)
             try:
                 session = Session.create(
@@ -398,11 +493,14 @@ class Recorder:
                 ) from error
             for camera in self._cameras.values():
                 camera.reset()
+            now = self.clock.now()
+            self._origin = now
             recording = _Recording(
                 session=session,
-                first_slot=self.matcher.slot_at(time.time()),
-                started=datetime.now(UTC),
-                started_monotonic=time.monotonic(),
+                first_slot=self.matcher.slot_at(now),
+                started=self.clock.datetime(now),
+                started_at=now,
+                first_fault=len(self.faults),
                 jobs=BoundedQueue(self.options.encode_queue),
                 encoded=BoundedQueue(self.options.write_queue),
             )
@@ -425,15 +523,15 @@ class Recorder:
             recording.writer.start()
             # the first frame set: the first tick whose frames (at most half a period early)
             # all come after this moment, so no camera misses it
-            recording.first_slot = self.matcher.slot_at(time.time() + 0.6 * self.matcher.period)
+            recording.first_slot = self.matcher.slot_at(self.clock.now() + 0.6 * self.matcher.period)
             self._recording = recording
             return session
 
     def _wait_anchored(self) -> None:
-        deadline = time.monotonic() + self.options.anchor_timeout
+        deadline = self.clock.now() + self.options.anchor_timeout
         with self._changed:
             while not self.matcher.anchored and self._fault is None:
-                remaining = deadline - time.monotonic()
+                remaining = deadline - self.clock.now()
                 if remaining <= 0 or self.sources_ended:
                     break
                 self._changed.wait(remaining)
@@ -471,7 +569,7 @@ class Recorder:
             if recording is None:
                 raise CaptureError("no session is being recorded")
             assert recording.encoders is not None and recording.writer is not None
-            recording.end_slot = self.matcher.slot_at(time.time()) + 1
+            recording.end_slot = self.matcher.slot_at(self.clock.now()) + 1
             # frames of the last slots may still be on their way from lagging cameras
             self._closing.wait(3 * self.matcher.period)
             fault = self.fault
@@ -479,10 +577,10 @@ class Recorder:
             self._recording = None
             if not recording.encoders.finish(self.options.join_timeout):
                 recording.encoders.abort(self.options.join_timeout)
-            recording.stopped = datetime.now(UTC)
+            recording.stopped = self.clock.datetime()
             recording.writer.finish(self.options.join_timeout)
             fault = recording.writer.failure or fault
-            seconds = time.monotonic() - recording.started_monotonic
+            seconds = self.clock.now() - recording.started_at
             by_index: dict[int, int] = {}
             for frames in recording.session.frames.values():
                 for record in frames.frames:
@@ -495,6 +593,7 @@ class Recorder:
                 cameras={c: cam.stats() for c, cam in self._cameras.items()},
                 fault=fault,
                 unlisted=recording.writer.unlisted,
+                faults=tuple(self.faults.since(recording.first_fault)),
             )
 
     def _report_bytes(self, recording: _Recording) -> bytes:
@@ -506,6 +605,7 @@ class Recorder:
             cameras={c: cam.stats() for c, cam in self._cameras.items()},
             drops={c: list(d) for c, d in recording.drops.items()},
             discards={c: list(d) for c, d in recording.discards.items()},
+            faults=self.faults.since(recording.first_fault),
         )
 
     # live ---------------------------------------------------------------------------------
@@ -513,7 +613,7 @@ class Recorder:
         """A snapshot of every counter (cheap; poll it a few times a second)."""
         recording = self._recording
         empty = QueueStats(0, 0, 0)
-        seconds = time.monotonic() - recording.started_monotonic if recording else 0.0
+        seconds = self.clock.now() - recording.started_at if recording else 0.0
         return RecorderStats(
             recording=recording is not None,
             session=str(recording.session.path) if recording else None,
@@ -524,6 +624,7 @@ class Recorder:
             write_queue=recording.encoded.stats() if recording else empty,
             falling_behind=bool(recording and recording.falling_behind),
             fault=self.fault,
+            faults=tuple(self.faults.since(recording.first_fault if recording else 0)),
         )
 
     def latest_frame_set(
@@ -535,11 +636,11 @@ class Recorder:
         The frames are the ones the recorder keeps (never copied, never to be written to);
         a caller never holds up a capture thread (live displays, the live hand).
         """
-        deadline = time.monotonic() + timeout
+        deadline = self.clock.now() + timeout
         with self._changed:
             while True:
                 complete = [s for s, m in self._recent.items() if s > after and len(m) == len(CAMERA_IDS)]
-                remaining = deadline - time.monotonic()
+                remaining = deadline - self.clock.now()
                 if complete or remaining <= 0:
                     break
                 self._changed.wait(remaining)

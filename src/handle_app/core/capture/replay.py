@@ -13,12 +13,12 @@ sequence number the recorded one (its frame index where none was recorded).
 from __future__ import annotations
 
 import threading
-import time
 from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
 
+from handle_app.core.capture.clock import CLOCK
 from handle_app.core.capture.source import ControlInfo, Frame, SharedClock, SourceInfo, wait_until
 from handle_app.core.errors import CaptureError
 from handle_app.core.session import FrameRecord, Session
@@ -101,7 +101,7 @@ class ReplayCamera:
             return None
         record = self._records[self._position]
         due = self.clock.anchor() + (record.timestamp - self.origin) / self.speed
-        give_up = time.time() + timeout
+        give_up = CLOCK.now() + timeout
         if due > give_up:
             wait_until(give_up, self._stop)
             return None

@@ -15,6 +15,11 @@ know); written beside root.xml at every flush of the frame lists and at the end:
         <discard index="300"/>                           <!-- recorder threw frame 300 away -->
       </camera>
       ...
+      <!-- every camera fault, in the order they began: start is absolute seconds on the
+           recording clock, offset seconds since the session started, duration absent
+           while it goes on -->
+      <fault camera="2" kind="stall" start="1765620002.017" offset="2.017" duration="1.500">camera 2
+        (synthetic:tip-to-tip) delivered no frame for 0.5 s; ...</fault>
     </recording>
 """
 
@@ -27,6 +32,7 @@ from datetime import datetime
 from lxml import etree
 
 from handle_app.core.capture.drops import DropKind
+from handle_app.core.capture.faults import CameraFault
 from handle_app.core.capture.stats import CameraStats
 from handle_app.core.session.xmlio import sub, xml_bytes
 
@@ -51,6 +57,7 @@ def recording_report_bytes(
     cameras: Mapping[int, CameraStats],
     drops: Mapping[int, Sequence[DropRecord]],
     discards: Mapping[int, Sequence[int]],
+    faults: Sequence[CameraFault] = (),
 ) -> bytes:
     """The document of recording.xml."""
     root = etree.Element("recording", version=str(VERSION))
@@ -83,4 +90,14 @@ def recording_report_bytes(
             sub(node, "drop", index=str(drop.index), count=str(drop.count), kind=drop.kind.value)
         for index in discards.get(camera_id, ()):
             sub(node, "discard", index=str(index))
+    for fault in faults:
+        attributes = {
+            "camera": str(fault.camera),
+            "kind": fault.kind.value,
+            "start": f"{fault.start:.6f}",
+            "offset": f"{fault.offset:.3f}",
+        }
+        if fault.duration is not None:
+            attributes["duration"] = f"{fault.duration:.3f}"
+        sub(root, "fault", fault.message, **attributes)
     return xml_bytes(root)

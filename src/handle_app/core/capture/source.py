@@ -10,12 +10,13 @@ kind of source it has.
 from __future__ import annotations
 
 import threading
-import time
 from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Protocol, runtime_checkable
 
 import numpy as np
+
+from handle_app.core.capture.clock import CLOCK
 
 WIDTH = 640
 HEIGHT = 480
@@ -29,8 +30,9 @@ class Frame:
 
     Attributes:
         data: (H, 2 W) uint8 packed YUYV; the source never reuses the array.
-        timestamp: when the frame was captured, absolute Unix time in seconds (the
-            kernel's buffer timestamp, CLOCK_MONOTONIC, plus a measured offset).
+        timestamp: when the frame was captured, absolute seconds on the recording's
+            one clock (:data:`~handle_app.core.capture.clock.CLOCK`: the kernel's
+            CLOCK_MONOTONIC buffer timestamp plus the process's offset to Unix time).
         sequence: the driver's frame counter (gaps in it are dropped frames).
     """
 
@@ -60,14 +62,20 @@ class ControlKind(StrEnum):
 
 @dataclass(frozen=True)
 class ControlInfo:
-    """One camera control, named as linuxpy names it (``gain``, ``gain_automatic``).
+    """One camera control (``gain``, ``gain_automatic``).
 
     Attributes:
-        name: the control's config name (lower case, underscores).
+        name: its stable name: for a standard control the name of its V4L2 control
+            id (``V4L2_CID_AUTOGAIN`` is ``gain_automatic`` whatever the driver calls
+            it), else the driver's label in linuxpy's config form.
         label: the driver's name of it (``Gain, Automatic``).
         kind: integer, boolean, menu or other.
         minimum, maximum, step, default: its range as the driver gives it.
         value: its value when read.
+        id: the V4L2 control id (``V4L2_CID_*``), 0 where there is none.
+        inactive: the driver flags it inactive (``V4L2_CTRL_FLAG_INACTIVE``: it has
+            no effect now, e.g. exposure while automatic exposure is on).
+        read_only: it cannot be set (``V4L2_CTRL_FLAG_READ_ONLY``).
     """
 
     name: str
@@ -78,6 +86,9 @@ class ControlInfo:
     step: int
     default: int
     value: int
+    id: int = 0
+    inactive: bool = False
+    read_only: bool = False
 
 
 @dataclass(frozen=True)
@@ -88,9 +99,13 @@ class SourceInfo:
         device: ``/dev/video0``, ``synthetic:tip-to-tip`` or ``replay:SESSION/cam_1``.
         width, height: image size in pixels.
         pixel_format: always ``YUYV``.
-        fps: the frame rate the driver says it runs at (the ov534 echoes the request;
-            the recorder measures the real rate from the timestamps).
+        fps: the frame rate the driver grants (the recorder refuses a camera whose
+            grant differs from the rate asked, and measures the real rate).
         description: a line for listings (driver, card, bus).
+        stable_name: a name that survives reboots and replugs
+            (``/dev/v4l/by-path/...``), "" where there is none.
+        bus: the USB bus address (``usb-0000:00:14.0-1``), "" where there is none.
+        driver: the kernel driver (``ov534``, ``uvcvideo``), "" where there is none.
     """
 
     device: str
@@ -99,6 +114,9 @@ class SourceInfo:
     pixel_format: str = PIXEL_FORMAT
     fps: float = FPS
     description: str = ""
+    stable_name: str = ""
+    bus: str = ""
+    driver: str = ""
 
 
 @runtime_checkable
@@ -163,10 +181,10 @@ class SharedClock:
     lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
     def anchor(self, *, lead: float = 0.05) -> float:
-        """The shared start (``time.time()``-based); set ``lead`` seconds ahead on first call."""
+        """The shared start (on :data:`CLOCK`); set ``lead`` seconds ahead on first call."""
         with self.lock:
             if self.start_time is None:
-                self.start_time = time.time() + lead
+                self.start_time = CLOCK.now() + lead
             return self.start_time
 
     def reset(self) -> None:
@@ -176,8 +194,8 @@ class SharedClock:
 
 
 def wait_until(deadline: float, stop: threading.Event) -> bool:
-    """Sleep until wall time ``deadline`` or until ``stop`` is set; True if the deadline came."""
-    remaining = deadline - time.time()
+    """Sleep until ``deadline`` on :data:`CLOCK` or until ``stop`` is set; True if the deadline came."""
+    remaining = deadline - CLOCK.now()
     if remaining > 0:
         return not stop.wait(remaining)
     return not stop.is_set()

@@ -6,6 +6,8 @@ import threading
 from collections import deque
 from dataclasses import dataclass
 
+from handle_app.core.capture.faults import CameraFault
+
 FPS_WINDOW = 120
 """Frame intervals over which the measured frame rate is averaged."""
 
@@ -40,6 +42,7 @@ class CameraStats:
         pending: its frames waiting to be encoded or written.
         pending_high_water: the most that ever waited.
         error: why the camera stopped, None while it runs.
+        state: what the watchdog makes of it (``running``, ``stalled`` ...).
     """
 
     camera: int
@@ -57,6 +60,7 @@ class CameraStats:
     pending: int
     pending_high_water: int
     error: str | None = None
+    state: str = "running"
 
 
 @dataclass(frozen=True)
@@ -73,6 +77,7 @@ class RecorderStats:
         falling_behind: frames have been discarded because encoding or the disk could
             not keep up.
         fault: why recording stopped by itself (a camera or the disk failed), else None.
+        faults: every camera fault of the session so far (stalls, rates, drops, losses).
     """
 
     recording: bool
@@ -84,6 +89,7 @@ class RecorderStats:
     write_queue: QueueStats
     falling_behind: bool
     fault: str | None
+    faults: tuple[CameraFault, ...] = ()
 
     @property
     def dropped(self) -> int:
@@ -97,14 +103,19 @@ class RecorderStats:
 
 
 class RateMeter:
-    """Frame rate over the last :data:`FPS_WINDOW` intervals of kernel timestamps."""
+    """The rate a camera runs at, over the last :data:`FPS_WINDOW` frames of kernel timestamps.
+
+    Where the driver numbers its frames the rate is the frames it counted (sequence
+    span) over the time they took, so frames it dropped with a counter gap do not make
+    a camera look slow; otherwise it is the frames delivered over their time.
+    """
 
     def __init__(self, window: int = FPS_WINDOW) -> None:
-        self._times: deque[float] = deque(maxlen=window + 1)
+        self._times: deque[tuple[float, int | None]] = deque(maxlen=window + 1)
 
-    def add(self, timestamp: float) -> None:
+    def add(self, timestamp: float, sequence: int | None = None) -> None:
         """One more frame."""
-        self._times.append(timestamp)
+        self._times.append((timestamp, sequence))
 
     def reset(self) -> None:
         """Forget every frame."""
@@ -113,9 +124,15 @@ class RateMeter:
     @property
     def fps(self) -> float:
         """Frames per second, 0 before two frames."""
-        if len(self._times) < 2 or self._times[-1] <= self._times[0]:
+        if len(self._times) < 2:
             return 0.0
-        return (len(self._times) - 1) / (self._times[-1] - self._times[0])
+        (first, first_sequence), (last, last_sequence) = self._times[0], self._times[-1]
+        if last <= first:
+            return 0.0
+        frames = len(self._times) - 1
+        if first_sequence is not None and last_sequence is not None:
+            frames = max(frames, last_sequence - first_sequence)
+        return frames / (last - first)
 
 
 class PendingCounter:

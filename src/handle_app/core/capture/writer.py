@@ -1,36 +1,33 @@
-"""The one writer of a recording: JPEG files and data.xml kept current on disk.
+"""The one writer of a recording: JPEG files and growing data.xml frame lists.
 
-Images are written as they come; each camera's data.xml is rewritten atomically
-(temporary file, fsync, rename) every ``flush_interval`` seconds, listing exactly the
-frames whose image is already written. If the process is killed, the session on disk
-is valid and lists all but the last ``flush_interval`` s of frames (images written
-after the last rewrite stay on disk, unlisted). The frame elements are serialised once
-each and kept, so a rewrite costs a copy, not a new XML tree.
+Images are written as they come, and each image's frame is listed in its camera's
+data.xml right after (:class:`~handle_app.core.capture.frame_index.GrowingFrameList`:
+one small in-place write per frame, so the cost per frame stays the same for hours).
+Every ``flush_interval`` seconds the lists are fsynced and recording.xml is rewritten.
+If the process is killed, the session on disk is valid and lists every frame whose
+image was written; at the end each data.xml is written once more, whole and atomically.
 
 When a write fails (the disk is full, the folder not writable) the writer stops
 writing images, keeps draining its queue (so nothing upstream blocks), records why in
-:attr:`SessionWriter.failure`, and still tries to write the data.xml of what it wrote.
+:attr:`SessionWriter.failure`, and keeps the frame lists of what it wrote.
 """
 
 from __future__ import annotations
 
-import bisect
 import errno
 import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
 
-from lxml import etree
-
 from handle_app.core.capture.encoder import EncodedFrame
+from handle_app.core.capture.frame_index import GrowingFrameList
 from handle_app.core.capture.queues import END, BoundedQueue, EndMarker
 from handle_app.core.session import FrameRecord, Session, frame_file_name
-from handle_app.core.session.frames import frame_element
-from handle_app.core.session.xmlio import XML_DECLARATION, write_bytes_atomic
+from handle_app.core.session.xmlio import write_bytes_atomic
 
 FLUSH_INTERVAL = 0.5
-"""Seconds between rewrites of the data.xml files while recording."""
+"""Seconds between fsyncs of the frame lists (and rewrites of recording.xml) while recording."""
 
 
 def describe_os_error(error: OSError) -> str:
@@ -50,8 +47,8 @@ class SessionWriter:
         frames: the queue the encoders fill; :data:`END` ends the writer.
         written: called with each frame once its image is written.
         discarded: called with each frame that could not be written.
-        report: bytes of recording.xml, written beside data.xml at every flush.
-        flush_interval: seconds between data.xml rewrites.
+        report: bytes of recording.xml, written beside root.xml at every flush.
+        flush_interval: seconds between fsyncs of the frame lists.
     """
 
     def __init__(
@@ -71,10 +68,13 @@ class SessionWriter:
         self._discarded = discarded
         self._report = report
         self.failure: str | None = None
-        self.unlisted = 0  # images written but not in data.xml (the last flush failed)
-        self._elements: dict[int, list[bytes]] = {c: [] for c in session.frames}
-        self._indices: dict[int, list[int]] = {c: [] for c in session.frames}
-        self._listed = dict.fromkeys(session.frames, 0)
+        self.unlisted = 0  # images written but not in data.xml (listing them failed)
+        self.busy_seconds = 0.0  # wall time spent writing (images, lists, fsyncs, report)
+        self.cpu_seconds = 0.0  # CPU time of the writer thread
+        self.flushes = 0
+        self._lists = {
+            c: GrowingFrameList(session.path / session.description.camera(c).data, c) for c in session.frames
+        }
         self._folders = {c: session.camera_folder(c) for c in session.frames}
         self._lock = threading.Lock()
         self._thread = threading.Thread(target=self._run, name="session-writer", daemon=True)
@@ -93,21 +93,35 @@ class SessionWriter:
     def listed(self) -> dict[int, int]:
         """Frames per camera that the data.xml on disk lists."""
         with self._lock:
-            return dict(self._listed)
+            return {c: frame_list.count for c, frame_list in self._lists.items()}
 
     # the thread ---------------------------------------------------------------------
     def _run(self) -> None:
         next_flush = time.monotonic() + self.flush_interval
-        while True:
-            item = self.frames.get(timeout=max(next_flush - time.monotonic(), 0.0))
-            if isinstance(item, EndMarker):
-                break
-            if item is not None:
-                self._take(item)
-            if time.monotonic() >= next_flush:
-                self.flush()
-                next_flush = time.monotonic() + self.flush_interval
-        self.flush()
+        try:
+            while True:
+                item = self.frames.get(timeout=max(next_flush - time.monotonic(), 0.0))
+                if isinstance(item, EndMarker):
+                    break
+                began = time.perf_counter()
+                if item is not None:
+                    self._take(item)
+                if time.monotonic() >= next_flush:
+                    self.flush()
+                    next_flush = time.monotonic() + self.flush_interval
+                self.busy_seconds += time.perf_counter() - began
+                self.cpu_seconds = time.thread_time()
+            self.flush()
+        finally:
+            self._close_lists()
+
+    def _close_lists(self) -> None:
+        for camera, frame_list in self._lists.items():
+            try:
+                frame_list.close(compact=True)
+            except OSError as error:
+                self._fail(f"writing {frame_list.path.name} of camera {camera} failed", error)
+            self.session.frames[camera].frames = frame_list.records
 
     def _take(self, item: EncodedFrame) -> None:
         if self.failure is not None:
@@ -126,13 +140,12 @@ class SessionWriter:
             self._discarded(item)
             return
         record = FrameRecord(item.index, name, item.timestamp, sequence=item.sequence)
-        element = b"  " + etree.tostring(frame_element(etree.Element("data"), record))
-        # encoders run in parallel: a camera's frames may come a little out of order
-        indices = self._indices[item.camera]
-        at = bisect.bisect(indices, item.index)
-        indices.insert(at, item.index)
-        self._elements[item.camera].insert(at, element)
-        self.session.frames[item.camera].frames.insert(at, record)
+        try:
+            with self._lock:
+                self._lists[item.camera].add(record)
+        except OSError as error:
+            self.unlisted += 1
+            self._fail("updating the frame lists failed", error)
         self._written(item)
 
     @staticmethod
@@ -142,28 +155,22 @@ class SessionWriter:
             handle.write(data)
 
     def flush(self) -> None:
-        """Rewrite every data.xml (and recording.xml) that is behind the frames written."""
+        """Make the frame lists durable and rewrite recording.xml."""
         try:
-            for camera, elements in self._elements.items():
-                count = len(elements)
-                if count == self._listed[camera]:
-                    continue
-                head = f'<data camera="{camera}">\n'.encode()
-                body = b"\n".join(elements[:count])
-                data = XML_DECLARATION + head + body + (b"\n" if count else b"") + b"</data>\n"
-                write_bytes_atomic(self.session.path / self.session.description.camera(camera).data, data)
-                with self._lock:
-                    self._listed[camera] = count
+            for frame_list in self._lists.values():
+                frame_list.sync()
             if self._report is not None:
                 write_bytes_atomic(self.session.path / REPORT_FILE, self._report())
-            self.unlisted = 0
+            self.flushes += 1
         except OSError as error:
-            self.unlisted = sum(len(e) for e in self._elements.values()) - sum(self._listed.values())
-            if self.failure is None:
-                self.failure = (
-                    f"{self.session.path}: updating the frame lists failed: {describe_os_error(error)}; "
-                    "recording stopped, the frames listed before are kept"
-                )
+            self._fail("updating the frame lists failed", error)
+
+    def _fail(self, what: str, error: OSError) -> None:
+        if self.failure is None:
+            self.failure = (
+                f"{self.session.path}: {what}: {describe_os_error(error)}; recording stopped, the frames "
+                "listed before are kept"
+            )
 
 
 REPORT_FILE = "recording.xml"
