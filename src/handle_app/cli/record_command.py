@@ -8,10 +8,12 @@ import sys
 import time
 from pathlib import Path
 
+from handle_app.core.capture.faults import CameraFault
 from handle_app.core.capture.source import FrameSource
 from handle_app.core.session import CalibrationSet
 
 SOURCES = "v4l2, synthetic or replay:SESSION"
+POLL_SECONDS = 0.1
 
 
 def add_record(subparsers: argparse._SubParsersAction) -> None:
@@ -24,10 +26,29 @@ def add_record(subparsers: argparse._SubParsersAction) -> None:
         "frames, the drops and the achieved rate. Sources: v4l2 (three PS Eye cameras), synthetic "
         "(the synthetic rig playing a pre-rendered loop of a motion) or replay:SESSION.",
     )
-    parser.add_argument("--list", action="store_true", help="list the cameras present and exit")
+    parser.add_argument(
+        "--list",
+        action="store_true",
+        help="list the cameras present (by-path name, USB bus, driver, formats, rates) and exit",
+    )
     parser.add_argument("--source", default="v4l2", metavar="SOURCE", help=f"{SOURCES} (v4l2)")
     parser.add_argument(
-        "--devices", metavar="PATHS", help="cameras 1,2,3 as /dev/video0,/dev/video1,/dev/video2 (v4l2)"
+        "--devices",
+        metavar="PATHS",
+        help="cameras 1,2,3 as /dev/v4l/by-path/... names (stable) or /dev/videoN (v4l2; default: the "
+        "mapping saved with the calibration)",
+    )
+    parser.add_argument(
+        "--save-mapping",
+        action="store_true",
+        help="save --devices as the calibration's camera mapping (by-path names) before recording",
+    )
+    parser.add_argument(
+        "--simulate",
+        metavar="FAULTS",
+        default="",
+        help="synthetic cameras misbehave: comma-separated stall=CAM@START+SECONDS, drift=CAM:PPM, "
+        "jitter=MS, fps=CAM:RATE, drop=CAM@START+FRAMES, unplug=CAM@START",
     )
     parser.add_argument(
         "--motion", default="tip-to-tip", metavar="NAME", help="synthetic motion (tip-to-tip)"
@@ -64,7 +85,10 @@ def _controls(items: list[str]) -> dict[str, int]:
 
 
 def run_list() -> int:
-    """Print the cameras present."""
+    """Print the cameras present, their identity and rates, and USB buses they overload."""
+    from handle_app.core.capture.calibration import DEFAULT_CALIBRATION  # noqa: PLC0415
+    from handle_app.core.capture.camera_mapping import read_camera_mapping  # noqa: PLC0415
+    from handle_app.core.capture.identity import bus_warnings  # noqa: PLC0415
     from handle_app.core.capture.v4l2 import list_cameras  # noqa: PLC0415
 
     cameras = list_cameras()
@@ -73,7 +97,62 @@ def run_list() -> int:
         return 1
     for camera in cameras:
         print(camera)
-    return 0
+    usable = [c for c in cameras if c.usable]
+    for warning in bus_warnings(dict(enumerate((c.usb for c in usable), 1)), width=640, height=480, fps=60):
+        print(f"warning: {warning}")
+    mapping = read_camera_mapping(DEFAULT_CALIBRATION)
+    if mapping is not None:
+        print(f"camera mapping saved with {DEFAULT_CALIBRATION}:")
+        for camera_id, device in sorted(mapping.devices.items()):
+            print(f"  camera {camera_id}: {device}")
+    return 0 if len(usable) >= 3 else 1
+
+
+def _v4l2_devices(args: argparse.Namespace) -> list[str]:
+    """The devices of cameras 1, 2, 3: --devices, the saved mapping, or three found (warned)."""
+    from handle_app.core.capture.calibration import DEFAULT_CALIBRATION  # noqa: PLC0415
+    from handle_app.core.capture.camera_mapping import (  # noqa: PLC0415
+        CameraMapping,
+        read_camera_mapping,
+        save_camera_mapping,
+    )
+    from handle_app.core.capture.identity import by_path_names  # noqa: PLC0415
+    from handle_app.core.capture.v4l2 import list_cameras, parse_device_list  # noqa: PLC0415
+    from handle_app.core.errors import CaptureError  # noqa: PLC0415
+
+    folder = args.calibration or DEFAULT_CALIBRATION
+    if args.devices:
+        paths = parse_device_list(args.devices)
+        if len(paths) != 3:
+            listing = ", ".join(paths) or "none"
+            raise CaptureError(
+                f"three cameras are needed, found {len(paths)} ({listing}); give --devices A,B,C"
+            )
+        if args.save_mapping:
+            names = by_path_names()
+            chosen = CameraMapping({c: names.get(p, p) for c, p in zip((1, 2, 3), paths, strict=True)})
+            print(f"camera mapping saved in {save_camera_mapping(folder, chosen)}", file=sys.stderr)
+        return paths
+    if args.save_mapping:
+        raise CaptureError("--save-mapping saves --devices; give --devices A,B,C with it")
+    mapping = read_camera_mapping(folder) if folder.is_dir() else None
+    if mapping is not None:
+        return [mapping.devices[c] for c in (1, 2, 3)]
+    found = list_cameras()
+    usable = sorted((c for c in found if c.usable), key=lambda c: c.name)
+    if len(usable) != 3:
+        listing = "; ".join(str(c).splitlines()[0] for c in found) or "/dev/video* is empty"
+        raise CaptureError(
+            f"three cameras are needed and no camera mapping is saved with {folder}; found {len(usable)} "
+            f"usable ({listing}); give --devices A,B,C (handle-app record --list) and --save-mapping"
+        )
+    print(
+        f"warning: no camera mapping is saved with {folder}; cameras 1, 2, 3 are "
+        f"{', '.join(c.name for c in usable)} (by USB port); check the views and save the mapping "
+        "with --devices A,B,C --save-mapping",
+        file=sys.stderr,
+    )
+    return [c.name for c in usable]
 
 
 def _sources(args: argparse.Namespace) -> tuple[dict[int, FrameSource], CalibrationSet, str]:
@@ -81,27 +160,24 @@ def _sources(args: argparse.Namespace) -> tuple[dict[int, FrameSource], Calibrat
     from handle_app.core.errors import CaptureError  # noqa: PLC0415
 
     source = args.source
+    if args.simulate and source != "synthetic":
+        raise CaptureError("--simulate makes the synthetic cameras misbehave; use it with --source synthetic")
     if source == "v4l2":
-        from handle_app.core.capture.v4l2 import V4L2Camera, list_cameras, parse_device_list  # noqa: PLC0415
+        from handle_app.core.capture.identity import bus_warnings, usb_location  # noqa: PLC0415
+        from handle_app.core.capture.v4l2 import V4L2Camera  # noqa: PLC0415
 
-        if args.devices:
-            paths = parse_device_list(args.devices)
-        else:
-            found = list_cameras()
-            paths = [c.path for c in found if c.yuyv and c.problem is None]
-            if not found:
-                raise CaptureError("no camera found (/dev/video* is empty); plug the three cameras in")
-        if len(paths) != 3:
-            listing = ", ".join(paths) or "none"
-            raise CaptureError(
-                f"three cameras are needed, found {len(paths)} ({listing}); give --devices A,B,C"
-            )
+        calibration = load_recording_calibration(args.calibration)
+        paths = _v4l2_devices(args)
+        locations = {c: usb_location(p) for c, p in zip((1, 2, 3), paths, strict=True)}
+        for warning in bus_warnings(locations, width=640, height=480, fps=60):
+            print(f"warning: {warning}", file=sys.stderr)
         controls = _controls(args.control)
         sources: dict[int, FrameSource] = {
             c: V4L2Camera(p, controls=controls) for c, p in zip((1, 2, 3), paths, strict=True)
         }
-        return sources, load_recording_calibration(args.calibration), f"V4L2 cameras {', '.join(paths)}"
+        return sources, calibration, f"V4L2 cameras {', '.join(paths)}"
     if source == "synthetic":
+        from handle_app.core.capture.simulate import parse_faults  # noqa: PLC0415
         from handle_app.core.capture.synthetic import (  # noqa: PLC0415
             default_cache_dir,
             prerender_loop,
@@ -110,6 +186,7 @@ def _sources(args: argparse.Namespace) -> tuple[dict[int, FrameSource], Calibrat
         from handle_app.core.synth.rig import thesis_rig  # noqa: PLC0415
         from handle_app.core.synth.synthesize import synthetic_calibration  # noqa: PLC0415
 
+        faults = parse_faults(args.simulate)
         print(f"preparing a {args.loop_frames}-frame loop of '{args.motion}' (cached)", file=sys.stderr)
         loop = prerender_loop(
             args.motion,
@@ -123,7 +200,8 @@ def _sources(args: argparse.Namespace) -> tuple[dict[int, FrameSource], Calibrat
             if args.calibration
             else synthetic_calibration(thesis_rig())
         )
-        return dict(synthetic_cameras(loop)), calibration, f"synthetic {loop.label} loop"
+        what = f"synthetic {loop.label} loop" + (f" with faults {args.simulate}" if args.simulate else "")
+        return dict(synthetic_cameras(loop, faults=faults)), calibration, what
     if source.startswith("replay:"):
         from handle_app.core.capture.replay import replay_cameras  # noqa: PLC0415
         from handle_app.core.session import Session  # noqa: PLC0415
@@ -156,17 +234,20 @@ def run_record(args: argparse.Namespace) -> int:
     interactive = sys.stderr.isatty()
     options = RecorderOptions(jpeg_quality=args.jpeg_quality)
     interrupted = False
+    shown: dict[int, bool] = {}  # fault number -> shown as ended
     with Recorder(sources, options=options) as recorder:
         recorder.start_session(args.output, calibration, description=f"recorded from {what}")
         started = time.monotonic()
+        _count_faults_from(sources, recorder.session_start)
         try:
             while recorder.fault is None and not recorder.sources_ended:
                 elapsed = time.monotonic() - started
                 if seconds is not None and elapsed >= seconds:
                     break
-                recorder.wait(min(0.5, seconds - elapsed) if seconds is not None else 0.5)
+                time.sleep(min(POLL_SECONDS, seconds - elapsed) if seconds is not None else POLL_SECONDS)
+                live = recorder.stats()
+                _show_faults(live.faults, shown, interactive)
                 if interactive:
-                    live = recorder.stats()
                     rates = " ".join(f"{c.measured_fps:5.1f}" for c in live.cameras.values())
                     sys.stderr.write(
                         f"\rrecording {live.seconds:6.1f} s  fps {rates}  dropped {live.dropped}  "
@@ -177,6 +258,7 @@ def run_record(args: argparse.Namespace) -> int:
         if interactive:
             sys.stderr.write("\n")
         report = recorder.stop_session()
+    _show_faults(report.faults, shown, False)
     print(
         f"{report.session}: {report.frame_sets} frame sets in {report.seconds:.1f} s, "
         f"{report.complete} complete"
@@ -187,8 +269,38 @@ def run_record(args: argparse.Namespace) -> int:
             f"({stats.dropped_sequence} by sequence, {stats.dropped_timestamp} by timestamp), "
             f"{stats.discarded} discarded, {stats.measured_fps:.2f} fps"
         )
+    if report.faults:
+        print(f"{len(report.faults)} camera fault(s), also in {report.session}/recording.xml:")
+        for fault in report.faults:
+            print(f"  {fault}")
     if report.fault:
-        raise CaptureError(report.fault)
+        print(f"handle-app: recording stopped: {report.fault}", file=sys.stderr)
     if interrupted:
         raise KeyboardInterrupt
     return 0 if report.ok and report.complete == report.frame_sets else 1
+
+
+def _count_faults_from(sources: dict[int, FrameSource], start: float) -> None:
+    """Simulated faults count their times from the recording's start."""
+    from handle_app.core.capture.synthetic import SyntheticCamera  # noqa: PLC0415
+
+    for source in sources.values():
+        if isinstance(source, SyntheticCamera):
+            source.clock.epoch = start
+
+
+def _show_faults(faults: tuple[CameraFault, ...], shown: dict[int, bool], interactive: bool) -> None:
+    """Print each fault when it begins and again when it ends (on stderr, at once)."""
+    for number, fault in enumerate(faults):
+        if number in shown and (shown[number] or fault.ongoing):
+            continue
+        prefix = "\n" if interactive else ""
+        if number not in shown:
+            sys.stderr.write(f"{prefix}fault: {fault}\n")
+        elif not fault.ongoing:
+            sys.stderr.write(
+                f"{prefix}fault ended: camera {fault.camera} {fault.kind.value} from {fault.offset:.2f} s "
+                f"lasted {fault.duration:.2f} s\n"
+            )
+        shown[number] = not fault.ongoing
+        sys.stderr.flush()

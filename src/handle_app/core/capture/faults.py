@@ -43,6 +43,7 @@ class CameraFault:
         offset: ``start`` in seconds since the session started (negative: before it).
         message: what happened and what to do, naming the camera and its device.
         duration: seconds it lasted; None while it goes on.
+        reported: when the recorder saw it, absolute seconds (None if not known).
     """
 
     camera: int
@@ -51,6 +52,7 @@ class CameraFault:
     offset: float
     message: str
     duration: float | None = None
+    reported: float | None = None
 
     @property
     def ongoing(self) -> bool:

@@ -328,6 +328,11 @@ class Recorder:
         self._opened = False
 
     @property
+    def session_start(self) -> float:
+        """When the current (or last) session started, absolute seconds on :attr:`clock`."""
+        return self._origin
+
+    @property
     def recording(self) -> bool:
         """A session is being recorded."""
         return self._recording is not None
@@ -451,6 +456,7 @@ class Recorder:
                 f"{camera.watchdog.name} lost {count} frame{'s' if count > 1 else ''} (a gap in its driver's "
                 "sequence counter); those frame sets lack it",
                 duration=count / camera.watchdog.fps,
+                reported=frame.timestamp,
             )
         )
 

@@ -15,9 +15,9 @@ know); written beside root.xml at every flush of the frame lists and at the end:
         <discard index="300"/>                           <!-- recorder threw frame 300 away -->
       </camera>
       ...
-      <!-- every camera fault, in the order they began: start is absolute seconds on the
-           recording clock, offset seconds since the session started, duration absent
-           while it goes on -->
+      <!-- every camera fault, in the order they began: start and reported (when the
+           recorder saw it) are absolute seconds on the recording clock, offset seconds
+           since the session started, duration absent while it goes on -->
       <fault camera="2" kind="stall" start="1765620002.017" offset="2.017" duration="1.500">camera 2
         (synthetic:tip-to-tip) delivered no frame for 0.5 s; ...</fault>
     </recording>
@@ -99,5 +99,7 @@ def recording_report_bytes(
         }
         if fault.duration is not None:
             attributes["duration"] = f"{fault.duration:.3f}"
+        if fault.reported is not None:
+            attributes["reported"] = f"{fault.reported:.6f}"
         sub(root, "fault", fault.message, **attributes)
     return xml_bytes(root)

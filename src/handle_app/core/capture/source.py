@@ -179,6 +179,8 @@ class SharedClock:
 
     start_time: float | None = None
     lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
+    epoch: float | None = None
+    """Where simulated faults count their times from (the recording's start), None: ``start_time``."""
 
     def anchor(self, *, lead: float = 0.05) -> float:
         """The shared start (on :data:`CLOCK`); set ``lead`` seconds ahead on first call."""

@@ -6,21 +6,25 @@ count, seed and noise) and then played round and round: frame ``k`` of every cam
 loop frame ``k mod N``, captured at ``start + k / fps`` on a clock the three cameras
 share, with sequence number ``k``, exactly as a camera would deliver it. For tests a
 camera can drop chosen frames (with or without a gap in its sequence counter, the way
-the ov534 driver drops some frames silently) and jitter its timestamps by a few ms.
+the ov534 driver drops some frames silently) and jitter its timestamps by a few ms;
+on request (:mod:`~handle_app.core.capture.simulate`) it also stalls, drifts, grants
+another rate than asked, loses frames with a counter gap, or is unplugged.
 """
 
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 import threading
-import time
 from collections.abc import Callable, Collection, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from handle_app.core.capture.clock import CLOCK
+from handle_app.core.capture.simulate import CameraFaults, FaultPlan
 from handle_app.core.capture.source import (
     FPS,
     HEIGHT,
@@ -231,6 +235,7 @@ class SyntheticCamera:
         drops: frames it loses.
         max_frames: it ends (``finished``) after frame ``max_frames - 1``; None: never.
         seed: of the jitter.
+        faults: stalls, drift, a granted rate, counted drops and an unplug, on request.
     """
 
     loop: SyntheticLoop
@@ -241,6 +246,7 @@ class SyntheticCamera:
     drops: DropPlan = field(default_factory=DropPlan)
     max_frames: int | None = None
     seed: int = 0
+    faults: CameraFaults = field(default_factory=CameraFaults)
     _k: int = field(default=0, init=False)
     _sequence: int = field(default=0, init=False)
     _streaming: bool = field(default=False, init=False)
@@ -253,6 +259,8 @@ class SyntheticCamera:
     def __post_init__(self) -> None:
         if self.camera not in CAMERA_IDS:
             raise CaptureError(f"synthetic camera {self.camera}: cameras are 1, 2 and 3")
+        if self.faults.fps is not None:
+            self.fps = self.faults.fps  # what its "driver" grants, whatever was asked
         if not self.fps > 0:
             raise CaptureError(f"synthetic camera {self.camera}: fps must be positive, is {self.fps}")
         if not 0 <= self.jitter < 0.5 / self.fps:
@@ -263,6 +271,22 @@ class SyntheticCamera:
         self._rng = np.random.default_rng((self.seed, self.camera))
         self._controls = {name: spec[4] for name, spec in _CONTROL_DEFAULTS.items()}
         self._drops = frozenset(self.drops.frames)
+        self._period = 1.0 / (self.fps * (1.0 + self.faults.drift_ppm * 1e-6))
+
+    def _fault_time(self, k: int) -> float:
+        """Frame ``k``'s time in the fault plan's seconds (from the recording's start if known)."""
+        anchor = self.clock.anchor()
+        epoch = self.clock.epoch if self.clock.epoch is not None else anchor
+        return anchor + k * self._period - epoch
+
+    def _counted(self, k: int) -> bool:
+        """Frame ``k`` is lost with a gap in the counter (``drop=CAM@START+FRAMES``)."""
+        offset = self._fault_time(k)
+        return any(start <= offset < start + frames * self._period for start, frames in self.faults.drops)
+
+    def _stalled(self, k: int) -> bool:
+        offset = self._fault_time(k)
+        return any(start <= offset < start + seconds for start, seconds in self.faults.stalls)
 
     @property
     def info(self) -> SourceInfo:
@@ -293,26 +317,40 @@ class SyntheticCamera:
         self._streaming = True
         anchor = self.clock.anchor()
         # resume on the timeline at the next frame due (a restart continues the clock)
-        self._k = max(self._k, int(np.ceil((time.time() - anchor) * self.fps)))
+        self._k = max(self._k, math.ceil((CLOCK.now() - anchor) / self._period))
 
     def read(self, timeout: float) -> Frame | None:
         """Wait for the next frame's capture time (at most ``timeout`` s) and return it."""
         if not self._streaming:
             raise CaptureError(f"synthetic camera {self.camera}: read() while not streaming; call start()")
-        give_up = time.time() + timeout
+        give_up = CLOCK.now() + timeout
+        unplug = self.faults.unplug
         while not self.finished:
             k = self._k
-            lost = k in self._drops
             offset = float(self._rng.uniform(-self.jitter, self.jitter)) if self.jitter else 0.0
-            captured = self.clock.anchor() + k / self.fps + offset
+            captured = self.clock.anchor() + k * self._period + offset
+            if unplug is not None and self._fault_time(k) >= unplug:
+                epoch = self.clock.epoch if self.clock.epoch is not None else self.clock.anchor()
+                unplugged = epoch + unplug
+                if not wait_until(min(unplugged, give_up), self._stop):
+                    return None
+                if CLOCK.now() >= unplugged:
+                    raise CaptureError(
+                        f"synthetic camera {self.camera}: the camera was unplugged or stopped responding "
+                        "(No such device); the frames recorded so far are kept"
+                    )
+                return None
             if captured > give_up:
                 wait_until(give_up, self._stop)
                 return None
             if not wait_until(captured, self._stop):
                 return None
             self._k += 1
-            if lost:
-                if self.drops.sequence_gap:
+            if self._stalled(k):
+                continue  # the driver saw no frame: its counter does not move
+            counted = self._counted(k)
+            if k in self._drops or counted:
+                if self.drops.sequence_gap or counted:
                     self._sequence += 1
                 continue
             sequence = self._sequence
@@ -357,10 +395,18 @@ def synthetic_cameras(
     drops: Mapping[int, DropPlan] | None = None,
     max_frames: int | None = None,
     seed: int = 0,
+    faults: FaultPlan | None = None,
 ) -> dict[int, SyntheticCamera]:
-    """Cameras 1-3 playing ``loop`` on one shared clock (``jitter`` in seconds)."""
+    """Cameras 1-3 playing ``loop`` on one shared clock (``jitter`` in seconds).
+
+    ``faults`` (from :func:`~handle_app.core.capture.simulate.parse_faults`) makes
+    them misbehave; its jitter replaces ``jitter`` when given.
+    """
     clock = SharedClock()
     drops = drops or {}
+    plan = faults or FaultPlan()
+    if plan.jitter_ms:
+        jitter = plan.jitter_ms * 1e-3
     return {
         c: SyntheticCamera(
             loop,
@@ -371,6 +417,7 @@ def synthetic_cameras(
             drops=drops.get(c, DropPlan()),
             max_frames=max_frames,
             seed=seed,
+            faults=plan.camera(c),
         )
         for c in CAMERA_IDS
     }

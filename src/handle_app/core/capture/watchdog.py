@@ -92,8 +92,9 @@ class CameraWatchdog:
         """``camera 2 (/dev/video2)``."""
         return f"camera {self.camera} ({self.device})"
 
-    def _add(self, kind: FaultKind, start: float, message: str) -> int:
-        return self.faults.add(CameraFault(self.camera, kind, start, start - self.origin(), message))
+    def _add(self, kind: FaultKind, start: float, message: str, reported: float) -> int:
+        fault = CameraFault(self.camera, kind, start, start - self.origin(), message, reported=reported)
+        return self.faults.add(fault)
 
     def frame(self, timestamp: float, sequence: int) -> list[CameraFault]:
         """Take a frame captured at ``timestamp``; the faults it ended or began."""
@@ -126,6 +127,7 @@ class CameraWatchdog:
                 now,
                 f"{self.name} runs at {measured:.2f} fps, {off:.1%} off the {self.fps:g} fps its driver "
                 "granted; its frames will not match the others' (check the camera's mode and USB bus)",
+                now,
             )
             return [self.faults.faults()[self._rate_fault]]
         if off <= self.limits.rate_tolerance and self._rate_fault is not None:
@@ -154,6 +156,7 @@ class CameraWatchdog:
                 start,
                 f"{self.name} delivered no frame for {self.limits.stall:g} s; its frame sets lack it "
                 "until it recovers (check its cable and USB port)",
+                now,
             )
             return [self.faults.faults()[self._stall]]
         if self.state is CameraState.STALLED and silent >= self.limits.lost:
@@ -173,7 +176,7 @@ class CameraWatchdog:
     def lose(self, now: float, message: str) -> CameraFault:
         """The camera is gone for good (unplugged, failed): a LOST fault at ``now``."""
         self.state = CameraState.LOST
-        number = self._add(FaultKind.LOST, now, message)
+        number = self._add(FaultKind.LOST, now, message, now)
         return self.faults.faults()[number]
 
     @property
