@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import re
+import shutil
 from pathlib import Path
 
 import pytest
 
 from handle_app.cli.main import main
-from handle_app.core.session import Session
+from handle_app.core.capture.calibration import DEFAULT_CALIBRATION
+from handle_app.core.capture.camera_mapping import read_camera_mapping
+from handle_app.core.session import CalibrationSet, Session
 
 
 @pytest.fixture(scope="module")
@@ -104,3 +108,81 @@ def test_the_default_calibration_names_what_is_missing(
 def test_list_says_what_it_finds(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["record", "--list"]) in (0, 1)
     assert capsys.readouterr().out
+
+
+@pytest.fixture
+def cache(tmp_path_factory: pytest.TempPathFactory, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path_factory.getbasetemp() / "record-cache"))
+
+
+SYNTHETIC = ["record", "--source", "synthetic", "--loop-frames", "2"]
+
+
+def test_a_simulated_stall_is_reported_by_camera_and_time_and_exits_1(
+    cache: None, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    code = main(
+        [*SYNTHETIC, "--seconds", "2.5", "--simulate", "stall=2@1+0.8", "--output", str(tmp_path / "s")]
+    )
+    captured = capsys.readouterr()
+    assert code == 1
+    assert re.search(r"fault: camera 2 at 1\.0\d s: stall \(ongoing\)", captured.err)
+    assert "fault ended: camera 2 stall" in captured.err and "lasted 0.8" in captured.err
+    assert "1 camera fault(s)" in captured.out
+    assert '<fault camera="2" kind="stall"' in (tmp_path / "s" / "recording.xml").read_text()
+    session = Session.open(tmp_path / "s")
+    assert len(session.frames[1].frames) == len(session.frames[3].frames) > len(session.frames[2].frames)
+
+
+def test_a_rate_the_driver_does_not_grant_is_refused_before_recording(
+    cache: None, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main([*SYNTHETIC, "--simulate", "fps=2:30", "--output", str(tmp_path / "s")]) == 2
+    assert "camera 2 (synthetic:tip-to-tip) runs at 30 fps, not the 60 fps asked" in capsys.readouterr().err
+    assert not (tmp_path / "s").exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--simulate", "stall=4@1+1"], "--simulate stall=4@1+1: not a fault"),
+        (["--simulate", "jitter=20"], "jitter must be 0-8 ms"),
+        (["--source", "v4l2", "--simulate", "jitter=1"], "use it with --source synthetic"),
+    ],
+)
+def test_bad_faults_are_refused(
+    args: list[str], message: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["record", "--source", "synthetic", *args, "--output", str(tmp_path / "s")]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_an_unplugged_camera_leaves_a_processable_session(
+    cache: None, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    session_path = tmp_path / "s"
+    assert (
+        main([*SYNTHETIC, "--seconds", "5", "--simulate", "unplug=1@1", "--output", str(session_path)]) == 1
+    )
+    captured = capsys.readouterr()
+    assert "recording stopped: synthetic camera 1: the camera was unplugged" in captured.err
+    session = Session.open(session_path)
+    assert 55 <= len(session.frames[1].frames) <= 65
+    assert main(["process", str(session_path), "--frames", "0:3", "--workers", "1"]) in (0, 1)
+    assert len(list((session_path / "output").glob("*.xml"))) == 4
+
+
+def test_the_camera_mapping_is_saved_with_the_calibration(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    calibration = tmp_path / "rig"
+    shutil.copytree(DEFAULT_CALIBRATION, calibration)
+    devices = [str(tmp_path / f"port{c}") for c in (1, 2, 3)]
+    args = ["record", "--source", "v4l2", "--calibration", str(calibration), "--output", str(tmp_path / "s")]
+    assert main([*args, "--devices", ",".join(devices), "--save-mapping"]) == 2  # no such cameras
+    assert "camera mapping saved" in capsys.readouterr().err
+    mapping = read_camera_mapping(calibration)
+    assert mapping is not None and mapping.devices == {1: devices[0], 2: devices[1], 3: devices[2]}
+    assert CalibrationSet.load(calibration).index.extras  # the calibration still reads, mapping kept
+    assert main(args) == 2  # the saved mapping is used; its cameras are not plugged in
+    assert f"camera 1 ({devices[0]}), camera 2" in capsys.readouterr().err

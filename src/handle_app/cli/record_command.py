@@ -137,6 +137,7 @@ def _v4l2_devices(args: argparse.Namespace) -> list[str]:
         raise CaptureError("--save-mapping saves --devices; give --devices A,B,C with it")
     mapping = read_camera_mapping(folder) if folder.is_dir() else None
     if mapping is not None:
+        mapping.resolved()  # every mapped camera plugged in, or which is not
         return [mapping.devices[c] for c in (1, 2, 3)]
     found = list_cameras()
     usable = sorted((c for c in found if c.usable), key=lambda c: c.name)

@@ -12,10 +12,14 @@ import numpy as np
 import pytest
 
 from handle_app.core.capture.encoder import yuyv_to_bgr
+from handle_app.core.capture.faults import FaultKind
 from handle_app.core.capture.recorder import Recorder, RecorderOptions
 from handle_app.core.capture.replay import replay_cameras
+from handle_app.core.capture.session_metadata import applied_controls
+from handle_app.core.capture.simulate import parse_faults
 from handle_app.core.capture.source import Frame
 from handle_app.core.capture.synthetic import DropPlan, SyntheticCamera, SyntheticLoop, synthetic_cameras
+from handle_app.core.capture.watchdog import WatchdogLimits
 from handle_app.core.capture.writer import REPORT_FILE, SessionWriter
 from handle_app.core.errors import CaptureError, SessionExistsError
 from handle_app.core.session import CalibrationSet, Session
@@ -228,3 +232,109 @@ def test_replay_reproduces_a_recording_at_its_pace(tmp_path: Path, calibration: 
     b = np.diff([f.timestamp for f in replayed.frames[1].frames])
     assert np.median(b) == pytest.approx(np.median(a), abs=0.002)
     assert threading.active_count() < 20
+
+
+def _until(recorder: Recorder, done: object, seconds: float) -> None:
+    deadline = time.monotonic() + seconds
+    while not done() and time.monotonic() < deadline:  # type: ignore[operator]
+        time.sleep(0.05)
+
+
+def test_a_stall_is_reported_within_half_a_second_and_the_others_keep_every_frame(
+    tmp_path: Path, calibration: CalibrationSet
+) -> None:
+    plan = parse_faults("stall=2@0.8+0.9")
+    cameras = synthetic_cameras(SyntheticLoop.solid(2), faults=plan)
+    with Recorder(cameras) as recorder:
+        recorder.start_session(tmp_path / "s", calibration)
+        cameras[1].clock.epoch = recorder.session_start
+        _until(recorder, lambda: recorder.stats().faults, 2.0)
+        live = recorder.stats()
+        _until(recorder, lambda: not recorder.stats().faults[0].ongoing, 2.0)
+        time.sleep(0.5)
+        report = recorder.stop_session()
+    (stall,) = live.faults
+    assert stall.camera == 2 and stall.kind is FaultKind.STALL and stall.ongoing
+    assert stall.offset == pytest.approx(0.8, abs=0.05)
+    assert stall.reported is not None and stall.reported - stall.start <= 0.5 + 0.05
+    assert live.cameras[2].state == "stalled" and live.cameras[2].measured_fps == 0.0
+    (ended,) = report.faults
+    assert ended.duration == pytest.approx(0.9, abs=0.05)
+    assert not report.ok and report.fault is None  # the recording went on
+    assert report.cameras[1].written == report.cameras[3].written == report.frame_sets
+    assert report.cameras[2].written == pytest.approx(report.frame_sets - 54, abs=2)
+    text = (tmp_path / "s" / REPORT_FILE).read_text()
+    assert '<fault camera="2" kind="stall"' in text and 'duration="0.9' in text
+
+
+def test_a_camera_that_never_recovers_is_given_up_and_recording_stops(
+    tmp_path: Path, calibration: CalibrationSet
+) -> None:
+    plan = parse_faults("stall=3@0.3+60")
+    options = RecorderOptions(watchdog=WatchdogLimits(stall=0.3, lost=0.8))
+    with Recorder(synthetic_cameras(SyntheticLoop.solid(2), faults=plan), options=options) as recorder:
+        recorder.start_session(tmp_path / "s", calibration)
+        _until(recorder, lambda: recorder.fault is not None, 3.0)
+        report = recorder.stop_session()
+    assert report.fault is not None and "camera 3" in report.fault and "given up" in report.fault
+    assert [f.kind for f in report.faults] == [FaultKind.STALL, FaultKind.LOST]
+    assert Session.open(tmp_path / "s").frames[1].frames
+
+
+def test_a_granted_rate_other_than_asked_is_refused_before_recording() -> None:
+    cameras = synthetic_cameras(SyntheticLoop.solid(1), faults=parse_faults("fps=2:30"))
+    with pytest.raises(
+        CaptureError, match=r"camera 2 \(synthetic:solid\) runs at 30 fps, not the 60 fps asked"
+    ):
+        Recorder(cameras).open()
+
+
+def test_a_measured_rate_off_the_granted_one_is_a_fault(tmp_path: Path, calibration: CalibrationSet) -> None:
+    plan = parse_faults("drift=1:40000")  # 4 % fast: the driver says 60, the camera runs 62.4
+    options = RecorderOptions(watchdog=WatchdogLimits(rate_settle=0.6))
+    with Recorder(synthetic_cameras(SyntheticLoop.solid(1), faults=plan), options=options) as recorder:
+        recorder.start_session(tmp_path / "s", calibration)
+        _until(recorder, lambda: recorder.stats().faults, 2.5)
+        report = recorder.stop_session()
+    rate = [f for f in report.faults if f.kind is FaultKind.RATE]
+    assert [f.camera for f in rate] == [1] and "62.4" in rate[0].message
+
+
+def test_counted_drops_are_faults_with_their_frame_sets(tmp_path: Path, calibration: CalibrationSet) -> None:
+    cameras = synthetic_cameras(SyntheticLoop.solid(1), faults=parse_faults("drop=3@0.5+4"))
+    with Recorder(cameras) as recorder:
+        recorder.start_session(tmp_path / "s", calibration)
+        cameras[1].clock.epoch = recorder.session_start
+        time.sleep(1.0)
+        report = recorder.stop_session()
+    (drop,) = report.faults
+    assert drop.camera == 3 and drop.kind is FaultKind.DROP and "lost 4 frames" in drop.message
+    assert report.cameras[3].dropped_sequence == 4
+    assert report.cameras[3].written == report.frame_sets - 4
+
+
+def test_an_unplugged_camera_leaves_an_intact_session(tmp_path: Path, calibration: CalibrationSet) -> None:
+    cameras = synthetic_cameras(SyntheticLoop.solid(2), faults=parse_faults("unplug=1@0.6"))
+    with Recorder(cameras) as recorder:
+        recorder.start_session(tmp_path / "s", calibration)
+        cameras[1].clock.epoch = recorder.session_start
+        _until(recorder, lambda: recorder.fault is not None, 2.0)
+        report = recorder.stop_session()
+    assert report.fault is not None and "synthetic camera 1: the camera was unplugged" in report.fault
+    (lost,) = report.faults
+    assert lost.camera == 1 and lost.kind is FaultKind.LOST and lost.offset == pytest.approx(0.6, abs=0.05)
+    session = Session.open(tmp_path / "s")
+    assert 30 <= len(session.frames[1].frames) <= 38
+    assert all(session.image_path(c, f).is_file() for c, fs in session.frames.items() for f in fs.frames)
+    assert all(issue.severity.value != "error" for issue in session.check(images=True))
+
+
+def test_the_session_stores_each_cameras_applied_controls(
+    tmp_path: Path, calibration: CalibrationSet
+) -> None:
+    cameras = synthetic_cameras(SyntheticLoop.solid(1))
+    cameras[2].set_control("gain", 33)
+    _record(cameras, tmp_path / "s", calibration, 0.3)
+    description = Session.open(tmp_path / "s").description
+    assert applied_controls(description.camera(2).extras)["gain"] == 33
+    assert applied_controls(description.camera(1).extras)["gain"] == 20
