@@ -168,7 +168,8 @@ def test_an_ov534_that_echoes_a_rate_it_cannot_run_is_caught_by_the_measured_rat
         faults = recorder.faults.faults()
     assert sorted(f.camera for f in faults) == [1, 2, 3]
     assert all(f.kind.value == "rate" for f in faults)
-    measured = [float(re.search(r"runs at ([\d.]+) fps", f.message).group(1)) for f in faults]  # type: ignore[union-attr]
+    matches = [re.search(r"runs at ([\d.]+) fps", f.message) for f in faults]
+    measured = [float(m.group(1)) if m else 0.0 for m in matches]
     assert measured == pytest.approx([50.0] * 3, abs=1.0)  # the sensor's table rate, not the 55 echoed
 
 
