@@ -46,6 +46,8 @@ from handle_app.gui.live.live_hand_panel import LiveHandPanel
 from handle_app.gui.live.live_tab import REFRESH_MS, LiveTab
 from handle_app.gui.live.live_view import LiveImageView
 from handle_app.gui.recording.camera_controls import CameraControls
+from handle_app.gui.recording.camera_mapping_panel import CameraMappingPanel, bind_camera_mapping
+from handle_app.gui.recording.fault_list import FaultList
 from handle_app.gui.recording.recording_stats import RecordingStats
 from handle_app.gui.session_model import SessionModel
 from handle_app.gui.workers import Worker, WorkerPool
@@ -101,6 +103,8 @@ class RecordingTab(LiveTab):
         self.views = {c: LiveImageView(f"camera {c}") for c in CAMERAS}
         self.controls = CameraControls(self.cameras, self.errors)
         self.stats_panel = RecordingStats()
+        self.fault_list = FaultList()
+        self.mapping_panel = CameraMappingPanel()
         self.folder_edit = QLineEdit(str(DEFAULT_FOLDER))
         self.name_edit = QLineEdit(next_session_name(DEFAULT_FOLDER, "recording-1"))
         self.description_edit = QLineEdit()
@@ -136,12 +140,14 @@ class RecordingTab(LiveTab):
         side = QVBoxLayout()
         side.addWidget(form_box)
         side.addWidget(self.stats_panel)
+        side.addWidget(self.fault_list)
         bottom = QHBoxLayout()
         bottom.addLayout(side, 3)
         bottom.addWidget(self.controls, 2)
         layout = QVBoxLayout(self)
         layout.addWidget(self.selector)
         layout.addLayout(views, 3)
+        layout.addWidget(self.mapping_panel)
         layout.addLayout(bottom, 2)
 
         self.stats_timer = QTimer(self)
@@ -152,6 +158,9 @@ class RecordingTab(LiveTab):
         self.cameras.opened.connect(self.start_live_hand)
         self.cameras.closed.connect(self._on_closed)
         self.record_button.clicked.connect(self.toggle_recording)
+        bind_camera_mapping(
+            self.mapping_panel, self.cameras, lambda: Path(self.calibration_edit.text()).expanduser()
+        )
         self.snapshot_button.clicked.connect(self.take_snapshot)
         self.open_button.clicked.connect(self._open_last)
         self.folder_browse.clicked.connect(self._browse_folder)
@@ -239,6 +248,7 @@ class RecordingTab(LiveTab):
         recorder = self.cameras.recorder
         stats = recorder.stats() if recorder is not None else None
         self.stats_panel.show_stats(stats)
+        self.fault_list.show_faults(stats.faults if stats is not None else ())
         self.indicator_changed.emit(self.indicator_text())
 
     def indicator_text(self) -> str:
