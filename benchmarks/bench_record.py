@@ -66,6 +66,7 @@ def main() -> None:
                     max(high[1], stats.write_queue.high_water),
                 )
             cpu1, wall1 = os.times(), time.monotonic()
+            writer = recorder.stats()
             report = recorder.stop_session()
         cores = (cpu1.user + cpu1.system - cpu0.user - cpu0.system) / (wall1 - wall0)
         session = Session.open(path)
@@ -84,6 +85,10 @@ def main() -> None:
         print(
             f"encode queue high-water {high[0]}/{recorder.options.encode_queue}, "
             f"write queue high-water {high[1]}/{recorder.options.write_queue}"
+        )
+        print(
+            f"writer: {writer.writer_busy_seconds / max(writer.seconds, 1e-9) * 1e3:.1f} ms busy and "
+            f"{writer.writer_cpu_seconds / max(writer.seconds, 1e-9) * 1e3:.1f} ms CPU per second recorded"
         )
         print(
             f"CPU {cores:.2f} cores (user+system over wall), max RSS "

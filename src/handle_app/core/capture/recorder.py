@@ -631,6 +631,8 @@ class Recorder:
             falling_behind=bool(recording and recording.falling_behind),
             fault=self.fault,
             faults=tuple(self.faults.since(recording.first_fault if recording else 0)),
+            writer_busy_seconds=recording.writer.busy_seconds if recording and recording.writer else 0.0,
+            writer_cpu_seconds=recording.writer.cpu_seconds if recording and recording.writer else 0.0,
         )
 
     def latest_frame_set(

@@ -78,6 +78,9 @@ class RecorderStats:
             not keep up.
         fault: why recording stopped by itself (a camera or the disk failed), else None.
         faults: every camera fault of the session so far (stalls, rates, drops, losses).
+        writer_busy_seconds: wall time the writer spent writing (images, frame lists,
+            fsyncs, recording.xml) since the session started.
+        writer_cpu_seconds: CPU time of the writer thread since the session started.
     """
 
     recording: bool
@@ -90,6 +93,8 @@ class RecorderStats:
     falling_behind: bool
     fault: str | None
     faults: tuple[CameraFault, ...] = ()
+    writer_busy_seconds: float = 0.0
+    writer_cpu_seconds: float = 0.0
 
     @property
     def dropped(self) -> int:
