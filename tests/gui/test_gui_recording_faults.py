@@ -59,6 +59,9 @@ def test_the_mapping_panel_swaps_neighbours_and_saves_with_the_calibration(qtbot
     assert panel.save(folder) is not None
     saved = read_camera_mapping(folder)
     assert saved is not None and saved.devices[1].endswith("usb-0:1-video-index0")
+    assert panel.saved_mapping(folder) is None  # its cameras are not plugged in here: said so
+    assert "camera 1 (/dev/v4l/by-path/usb-0:1-video-index0)" in panel.status.text()
+    assert panel.saved_mapping(tmp_path) is None and "no camera mapping is saved" in panel.status.text()
 
 
 def test_synthetic_cameras_cannot_be_swapped(qtbot) -> None:

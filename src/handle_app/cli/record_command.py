@@ -84,8 +84,8 @@ def _controls(items: list[str]) -> dict[str, int]:
     return controls
 
 
-def run_list() -> int:
-    """Print the cameras present, their identity and rates, and USB buses they overload."""
+def run_list(calibration: Path | None = None) -> int:
+    """Print the cameras present, their identity and rates, USB buses they overload, the mapping."""
     from handle_app.core.capture.calibration import DEFAULT_CALIBRATION  # noqa: PLC0415
     from handle_app.core.capture.camera_mapping import read_camera_mapping  # noqa: PLC0415
     from handle_app.core.capture.identity import bus_warnings  # noqa: PLC0415
@@ -100,9 +100,10 @@ def run_list() -> int:
     usable = [c for c in cameras if c.usable]
     for warning in bus_warnings(dict(enumerate((c.usb for c in usable), 1)), width=640, height=480, fps=60):
         print(f"warning: {warning}")
-    mapping = read_camera_mapping(DEFAULT_CALIBRATION)
+    folder = calibration or DEFAULT_CALIBRATION
+    mapping = read_camera_mapping(folder) if folder.is_dir() else None
     if mapping is not None:
-        print(f"camera mapping saved with {DEFAULT_CALIBRATION}:")
+        print(f"camera mapping saved with {folder}:")
         for camera_id, device in sorted(mapping.devices.items()):
             print(f"  camera {camera_id}: {device}")
     return 0 if len(usable) >= 3 else 1
@@ -218,7 +219,7 @@ def _sources(args: argparse.Namespace) -> tuple[dict[int, FrameSource], Calibrat
 def run_record(args: argparse.Namespace) -> int:
     """Run ``record``."""
     if args.list:
-        return run_list()
+        return run_list(args.calibration)
     from handle_app.core.capture.recorder import Recorder, RecorderOptions  # noqa: PLC0415
     from handle_app.core.errors import CaptureError  # noqa: PLC0415
     from handle_app.core.synth.synthesize import check_output_folder  # noqa: PLC0415

@@ -5,7 +5,7 @@ Each column sits under its camera's live view and names the device it shows (its
 exchanges the two cameras (the tab reopens the cameras in the new order, so the views
 show the result at once), and *Save with the calibration* stores the mapping in the
 calibration folder (:func:`~handle_app.core.capture.camera_mapping.save_camera_mapping`),
-where the CLI and the next GUI start find it.
+where the CLI finds it and *Open the cameras of the saved mapping* opens them again.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from pathlib import Path
 from PySide6.QtCore import Signal
 from PySide6.QtWidgets import QGridLayout, QLabel, QPushButton, QWidget
 
-from handle_app.core.capture.camera_mapping import CameraMapping, save_camera_mapping
+from handle_app.core.capture.camera_mapping import CameraMapping, read_camera_mapping, save_camera_mapping
 from handle_app.core.capture.source import SourceInfo
 from handle_app.core.errors import HandleError
 from handle_app.gui.live.live_cameras import CAMERAS, LiveCameras, SourceChoice, SourceKind
@@ -37,6 +37,7 @@ class CameraMappingPanel(QWidget):
         self.labels = {c: QLabel("–") for c in CAMERAS}
         self.swaps = {(a, a + 1): QPushButton(f"⇄ swap {a} and {a + 1}") for a in CAMERAS[:-1]}
         self.save_button = QPushButton("Save camera mapping with the calibration")
+        self.open_saved_button = QPushButton("Open the cameras of the saved mapping")
         self.status = QLabel("")
         self.status.setWordWrap(True)
         grid = QGridLayout(self)
@@ -48,7 +49,8 @@ class CameraMappingPanel(QWidget):
             if (camera, camera + 1) in self.swaps:
                 grid.addWidget(self.swaps[(camera, camera + 1)], 0, 2 * column + 1)
         grid.addWidget(self.save_button, 1, 0)
-        grid.addWidget(self.status, 1, 1, 1, 2 * len(CAMERAS) - 2)
+        grid.addWidget(self.open_saved_button, 1, 1)
+        grid.addWidget(self.status, 1, 2, 1, 2 * len(CAMERAS) - 3)
         for (a, b), button in self.swaps.items():
             button.clicked.connect(lambda _checked=False, a=a, b=b: self.swap(a, b))
         self.show_sources(None)
@@ -80,6 +82,22 @@ class CameraMappingPanel(QWidget):
         self.swap_requested.emit(swapped)
         return swapped
 
+    def saved_mapping(self, calibration_folder: Path) -> CameraMapping | None:
+        """The mapping saved with the calibration in ``calibration_folder``, its cameras plugged in.
+
+        None (and the reason shown) if there is none or a camera is missing.
+        """
+        try:
+            mapping = read_camera_mapping(calibration_folder)
+            if mapping is None:
+                self.status.setText(f"no camera mapping is saved with {calibration_folder}")
+                return None
+            mapping.resolved()
+        except (HandleError, OSError) as error:
+            self.status.setText(f"<span style='color:#d33'>{error}</span>")
+            return None
+        return mapping
+
     def save(self, calibration_folder: Path) -> Path | None:
         """Save the current mapping into ``calibration_folder``; the file, None if nothing to save."""
         if self.mapping is None:
@@ -107,7 +125,13 @@ def bind_camera_mapping(
         devices = tuple(mapping.devices[c] for c in CAMERAS)
         cameras.open(SourceChoice(SourceKind.V4L2, f"V4L2 cameras {', '.join(devices)}", devices=devices))
 
+    def open_saved() -> None:
+        mapping = panel.saved_mapping(calibration_folder())
+        if mapping is not None:
+            swap(mapping)
+
     cameras.opened.connect(opened)
     cameras.closed.connect(lambda: panel.show_sources(None))
     panel.swap_requested.connect(swap)
     panel.save_button.clicked.connect(lambda: panel.save(calibration_folder()))
+    panel.open_saved_button.clicked.connect(open_saved)

@@ -354,7 +354,10 @@ class RecordingTab(LiveTab):
 
     def _stopped(self, report: RecordingReport) -> None:
         self.last_report = report
-        state = "" if report.ok else f" — {report.fault or 'frames were discarded'}"
+        problem = report.fault or (
+            f"{len(report.faults)} camera fault(s)" if report.faults else "frames were discarded"
+        )
+        state = "" if report.ok else f" — {problem}"
         self.report_label.setText(
             f"{report.session.name}: {report.frame_sets} frame sets in {report.seconds:.1f} s, "
             f"{report.complete} complete{state}"
