@@ -274,7 +274,7 @@ def test_listing_names_refused_and_busy_devices(kernel: FakeKernel) -> None:
         and "60" in str(listings["video0"])
         and listings["video0"].formats == ("YUYV",)
     )
-    assert not listings["video1"].usable and "busy" in (listings["video1"].problem or "")
+    assert not listings["video1"].usable and listings["video1"].busy and "busy:" in str(listings["video1"])
     assert not listings["video2"].usable and "permission denied" in (listings["video2"].problem or "")
     assert parse_device_list("/dev/video0, 2,/dev/video4") == ["/dev/video0", "/dev/video2", "/dev/video4"]
     assert control_name("White Balance, Automatic") == "white_balance_automatic"

@@ -39,7 +39,7 @@ from handle_app.core.capture.encoder import (
 from handle_app.core.capture.faults import CameraFault, FaultKind, FaultLog
 from handle_app.core.capture.matching import SlotMatcher
 from handle_app.core.capture.queues import BoundedQueue, EndMarker
-from handle_app.core.capture.report import DropRecord, recording_report_bytes
+from handle_app.core.capture.report import DropRecord, IndexRuns, recording_report_bytes
 from handle_app.core.capture.session_metadata import camera_extras, check_granted_rates
 from handle_app.core.capture.source import FPS, Frame, FrameSource
 from handle_app.core.capture.stats import CameraStats, PendingCounter, QueueStats, RecorderStats
@@ -157,10 +157,6 @@ class _Camera:
             self.last_index = -1
             self.drops.sequence_drops = self.drops.timestamp_drops = 0
             self.pending.reset_high_water()
-            if self.error is None and self.watchdog.state is not CameraState.LOST:
-                self.watchdog.state = (
-                    CameraState.RUNNING if self.watchdog.last_frame is not None else CameraState.WAITING
-                )
 
     def stats(self) -> CameraStats:
         with self.lock:
@@ -199,7 +195,7 @@ class _Recording:
     end_slot: int | None = None
     falling_behind: bool = False
     drops: dict[int, list[DropRecord]] = field(default_factory=lambda: {c: [] for c in CAMERA_IDS})
-    discards: dict[int, list[int]] = field(default_factory=lambda: {c: [] for c in CAMERA_IDS})
+    discards: dict[int, IndexRuns] = field(default_factory=lambda: {c: IndexRuns() for c in CAMERA_IDS})
     stopped: datetime | None = None
     stopped_by: str | None = None
     first_fault: int = 0
@@ -443,7 +439,7 @@ class Recorder:
             recording.falling_behind = True
             with camera.lock:
                 camera.discarded += 1
-                recording.discards[camera.id].append(index)
+                recording.discards[camera.id].add(index)
 
     def _note_drop(self, camera: _Camera, frame: Frame, count: int) -> None:
         start = frame.timestamp - count / camera.watchdog.fps
@@ -562,7 +558,7 @@ class Recorder:
         camera.pending.remove()
         with camera.lock:
             camera.discarded += 1
-            recording.discards[camera_id].append(index)
+            recording.discards[camera_id].add(index)
 
     def stop_session(self) -> RecordingReport:
         """Finish the session: the frames queued are written, data.xml and recording.xml final.
@@ -610,7 +606,7 @@ class Recorder:
             stopped_by=recording.stopped_by,
             cameras={c: cam.stats() for c, cam in self._cameras.items()},
             drops={c: list(d) for c, d in recording.drops.items()},
-            discards={c: list(d) for c, d in recording.discards.items()},
+            discards={c: d.snapshot() for c, d in recording.discards.items()},
             faults=self.faults.since(recording.first_fault),
         )
 

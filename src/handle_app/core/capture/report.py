@@ -13,6 +13,7 @@ know); written beside root.xml at every flush of the frame lists and at the end:
               collisions="0" measured_fps="59.940" max_deviation_ms="4.210">
         <drop index="120" count="1" kind="sequence"/>   <!-- frame sets 120.. lack this camera -->
         <discard index="300"/>                           <!-- recorder threw frame 300 away -->
+        <discard index="400" count="5"/>                 <!-- ... and frames 400-404 -->
       </camera>
       ...
       <!-- every camera fault, in the order they began: start and reported (when the
@@ -39,6 +40,27 @@ from handle_app.core.session.xmlio import sub, xml_bytes
 VERSION = 1
 
 
+class IndexRuns:
+    """Frame-set indices kept as runs ``[first, count]``: a long run of discards stays one entry."""
+
+    def __init__(self) -> None:
+        self.runs: list[list[int]] = []
+
+    def add(self, index: int) -> None:
+        """One more index (consecutive ones extend the last run)."""
+        if self.runs and self.runs[-1][0] + self.runs[-1][1] == index:
+            self.runs[-1][1] += 1
+        else:
+            self.runs.append([index, 1])
+
+    def __len__(self) -> int:
+        return sum(count for _, count in self.runs)
+
+    def snapshot(self) -> list[tuple[int, int]]:
+        """The runs as ``(first, count)`` pairs."""
+        return [(first, count) for first, count in self.runs]
+
+
 @dataclass(frozen=True, slots=True)
 class DropRecord:
     """Frame sets ``index .. index + count - 1`` lack this camera's frame (it lost them)."""
@@ -56,7 +78,7 @@ def recording_report_bytes(
     stopped_by: str | None,
     cameras: Mapping[int, CameraStats],
     drops: Mapping[int, Sequence[DropRecord]],
-    discards: Mapping[int, Sequence[int]],
+    discards: Mapping[int, Sequence[tuple[int, int]]],
     faults: Sequence[CameraFault] = (),
 ) -> bytes:
     """The document of recording.xml."""
@@ -88,8 +110,11 @@ def recording_report_bytes(
             sub(node, "error", stats.error)
         for drop in drops.get(camera_id, ()):
             sub(node, "drop", index=str(drop.index), count=str(drop.count), kind=drop.kind.value)
-        for index in discards.get(camera_id, ()):
-            sub(node, "discard", index=str(index))
+        for index, count in discards.get(camera_id, ()):
+            if count == 1:
+                sub(node, "discard", index=str(index))
+            else:
+                sub(node, "discard", index=str(index), count=str(count))
     for fault in faults:
         attributes = {
             "camera": str(fault.camera),

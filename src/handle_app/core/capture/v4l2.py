@@ -142,7 +142,8 @@ class CameraListing:
         path: ``/dev/videoN``.
         driver, card, bus: as the driver reports them (``ov534``, ``USB Camera-B4.09.24.1``).
         yuyv: it offers YUYV capture.
-        problem: why it cannot be used (busy, no permission), else None.
+        problem: why it cannot be used (no permission, no YUYV), else None.
+        busy: another program streams from it now (``VIDIOC_REQBUFS`` says EBUSY).
         by_path: its ``/dev/v4l/by-path`` name (stable across reboots), "" if none.
         usb: its USB bus and port, None where sysfs does not tell.
         formats: the pixel formats it offers (fourcc).
@@ -155,6 +156,7 @@ class CameraListing:
     bus: str = ""
     yuyv: bool = False
     problem: str | None = None
+    busy: bool = False
     by_path: str = ""
     usb: UsbLocation | None = None
     formats: tuple[str, ...] = ()
@@ -163,7 +165,7 @@ class CameraListing:
     @property
     def usable(self) -> bool:
         """It can record: YUYV, and nothing in the way."""
-        return self.yuyv and self.problem is None
+        return self.yuyv and self.problem is None and not self.busy
 
     @property
     def name(self) -> str:
@@ -182,6 +184,8 @@ class CameraListing:
         ]
         if self.problem:
             lines.append(f"    cannot be used: {self.problem}")
+        if self.busy:
+            lines.append(f"    busy: {_describe(OSError(errno.EBUSY, 'busy'))}")
         return "\n".join(lines)
 
 
@@ -196,14 +200,12 @@ def _probe(path: str, fd: int, names: Mapping[str, str]) -> CameraListing | None
     if not _device_caps(caps) & lpd.Capability.VIDEO_CAPTURE:
         return None  # a metadata node (uvcvideo makes one per camera)
     formats = tuple(_pixel_formats(fd))
-    problem = None
+    busy = False
     try:
         lpd.free_buffers(fd, CAPTURE, MMAP)  # REQBUFS 0: EBUSY if another file streams (vb2)
     except OSError as error:
-        if error.errno == errno.EBUSY:
-            problem = _describe(error)
-    if "YUYV" not in formats and problem is None:
-        problem = f"it offers no YUYV ({', '.join(formats) or 'no format'})"
+        busy = error.errno == errno.EBUSY
+    problem = None if "YUYV" in formats else f"it offers no YUYV ({', '.join(formats) or 'no format'})"
     return CameraListing(
         path,
         driver=caps.driver.decode(errors="replace"),
@@ -211,6 +213,7 @@ def _probe(path: str, fd: int, names: Mapping[str, str]) -> CameraListing | None
         bus=caps.bus_info.decode(errors="replace"),
         yuyv="YUYV" in formats,
         problem=problem,
+        busy=busy,
         by_path=names.get(os.path.realpath(path), ""),
         usb=usb_location(path),
         formats=formats,
