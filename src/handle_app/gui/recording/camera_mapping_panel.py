@@ -3,9 +3,10 @@
 Each column sits under its camera's live view and names the device it shows (its
 ``/dev/v4l/by-path`` name, USB bus and driver); a swap button between two columns
 exchanges the two cameras (the tab reopens the cameras in the new order, so the views
-show the result at once), and *Save with the calibration* stores the mapping in the
-calibration folder (:func:`~handle_app.core.capture.camera_mapping.save_camera_mapping`),
-where the CLI finds it and *Open the cameras of the saved mapping* opens them again.
+show the result at once), USB buses the cameras overload are warned of, and *Save with
+the calibration* stores the mapping in the calibration folder
+(:func:`~handle_app.core.capture.camera_mapping.save_camera_mapping`), where the CLI
+finds it and *Open the cameras of the saved mapping* opens them again.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from PySide6.QtCore import Signal
 from PySide6.QtWidgets import QGridLayout, QLabel, QPushButton, QWidget
 
 from handle_app.core.capture.camera_mapping import CameraMapping, read_camera_mapping, save_camera_mapping
+from handle_app.core.capture.identity import bus_warnings, usb_location
 from handle_app.core.capture.source import SourceInfo
 from handle_app.core.errors import HandleError
 from handle_app.gui.live.live_cameras import CAMERAS, LiveCameras, SourceChoice, SourceKind
@@ -71,6 +73,11 @@ class CameraMappingPanel(QWidget):
                 self.labels[camera].setToolTip(info.description)
             names = {c: i.stable_name or i.device for c, i in infos.items()}
             self.mapping = CameraMapping(names) if swappable and len(set(names.values())) == 3 else None
+            if self.mapping is not None:
+                locations = {c: usb_location(i.device) for c, i in infos.items()}
+                info = infos[CAMERAS[0]]
+                warnings = bus_warnings(locations, width=info.width, height=info.height, fps=info.fps)
+                self.status.setText("<br>".join(f"<span style='color:#d33'>{w}</span>" for w in warnings))
         for button in (*self.swaps.values(), self.save_button):
             button.setEnabled(self.mapping is not None)
 
