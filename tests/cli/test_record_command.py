@@ -186,3 +186,17 @@ def test_the_camera_mapping_is_saved_with_the_calibration(
     assert CalibrationSet.load(calibration).index.extras  # the calibration still reads, mapping kept
     assert main(args) == 2  # the saved mapping is used; its cameras are not plugged in
     assert f"camera 1 ({devices[0]}), camera 2" in capsys.readouterr().err
+
+
+def test_repair_cuts_a_torn_frame_list_back(
+    recorded: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    session = tmp_path / "torn"
+    shutil.copytree(recorded, session)
+    data = session / "cam_2" / "data.xml"
+    whole = data.read_bytes()
+    data.write_bytes(whole[: len(whole) - 30])  # the last write cut short
+    assert main(["record", "--repair", str(session)]) == 0
+    listed = len(Session.open(session).frames[2].frames)
+    assert listed == len(Session.open(recorded).frames[2].frames) - 1
+    assert f"{data}: {listed} frames listed" in capsys.readouterr().out

@@ -31,6 +31,12 @@ def add_record(subparsers: argparse._SubParsersAction) -> None:
         action="store_true",
         help="list the cameras present (by-path name, USB bus, driver, formats, rates) and exit",
     )
+    parser.add_argument(
+        "--repair",
+        type=Path,
+        metavar="SESSION",
+        help="after a power cut mid-recording: cut each torn cam_N/data.xml back to its last whole frame",
+    )
     parser.add_argument("--source", default="v4l2", metavar="SOURCE", help=f"{SOURCES} (v4l2)")
     parser.add_argument(
         "--devices",
@@ -107,6 +113,22 @@ def run_list(calibration: Path | None = None) -> int:
         for camera_id, device in sorted(mapping.devices.items()):
             print(f"  camera {camera_id}: {device}")
     return 0 if len(usable) >= 3 else 1
+
+
+def run_repair(path: Path) -> int:
+    """Repair the frame lists of a session whose recording was cut off."""
+    from handle_app.core.capture.frame_index import repair_frame_list  # noqa: PLC0415
+    from handle_app.core.errors import SessionError  # noqa: PLC0415
+    from handle_app.core.session import Session  # noqa: PLC0415
+    from handle_app.core.session.root import read_session_description  # noqa: PLC0415
+
+    if not (path / "root.xml").is_file():
+        raise SessionError(f"{path}: no root.xml; not a session folder")
+    for camera in read_session_description(path / "root.xml").cameras:
+        kept = repair_frame_list(path / camera.data)
+        print(f"{path / camera.data}: {kept} frames listed")
+    Session.open(path)
+    return 0
 
 
 def _v4l2_devices(args: argparse.Namespace) -> list[str]:
@@ -220,6 +242,8 @@ def run_record(args: argparse.Namespace) -> int:
     """Run ``record``."""
     if args.list:
         return run_list(args.calibration)
+    if args.repair is not None:
+        return run_repair(args.repair)
     from handle_app.core.capture.recorder import Recorder, RecorderOptions  # noqa: PLC0415
     from handle_app.core.errors import CaptureError  # noqa: PLC0415
     from handle_app.core.synth.synthesize import check_output_folder  # noqa: PLC0415
