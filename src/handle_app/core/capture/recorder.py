@@ -487,7 +487,12 @@ class Recorder:
                 cameras.append(described)
             try:
                 session = Session.create(
-                    path, calibration, name=name, description=description, cameras=cameras
+                    path,
+                    calibration,
+                    name=name,
+                    description=description,
+                    cameras=cameras,
+                    created=self.clock.datetime(),
                 )
             except OSError as error:
                 raise SessionError(

@@ -249,6 +249,8 @@ class RecordingTab(LiveTab):
         stats = recorder.stats() if recorder is not None else None
         self.stats_panel.show_stats(stats)
         self.fault_list.show_faults(stats.faults if stats is not None else ())
+        if stats is not None and stats.recording and stats.fault and not self._busy:
+            self.stop_recording()  # a camera given up or the disk failed: the session ends cleanly
         self.indicator_changed.emit(self.indicator_text())
 
     def indicator_text(self) -> str:
