@@ -39,7 +39,7 @@ from handle_app.core.capture.encoder import (
 from handle_app.core.capture.faults import CameraFault, FaultKind, FaultLog
 from handle_app.core.capture.matching import SlotMatcher
 from handle_app.core.capture.queues import BoundedQueue, EndMarker
-from handle_app.core.capture.report import DropRecord, IndexRuns, recording_report_bytes
+from handle_app.core.capture.report import DropRecord, IndexRuns, ReportCache, recording_report_bytes
 from handle_app.core.capture.session_metadata import camera_extras, check_granted_rates
 from handle_app.core.capture.source import FPS, Frame, FrameSource
 from handle_app.core.capture.stats import CameraStats, PendingCounter, QueueStats, RecorderStats
@@ -199,6 +199,7 @@ class _Recording:
     stopped: datetime | None = None
     stopped_by: str | None = None
     first_fault: int = 0
+    report_cache: ReportCache = field(default_factory=ReportCache)
 
     def accepts(self, index: int) -> bool:
         if index < 0 or (self.writer is not None and self.writer.failure is not None):
@@ -613,6 +614,7 @@ class Recorder:
             drops={c: list(d) for c, d in recording.drops.items()},
             discards={c: d.snapshot() for c, d in recording.discards.items()},
             faults=self.faults.since(recording.first_fault),
+            cache=recording.report_cache,
         )
 
     # live ---------------------------------------------------------------------------------

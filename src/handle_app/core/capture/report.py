@@ -26,18 +26,20 @@ know); written beside root.xml at every flush of the frame lists and at the end:
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from datetime import datetime
+from typing import TypeVar
 
 from lxml import etree
 
 from handle_app.core.capture.drops import DropKind
 from handle_app.core.capture.faults import CameraFault
 from handle_app.core.capture.stats import CameraStats
-from handle_app.core.session.xmlio import sub, xml_bytes
+from handle_app.core.session.xmlio import XML_DECLARATION
 
 VERSION = 1
+T = TypeVar("T")
 
 
 class IndexRuns:
@@ -70,6 +72,79 @@ class DropRecord:
     kind: DropKind
 
 
+class ReportCache:
+    """Event elements of recording.xml serialised once each and kept between rewrites.
+
+    A recording rewrites recording.xml every flush; with thousands of drops, discard
+    runs or faults, building them anew every time would make the writer's cost grow
+    with what went wrong. Elements that can no longer change are kept as bytes, so a
+    rewrite costs a copy of them.
+    """
+
+    def __init__(self) -> None:
+        self._done: dict[tuple[str, int], tuple[int, bytes]] = {}
+
+    def join(
+        self, key: tuple[str, int], items: Sequence[T], final: int, render: Callable[[T], bytes]
+    ) -> bytes:
+        """``render`` of every item, the first ``final`` (which no longer change) from the cache."""
+        count, cached = self._done.get(key, (0, b""))
+        final = min(final, len(items))
+        if final > count:
+            cached += b"".join(render(item) for item in items[count:final])
+            count = final
+            self._done[key] = (count, cached)
+        return cached + b"".join(render(item) for item in items[count:])
+
+
+def _line(element: etree._Element, indent: int) -> bytes:
+    return b" " * indent + etree.tostring(element, encoding="UTF-8") + b"\n"
+
+
+def _drop(drop: DropRecord) -> bytes:
+    return _line(etree.Element("drop", index=str(drop.index), count=str(drop.count), kind=drop.kind.value), 4)
+
+
+def _discard(run: tuple[int, int]) -> bytes:
+    index, count = run
+    attributes = {"index": str(index)} if count == 1 else {"index": str(index), "count": str(count)}
+    return _line(etree.Element("discard", attributes), 4)
+
+
+def _fault(fault: CameraFault) -> bytes:
+    attributes = {
+        "camera": str(fault.camera),
+        "kind": fault.kind.value,
+        "start": f"{fault.start:.6f}",
+        "offset": f"{fault.offset:.3f}",
+    }
+    if fault.duration is not None:
+        attributes["duration"] = f"{fault.duration:.3f}"
+    if fault.reported is not None:
+        attributes["reported"] = f"{fault.reported:.6f}"
+    element = etree.Element("fault", attributes)
+    element.text = fault.message
+    return _line(element, 2)
+
+
+def _camera_element(camera_id: int, stats: CameraStats) -> etree._Element:
+    return etree.Element(
+        "camera",
+        id=str(camera_id),
+        device=stats.device,
+        frames=str(stats.frames),
+        recorded=str(stats.recorded),
+        written=str(stats.written),
+        dropped=str(stats.dropped),
+        dropped_sequence=str(stats.dropped_sequence),
+        dropped_timestamp=str(stats.dropped_timestamp),
+        discarded=str(stats.discarded),
+        collisions=str(stats.collisions),
+        measured_fps=f"{stats.measured_fps:.3f}",
+        max_deviation_ms=f"{stats.max_deviation_ms:.3f}",
+    )
+
+
 def recording_report_bytes(
     *,
     started: datetime,
@@ -80,51 +155,37 @@ def recording_report_bytes(
     drops: Mapping[int, Sequence[DropRecord]],
     discards: Mapping[int, Sequence[tuple[int, int]]],
     faults: Sequence[CameraFault] = (),
+    cache: ReportCache | None = None,
 ) -> bytes:
-    """The document of recording.xml."""
-    root = etree.Element("recording", version=str(VERSION))
-    sub(root, "started", started.isoformat(timespec="microseconds"))
+    """The document of recording.xml (``cache`` keeps its event elements between calls)."""
+    cache = cache or ReportCache()
+    out = [XML_DECLARATION, f'<recording version="{VERSION}">\n'.encode()]
+    simple = [("started", started.isoformat(timespec="microseconds"))]
     if stopped is not None:
-        sub(root, "stopped", stopped.isoformat(timespec="microseconds"))
-    sub(root, "fps", f"{fps:g}")
+        simple.append(("stopped", stopped.isoformat(timespec="microseconds")))
+    simple.append(("fps", f"{fps:g}"))
     if stopped_by is not None:
-        sub(root, "stopped_by", stopped_by)
+        simple.append(("stopped_by", stopped_by))
+    for tag, text in simple:
+        element = etree.Element(tag)
+        element.text = text
+        out.append(_line(element, 2))
     for camera_id, stats in sorted(cameras.items()):
-        node = sub(
-            root,
-            "camera",
-            id=str(camera_id),
-            device=stats.device,
-            frames=str(stats.frames),
-            recorded=str(stats.recorded),
-            written=str(stats.written),
-            dropped=str(stats.dropped),
-            dropped_sequence=str(stats.dropped_sequence),
-            dropped_timestamp=str(stats.dropped_timestamp),
-            discarded=str(stats.discarded),
-            collisions=str(stats.collisions),
-            measured_fps=f"{stats.measured_fps:.3f}",
-            max_deviation_ms=f"{stats.max_deviation_ms:.3f}",
-        )
+        children = []
         if stats.error:
-            sub(node, "error", stats.error)
-        for drop in drops.get(camera_id, ()):
-            sub(node, "drop", index=str(drop.index), count=str(drop.count), kind=drop.kind.value)
-        for index, count in discards.get(camera_id, ()):
-            if count == 1:
-                sub(node, "discard", index=str(index))
-            else:
-                sub(node, "discard", index=str(index), count=str(count))
-    for fault in faults:
-        attributes = {
-            "camera": str(fault.camera),
-            "kind": fault.kind.value,
-            "start": f"{fault.start:.6f}",
-            "offset": f"{fault.offset:.3f}",
-        }
-        if fault.duration is not None:
-            attributes["duration"] = f"{fault.duration:.3f}"
-        if fault.reported is not None:
-            attributes["reported"] = f"{fault.reported:.6f}"
-        sub(root, "fault", fault.message, **attributes)
-    return xml_bytes(root)
+            error = etree.Element("error")
+            error.text = stats.error
+            children.append(_line(error, 4))
+        camera_drops = drops.get(camera_id, ())
+        camera_discards = discards.get(camera_id, ())
+        children.append(cache.join(("drop", camera_id), camera_drops, len(camera_drops), _drop))
+        children.append(
+            cache.join(("discard", camera_id), camera_discards, len(camera_discards) - 1, _discard)
+        )
+        body = b"".join(children)
+        head = _line(_camera_element(camera_id, stats), 2)
+        out.append(head if not body else head[:-3] + b">\n" + body + b"  </camera>\n")
+    ongoing = next((i for i, fault in enumerate(faults) if fault.ongoing), len(faults))
+    out.append(cache.join(("fault", 0), faults, ongoing, _fault))
+    out.append(b"</recording>\n")
+    return b"".join(out)
