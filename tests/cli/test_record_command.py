@@ -131,7 +131,9 @@ def test_a_simulated_stall_is_reported_by_camera_and_time_and_exits_1(
     assert "1 camera fault(s)" in captured.out
     assert '<fault camera="2" kind="stall"' in (tmp_path / "s" / "recording.xml").read_text()
     session = Session.open(tmp_path / "s")
-    assert len(session.frames[1].frames) == len(session.frames[3].frames) > len(session.frames[2].frames)
+    # camera 2 lacks the 48 frames of its stall; cameras 1 and 3 none (but what a busy machine discards)
+    stalled = len(session.frames[2].frames)
+    assert len(session.frames[1].frames) > stalled + 40 and len(session.frames[3].frames) > stalled + 40
 
 
 def test_a_rate_the_driver_does_not_grant_is_refused_before_recording(

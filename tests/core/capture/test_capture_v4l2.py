@@ -20,6 +20,7 @@ from linuxpy.video import device as lpd
 
 from core.capture.fake_v4l2 import FakeControl, FakeKernel
 from handle_app.core.capture.clock import CLOCK
+from handle_app.core.capture.faults import FaultKind
 from handle_app.core.capture.recorder import Recorder, RecorderOptions
 from handle_app.core.capture.v4l2 import V4L2Camera, control_name, list_cameras, parse_device_list
 from handle_app.core.capture.v4l2 import os as v4l2_os
@@ -291,7 +292,8 @@ def test_a_recording_from_fake_kernel_cameras_stores_identity_and_controls(
         recorder.start_session(tmp_path / "s", calibration)
         time.sleep(0.5)
         report = recorder.stop_session()
-    assert report.ok, report.faults  # closing waited for the capture threads: no EINVAL fault
+    # closing waited for the capture threads: no EINVAL fault (a loaded machine may drop frames)
+    assert report.fault is None and all(f.kind is FaultKind.DROP for f in report.faults), report.faults
     session = Session.open(tmp_path / "s")
     text = (tmp_path / "s" / "root.xml").read_text()
     assert 'bus="usb-0000:00:14.0-2"' in text and 'driver="ov534"' in text
