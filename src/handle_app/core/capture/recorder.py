@@ -590,8 +590,9 @@ class Recorder:
             fault = recording.writer.failure or fault
             seconds = self.clock.now() - recording.started_at
             by_index: dict[int, int] = {}
-            for frames in recording.session.frames.values():
-                for record in frames.frames:
+            for camera_id, records in recording.writer.frame_records().items():
+                recording.session.frames[camera_id].frames = records  # also if the writer is still busy
+                for record in records:
                     by_index[record.index] = by_index.get(record.index, 0) + 1
             return RecordingReport(
                 session=recording.session.path,

@@ -5,7 +5,7 @@ data.xml right after (:class:`~handle_app.core.capture.frame_index.GrowingFrameL
 one small in-place write per frame, so the cost per frame stays the same for hours).
 Every ``flush_interval`` seconds the lists are fsynced and recording.xml is rewritten.
 If the process is killed, the session on disk is valid and lists every frame whose
-image was written; at the end each data.xml is written once more, whole and atomically.
+image was written; at the end each data.xml is fsynced and closed as it is.
 
 When a write fails (the disk is full, the folder not writable) the writer stops
 writing images, keeps draining its queue (so nothing upstream blocks), records why in
@@ -116,12 +116,20 @@ class SessionWriter:
             self._close_lists()
 
     def _close_lists(self) -> None:
+        # each list is the contract's data.xml already (valid, in index order): it is
+        # fsynced and closed, not rewritten (a rewrite would cost seconds after an hour)
         for camera, frame_list in self._lists.items():
             try:
-                frame_list.close(compact=True)
+                with self._lock:
+                    frame_list.close(compact=False)
             except OSError as error:
                 self._fail(f"writing {frame_list.path.name} of camera {camera} failed", error)
             self.session.frames[camera].frames = frame_list.records
+
+    def frame_records(self) -> dict[int, list[FrameRecord]]:
+        """The frames listed so far, camera -> records in index order (a copy)."""
+        with self._lock:
+            return {camera: frame_list.records for camera, frame_list in self._lists.items()}
 
     def _take(self, item: EncodedFrame) -> None:
         if self.failure is not None:
