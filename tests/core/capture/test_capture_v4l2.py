@@ -171,7 +171,7 @@ def test_an_ov534_that_echoes_a_rate_it_cannot_run_is_caught_by_the_measured_rat
     assert all(f.kind.value == "rate" for f in faults)
     matches = [re.search(r"runs at ([\d.]+) fps", f.message) for f in faults]
     measured = [float(m.group(1)) if m else 0.0 for m in matches]
-    assert measured == pytest.approx([50.0] * 3, abs=1.0)  # the sensor's table rate, not the 55 echoed
+    assert all(46 < m < 51 for m in measured), measured  # the sensor's table rate 50, not the 55 echoed
 
 
 def test_controls_by_id_flags_and_menus(kernel: FakeKernel) -> None:

@@ -28,7 +28,7 @@ from datetime import datetime
 from pathlib import Path
 
 from handle_app.core.capture.clock import CLOCK, RecordingClock
-from handle_app.core.capture.drops import DropDetector, DropKind
+from handle_app.core.capture.drops import DropDetector, DropEvent, DropKind
 from handle_app.core.capture.encoder import (
     JPEG_QUALITY,
     EncodedFrame,
@@ -51,8 +51,9 @@ from handle_app.core.session.root import CAMERA_IDS
 
 READ_TIMEOUT = 0.1
 """Seconds a capture thread waits for a frame before checking whether to stop."""
-RECENT_SLOTS = 8
-"""Matched frame sets kept for snapshots."""
+RECENT_SLOTS = 36
+"""Matched frame sets kept (0.6 s): for snapshots, and for the frames that come while a
+session's files are made (they join the session when it starts)."""
 
 
 @dataclass(frozen=True)
@@ -414,15 +415,28 @@ class Recorder:
             members[camera.id] = frame
             while len(self._recent) > RECENT_SLOTS:
                 self._recent.popitem(last=False)
+            recording = self._recording  # read with the frame kept: see start_session's backlog
             self._changed.notify_all()
-        recording = self._recording
-        if recording is None:
-            return
-        index = assignment.slot - recording.first_slot
+        if recording is not None:
+            self._offer(camera, recording, assignment.slot, frame, drop=drop, deviation=assignment.deviation)
+
+    def _offer(
+        self,
+        camera: _Camera,
+        recording: _Recording,
+        slot: int,
+        frame: Frame,
+        *,
+        drop: DropEvent | None = None,
+        deviation: float | None = None,
+    ) -> None:
+        """Put camera ``camera``'s frame of ``slot`` into the session (if it is the session's)."""
+        index = slot - recording.first_slot
         if not recording.accepts(index):
             return
         with camera.lock:
-            camera.max_deviation = max(camera.max_deviation, abs(assignment.deviation))
+            if deviation is not None:
+                camera.max_deviation = max(camera.max_deviation, abs(deviation))
             if drop is not None and camera.last_index >= 0:
                 first = max(index - drop.count, camera.last_index + 1)
                 if first < index:
@@ -479,6 +493,11 @@ class Recorder:
             if self._fault is not None:
                 raise CaptureError(self._fault)
             self._wait_anchored()
+            # the first frame set: the first tick whose frames (at most half a period early)
+            # all come after this moment, so no camera misses it; the frames that come while
+            # the session's files are made wait in the recent slots (see the backlog below)
+            now = self.clock.now()  # the session's start: its fault times count from here
+            first_slot = self.matcher.slot_at(now + 0.6 * self.matcher.period)
             cameras = []
             for camera in self._cameras.values():
                 info = camera.source.info
@@ -493,7 +512,7 @@ class Recorder:
                     name=name,
                     description=description,
                     cameras=cameras,
-                    created=self.clock.datetime(),
+                    created=self.clock.datetime(now),
                 )
             except OSError as error:
                 raise SessionError(
@@ -501,7 +520,6 @@ class Recorder:
                 ) from error
             for camera in self._cameras.values():
                 camera.reset()
-            now = self.clock.now()
             self._origin = now
             recording = _Recording(
                 session=session,
@@ -529,10 +547,15 @@ class Recorder:
             )
             recording.encoders.start()
             recording.writer.start()
-            # the first frame set: the first tick whose frames (at most half a period early)
-            # all come after this moment, so no camera misses it
-            recording.first_slot = self.matcher.slot_at(self.clock.now() + 0.6 * self.matcher.period)
-            self._recording = recording
+            with self._changed:
+                # frames kept since the request join the session in slot order before any
+                # newer frame (a capture thread reads the recording under this lock)
+                kept = sorted(self._recent)
+                recording.first_slot = max(first_slot, kept[0]) if kept else first_slot
+                self._recording = recording
+                for slot in kept:
+                    for camera_id, frame in sorted(self._recent[slot].items()):
+                        self._offer(self._cameras[camera_id], recording, slot, frame)
             return session
 
     def _wait_anchored(self) -> None:
