@@ -48,6 +48,15 @@ class SessionExistsError(SessionError):
     """A session (or other output) already exists where a new one would be written."""
 
 
+class SessionBusyError(SessionError):
+    """Another process is writing the session (it holds the session's lock)."""
+
+
+class OutputTargetError(HandleError):
+    """A file cannot be written where it was asked to be (a device, a link, a session's own
+    file, a missing folder, no permission); nothing was written."""
+
+
 class CalibrationError(HandleError):
     """A calibration could not be computed or failed its checks (nothing was written)."""
 

@@ -135,7 +135,7 @@ def test_wrong_matrix_shape(make_session, node: str, rows: int, cols: int, expec
 def test_stereo_missing_node(make_session) -> None:
     session = make_session()
     _edit(session.path / "p1_stereo.xml", lambda root: root.remove(root.find("R")))
-    assert str(_open_error(session.path)) == "p1_stereo.xml: node <R> is missing"
+    assert str(_open_error(session.path)) == "p1_stereo.xml: element <R> is missing"
 
 
 def test_stereo_not_a_rotation(make_session) -> None:

@@ -16,10 +16,10 @@ def test_recover_mode_is_off() -> None:
         parse_xml_bytes(b"<a><b></a>", "x.xml")
 
 
-def test_entities_are_not_resolved() -> None:
+def test_entities_are_not_resolved_but_refused() -> None:
     data = b'<?xml version="1.0"?><!DOCTYPE a [<!ENTITY e SYSTEM "file:///etc/passwd">]><a>&e;</a>'
-    root = parse_xml_bytes(data, "x.xml")
-    assert "root:" not in (root.text or "")
+    with pytest.raises(SessionFormatError, match="DOCTYPE"):
+        parse_xml_bytes(data, "x.xml")
 
 
 def test_atomic_write_replaces(tmp_path: Path) -> None:

@@ -12,6 +12,7 @@ import cv2
 import numpy as np
 import simplejpeg
 
+from handle_app.core import files
 from handle_app.core.errors import ImageError
 
 _SOI = b"\xff\xd8"
@@ -66,15 +67,23 @@ def read_image(path: Path, *, label: str, reduction: int = 1) -> np.ndarray:
     """Read and decode the JPEG file at ``path`` (see :func:`decode_jpeg`).
 
     Raises:
-        ImageError: the file is missing or unreadable, or :func:`decode_jpeg` fails.
+        ImageError: :func:`read_image_bytes` or :func:`decode_jpeg` fails.
+    """
+    return decode_jpeg(read_image_bytes(path, label=label), label=label, reduction=reduction)
+
+
+def read_image_bytes(path: Path, *, label: str) -> bytes:
+    """The bytes of the image file at ``path``: a regular file of at most
+    :data:`~handle_app.core.files.MAX_IMAGE_BYTES` (a FIFO never hangs, a device never fills
+    the memory).
+
+    Raises:
+        ImageError: the file is missing, not a regular file, too large or unreadable.
     """
     try:
-        data = Path(path).read_bytes()
-    except FileNotFoundError:
-        raise ImageError(f"{label}: image file is missing") from None
-    except OSError as exc:
-        raise ImageError(f"{label}: image file cannot be read ({exc.strerror or exc})") from None
-    return decode_jpeg(data, label=label, reduction=reduction)
+        return files.read_regular_file(Path(path), limit=files.MAX_IMAGE_BYTES)
+    except files.FileReadError as problem:
+        raise ImageError(f"{label}: image file {problem.problem}") from None
 
 
 def yuyv_to_bgr(frame: np.ndarray, *, label: str = "YUYV frame") -> np.ndarray:

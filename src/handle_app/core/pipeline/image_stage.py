@@ -17,12 +17,13 @@ import numpy as np
 
 from handle_app.core.errors import ImageError, ProcessingError
 from handle_app.core.imaging.blobs import CameraDetections
-from handle_app.core.imaging.decode import read_image
+from handle_app.core.imaging.decode import decode_jpeg, read_image_bytes
 from handle_app.core.imaging.marker_sizes import MarkerSizes
 from handle_app.core.imaging.segmentation import ImagingParameters, detect_markers
 from handle_app.core.pipeline.timing import Stage, StageTimes
 from handle_app.core.processes import reuse_freed_memory
 from handle_app.core.session import CalibrationSet, Problem
+from handle_app.core.session.images import check_image, parse_jpeg_header
 from handle_app.core.stereo.parameters import StereoParameters
 from handle_app.core.stereo.points import StereoResult
 from handle_app.core.stereo.reconstruct import reconstruct
@@ -138,6 +139,10 @@ class FrameStage:
             marker_radii_mm=self.marker_radii_mm,
         )
 
+    def image_size(self, camera: int) -> tuple[int, int]:
+        """(width, height) camera ``camera``'s images must have: its calibration's."""
+        return self.calibration.stereo[1 if camera == 1 else 2].image_size
+
     def run(self, task: ImageTask) -> FrameStageResult:
         """Decode, segment and reconstruct ``task``; a bad image becomes a Problem."""
         times = StageTimes()
@@ -146,7 +151,10 @@ class FrameStage:
         for camera, (path, label) in sorted(task.images.items()):
             try:
                 with times.measure(Stage.DECODE):
-                    images[camera] = read_image(Path(path), label=label)
+                    data = read_image_bytes(Path(path), label=label)
+                    width, height = self.image_size(camera)
+                    check_image(parse_jpeg_header(data, label=label), label=label, width=width, height=height)
+                    images[camera] = decode_jpeg(data, label=label)
             except ImageError as error:
                 problems.append(Problem("image", str(error), camera=camera, file=label))
         return self.run_images(task.index, images, problems=problems, times=times)

@@ -46,21 +46,25 @@ class CalibrationSet:
     index: CalibrationIndex = field(default_factory=CalibrationIndex)
 
     @classmethod
-    def load(cls, directory: Path, *, prefix: str = "") -> CalibrationSet:
+    def load(
+        cls, directory: Path, *, prefix: str = "", index_file: str | None = None, named_by: str | None = None
+    ) -> CalibrationSet:
         """Read the calibration files of ``directory``.
 
         ``prefix`` is put before file names in error messages (a session's folder
-        name, say). Where there is no calibration.xml the contract's file names are
-        used.
+        name, say). ``index_file`` is the calibration index to read (a session's
+        root.xml names it, ``named_by``); without it, calibration.xml where there is
+        one, else the contract's file names.
         """
         directory = Path(directory)
-        index_path = directory / CALIBRATION_FILE
+        index_name = index_file or CALIBRATION_FILE
+        index_path = directory / index_name
         index = (
-            read_calibration_index(index_path, prefix + CALIBRATION_FILE)
-            if index_path.exists()
+            read_calibration_index(index_path, prefix + index_name, named_by=named_by)
+            if index_file is not None or index_path.exists()
             else CalibrationIndex()
         )
-        named_by = prefix + CALIBRATION_FILE
+        named_by = prefix + index_name
         hand = read_hand_dimensions(
             directory / index.hand_dimensions_file,
             prefix + index.hand_dimensions_file,
@@ -77,12 +81,16 @@ class CalibrationSet:
         }
         return cls(hand_dimensions=hand, color_thresholds=colors, stereo=stereo, index=index)
 
-    def save(self, directory: Path) -> None:
-        """Write every file (atomically each) into ``directory``."""
+    def save(self, directory: Path, *, index_file: str = CALIBRATION_FILE) -> None:
+        """Write every file (atomically each) into ``directory``; the index as ``index_file``."""
         directory = Path(directory)
         directory.mkdir(parents=True, exist_ok=True)
         write_hand_dimensions(directory / self.index.hand_dimensions_file, self.hand_dimensions)
         write_color_thresholds(directory / self.index.color_thresholds_file, self.color_thresholds)
         for pair in self.index.stereo_pairs:
             write_stereo(directory / pair.file, self.stereo[pair.id])
-        write_calibration_index(directory / CALIBRATION_FILE, self.index)
+        write_calibration_index(directory / index_file, self.index)
+
+    def files(self, *, index_file: str = CALIBRATION_FILE) -> list[str]:
+        """The index file and every file it names (relative to the folder)."""
+        return [index_file, *self.index.files()]

@@ -13,7 +13,16 @@ from typing import cast
 from lxml import etree
 
 from handle_app.core.session.paths import check_relative_path
-from handle_app.core.session.xmlio import NO_EXTRAS, Node, XmlExtras, read_root, sub, write_xml_atomic
+from handle_app.core.session.xmlio import (
+    NO_EXTRAS,
+    PLAIN_FLOAT,
+    PLAIN_INT,
+    Node,
+    XmlExtras,
+    read_root,
+    sub,
+    write_xml_atomic,
+)
 
 FILE_NAME = "data.xml"
 
@@ -113,6 +122,15 @@ def _plain_records(root: etree._Element) -> list[FrameRecord] | None:
         return None
     if not all(map(_PLAIN_FILE.fullmatch, files)) or any(".." in f for f in files):
         return None
+    # int() and float() also take "4_5", " 7", "inf" and non-ASCII digits: those go to the
+    # checking reader, which says what is wrong
+    numbers_plain = (
+        all(map(PLAIN_INT.fullmatch, indices))
+        and all(map(PLAIN_FLOAT.fullmatch, timestamps))
+        and all(map(PLAIN_INT.fullmatch, sequences))
+    )
+    if not numbers_plain:
+        return None
     try:
         index_values = list(map(int, indices))
         time_values = list(map(float, timestamps))
@@ -137,11 +155,12 @@ def _checked_record(node: Node) -> FrameRecord:
 
 
 def read_camera_frames(path: Path, label: str, *, named_by: str | None = None) -> CameraFrames:
-    """Read a data.xml; frame indices must be non-negative and strictly increasing.
+    """Read a data.xml; frame indices strictly increasing, timestamps non-negative and never
+    going back.
 
-    A file of plain ``<frame>`` elements (the contract's attributes only) is read in
-    bulk, any other through the checking reader, element by element: a
-    108,000-frame file reads in a fraction of the time.
+    A file of plain ``<frame>`` elements (the contract's attributes only, plain decimal
+    numbers) is read in bulk, any other through the checking reader, element by element:
+    a 108,000-frame file reads in a fraction of the time.
     """
     root = read_root(Path(path), label, "data", named_by=named_by)
     camera = root.attr_int("camera")
@@ -149,13 +168,21 @@ def read_camera_frames(path: Path, label: str, *, named_by: str | None = None) -
     plain = _plain_records(root.element)
     frames = plain if plain is not None else [_checked_record(Node(e, root.file, "frame")) for e in elements]
     previous = -1
+    previous_time = 0.0
     for record in frames:
+        node = Node(root.element, root.file, f"frame[@index='{record.index}']")
         if record.index <= previous:
-            node = Node(root.element, root.file, f"frame[@index='{record.index}']")
             raise node.error(
                 f"frame index {record.index} follows {previous}; indices must be unique and increasing"
             )
-        previous = record.index
+        if record.timestamp < 0:
+            raise node.error(f"timestamp {record.timestamp} is negative; timestamps are Unix seconds")
+        if record.timestamp < previous_time:
+            raise node.error(
+                f"timestamp {record.timestamp:.6f} is before frame {previous}'s ({previous_time:.6f}); "
+                "a camera's frames cannot go back in time"
+            )
+        previous, previous_time = record.index, record.timestamp
     return CameraFrames(camera=camera, frames=frames, extras=root.extras())
 
 

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
-from pathlib import PurePosixPath
+import os
+from pathlib import Path, PurePosixPath
 
+from handle_app.core.errors import SessionFormatError
 from handle_app.core.session.xmlio import Node
 
 
@@ -19,3 +21,26 @@ def check_relative_path(node: Node, value: str, what: str) -> str:
     if path.is_absolute() or ".." in path.parts:
         raise node.error(f"{what} '{value}' must be a path inside the session folder")
     return str(path)
+
+
+def is_inside(folder: Path, path: Path) -> bool:
+    """``path``, every link followed, lies in ``folder`` (itself resolved)."""
+    real_folder = os.path.realpath(folder)
+    real = os.path.realpath(path)
+    return real == real_folder or real.startswith(real_folder.rstrip(os.sep) + os.sep)
+
+
+def check_inside_session(session: Path, relative: str, *, named_by: str) -> Path:
+    """``session / relative``, refused where a symbolic link takes it out of the session.
+
+    Raises:
+        SessionFormatError: the path, links followed, lies outside the session folder.
+    """
+    path = Path(session) / relative
+    if not is_inside(session, path):
+        raise SessionFormatError(
+            relative,
+            f"is a link to {os.path.realpath(path)}, outside the session folder (named by {named_by}); "
+            "a session holds its own files: copy the file in instead of linking it",
+        )
+    return path

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from handle_app.core.errors import SessionError, SessionExistsError, SessionFormatError
+from handle_app.core.session.calibration_index import read_calibration_index
 from handle_app.core.session.calibration_set import CalibrationSet
 from handle_app.core.session.frames import CameraFrames, FrameRecord, read_camera_frames, write_camera_frames
 from handle_app.core.session.output import (
@@ -27,6 +28,7 @@ from handle_app.core.session.output import (
     read_hand_configuration,
     write_hand_configuration,
 )
+from handle_app.core.session.paths import check_inside_session
 from handle_app.core.session.root import (
     CAMERA_IDS,
     CameraDescription,
@@ -114,21 +116,25 @@ class Session:
             raise SessionFormatError(
                 ROOT_FILE, f"is missing: {path} is not a handle-app session folder (no root.xml)"
             )
+        check_inside_session(path, ROOT_FILE, named_by="the session")
         description = read_session_description(path / ROOT_FILE)
-        if not (path / description.calibration_file).exists():
-            raise SessionFormatError(
-                description.calibration_file, "file is missing (named by root.xml); restore it"
-            )
-        calibration = CalibrationSet.load(path)
+        index_file = description.calibration_file
+        check_inside_session(path, index_file, named_by=ROOT_FILE)
+        if not (path / index_file).exists():
+            raise SessionFormatError(index_file, "file is missing (named by root.xml); restore it")
+        for name in read_calibration_index(path / index_file, index_file, named_by=ROOT_FILE).files():
+            check_inside_session(path, name, named_by=index_file)
+        calibration = CalibrationSet.load(path, index_file=index_file, named_by=ROOT_FILE)
         session = cls(path=path, description=description, calibration=calibration)
         session._check_calibration_against_cameras()
         for camera in description.cameras:
-            folder = path / camera.folder
+            folder = check_inside_session(path, camera.folder, named_by=ROOT_FILE)
             if not folder.is_dir():
                 raise SessionFormatError(
                     camera.folder, f"folder of camera {camera.id} is missing (named by root.xml)"
                 )
-            frames = read_camera_frames(path / camera.data, camera.data, named_by=ROOT_FILE)
+            data = check_inside_session(path, camera.data, named_by=ROOT_FILE)
+            frames = read_camera_frames(data, camera.data, named_by=ROOT_FILE)
             if frames.camera != camera.id:
                 raise SessionFormatError(
                     camera.data, f'says camera="{frames.camera}" but root.xml gives it to camera {camera.id}'
@@ -184,7 +190,7 @@ class Session:
         path.mkdir(parents=True, exist_ok=True)
         session = cls(path=path, description=session_description, calibration=calibration)
         session._check_calibration_against_cameras()
-        calibration.save(path)
+        calibration.save(path, index_file=session_description.calibration_file)
         for camera in session_description.cameras:
             (path / camera.folder).mkdir(parents=True, exist_ok=True)
             session.frames[camera.id] = CameraFrames(camera=camera.id)
@@ -194,7 +200,7 @@ class Session:
 
     def save(self) -> None:
         """Write root.xml, the calibration files and every data.xml (each atomically)."""
-        self.calibration.save(self.path)
+        self.calibration.save(self.path, index_file=self.description.calibration_file)
         for camera in self.description.cameras:
             write_camera_frames(self.path / camera.data, self.frames[camera.id])
         write_session_description(self.path / ROOT_FILE, self.description)

@@ -18,7 +18,15 @@ import numpy as np
 from lxml import etree
 
 from handle_app.core.errors import SessionFormatError
-from handle_app.core.session.xmlio import XmlExtras, parse_xml_bytes, parse_xml_file, write_bytes_atomic
+from handle_app.core.session.xmlio import (
+    MAX_XML_BYTES,
+    Node,
+    XmlExtras,
+    parse_float,
+    parse_xml_bytes,
+    read_regular_file,
+    write_bytes_atomic,
+)
 
 MATRIX_NODES: dict[str, tuple[tuple[int, int], ...]] = {
     "K_left": ((3, 3),),
@@ -29,6 +37,7 @@ MATRIX_NODES: dict[str, tuple[tuple[int, int], ...]] = {
     "T": ((3, 1), (1, 3)),
 }
 SCALAR_NODES = ("image_width", "image_height", "rms")
+MATRIX_TYPES = ("d", "f")
 ROTATION_TOLERANCE = 1e-5
 
 
@@ -97,53 +106,31 @@ class StereoCalibration:
 
 
 def read_stereo(path: Path, label: str | None = None, *, named_by: str | None = None) -> StereoCalibration:
-    """Read a stereo pair file; every matrix must be present and of the contract's shape."""
+    """Read a stereo pair file; every matrix must be present once and of the contract's shape.
+
+    The FileStorage XML is read with the strict reader, not ``cv2.FileStorage``, whose
+    parser converts silently: a matrix of type ``u`` is read as bytes, a scalar that is
+    not a number as 1.8e308, and of a node that appears twice one is taken.
+    """
     path = Path(path)
     label = label or path.name
-    tree = parse_xml_file(path, label, named_by=named_by)
+    data = read_regular_file(path, label, limit=MAX_XML_BYTES, named_by=named_by)
+    if not data.lstrip(b"\xef\xbb\xbf").startswith(b"<?xml"):
+        raise SessionFormatError(
+            label, 'does not start with the XML declaration <?xml version="1.0"?> that OpenCV needs; add it'
+        )
+    tree = parse_xml_bytes(data, label)
     if tree.tag != "opencv_storage":
         raise SessionFormatError(label, f"root element is <{tree.tag}>, expected <opencv_storage>")
+    root = Node(tree, label, "")  # element paths name the node alone: <K_left>
     known = set(MATRIX_NODES) | set(SCALAR_NODES)
     present = [c for c in tree if isinstance(c.tag, str)]
-    for element in present:
-        if element.tag in MATRIX_NODES and element.get("type_id") != "opencv-matrix":
-            raise SessionFormatError(label, "is not an opencv-matrix", element=str(element.tag))
     extras = XmlExtras(children=tuple(etree.tostring(c) for c in present if c.tag not in known))
-    tags = {str(c.tag) for c in present}
-    for name in (*MATRIX_NODES, "image_width", "image_height"):
-        if name not in tags:
-            raise SessionFormatError(label, f"node <{name}> is missing")
-
-    try:
-        storage = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ)
-    except (cv2.error, SystemError) as exc:
-        raise SessionFormatError(label, f"OpenCV cannot read it: {exc}") from None
-    try:
-        matrices: dict[str, np.ndarray] = {}
-        for name, shapes in MATRIX_NODES.items():
-            try:
-                matrix = storage.getNode(name).mat()
-            except (cv2.error, SystemError):
-                matrix = None
-            if matrix is None:
-                raise SessionFormatError(label, "is not a readable matrix", element=name)
-            matrix = np.asarray(matrix, dtype=np.float64)
-            if matrix.ndim == 1:
-                matrix = matrix.reshape(-1, 1)
-            if tuple(matrix.shape) not in shapes:
-                want = " or ".join(f"{r}x{c}" for r, c in shapes)
-                got = "x".join(str(s) for s in matrix.shape)
-                raise SessionFormatError(label, f"matrix is {got}, expected {want}", element=name)
-            if not np.all(np.isfinite(matrix)):
-                raise SessionFormatError(label, "matrix holds a value that is not finite", element=name)
-            matrices[name] = matrix
-        width = _read_int(storage, "image_width", label)
-        height = _read_int(storage, "image_height", label)
-        rms_node = storage.getNode("rms")
-        rms = None if rms_node.empty() else float(rms_node.real())
-    finally:
-        storage.release()
-
+    matrices = {name: _read_matrix(root.child(name), shapes) for name, shapes in MATRIX_NODES.items()}
+    width = _read_size(root.child("image_width"))
+    height = _read_size(root.child("image_height"))
+    rms_node = root.optional_child("rms")
+    rms = None if rms_node is None else rms_node.float_text()
     calibration = StereoCalibration(
         image_size=(width, height),
         K_left=matrices["K_left"],
@@ -159,14 +146,33 @@ def read_stereo(path: Path, label: str | None = None, *, named_by: str | None = 
     return calibration
 
 
-def _read_int(storage: cv2.FileStorage, name: str, label: str) -> int:
-    node = storage.getNode(name)
-    if node.isInt() or (node.isReal() and float(node.real()).is_integer()):
-        value = int(node.real())
-    else:
-        raise SessionFormatError(label, "must be a whole number of pixels", element=name)
+def _read_matrix(node: Node, shapes: tuple[tuple[int, int], ...]) -> np.ndarray:
+    """An ``opencv-matrix`` node of floating-point type (``dt`` d or f) and one of ``shapes``."""
+    if node.optional_attr("type_id") != "opencv-matrix":
+        raise node.error('is not an opencv-matrix (type_id="opencv-matrix")')
+    rows = node.child("rows").int_text()
+    cols = node.child("cols").int_text()
+    dt = node.text_child("dt")
+    if dt not in MATRIX_TYPES:
+        raise node.child("dt").error(
+            f"matrix type '{dt}' is not a floating-point type ({' or '.join(MATRIX_TYPES)}); "
+            "write the matrix as doubles"
+        )
+    if (rows, cols) not in shapes:
+        want = " or ".join(f"{r}x{c}" for r, c in shapes)
+        raise node.error(f"matrix is {rows}x{cols}, expected {want}")
+    data = node.child("data")
+    words = data.text().split()
+    if len(words) != rows * cols:
+        raise data.error(f"holds {len(words)} values; a {rows}x{cols} matrix has {rows * cols}")
+    values = [parse_float(w, lambda w=w: data.error(f"'{w}' is not a finite decimal number")) for w in words]
+    return np.array(values, dtype=np.float64).reshape(rows, cols)
+
+
+def _read_size(node: Node) -> int:
+    value = node.int_text()
     if value <= 0:
-        raise SessionFormatError(label, f"must be positive, is {value}", element=name)
+        raise node.error(f"must be a positive whole number of pixels, is {value}")
     return value
 
 

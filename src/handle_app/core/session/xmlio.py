@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import math
 import os
+import re
+import stat
 import tempfile
 from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
@@ -23,9 +25,14 @@ from typing import IO, cast
 
 from lxml import etree
 
-from handle_app.core.errors import SessionFormatError, SessionMissingFileError
+from handle_app.core import files
+from handle_app.core.errors import OutputTargetError, SessionFormatError, SessionMissingFileError
 
 XML_DECLARATION = b'<?xml version="1.0" encoding="UTF-8"?>\n'
+MAX_XML_BYTES = 256 << 20
+"""Largest session XML file read (a data.xml of 100,000 frames is about 10 MB)."""
+PLAIN_FLOAT = re.compile(r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?", re.ASCII)
+PLAIN_INT = re.compile(r"[+-]?\d+", re.ASCII)
 
 
 def _read_umask() -> int:
@@ -74,25 +81,41 @@ def _parser() -> etree.XMLParser:
 
 
 def parse_xml_bytes(data: bytes, label: str) -> etree._Element:
-    """Parse ``data`` strictly; ``label`` names the file in errors."""
+    """Parse ``data`` strictly; ``label`` names the file in errors.
+
+    A document type declaration is refused (session files have none; it is how entity
+    definitions and references get in, which a writer could not write back).
+    """
     try:
         root = etree.fromstring(data, _parser())
     except etree.XMLSyntaxError as exc:
         raise SessionFormatError(label, f"not well-formed XML: {exc.msg}") from exc
+    if root.getroottree().docinfo.doctype:
+        raise SessionFormatError(
+            label, "has a <!DOCTYPE> declaration; session files have none (remove it and any entities)"
+        )
     return root
+
+
+def read_regular_file(path: Path, label: str, *, limit: int, named_by: str | None = None) -> bytes:
+    """The bytes of the regular file at ``path`` (see :func:`handle_app.core.files.read_regular_file`:
+    no FIFO hangs, no device fills the memory).
+
+    Raises:
+        SessionMissingFileError: there is no such file.
+        SessionFormatError: it is not a regular file, too large, or cannot be read.
+    """
+    try:
+        return files.read_regular_file(path, limit=limit)
+    except files.FileReadError as problem:
+        if problem.missing:
+            raise SessionMissingFileError(label, named_by=named_by) from None
+        raise SessionFormatError(label, f"{problem.problem}; replace it with the session's file") from None
 
 
 def parse_xml_file(path: Path, label: str, *, named_by: str | None = None) -> etree._Element:
     """Read and strictly parse the XML file at ``path``; ``label`` names it in errors."""
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError as exc:
-        raise SessionMissingFileError(label, named_by=named_by) from exc
-    except IsADirectoryError as exc:
-        raise SessionFormatError(label, "is a folder, not a file") from exc
-    except OSError as exc:
-        raise SessionFormatError(label, f"cannot be read: {exc.strerror}") from exc
-    return parse_xml_bytes(data, label)
+    return parse_xml_bytes(read_regular_file(path, label, limit=MAX_XML_BYTES, named_by=named_by), label)
 
 
 class Node:
@@ -101,7 +124,7 @@ class Node:
     def __init__(self, element: etree._Element, file: str, path: str | None = None) -> None:
         self.element = element
         self.file = file
-        self.path = path or str(element.tag)
+        self.path = str(element.tag) if path is None else path
         self._used_attributes: set[str] = set()
         self._used_children: set[int] = set()
         self._used_tags: set[str] = set()
@@ -141,7 +164,8 @@ class Node:
     # children -------------------------------------------------------------------
     def _wrap(self, index: int, child: etree._Element, label: str | None) -> Node:
         self._used_children.add(index)
-        return Node(child, self.file, f"{self.path}/{label or child.tag}")
+        name = label or str(child.tag)
+        return Node(child, self.file, f"{self.path}/{name}" if self.path else name)
 
     def _elements(self) -> Iterator[tuple[int, etree._Element]]:
         for index, child in enumerate(self.element):
@@ -233,19 +257,33 @@ class Node:
 
     # conversions -------------------------------------------------------------
     def _to_float(self, raw: str, what: str) -> float:
-        try:
-            value = float(raw)
-        except ValueError:
-            raise self.error(f"{what} '{raw}' is not a number") from None
-        if not math.isfinite(value):
-            raise self.error(f"{what} '{raw}' is not a finite number")
-        return value
+        return parse_float(raw, lambda: self.error(f"{what} '{raw}' is not a finite decimal number"))
 
     def _to_int(self, raw: str, what: str) -> int:
-        try:
-            return int(raw)
-        except ValueError:
-            raise self.error(f"{what} '{raw}' is not an integer") from None
+        return parse_int(raw, lambda: self.error(f"{what} '{raw}' is not an integer"))
+
+
+def parse_float(raw: str, error: Callable[[], Exception]) -> float:
+    """``raw`` as a finite decimal number (``12``, ``-0.5``, ``1e-3``), else ``error()``.
+
+    Stricter than ``float()``, which takes ``4_5`` (45), ``inf``, ``nan`` and
+    non-ASCII digits.
+    """
+    text = raw.strip()
+    if not PLAIN_FLOAT.fullmatch(text):
+        raise error()
+    value = float(text)
+    if not math.isfinite(value):
+        raise error()
+    return value
+
+
+def parse_int(raw: str, error: Callable[[], Exception]) -> int:
+    """``raw`` as a decimal integer (ASCII digits, an optional sign), else ``error()``."""
+    text = raw.strip()
+    if not PLAIN_INT.fullmatch(text):
+        raise error()
+    return int(text)
 
 
 def read_root(path: Path, label: str, tag: str, *, named_by: str | None = None) -> Node:
@@ -291,6 +329,33 @@ def xml_bytes(root: etree._Element) -> bytes:
     return XML_DECLARATION + etree.tostring(root, encoding="UTF-8", xml_declaration=False) + b"\n"
 
 
+def check_write_target(path: Path) -> None:
+    """Refuse to write ``path`` unless it is a regular file or absent, in an existing folder.
+
+    An atomic write replaces the target by renaming over it: a device, FIFO, socket or
+    symbolic link there would be replaced by a plain file, and a folder cannot be.
+
+    Raises:
+        OutputTargetError: the target or its folder is not one handle-app writes to.
+    """
+    path = Path(path)
+    try:
+        info = os.lstat(path)
+    except FileNotFoundError:
+        info = None
+    except OSError as exc:
+        raise OutputTargetError(f"{path}: cannot be written: {exc.strerror or exc}") from None
+    if info is not None and not stat.S_ISREG(info.st_mode):
+        raise OutputTargetError(
+            f"{path}: is {files.file_kind(info.st_mode)}; handle-app writes only regular files, "
+            "so name a file (nothing was written)"
+        )
+    parent = path.parent
+    if not parent.is_dir():
+        what = "does not exist" if not parent.exists() else "is not a folder"
+        raise OutputTargetError(f"{path}: its folder {parent} {what}; create it or name another file")
+
+
 @contextmanager
 def atomic_output(path: Path, *, suffix: str | None = None) -> Iterator[tuple[IO[bytes], Path]]:
     """Open a temporary file beside ``path``; on success it is fsynced and renamed over it.
@@ -298,12 +363,20 @@ def atomic_output(path: Path, *, suffix: str | None = None) -> Iterator[tuple[IO
     Yields the open binary file and its temporary path (for writers, such as
     ``cv2.FileStorage``, that want a path). On error the temporary file is removed
     and ``path`` is untouched.
+
+    Raises:
+        OutputTargetError: ``path`` is not a regular file or absent
+            (:func:`check_write_target`), or its folder cannot be written.
     """
     path = Path(path)
+    check_write_target(path)
     directory = path.parent
-    fd, tmp_name = tempfile.mkstemp(
-        prefix=f".{path.name}.", suffix=suffix if suffix is not None else ".tmp", dir=directory
-    )
+    try:
+        fd, tmp_name = tempfile.mkstemp(
+            prefix=f".{path.name}.", suffix=suffix if suffix is not None else ".tmp", dir=directory
+        )
+    except OSError as exc:
+        raise OutputTargetError(f"{path}: cannot be written in {directory}: {exc.strerror or exc}") from None
     tmp = Path(tmp_name)
     try:
         os.fchmod(fd, FILE_MODE)
@@ -312,6 +385,9 @@ def atomic_output(path: Path, *, suffix: str | None = None) -> Iterator[tuple[IO
             handle.flush()
             os.fsync(handle.fileno())
         os.replace(tmp, path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise OutputTargetError(f"{path}: cannot be written: {exc.strerror or exc}") from exc
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise

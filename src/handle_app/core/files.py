@@ -1,0 +1,112 @@
+"""Reading files a session names, safely: regular files only, with a size limit.
+
+A session folder comes from elsewhere (a colleague, a download, a careless copy). A
+name in it may be a FIFO (``open`` would wait forever for a writer), a device
+(``/dev/zero`` reads until memory runs out) or a folder. :func:`read_regular_file`
+opens without blocking, refuses anything but a regular file and never reads more than
+its limit; callers turn :class:`FileReadError` into their own typed error.
+"""
+
+from __future__ import annotations
+
+import os
+import stat
+from pathlib import Path
+
+MAX_IMAGE_BYTES = 64 << 20
+"""Largest image file read (a 640 x 480 frame is about 50 kB)."""
+
+
+class FileReadError(Exception):
+    """Why a file could not be read; ``missing`` where it does not exist.
+
+    Not a :class:`~handle_app.core.errors.HandleError`: the caller names the file
+    (``cam_2/000002.jpg``) and raises its own error with :attr:`problem`.
+    """
+
+    def __init__(self, problem: str, *, missing: bool = False) -> None:
+        super().__init__(problem)
+        self.problem = problem
+        self.missing = missing
+
+
+def file_kind(mode: int) -> str:
+    """``a folder``, ``a FIFO (named pipe)``, ``a device``, ... for the type bits of ``mode``."""
+    if stat.S_ISDIR(mode):
+        return "a folder"
+    if stat.S_ISLNK(mode):
+        return "a symbolic link"
+    if stat.S_ISFIFO(mode):
+        return "a FIFO (named pipe)"
+    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
+        return "a device"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    return "not a regular file"
+
+
+def open_regular_file(path: Path, *, limit: int) -> tuple[int, int]:
+    """Open the regular file ``path`` for reading without blocking: ``(fd, size)``.
+
+    Raises:
+        FileReadError: missing, not a regular file, larger than ``limit`` bytes, or
+            unreadable (the descriptor is closed then).
+    """
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    except FileNotFoundError:
+        raise FileReadError("is missing", missing=True) from None
+    except IsADirectoryError:
+        raise FileReadError("is a folder, not a file") from None
+    except OSError as exc:
+        raise FileReadError(f"cannot be read ({exc.strerror or exc})") from None
+    try:
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode):
+            raise FileReadError(f"is {file_kind(info.st_mode)}, not a regular file")
+        if info.st_size > limit:
+            raise FileReadError(f"is {info.st_size} bytes, more than the {limit} such a file may have")
+    except BaseException:
+        os.close(fd)
+        raise
+    return fd, info.st_size
+
+
+def read_regular_file(path: Path, *, limit: int) -> bytes:
+    """The bytes of the regular file ``path`` (at most ``limit``; see :func:`open_regular_file`).
+
+    Raises:
+        FileReadError: as :func:`open_regular_file`, or it cannot be read.
+    """
+    fd, _size = open_regular_file(path, limit=limit)
+    try:
+        chunks: list[bytes] = []
+        size = 0
+        while chunk := os.read(fd, min(1 << 20, limit + 1 - size)):
+            chunks.append(chunk)
+            size += len(chunk)
+            if size > limit:
+                raise FileReadError(f"grew past {limit} bytes while it was read")
+        return b"".join(chunks)
+    except OSError as exc:
+        raise FileReadError(f"cannot be read ({exc.strerror or exc})") from None
+    finally:
+        os.close(fd)
+
+
+def read_head_and_tail(path: Path, *, limit: int, head: int, tail: int) -> tuple[bytes, bytes, int]:
+    """The first ``head`` and last ``tail`` bytes of a regular file, and its size (cheap: two
+    reads, whatever the file's size).
+
+    Raises:
+        FileReadError: as :func:`open_regular_file`, or it cannot be read.
+    """
+    fd, size = open_regular_file(path, limit=limit)
+    try:
+        first = os.pread(fd, head, 0)
+        last = os.pread(fd, tail, max(size - tail, 0))
+    except OSError as exc:
+        raise FileReadError(f"cannot be read ({exc.strerror or exc})") from None
+    finally:
+        os.close(fd)
+    return first, last, size
