@@ -10,11 +10,18 @@ from __future__ import annotations
 
 import ctypes
 import multiprocessing
+import os
+import signal
+import threading
+import time
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing.context import BaseContext
 from typing import Any
 
 START_METHOD = "forkserver"
+PR_SET_PDEATHSIG = 1
+PARENT_POLL_SECONDS = 1.0
 
 
 def process_context() -> BaseContext:
@@ -22,9 +29,64 @@ def process_context() -> BaseContext:
     return multiprocessing.get_context(START_METHOD)
 
 
-def process_pool(max_workers: int, **kwargs: Any) -> ProcessPoolExecutor:
-    """A ProcessPoolExecutor of ``max_workers`` on :func:`process_context`."""
-    return ProcessPoolExecutor(max_workers=max_workers, mp_context=process_context(), **kwargs)
+def process_pool(
+    max_workers: int,
+    *,
+    initializer: Callable[..., object] | None = None,
+    initargs: tuple[Any, ...] = (),
+    **kwargs: Any,
+) -> ProcessPoolExecutor:
+    """A ProcessPoolExecutor of ``max_workers`` on :func:`process_context` whose workers end
+    when this process ends, however it ends (:func:`die_with_parent`), then run
+    ``initializer(*initargs)``."""
+    return ProcessPoolExecutor(
+        max_workers=max_workers,
+        mp_context=process_context(),
+        initializer=_start_worker,
+        initargs=(os.getpid(), initializer, initargs),
+        **kwargs,
+    )
+
+
+def _start_worker(parent: int, initializer: Callable[..., object] | None, initargs: tuple[Any, ...]) -> None:
+    die_with_parent(parent)
+    if initializer is not None:
+        initializer(*initargs)
+
+
+def die_with_parent(parent: int) -> None:
+    """End this worker process when process ``parent`` (the one that made the pool) ends.
+
+    A pool's workers are children of the forkserver, which ends when the main process
+    does (even on ``kill -9``); Linux's ``PR_SET_PDEATHSIG`` then sends each worker
+    SIGTERM. Where ``prctl`` is not available a daemon thread polls ``parent`` instead.
+    """
+    try:
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        armed = libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0) == 0
+    except (OSError, AttributeError):
+        armed = False
+    if armed:
+        if not _alive(parent):  # it ended before the signal was armed
+            os._exit(1)
+        return
+    threading.Thread(target=_watch_parent, args=(parent,), name="parent-watch", daemon=True).start()
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _watch_parent(parent: int) -> None:
+    while _alive(parent):
+        time.sleep(PARENT_POLL_SECONDS)
+    os._exit(1)
 
 
 M_TRIM_THRESHOLD = -1

@@ -109,6 +109,7 @@ def test_existing_output_is_kept_without_overwrite(session: Session) -> None:
         "000000.xml",
         "000001.xml",
         "000002.xml",
+        "manifest.json",
     ]
     process_session(session, ProcessingOptions(workers=1, frames=FrameRange(0, 0), overwrite=True))
     assert not list(session.path.glob(".output-*"))

@@ -8,7 +8,9 @@ in order with a bounded look-ahead, so memory stays flat however long the sessio
 
 Results are written into a staging folder inside the session and moved into
 ``output/`` when the run ends, so an interrupted run never leaves a half-replaced
-output folder; an existing output is replaced only with ``overwrite``.
+output folder; existing results are replaced only with ``overwrite`` and only by a
+run that was not cancelled; files in ``output/`` that handle-app did not write are
+never deleted (a whole-session run refuses to replace a folder holding them).
 """
 
 from __future__ import annotations
@@ -18,13 +20,15 @@ import shutil
 import tempfile
 import time
 from collections import Counter, deque
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Generator, Iterable, Iterator
+from contextlib import closing
 from dataclasses import dataclass, field
 from enum import StrEnum
 from itertools import islice
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from handle_app.core.errors import ProcessingError, SessionExistsError
+from handle_app.core.errors import ProcessingError, SessionError, SessionExistsError
 from handle_app.core.hand.reconstruction import HandReconstructor
 from handle_app.core.imaging.segmentation import ImagingParameters
 from handle_app.core.pipeline.image_stage import (
@@ -37,9 +41,23 @@ from handle_app.core.pipeline.image_stage import (
 from handle_app.core.pipeline.timing import RunningStats, Stage, TimingSummary
 from handle_app.core.processes import process_pool
 from handle_app.core.session import FrameSet, HandConfiguration, Problem, Session
+from handle_app.core.session.lock import session_lock
 from handle_app.core.session.output import OUTPUT_FOLDER, output_file_name, write_hand_configuration
+from handle_app.core.session.output_folder import (
+    OLD_PREFIX,
+    PARTIAL_PREFIX,
+    OutputManifest,
+    clean_leftovers,
+    foreign_entries,
+    is_result_name,
+    read_manifest,
+    write_manifest,
+)
 from handle_app.core.session.xmlio import fsync_directory
 from handle_app.core.stereo.parameters import StereoParameters
+
+if TYPE_CHECKING:
+    from handle_app.core.pipeline.results_index import ResultsIndexBuilder
 
 ProgressCallback = Callable[[int, int], None]
 StopRequested = Callable[[], bool]
@@ -115,6 +133,8 @@ class ProcessingSummary:
     problem_count: int = 0
     seconds: float = 0.0
     cancelled: bool = False
+    kept_previous: bool = False
+    written: list[int] = field(default_factory=list)
 
     @property
     def finished_with_problems(self) -> bool:
@@ -133,6 +153,11 @@ class ProcessingSummary:
         lines = [
             f"frame sets processed: {self.frame_sets} in {self.seconds:.1f} s ({rate:.1f}/s)"
             + (" (cancelled)" if self.cancelled else ""),
+            *(
+                ["cancelled before the end: the earlier results were kept, the new ones discarded"]
+                if self.kept_previous
+                else []
+            ),
             f"  complete: {self.outcomes[FrameOutcome.COMPLETE]}, "
             f"degraded: {self.outcomes[FrameOutcome.DEGRADED]}, failed: {self.outcomes[FrameOutcome.FAILED]}",
             "markers found per camera (mean +- std per frame set): "
@@ -173,11 +198,13 @@ def _chunks(tasks: Iterator[ImageTask], size: int) -> Iterator[list[ImageTask]]:
 
 def _frame_results(
     tasks: Iterator[ImageTask], session: Session, options: ProcessingOptions
-) -> Iterator[FrameStageResult]:
+) -> Generator[FrameStageResult, None, None]:
     """Image- and stereo-stage results in frame order, computed ahead by the worker pool.
 
     Tasks go to the workers ``TASKS_PER_CHUNK`` frame sets at a time: a pool task
     costs the main process about 0.27 ms, a quarter of that per frame set in a chunk.
+    Closing the iterator early (a cancel, an error, Ctrl-C) cancels what is queued
+    and waits only for the chunks the workers are running.
     """
     workers = options.workers if options.workers is not None else (os.cpu_count() or 1)
     if workers <= 1:
@@ -186,9 +213,10 @@ def _frame_results(
             yield stage.run(task)
         return
     chunks = _chunks(tasks, TASKS_PER_CHUNK)
-    with process_pool(
+    pool = process_pool(
         workers, initializer=init_worker, initargs=(session.calibration, options.imaging, options.stereo)
-    ) as pool:
+    )
+    try:
         pending = deque(
             pool.submit(run_chunk_in_worker, c) for c in islice(chunks, LOOKAHEAD_PER_WORKER * workers)
         )
@@ -198,24 +226,77 @@ def _frame_results(
             if following is not None:
                 pending.append(pool.submit(run_chunk_in_worker, following))
             yield from results
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _prepare_output(session: Session, options: ProcessingOptions, indices: list[int]) -> Path:
-    """Check the output folder may be written; return a new staging folder."""
+@dataclass(frozen=True)
+class OutputPlan:
+    """Where a run stages its results and what committing them replaces.
+
+    Attributes:
+        staging: the new staging folder inside the session.
+        replaces: committing replaces results that are in ``output/`` now.
+        whole: the run covers every frame set: its results replace ``output/`` as a whole.
+    """
+
+    staging: Path
+    replaces: bool
+    whole: bool
+
+
+def _listing(names: list[str]) -> str:
+    shown = ", ".join(names[:3])
+    return shown + (f" and {len(names) - 3} more" if len(names) > 3 else "")
+
+
+def _prepare_output(session: Session, options: ProcessingOptions, indices: list[int]) -> OutputPlan:
+    """Check that the output folder may be written as asked; make a new staging folder.
+
+    Raises:
+        SessionError: ``output`` is a link, or a file.
+        SessionExistsError: results would be replaced without ``overwrite``, or a
+            whole-session run would replace a folder holding files handle-app did not
+            write. Nothing is changed.
+    """
     output = session.output_folder
-    if output.exists() and not options.overwrite:
-        existing = [p for p in output.iterdir() if p.suffix == ".xml"]
-        clash = (
-            existing
-            if options.frames == FrameRange()
-            else [p for p in existing if p.name in {output_file_name(i) for i in indices}]
+    where = f"{session.path.name}/{OUTPUT_FOLDER}"
+    if output.is_symlink():
+        raise SessionError(
+            f"{where} is a symbolic link (to {os.path.realpath(output)}); processing writes only inside "
+            "the session: replace the link by a folder (nothing was changed)"
         )
-        if clash:
-            raise SessionExistsError(
-                f"{session.path.name}/{OUTPUT_FOLDER}/ already holds {len(clash)} results; "
-                "pass --overwrite to replace them (nothing was changed)"
-            )
-    return Path(tempfile.mkdtemp(prefix=".output-partial-", dir=session.path))
+    if output.exists() and not output.is_dir():
+        raise SessionError(f"{where} is a file, not a folder; move it out of the way (nothing was changed)")
+    whole = options.frames == FrameRange()
+    results: list[str] = []
+    if output.is_dir():
+        names = [p.name for p in output.iterdir()]
+        results = sorted(n for n in names if is_result_name(n))
+        if whole:
+            foreign = foreign_entries(output)
+            if foreign:
+                raise SessionExistsError(
+                    f"{where}/ holds files handle-app did not write ({_listing(foreign)}); processing "
+                    "the whole session replaces that folder: move them out of it, then run again "
+                    "(nothing was changed)"
+                )
+        else:
+            wanted = {output_file_name(i) for i in indices}
+            results = [n for n in results if n in wanted]
+        read_manifest(output)  # a broken manifest stops the run before it starts
+    if results and not options.overwrite:
+        raise SessionExistsError(
+            f"{where}/ already holds {len(results)} results; pass --overwrite to replace them "
+            "(nothing was changed)"
+        )
+    try:
+        staging = Path(tempfile.mkdtemp(prefix=PARTIAL_PREFIX, dir=session.path))
+    except OSError as error:
+        raise SessionError(
+            f"{session.path}: cannot write the results into the session: {error.strerror or error}"
+        ) from None
+    return OutputPlan(staging=staging, replaces=bool(results), whole=whole)
 
 
 def _make_durable(staging: Path) -> None:
@@ -233,13 +314,21 @@ def _make_durable(staging: Path) -> None:
     fsync_directory(staging)
 
 
-def _commit_output(session: Session, staging: Path, options: ProcessingOptions) -> None:
+def _stage_manifest(session: Session, plan: OutputPlan, frames: list[int]) -> None:
+    """Write the manifest the committed output will have into the staging folder."""
+    manifest = (None if plan.whole else read_manifest(session.output_folder)) or OutputManifest()
+    manifest.record(session.input_digests(), frames, replace_all=plan.whole)
+    write_manifest(plan.staging, manifest, durable=False)
+
+
+def _commit_output(session: Session, plan: OutputPlan) -> None:
     """Make the staged results durable and move them into ``output/``."""
+    staging = plan.staging
     _make_durable(staging)
     output = session.output_folder
-    if options.frames == FrameRange() or not output.exists():
+    if plan.whole or not output.exists():
         if output.exists():
-            old = Path(tempfile.mkdtemp(prefix=".output-old-", dir=session.path))
+            old = Path(tempfile.mkdtemp(prefix=OLD_PREFIX, dir=session.path))
             output.rename(old / OUTPUT_FOLDER)
             staging.rename(output)
             shutil.rmtree(old)
@@ -263,11 +352,17 @@ def process_session(
     """Process every frame set of ``session`` (or ``options.frames``) into ``output/``.
 
     A frame set whose images cannot be read is written with the problem named and
-    counted as failed; every other frame set is still processed.
+    counted as failed; every other frame set is still processed. The session is locked
+    for the run (one writer at a time); what a killed run left is cleaned up first.
+    A cancelled run that would replace results keeps the old ones and discards its
+    own (``summary.kept_previous``); one that replaces nothing keeps what it made.
 
     Raises:
         ProcessingError: the session has no frame sets (in the range).
-        SessionExistsError: results exist and ``options.overwrite`` is off.
+        SessionExistsError: results exist and ``options.overwrite`` is off, or
+            ``output/`` holds files handle-app did not write (a whole-session run).
+        SessionBusyError: another process is writing the session.
+        SessionError: ``output`` is a link or a file, or the session is not writable.
     """
     from handle_app.core.pipeline.results_index import ResultsIndexBuilder  # noqa: PLC0415 (imports this module)
 
@@ -278,14 +373,51 @@ def process_session(
         raise ProcessingError(
             f"{session.path.name}: no frame sets to process{which} (the cameras' data.xml list no frames)"
         )
-    staging = _prepare_output(session, options, [fs.index for fs in frame_sets])
+    with session_lock(session.path, what="process it"):
+        clean_leftovers(session.path)
+        plan = _prepare_output(session, options, [fs.index for fs in frame_sets])
+        index = ResultsIndexBuilder()
+        try:
+            summary = _run(
+                session,
+                options,
+                frame_sets,
+                plan.staging,
+                index=index,
+                progress=progress,
+                stop_requested=stop_requested,
+            )
+            if summary.cancelled and plan.replaces:
+                summary.kept_previous = True  # only a complete run replaces results
+                shutil.rmtree(plan.staging)
+            else:
+                _stage_manifest(session, plan, summary.written)
+                _commit_output(session, plan)
+                index.commit(session)
+        except BaseException:
+            shutil.rmtree(plan.staging, ignore_errors=True)
+            raise
+    return summary
+
+
+def _run(
+    session: Session,
+    options: ProcessingOptions,
+    frame_sets: list[FrameSet],
+    staging: Path,
+    *,
+    index: ResultsIndexBuilder,
+    progress: ProgressCallback | None,
+    stop_requested: StopRequested | None,
+) -> ProcessingSummary:
+    """Process ``frame_sets`` into ``staging`` (each result's row into ``index``); stop early
+    where ``stop_requested``."""
     summary = ProcessingSummary()
     started = time.perf_counter()
-    try:
-        index = ResultsIndexBuilder()
-        hand = HandReconstructor(session.calibration.hand_dimensions, session.calibration.color_thresholds)
-        timestamps = {fs.index: fs.timestamp for fs in frame_sets}
-        for result in _frame_results(_tasks(session, frame_sets), session, options):
+    hand = HandReconstructor(session.calibration.hand_dimensions, session.calibration.color_thresholds)
+    timestamps = {fs.index: fs.timestamp for fs in frame_sets}
+    with closing(_frame_results(_tasks(session, frame_sets), session, options)) as results:
+        for result in results:
             times = result.times
             for camera, count in result.markers_per_camera.items():
                 summary.markers_per_camera.setdefault(camera, RunningStats()).add(count)
@@ -298,6 +430,7 @@ def process_session(
                 # staged files are made durable together when committed (_make_durable)
                 write_hand_configuration(staging / output_file_name(result.index), config, durable=False)
                 index.add(config, staging / output_file_name(result.index))
+            summary.written.append(result.index)
             for problem in config.problems:
                 summary.note(result.index, problem)
             summary.outcomes[outcome_of(config)] += 1
@@ -308,10 +441,5 @@ def process_session(
             if stop_requested is not None and stop_requested():
                 summary.cancelled = True
                 break
-        _commit_output(session, staging, options)
-        index.commit(session)
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
-        raise
     summary.seconds = time.perf_counter() - started
     return summary

@@ -17,10 +17,12 @@ from pathlib import Path
 
 import numpy as np
 
-from handle_app.core.errors import SessionError, SessionExistsError, SessionFormatError
+from handle_app.core.errors import ImageError, SessionError, SessionExistsError, SessionFormatError
 from handle_app.core.session.calibration_index import read_calibration_index
 from handle_app.core.session.calibration_set import CalibrationSet
 from handle_app.core.session.frames import CameraFrames, FrameRecord, read_camera_frames, write_camera_frames
+from handle_app.core.session.images import inspect_image
+from handle_app.core.session.lock import LOCK_FILE
 from handle_app.core.session.output import (
     OUTPUT_FOLDER,
     HandConfiguration,
@@ -28,7 +30,14 @@ from handle_app.core.session.output import (
     read_hand_configuration,
     write_hand_configuration,
 )
-from handle_app.core.session.paths import check_inside_session
+from handle_app.core.session.output_folder import (
+    OLD_PREFIX,
+    PARTIAL_PREFIX,
+    input_digests,
+    leftovers,
+    read_manifest,
+)
+from handle_app.core.session.paths import check_inside_session, is_inside
 from handle_app.core.session.root import (
     CAMERA_IDS,
     CameraDescription,
@@ -60,6 +69,19 @@ class SessionIssue:
 
     def __str__(self) -> str:
         return f"{self.file}: {self.message}"
+
+
+@dataclass(frozen=True)
+class StaleResults:
+    """Results made with other inputs than the session's now.
+
+    Attributes:
+        frames: the frame sets concerned, ascending.
+        changed_files: the input files that changed (``p1_stereo.xml``, ...).
+    """
+
+    frames: list[int]
+    changed_files: list[str]
 
 
 @dataclass(frozen=True)
@@ -268,6 +290,41 @@ class Session:
         write_hand_configuration(path, config)
         return path
 
+    def input_files(self) -> list[str]:
+        """The files processing reads besides the images: calibration.xml and what it names."""
+        return self.calibration.files(index_file=self.description.calibration_file)
+
+    def input_digests(self) -> dict[str, str]:
+        """SHA-256 of each of :meth:`input_files` as they are on disk now."""
+        return input_digests(self.path, self.input_files())
+
+    def stale_results(self) -> StaleResults | None:
+        """The processed frame sets made with other calibration, thresholds or hand
+        dimensions than the session's now, or None where every result is current (or
+        there is no manifest to tell)."""
+        manifest = read_manifest(self.output_folder) if self.output_folder.is_dir() else None
+        if manifest is None:
+            return None
+        digests = self.input_digests()
+        frames = manifest.stale_frames(digests)
+        return StaleResults(frames, manifest.changed_files(digests)) if frames else None
+
+    def is_own_file(self, path: Path) -> bool:
+        """``path`` is one of the session's files or folders (root.xml, the calibration
+        files, a camera's folder or data.xml, output/): a file a user's export must not
+        replace."""
+        target = os.path.realpath(path)
+        owned = [ROOT_FILE, *self.input_files(), OUTPUT_FOLDER, LOCK_FILE]
+        for camera in self.description.cameras:
+            owned += [camera.folder, camera.data]
+        for name in owned:
+            real = os.path.realpath(self.path / name)
+            if target == real or target.startswith(real.rstrip(os.sep) + os.sep):
+                return True
+        return os.path.basename(target).startswith((PARTIAL_PREFIX, OLD_PREFIX)) or any(
+            part.startswith((PARTIAL_PREFIX, OLD_PREFIX)) for part in Path(target).parts
+        )
+
     # checks ---------------------------------------------------------------------
     def _missing_images(self, camera_id: int, frames: CameraFrames) -> list[FrameRecord]:
         """The frames of ``camera_id`` whose image file is missing (one listing of the folder)."""
@@ -284,7 +341,9 @@ class Session:
         ]
 
     def check(self, *, images: bool = True) -> list[SessionIssue]:
-        """What is usable but imperfect: differing frame counts, incomplete sets, missing images."""
+        """What is usable but imperfect: differing frame counts, incomplete sets, images
+        that are missing or not usable (each opened cheaply: :mod:`.images`), results
+        made with another calibration, what a killed run left behind."""
         issues: list[SessionIssue] = []
         counts = {c: len(f.frames) for c, f in self.frames.items()}
         if len(set(counts.values())) > 1:
@@ -302,24 +361,7 @@ class Session:
             if not frames.frames:
                 issues.append(SessionIssue(Severity.WARNING, label, "lists no frames"))
             if images:
-                missing = self._missing_images(camera_id, frames)
-                for frame in missing[:MAX_LISTED]:
-                    issues.append(
-                        SessionIssue(
-                            Severity.ERROR,
-                            self.image_label(camera_id, frame),
-                            f"image of frame {frame.index} is missing (listed in {label}); "
-                            "that frame set will be reported as failed",
-                        )
-                    )
-                if len(missing) > MAX_LISTED:
-                    issues.append(
-                        SessionIssue(
-                            Severity.ERROR,
-                            label,
-                            f"{len(missing) - MAX_LISTED} more images listed here are missing",
-                        )
-                    )
+                issues += self._image_issues(camera_id)
         k_right = self.calibration.stereo[1].K_right
         k_left = self.calibration.stereo[2].K_left
         if float(np.max(np.abs(k_right - k_left))) > INTRINSICS_MISMATCH_PX:
@@ -329,6 +371,84 @@ class Session:
                     self.calibration.index.pair(2).file,
                     "camera 2's intrinsics differ by more than "
                     f"{INTRINSICS_MISMATCH_PX:g} px between the two pairs; check the calibration",
+                )
+            )
+        issues += self._output_issues()
+        return issues
+
+    def _image_issues(self, camera_id: int) -> list[SessionIssue]:
+        """Camera ``camera_id``'s images that are missing or unusable (the first few named)."""
+        camera = self.description.camera(camera_id)
+        bad: list[tuple[FrameRecord, str]] = []
+        for frame in self.frames[camera_id].frames:
+            label = self.image_label(camera_id, frame)
+            try:
+                if not is_inside(self.path, self.image_path(camera_id, frame)):
+                    raise ImageError(f"{label}: is a link out of the session; copy the image in instead")
+                inspect_image(
+                    self.image_path(camera_id, frame), label=label, width=camera.width, height=camera.height
+                )
+            except ImageError as error:
+                problem = (
+                    str(error).removeprefix(f"{label}: ").removeprefix("image file ").removeprefix("image ")
+                )
+                bad.append((frame, problem if problem.startswith("is ") else f": {problem}"))
+        issues = [
+            SessionIssue(
+                Severity.ERROR,
+                self.image_label(camera_id, frame),
+                f"image of frame {frame.index}{' ' if problem.startswith('is ') else ''}{problem} "
+                f"(listed in {camera.data}); that frame set will "
+                "be processed without it",
+            )
+            for frame, problem in bad[:MAX_LISTED]
+        ]
+        if len(bad) > MAX_LISTED:
+            issues.append(
+                SessionIssue(
+                    Severity.ERROR,
+                    camera.data,
+                    f"{len(bad) - MAX_LISTED} more images listed here are not usable",
+                )
+            )
+        return issues
+
+    def _output_issues(self) -> list[SessionIssue]:
+        """Results made with other inputs, what a killed run left, an output that is no folder."""
+        issues: list[SessionIssue] = []
+        output = self.output_folder
+        if output.is_symlink() or (output.exists() and not output.is_dir()):
+            kind = "a symbolic link" if output.is_symlink() else "a file"
+            issues.append(
+                SessionIssue(
+                    Severity.ERROR,
+                    OUTPUT_FOLDER,
+                    f"is {kind}, not a folder; processing refuses to write there: replace it by a folder",
+                )
+            )
+        else:
+            try:
+                stale = self.stale_results()
+            except SessionFormatError as error:
+                issues.append(SessionIssue(Severity.WARNING, error.file, error.problem))
+                stale = None
+            if stale is not None:
+                issues.append(
+                    SessionIssue(
+                        Severity.WARNING,
+                        OUTPUT_FOLDER,
+                        f"{len(stale.frames)} results are stale: made before "
+                        f"{', '.join(stale.changed_files) or 'the inputs'} changed; process the session "
+                        "again with --overwrite",
+                    )
+                )
+        for leftover in leftovers(self.path):
+            issues.append(
+                SessionIssue(
+                    Severity.WARNING,
+                    leftover.name,
+                    "left by a processing run that was killed; the next run removes it "
+                    "(or delete it yourself)",
                 )
             )
         return issues

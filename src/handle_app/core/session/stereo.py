@@ -9,6 +9,7 @@ Convention (Bouguet / OpenCV): ``X_right = R @ X_left + T``, lengths in mm.
 
 from __future__ import annotations
 
+import functools
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -165,7 +166,11 @@ def _read_matrix(node: Node, shapes: tuple[tuple[int, int], ...]) -> np.ndarray:
     words = data.text().split()
     if len(words) != rows * cols:
         raise data.error(f"holds {len(words)} values; a {rows}x{cols} matrix has {rows * cols}")
-    values = [parse_float(w, lambda w=w: data.error(f"'{w}' is not a finite decimal number")) for w in words]
+
+    def not_a_number(word: str) -> SessionFormatError:
+        return data.error(f"'{word}' is not a finite decimal number")
+
+    values = [parse_float(w, functools.partial(not_a_number, w)) for w in words]
     return np.array(values, dtype=np.float64).reshape(rows, cols)
 
 

@@ -21,7 +21,7 @@ from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO, cast
+from typing import IO, Any, cast
 
 from lxml import etree
 
@@ -90,7 +90,8 @@ def parse_xml_bytes(data: bytes, label: str) -> etree._Element:
         root = etree.fromstring(data, _parser())
     except etree.XMLSyntaxError as exc:
         raise SessionFormatError(label, f"not well-formed XML: {exc.msg}") from exc
-    if root.getroottree().docinfo.doctype:
+    docinfo: Any = root.getroottree().docinfo
+    if docinfo.doctype or docinfo.internalDTD is not None:
         raise SessionFormatError(
             label, "has a <!DOCTYPE> declaration; session files have none (remove it and any entities)"
         )
