@@ -70,7 +70,9 @@ def test_replay_recording(recorded: Path, tmp_path: Path, capsys: pytest.Capture
             "three cameras are needed, found 2",
         ),
         (["--source", "webcam"], "--source webcam: use v4l2, synthetic or replay:SESSION"),
-        (["--source", "synthetic", "--seconds", "0"], "--seconds must be positive"),
+        (["--source", "synthetic", "--seconds", "0"], "--seconds: must be positive"),
+        (["--source", "synthetic", "--seconds", "inf"], "--seconds: 'inf' is not a finite number"),
+        (["--source", "synthetic", "--jpeg-quality", "500"], "--jpeg-quality: 500 is not from 1 to 100"),
         (
             [
                 "--source",

@@ -10,4 +10,5 @@ class ExitCode(IntEnum):
     PROBLEMS = 1  # finished, but with problems the output names
     ERROR = 2  # could not do the job: bad input, usage
     INTERNAL = 70  # a bug: run with --debug and report it
-    INTERRUPTED = 130
+    INTERRUPTED = 130  # Ctrl-C or SIGTERM
+    BROKEN_PIPE = 141  # the reader closed the pipe (128 + SIGPIPE, as Unix tools end)

@@ -1,15 +1,23 @@
 """``handle-app``: one entry point, a subcommand for everything that runs headless.
 
 Every error reaches the user as one line on stderr and a non-zero exit code
-(:class:`ExitCode`); ``--debug`` shows the traceback too.
+(:class:`ExitCode`); ``--debug`` shows the traceback too. An error of the system
+(a permission, a full disk, a missing folder: ``OSError``) is the user's environment,
+not a bug: exit 2 with the file named. SIGTERM ends a run as Ctrl-C does (staged
+results removed, workers stopped; exit 130 for both). A reader that closes the pipe
+(``handle-app ... | head``) ends the run quietly with 141, as a Unix tool killed by
+SIGPIPE does.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import signal
 import sys
 import traceback
 from collections.abc import Sequence
+from types import FrameType
 
 from handle_app import __version__
 from handle_app.cli import (
@@ -57,10 +65,44 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _terminate(_signal: int, _frame: FrameType | None) -> None:
+    raise KeyboardInterrupt
+
+
+def _quiet_broken_pipe() -> int:
+    """The reader closed stdout: point it at /dev/null so the interpreter's last flush
+    does not fail again, and end as SIGPIPE would."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):
+        pass
+    return ExitCode.BROKEN_PIPE
+
+
+def _environment_error(error: OSError) -> str:
+    names = " -> ".join(str(f) for f in (error.filename, error.filename2) if f is not None)
+    reason = error.strerror or str(error)
+    return f"{names}: {reason}" if names else reason
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``handle-app`` with ``argv``; return the exit code."""
+    try:
+        return _main(argv)
+    except BrokenPipeError:
+        return _quiet_broken_pipe()
+
+
+def _main(argv: Sequence[str] | None) -> int:
+    if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
+        signal.signal(signal.SIGTERM, _terminate)
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exit_:  # --help, --version, or a usage error argparse printed
+        return exit_.code if isinstance(exit_.code, int) else ExitCode.ERROR
     if (
         not getattr(args, "run", None)
         and argv is None
@@ -72,7 +114,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return ExitCode.ERROR
     try:
-        return int(args.run(args) or ExitCode.OK)
+        code = int(args.run(args) or ExitCode.OK)
+        sys.stdout.flush()  # a closed pipe shows here, not in the interpreter's exit
+        return code
+    except BrokenPipeError:
+        return _quiet_broken_pipe()
     except HandleError as error:
         if args.debug:
             traceback.print_exc()
@@ -81,6 +127,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)
         return ExitCode.INTERRUPTED
+    except OSError as error:
+        if args.debug:
+            traceback.print_exc()
+        print(f"{PROG}: error: {_environment_error(error)}", file=sys.stderr)
+        return ExitCode.ERROR
     except Exception as error:
         if args.debug:
             traceback.print_exc()

@@ -8,6 +8,8 @@ import sys
 import time
 from pathlib import Path
 
+from handle_app.cli.arguments import jpeg_quality, positive_int, positive_seconds
+from handle_app.cli.new_folder import removed_on_failure
 from handle_app.core.capture.faults import CameraFault
 from handle_app.core.capture.source import FrameSource
 from handle_app.core.session import CalibrationSet
@@ -59,9 +61,13 @@ def add_record(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--motion", default="tip-to-tip", metavar="NAME", help="synthetic motion (tip-to-tip)"
     )
-    parser.add_argument("--loop-frames", type=int, default=60, metavar="N", help="synthetic loop length (60)")
+    parser.add_argument(
+        "--loop-frames", type=positive_int, default=60, metavar="N", help="synthetic loop length (60)"
+    )
     parser.add_argument("--seed", type=int, default=0, help="seed of the synthetic motion (0)")
-    parser.add_argument("--seconds", type=float, default=None, metavar="S", help="how long (10; replay: all)")
+    parser.add_argument(
+        "--seconds", type=positive_seconds, default=None, metavar="S", help="how long (10; replay: all)"
+    )
     parser.add_argument("--output", type=Path, metavar="DIR", help="new session folder (must not exist)")
     parser.add_argument(
         "--calibration",
@@ -70,7 +76,7 @@ def add_record(subparsers: argparse._SubParsersAction) -> None:
         help="calibration files to copy (calibration_data/thesis_rig; synthetic: the synthetic rig; "
         "replay: the session's)",
     )
-    parser.add_argument("--jpeg-quality", type=int, default=90, metavar="Q", help="(90)")
+    parser.add_argument("--jpeg-quality", type=jpeg_quality, default=90, metavar="Q", help="1 to 100 (90)")
     parser.add_argument(
         "--control", action="append", default=[], metavar="NAME=VALUE", help="a camera control (v4l2)"
     )
@@ -251,8 +257,6 @@ def run_record(args: argparse.Namespace) -> int:
     if args.output is None:
         raise CaptureError("--output DIR is needed: the new session folder")
     check_output_folder(args.output)  # before any camera is touched
-    if args.seconds is not None and not args.seconds > 0:
-        raise CaptureError(f"--seconds must be positive, is {args.seconds}")
     sources, calibration, what = _sources(args)
     seconds = (
         args.seconds if args.seconds is not None else (None if args.source.startswith("replay:") else 10.0)
@@ -261,29 +265,34 @@ def run_record(args: argparse.Namespace) -> int:
     options = RecorderOptions(jpeg_quality=args.jpeg_quality)
     interrupted = False
     shown: dict[int, bool] = {}  # fault number -> shown as ended
-    with Recorder(sources, options=options) as recorder:
-        recorder.start_session(args.output, calibration, description=f"recorded from {what}")
-        started = time.monotonic()
-        _count_faults_from(sources, recorder.session_start)
-        try:
-            while recorder.fault is None and not recorder.sources_ended:
-                elapsed = time.monotonic() - started
-                if seconds is not None and elapsed >= seconds:
-                    break
-                time.sleep(min(POLL_SECONDS, seconds - elapsed) if seconds is not None else POLL_SECONDS)
-                live = recorder.stats()
-                _show_faults(live.faults, shown, interactive)
-                if interactive:
-                    rates = " ".join(f"{c.measured_fps:5.1f}" for c in live.cameras.values())
-                    sys.stderr.write(
-                        f"\rrecording {live.seconds:6.1f} s  fps {rates}  dropped {live.dropped}  "
-                        f"discarded {live.discarded}  queue {live.encode_queue.depth:3d}"
-                    )
-        except KeyboardInterrupt:
-            interrupted = True
-        if interactive:
-            sys.stderr.write("\n")
-        report = recorder.stop_session()
+    recorded: list[int] = []  # frame sets written, known once the recording stops
+    with removed_on_failure(args.output, keep=lambda: bool(recorded) and recorded[0] > 0):
+        with Recorder(sources, options=options) as recorder:
+            recorder.start_session(args.output, calibration, description=f"recorded from {what}")
+            started = time.monotonic()
+            _count_faults_from(sources, recorder.session_start)
+            try:
+                while recorder.fault is None and not recorder.sources_ended:
+                    elapsed = time.monotonic() - started
+                    if seconds is not None and elapsed >= seconds:
+                        break
+                    time.sleep(min(POLL_SECONDS, seconds - elapsed) if seconds is not None else POLL_SECONDS)
+                    live = recorder.stats()
+                    _show_faults(live.faults, shown, interactive)
+                    if interactive:
+                        rates = " ".join(f"{c.measured_fps:5.1f}" for c in live.cameras.values())
+                        sys.stderr.write(
+                            f"\rrecording {live.seconds:6.1f} s  fps {rates}  dropped {live.dropped}  "
+                            f"discarded {live.discarded}  queue {live.encode_queue.depth:3d}"
+                        )
+            except KeyboardInterrupt:
+                interrupted = True
+            if interactive:
+                sys.stderr.write("\n")
+            report = recorder.stop_session()
+            recorded.append(report.frame_sets)
+        if report.fault and not report.frame_sets:
+            raise CaptureError(report.fault)  # nothing recorded: the folder is removed
     _show_faults(report.faults, shown, False)
     print(
         f"{report.session}: {report.frame_sets} frame sets in {report.seconds:.1f} s, "

@@ -6,6 +6,8 @@ import argparse
 from dataclasses import replace
 from pathlib import Path
 
+from handle_app.cli.arguments import jpeg_quality, non_negative_number, positive_int, positive_number
+from handle_app.cli.new_folder import removed_on_failure
 from handle_app.cli.progress import ProgressBar
 from handle_app.core.errors import SynthError
 from handle_app.core.synth.motions import Motion
@@ -24,6 +26,9 @@ from handle_app.core.synth.variants import (
     with_resolution,
 )
 
+NO_GLOVE_MOTIONS = frozenset({Motion.ROD, Motion.CHECKERBOARD, Motion.COLOR_PLATES})
+"""Motions that render no glove: their glove-marker counts would read as nothing seen."""
+
 
 def add_synth(subparsers: argparse._SubParsersAction) -> None:
     """Register ``synth``."""
@@ -38,13 +43,21 @@ def add_synth(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("output", type=Path, metavar="OUT_DIR", help="new session folder (must not exist)")
     parser.add_argument("--motion", required=True, metavar="NAME", help="the motion to render")
-    parser.add_argument("--frames", type=int, required=True, metavar="N", help="frame sets to render")
+    parser.add_argument(
+        "--frames", type=positive_int, required=True, metavar="N", help="frame sets to render"
+    )
     parser.add_argument("--seed", type=int, default=0, help="seed of the motion and the noise (0)")
     parser.add_argument(
-        "--noise", type=float, default=NOISE_SIGMA, metavar="SIGMA", help=f"sensor noise ({NOISE_SIGMA:g})"
+        "--noise",
+        type=non_negative_number,
+        default=NOISE_SIGMA,
+        metavar="SIGMA",
+        help=f"sensor noise ({NOISE_SIGMA:g})",
     )
-    parser.add_argument("--fps", type=float, default=60.0, help="frame rate (60)")
-    parser.add_argument("--jpeg-quality", type=int, default=JPEG_QUALITY, help=f"({JPEG_QUALITY})")
+    parser.add_argument("--fps", type=positive_number, default=60.0, help="frame rate (60)")
+    parser.add_argument(
+        "--jpeg-quality", type=jpeg_quality, default=JPEG_QUALITY, help=f"1 to 100 ({JPEG_QUALITY})"
+    )
     parser.add_argument("--workers", type=int, default=None, help="rendering processes (one per core)")
     variant = parser.add_argument_group("rig variety")
     variant.add_argument("--variant", type=int, metavar="SEED", help="a random variant of everything below")
@@ -121,7 +134,11 @@ def variant_from_args(args: argparse.Namespace) -> Variant:
 
 def run_synth(args: argparse.Namespace) -> int:
     """Run ``synth``."""
-    from handle_app.core.synth.synthesize import SynthOptions, synthesize_session  # noqa: PLC0415
+    from handle_app.core.synth.synthesize import (  # noqa: PLC0415
+        SynthOptions,
+        check_output_folder,
+        synthesize_session,
+    )
 
     options = SynthOptions(
         motion=Motion.parse(args.motion),
@@ -133,13 +150,19 @@ def run_synth(args: argparse.Namespace) -> int:
         workers=args.workers,
         variant=variant_from_args(args),
     )
+    check_output_folder(args.output)  # before the folder is made (and removed on failure)
     bar = ProgressBar(f"rendering {options.motion.value}")
-    result = synthesize_session(args.output, options, progress=bar)
-    seconds = bar.close()
+    with removed_on_failure(args.output):
+        try:
+            result = synthesize_session(args.output, options, progress=bar)
+        finally:
+            seconds = bar.close()
     visible = ", ".join(f"camera {c}: {n}" for c, n in sorted(result.visible_markers.items()))
+    glove = options.motion not in NO_GLOVE_MOTIONS
     print(
         f"{args.output}: {options.frames} frame sets of '{options.motion.value}' in {seconds:.1f} s "
-        f"({options.frames / seconds:.1f} frame sets/s); visible markers {visible}"
+        f"({options.frames / seconds:.1f} frame sets/s)"
+        + (f"; visible glove markers {visible}" if glove else " (no glove in this motion)")
     )
     if not options.variant.is_thesis:
         print(f"variant {options.variant.name}: {options.variant.summary()}")
