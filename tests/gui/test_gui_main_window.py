@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
 import sys
 import time
@@ -20,6 +19,7 @@ from handle_app.gui.live.live_tab import LiveTab
 from handle_app.gui.main_window import MainWindow
 from handle_app.gui.placeholders import TabName
 from handle_app.gui.workers import WorkContext, Worker
+from helpers.samples import copy_sample
 from helpers.truth_outputs import SAMPLE_SESSION, processed_sample_copy
 
 
@@ -69,7 +69,7 @@ def test_broken_session_shows_the_file_and_keeps_the_open_one(
 ) -> None:
     assert window.open_session(processed)
     broken = tmp_path / "broken"
-    shutil.copytree(SAMPLE_SESSION, broken)
+    copy_sample(SAMPLE_SESSION, broken)
     (broken / "p2_stereo.xml").write_text("<opencv_storage><K_left>")
     assert not window.open_session(broken)
     assert len(dialogs) == 1 and "p2_stereo.xml" in dialogs[0][1]
@@ -81,7 +81,7 @@ def test_broken_session_shows_the_file_and_keeps_the_open_one(
 
 def test_session_problems_are_in_the_status_bar(window: MainWindow, tmp_path: Path, dialogs) -> None:
     damaged = tmp_path / "damaged"
-    shutil.copytree(SAMPLE_SESSION, damaged)
+    copy_sample(SAMPLE_SESSION, damaged)
     (damaged / "cam_3" / "000004.jpg").unlink()
     assert window.open_session(damaged)
     assert "not processed" in window.session_label.text()
@@ -131,7 +131,7 @@ def test_process_button_runs_the_core_in_a_worker(
     window: MainWindow, qtbot, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, dialogs
 ) -> None:
     session_path = tmp_path / "to_process"
-    shutil.copytree(SAMPLE_SESSION, session_path)
+    copy_sample(SAMPLE_SESSION, session_path)
     assert window.open_session(session_path)
     calls: list[bool] = []
 

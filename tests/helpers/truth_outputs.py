@@ -6,7 +6,6 @@ markers of ``ground_truth.json`` and a base frame from its ``base2ref``; no DH c
 
 from __future__ import annotations
 
-import shutil
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -15,6 +14,7 @@ import numpy as np
 from handle_app.core.pipeline.results_index import refresh_results_index
 from handle_app.core.session import BaseFrame, HandConfiguration, LabelledPoint, Session
 from handle_app.core.synth.ground_truth import FILE_NAME, FrameTruth, read_ground_truth
+from helpers.samples import copy_sample
 
 
 def configuration_from_truth(truth: FrameTruth, *, drop: Iterable[str] = ()) -> HandConfiguration:
@@ -70,7 +70,7 @@ def processed_sample_copy(folder: Path) -> Path:
     """The sample session copied into ``folder`` with truth outputs; frame set 12 is left
     unprocessed and frame set 30 degraded (index DIP and tip missing)."""
     path = folder / "processed"
-    shutil.copytree(SAMPLE_SESSION, path)
+    copy_sample(SAMPLE_SESSION, path)
     session = Session.open(path)
     frames = [i for i in session.frame_set_indices() if i != UNPROCESSED_FRAME]
     write_truth_outputs(session, frames=frames, drop={DEGRADED_FRAME: ["index.dip", "index.tip"]})

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 import pytest
@@ -10,6 +9,7 @@ import pytest
 from handle_app.core.errors import ProcessingError
 from handle_app.core.export import export_configurations
 from handle_app.core.session import Session
+from helpers.samples import copy_sample
 from helpers.truth_outputs import SAMPLE_SESSION, processed_sample_copy
 
 
@@ -30,7 +30,7 @@ def test_every_output_is_copied_byte_for_byte(processed: Session, tmp_path: Path
 
 def test_unprocessed_session_is_refused(tmp_path: Path) -> None:
     path = tmp_path / "raw"
-    shutil.copytree(SAMPLE_SESSION, path, ignore=shutil.ignore_patterns("output"))
+    copy_sample(SAMPLE_SESSION, path)
     with pytest.raises(ProcessingError, match="no output"):
         export_configurations(Session.open(path), tmp_path / "target")
     assert not (tmp_path / "target").exists()

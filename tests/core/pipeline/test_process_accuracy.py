@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +14,7 @@ from handle_app.core.synth.ground_truth import read_ground_truth
 from handle_app.core.synth.motions import Motion
 from handle_app.core.synth.synthesize import SynthOptions, synthesize_session
 from helpers.pipeline_eval import Evaluation, evaluate
+from helpers.samples import copy_sample
 
 SAMPLES = Path(__file__).parents[3] / "sessions_sample"
 
@@ -22,7 +22,7 @@ SAMPLES = Path(__file__).parents[3] / "sessions_sample"
 def _processed(
     source: Path, target: Path, stereo: StereoParameters | None = None
 ) -> tuple[Session, Evaluation]:
-    shutil.copytree(source, target)
+    copy_sample(source, target)
     session = Session.open(target)
     summary = process_session(session, ProcessingOptions(workers=2, stereo=stereo or StereoParameters()))
     assert summary.frame_sets == len(session.frame_set_indices())

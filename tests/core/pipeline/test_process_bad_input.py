@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 import pytest
@@ -12,6 +11,7 @@ from handle_app.cli.main import main
 from handle_app.core.errors import ProcessingError, SessionExistsError
 from handle_app.core.pipeline.runner import FrameOutcome, FrameRange, ProcessingOptions, process_session
 from handle_app.core.session import Session
+from helpers.samples import copy_sample
 
 SAMPLE = Path(__file__).parents[3] / "sessions_sample" / "tip-to-tip"
 FRAMES = FrameRange(0, 5)
@@ -20,7 +20,7 @@ FRAMES = FrameRange(0, 5)
 @pytest.fixture
 def session(tmp_path: Path) -> Session:
     target = tmp_path / "tip"
-    shutil.copytree(SAMPLE, target, ignore=shutil.ignore_patterns("output", ".output-*"))
+    copy_sample(SAMPLE, target)
     return Session.open(target)
 
 

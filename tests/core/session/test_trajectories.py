@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +12,7 @@ from handle_app.core.hand.anatomy import Finger
 from handle_app.core.session import HandConfiguration, Session
 from handle_app.core.session.trajectories import JOINT_KEYS, load_trajectories, session_frame_rate
 from handle_app.core.synth.ground_truth import FILE_NAME, read_ground_truth
+from helpers.samples import copy_sample
 from helpers.truth_outputs import write_truth_outputs
 
 SAMPLE = Path(__file__).resolve().parents[3] / "sessions_sample" / "tip-to-tip"
@@ -24,7 +24,7 @@ DEGRADED = 3
 @pytest.fixture(scope="module")
 def session(tmp_path_factory: pytest.TempPathFactory) -> Session:
     path = tmp_path_factory.mktemp("traj") / "tip-to-tip"
-    shutil.copytree(SAMPLE, path)
+    copy_sample(SAMPLE, path)
     opened = Session.open(path)
     frames = [i for i in opened.frame_set_indices() if i not in UNPROCESSED]
     write_truth_outputs(opened, frames=frames, drop={DEGRADED: ["index.dip", "index.tip"]})
