@@ -153,7 +153,9 @@ class FrameStage:
                 with times.measure(Stage.DECODE):
                     data = read_image_bytes(Path(path), label=label)
                     width, height = self.image_size(camera)
-                    check_image(parse_jpeg_header(data, label=label), label=label, width=width, height=height)
+                    check_image(
+                        parse_jpeg_header(data, data, label=label), label=label, width=width, height=height
+                    )
                     images[camera] = decode_jpeg(data, label=label)
             except ImageError as error:
                 problems.append(Problem("image", str(error), camera=camera, file=label))

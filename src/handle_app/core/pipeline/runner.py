@@ -270,17 +270,11 @@ def _prepare_output(session: Session, options: ProcessingOptions, indices: list[
         raise SessionError(f"{where} is a file, not a folder; move it out of the way (nothing was changed)")
     whole = options.frames == FrameRange()
     results: list[str] = []
+    foreign: list[str] = []
     if output.is_dir():
-        names = [p.name for p in output.iterdir()]
-        results = sorted(n for n in names if is_result_name(n))
+        results = sorted(n.name for n in output.iterdir() if is_result_name(n.name))
         if whole:
             foreign = foreign_entries(output)
-            if foreign:
-                raise SessionExistsError(
-                    f"{where}/ holds files handle-app did not write ({_listing(foreign)}); processing "
-                    "the whole session replaces that folder: move them out of it, then run again "
-                    "(nothing was changed)"
-                )
         else:
             wanted = {output_file_name(i) for i in indices}
             results = [n for n in results if n in wanted]
@@ -288,6 +282,12 @@ def _prepare_output(session: Session, options: ProcessingOptions, indices: list[
     if results and not options.overwrite:
         raise SessionExistsError(
             f"{where}/ already holds {len(results)} results; pass --overwrite to replace them "
+            "(nothing was changed)"
+        )
+    if foreign:
+        raise SessionExistsError(
+            f"{where}/ holds files handle-app did not write ({_listing(foreign)}); processing "
+            "the whole session replaces that folder: move them out of it, then run again "
             "(nothing was changed)"
         )
     try:

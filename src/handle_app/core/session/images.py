@@ -38,17 +38,21 @@ class ImageHeader:
     components: int
 
 
-def parse_jpeg_header(head: bytes, *, label: str) -> ImageHeader:
-    """The frame header (SOFn) of the JPEG whose first bytes are ``head``.
+def parse_jpeg_header(head: bytes, tail: bytes, *, label: str) -> ImageHeader:
+    """The frame header (SOFn) of the JPEG whose first bytes are ``head`` and last ``tail``
+    (both may be the whole file).
 
     Raises:
-        ImageError: ``head`` is empty, not a JPEG, or holds no frame header.
+        ImageError: the file is empty, not a JPEG, truncated (no end-of-image marker at
+            its end) or holds no frame header.
     """
     if not head:
         raise ImageError(f"{label}: image file is empty; the recording of this frame was lost")
     if not head.startswith(b"\xff\xd8"):
         kind = next((k for sig, k in _SIGNATURES.items() if head.startswith(sig)), "not a JPEG image")
         raise ImageError(f"{label}: is {kind}, not a JPEG (it does not start with the JPEG marker FFD8)")
+    if not tail.rstrip(b"\x00").endswith(b"\xff\xd9"):
+        raise ImageError(f"{label}: truncated JPEG (no end-of-image marker); the file was cut short")
     position = 2
     while position + 4 <= len(head):
         if head[position] != 0xFF:
@@ -105,8 +109,6 @@ def inspect_image(path: Path, *, label: str, width: int, height: int) -> ImageHe
         )
     except files.FileReadError as problem:
         raise ImageError(f"{label}: image file {problem.problem}") from None
-    header = parse_jpeg_header(head, label=label)
-    if not tail.rstrip(b"\x00").endswith(b"\xff\xd9"):
-        raise ImageError(f"{label}: truncated JPEG (no end-of-image marker); the file was cut short")
+    header = parse_jpeg_header(head, tail, label=label)
     check_image(header, label=label, width=width, height=height)
     return header
