@@ -35,7 +35,7 @@ def _fifo(path: Path) -> None:
     os.mkfifo(path)
 
 
-BAD_FRAMES: dict[str, tuple[int, int, Callable[[Path], None], str]] = {
+BAD_FRAMES: dict[str, tuple[int, int, Callable[[Path], object], str]] = {
     # name: frame set, camera, how the image is broken, what its problem says
     "wrong-size": (
         0,
@@ -203,6 +203,7 @@ def test_results_of_another_calibration_are_stale(processed: Session) -> None:
     warnings = [i.message for i in Session.open(processed.path).check() if "stale" in i.message]
     assert warnings and "p1_stereo.xml changed" in warnings[0]
     process_session(processed, ProcessingOptions(workers=1, frames=FrameRange(0, 0), overwrite=True))
-    assert processed.stale_results().frames == [1, 2]  # type: ignore[union-attr]
+    stale = processed.stale_results()
+    assert stale is not None and stale.frames == [1, 2]
     process_session(processed, ProcessingOptions(workers=1, overwrite=True))
     assert processed.stale_results() is None

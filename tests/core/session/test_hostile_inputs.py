@@ -22,7 +22,7 @@ from handle_app.core.errors import HandleError, OutputTargetError, SessionFormat
 from handle_app.core.session import Session, Severity
 from handle_app.core.session.xmlio import write_bytes_atomic
 
-Breaker = Callable[[Path], None]
+Breaker = Callable[[Path], object]
 
 
 def _replace(file: str, old: str, new: str, count: int = 1) -> Breaker:
