@@ -90,7 +90,9 @@ def run_calibrate_pair(args: argparse.Namespace) -> int:
         calibrate_pair_folders,
         write_pair_calibration,
     )
+    from handle_app.core.session.xmlio import check_write_target  # noqa: PLC0415
 
+    check_write_target(args.output)  # before the work, not after it
     board = BoardSpec.parse(args.board, args.square)
     result = calibrate_pair_folders(
         args.left, args.right, board=board, options=_pair_options(args), detector=BoardDetector(args.detector)
@@ -235,15 +237,20 @@ def run_evaluate_rod(args: argparse.Namespace) -> int:
     from handle_app.core.calibration.rod import evaluate_rod, rod_report  # noqa: PLC0415
     from handle_app.core.calibration.rod_plot import length_plot, write_png  # noqa: PLC0415
     from handle_app.core.calibration.rod_session import rod_frames  # noqa: PLC0415
+    from handle_app.core.errors import OutputTargetError  # noqa: PLC0415
     from handle_app.core.session import Session  # noqa: PLC0415
+    from handle_app.core.session.xmlio import check_write_target  # noqa: PLC0415
 
     session = Session.open(args.session)
+    plot = args.plot or (args.session / "rod_length.png")
+    if session.is_own_file(plot):
+        raise OutputTargetError(f"{plot}: is one of the session's own files; write the plot elsewhere")
+    check_write_target(plot)  # before the work, not after it
     bar = ProgressBar("reconstructing the rod")
     frames, problems = rod_frames(session, progress=bar)
     bar.close()
     evaluation = evaluate_rod(frames, nominal_length=args.length)
     print(rod_report(evaluation))
-    plot = args.plot or (args.session / "rod_length.png")
     write_png(plot, length_plot(evaluation))
     print(f"wrote {plot}")
     for problem in problems:
