@@ -237,6 +237,8 @@ class MainWindow(QMainWindow):
         state = "processed" if frames and processed == frames else f"{processed} of {frames} processed"
         if processed == 0:
             state = "not processed"
+        elif self.model.stale_results is not None:
+            state += " (stale: made with other calibration files)"
         issues = self.model.issues
         problems = f"{len(issues)} problem{'s' if len(issues) != 1 else ''}" if issues else "no problems"
         self.session_label.setText(f"{session.description.name} · {frames} frame sets · {state} · {problems}")
@@ -330,8 +332,10 @@ class MainWindow(QMainWindow):
 
         def done(summary: Any) -> None:
             self.model.reload_outputs()
-            if getattr(summary, "cancelled", False):
-                self.show_message("processing cancelled; results so far were kept")
+            if getattr(summary, "kept_previous", False):
+                self.show_message("processing cancelled; the earlier results were kept")
+            elif getattr(summary, "cancelled", False):
+                self.show_message("processing cancelled; the frame sets done so far were kept")
             elif summary is not None:
                 self.show_message(f"processed {session.description.name}")
 

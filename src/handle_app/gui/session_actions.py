@@ -15,6 +15,7 @@ from typing import Any
 
 from handle_app.core.errors import HandleError
 from handle_app.core.session import Session
+from handle_app.core.session.output_folder import is_result_name
 
 RUNNER_MODULE = "handle_app.core.pipeline.runner"
 EXPORT_MODULE = "handle_app.core.export"
@@ -39,6 +40,27 @@ def _core_function(module_name: str, function_name: str, what: str) -> Callable[
     if function is None:
         raise HandleError(f"{what} is not in this build yet ({module_name} has no {function_name}())")
     return function
+
+
+def write_warning(session: Session, what: str) -> str | None:
+    """Why saving ``what`` (say, "the calibration") into ``session`` deserves a question
+    first, or None where it does not: a bundled sample, or results it would make stale."""
+    reasons = []
+    if session.is_bundled_sample:
+        reasons.append(
+            f"{session.description.name} is a sample session that comes with handle-app; saving "
+            "changes it for the demo and the tests."
+        )
+    output = session.output_folder
+    processed = sum(is_result_name(p.name) for p in output.iterdir()) if output.is_dir() else 0
+    if processed:
+        reasons.append(
+            f"Its {processed} results were made with the current files; they will show as stale "
+            "until the session is processed again."
+        )
+    if not reasons:
+        return None
+    return "\n\n".join([*reasons, f"Save {what} into {session.description.name}?"])
 
 
 def process(

@@ -30,6 +30,7 @@ from handle_app.core.errors import CalibrationError, HandleError, ImageError
 from handle_app.core.imaging.decode import read_image
 from handle_app.core.pipeline.results_index import ResultsIndex, refresh_results_index, session_trajectories
 from handle_app.core.session import FrameSet, HandConfiguration, Session, SessionIssue, Severity
+from handle_app.core.session.session import StaleResults
 from handle_app.core.session.trajectories import SessionTrajectories, frame_set_times, session_frame_rate
 from handle_app.core.stereo.projection import CameraProjection, RectifiedPairView, camera_projections
 
@@ -183,6 +184,15 @@ class _IndexRefresh:
             self._on_progress(index, False)
 
 
+def _stale_results(session: Session | None) -> StaleResults | None:
+    if session is None:
+        return None
+    try:
+        return session.stale_results()
+    except HandleError:  # an unreadable manifest: Session.check lists it
+        return None
+
+
 class SessionModel(QObject):
     """The open session, its current frame set, and the data the tabs show of it."""
 
@@ -201,6 +211,7 @@ class SessionModel(QObject):
         self._trajectories: SessionTrajectories | None = None
         self._fill_gaps = 0
         self._shown: tuple[SessionTrajectories, int, SessionTrajectories] | None = None  # (read, gap, shown)
+        self._stale: StaleResults | None = None
         self._projections: dict[int, CameraProjection] = {}
         self._rectified: dict[int, RectifiedPairView | str] | None = None
         self._images: BoundedLru[int, dict[int, CameraImage]] = BoundedLru(
@@ -244,6 +255,7 @@ class SessionModel(QObject):
             frame_set_times(session, np.asarray(self._frames)) if session is not None else np.zeros(0)
         )
         self._load_results()
+        self._stale = _stale_results(session)
         self._current = self._frames[0] if self._frames else None
         self.session_changed.emit()
         if self._current is not None:
@@ -415,6 +427,12 @@ class SessionModel(QObject):
             self.fill_gaps_changed.emit(frame_sets)
 
     @property
+    def stale_results(self) -> StaleResults | None:
+        """The results made with other calibration, thresholds or hand dimensions than the
+        session's now (None: all current, or nothing tells)."""
+        return self._stale
+
+    @property
     def processed_count(self) -> int:
         """Frame sets with a readable output."""
         return self._trajectories.processed_count if self._trajectories is not None else 0
@@ -430,6 +448,7 @@ class SessionModel(QObject):
             return
         self._outputs.clear()
         self._load_results()
+        self._stale = _stale_results(self._session)
         self.outputs_changed.emit()
 
     def _load_results(self) -> None:

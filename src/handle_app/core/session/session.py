@@ -47,6 +47,8 @@ from handle_app.core.session.root import (
 )
 from handle_app.core.session.root import FILE_NAME as ROOT_FILE
 
+BUNDLED_FOLDERS = ("sessions_sample", "calibration_data")
+"""Folders of a source checkout holding the bundled samples (the demo and the tests use them)."""
 PAIR_CAMERAS = {1: (1, 2), 2: (2, 3)}
 INTRINSICS_MISMATCH_PX = 5.0
 MAX_LISTED = 10
@@ -276,6 +278,10 @@ class Session:
 
     def read_output(self, index: int) -> HandConfiguration | None:
         """The processed configuration of frame set ``index``, or None if not processed."""
+        if self.output_folder.is_symlink():
+            raise SessionFormatError(
+                OUTPUT_FOLDER, "is a symbolic link; results are read only from the session"
+            )
         path = self.output_path(index)
         if not path.exists():
             return None
@@ -308,6 +314,13 @@ class Session:
         digests = self.input_digests()
         frames = manifest.stale_frames(digests)
         return StaleResults(frames, manifest.changed_files(digests)) if frames else None
+
+    @property
+    def is_bundled_sample(self) -> bool:
+        """The session is one of the samples that come with handle-app (``sessions_sample/``
+        of the source checkout): a save into it changes the demo and the tests."""
+        checkout = Path(__file__).resolve().parents[4]
+        return any(is_inside(checkout / folder, self.path) for folder in BUNDLED_FOLDERS)
 
     def is_own_file(self, path: Path) -> bool:
         """``path`` is one of the session's files or folders (root.xml, the calibration

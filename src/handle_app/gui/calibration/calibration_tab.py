@@ -81,6 +81,7 @@ from handle_app.gui.calibration.view_strip import ViewStrip
 from handle_app.gui.live.live_cameras import CAMERAS, LoopProvider, SyntheticSpec, prerendered_loop
 from handle_app.gui.live.live_tab import LiveTab
 from handle_app.gui.live.live_view import LiveImageView
+from handle_app.gui.session_guard import confirm_session_write
 from handle_app.gui.session_model import SessionModel
 from handle_app.gui.workers import Worker, WorkerPool
 
@@ -497,7 +498,7 @@ class CalibrationTab(LiveTab):
         """Write the passing result's p1/p2_stereo.xml into the open session and reload it (with
         ``confirm``, ask first); the tab then says what was written."""
         session, result = self.model.session, self.result
-        if session is None or result is None:
+        if session is None or result is None or not confirm_session_write(self, session, "the calibration"):
             return False
         pairs = (1, 2) if isinstance(result, RigCalibrationResult) else self.result_pairs or self.pairs
         files = [STEREO_FILES[p] for p in pairs]

@@ -41,6 +41,7 @@ from handle_app.core.synth.motions import Motion
 from handle_app.gui.live.live_cameras import CAMERAS, LoopProvider, SyntheticSpec, prerendered_loop
 from handle_app.gui.live.live_tab import LiveTab
 from handle_app.gui.live.live_view import LiveImageView
+from handle_app.gui.session_guard import confirm_session_write
 from handle_app.gui.session_model import SessionModel
 from handle_app.gui.thresholds.range_editor import RangeEditor
 from handle_app.gui.thresholds.threshold_model import ThresholdModel
@@ -281,6 +282,8 @@ class ThresholdsTab(LiveTab):
             if session is None:
                 return False
             path = session.path / session.calibration.index.color_thresholds_file
+            if not confirm_session_write(self, session, "the thresholds"):
+                return False
         try:
             self.thresholds.save(path)
         except HandleError as error:
