@@ -9,6 +9,7 @@ its limit; callers turn :class:`FileReadError` into their own typed error.
 
 from __future__ import annotations
 
+import errno
 import os
 import stat
 from pathlib import Path
@@ -45,15 +46,27 @@ def file_kind(mode: int) -> str:
     return "not a regular file"
 
 
-def open_regular_file(path: Path, *, limit: int) -> tuple[int, int]:
+def open_regular_file(path: Path, *, limit: int, within: Path | None = None) -> tuple[int, int]:
     """Open the regular file ``path`` for reading without blocking: ``(fd, size)``.
 
+    With ``within``, a ``path`` that is a symbolic link is opened only if it leads to
+    a file inside the folder ``within`` (its folders are the caller's to check).
+
     Raises:
-        FileReadError: missing, not a regular file, larger than ``limit`` bytes, or
-            unreadable (the descriptor is closed then).
+        FileReadError: missing, not a regular file, larger than ``limit`` bytes, a link
+            out of ``within``, or unreadable (the descriptor is closed then).
     """
+    flags = os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0)
     try:
-        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+        try:
+            fd = os.open(path, flags | (os.O_NOFOLLOW if within is not None else 0))
+        except OSError as exc:
+            if within is None or exc.errno != errno.ELOOP:
+                raise
+            real, folder = os.path.realpath(path), os.path.realpath(within)
+            if not real.startswith(folder.rstrip(os.sep) + os.sep):
+                raise FileReadError(f"is a link to {real}, out of the session; copy the file in") from None
+            fd = os.open(path, flags)
     except FileNotFoundError:
         raise FileReadError("is missing", missing=True) from None
     except IsADirectoryError:
@@ -72,13 +85,13 @@ def open_regular_file(path: Path, *, limit: int) -> tuple[int, int]:
     return fd, info.st_size
 
 
-def read_regular_file(path: Path, *, limit: int) -> bytes:
+def read_regular_file(path: Path, *, limit: int, within: Path | None = None) -> bytes:
     """The bytes of the regular file ``path`` (at most ``limit``; see :func:`open_regular_file`).
 
     Raises:
         FileReadError: as :func:`open_regular_file`, or it cannot be read.
     """
-    fd, _size = open_regular_file(path, limit=limit)
+    fd, _size = open_regular_file(path, limit=limit, within=within)
     try:
         chunks: list[bytes] = []
         size = 0

@@ -35,6 +35,13 @@ def _fifo(path: Path) -> None:
     os.mkfifo(path)
 
 
+def _link_out(path: Path) -> None:
+    outside = path.parents[2] / f"outside-{path.name}"
+    outside.write_bytes(path.read_bytes())
+    path.unlink()
+    path.symlink_to(outside)
+
+
 BAD_FRAMES: dict[str, tuple[int, int, Callable[[Path], object], str]] = {
     # name: frame set, camera, how the image is broken, what its problem says
     "wrong-size": (
@@ -53,6 +60,7 @@ BAD_FRAMES: dict[str, tuple[int, int, Callable[[Path], object], str]] = {
     "fifo": (3, 1, _fifo, "FIFO"),
     "empty": (4, 2, lambda p: p.write_bytes(b""), "is empty"),
     "truncated": (5, 3, lambda p: p.write_bytes(p.read_bytes()[:100]), "truncated JPEG"),
+    "link-out": (6, 2, _link_out, "out of the session"),
 }
 
 
@@ -69,6 +77,18 @@ def test_one_bad_frame_stops_nothing(workers: int, make_session) -> None:
         named = [p for p in problems if p.stage == "image" and p.camera == camera]
         assert named and named[0].file == f"cam_{camera}/{frame:06d}.jpg", name
         assert message in named[0].message, (name, named[0].message)
+
+
+def test_an_image_linked_inside_the_session_is_read(make_session) -> None:
+    session = make_session(frames=2)
+    image = session.camera_folder(1) / "000001.jpg"
+    image.unlink()
+    image.symlink_to(session.camera_folder(1) / "000000.jpg")
+    session = Session.open(session.path)
+    assert not session.check()
+    process_session(session, ProcessingOptions(workers=1))
+    problems = read_hand_configuration(session.output_path(1)).problems
+    assert not [p for p in problems if p.stage == "image"]
 
 
 @pytest.fixture

@@ -72,16 +72,16 @@ def read_image(path: Path, *, label: str, reduction: int = 1) -> np.ndarray:
     return decode_jpeg(read_image_bytes(path, label=label), label=label, reduction=reduction)
 
 
-def read_image_bytes(path: Path, *, label: str) -> bytes:
+def read_image_bytes(path: Path, *, label: str, within: Path | None = None) -> bytes:
     """The bytes of the image file at ``path``: a regular file of at most
     :data:`~handle_app.core.files.MAX_IMAGE_BYTES` (a FIFO never hangs, a device never fills
-    the memory).
+    the memory); with ``within`` (the session folder), never through a link out of it.
 
     Raises:
         ImageError: the file is missing, not a regular file, too large or unreadable.
     """
     try:
-        return files.read_regular_file(Path(path), limit=files.MAX_IMAGE_BYTES)
+        return files.read_regular_file(Path(path), limit=files.MAX_IMAGE_BYTES, within=within)
     except files.FileReadError as problem:
         raise ImageError(f"{label}: image file {problem.problem}") from None
 

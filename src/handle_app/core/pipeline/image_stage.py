@@ -33,10 +33,12 @@ from handle_app.core.stereo.working_volume import WorkingVolume
 
 @dataclass(frozen=True)
 class ImageTask:
-    """One frame set's images: camera -> (path, label such as ``cam_2/000002.jpg``)."""
+    """One frame set's images: camera -> (path, label such as ``cam_2/000002.jpg``); ``session``
+    the folder they must not lead out of (through a link), if any."""
 
     index: int
     images: dict[int, tuple[str, str]]
+    session: str | None = None
 
 
 @dataclass
@@ -151,7 +153,8 @@ class FrameStage:
         for camera, (path, label) in sorted(task.images.items()):
             try:
                 with times.measure(Stage.DECODE):
-                    data = read_image_bytes(Path(path), label=label)
+                    within = Path(task.session) if task.session is not None else None
+                    data = read_image_bytes(Path(path), label=label, within=within)
                     width, height = self.image_size(camera)
                     check_image(
                         parse_jpeg_header(data, data, label=label), label=label, width=width, height=height

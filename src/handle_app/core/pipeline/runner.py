@@ -188,7 +188,7 @@ def _tasks(session: Session, frame_sets: Iterable[FrameSet]) -> Iterator[ImageTa
             for camera, record in frame_set.frames.items()
             if record is not None
         }
-        yield ImageTask(frame_set.index, images)
+        yield ImageTask(frame_set.index, images, session=str(session.path))
 
 
 def _chunks(tasks: Iterator[ImageTask], size: int) -> Iterator[list[ImageTask]]:
