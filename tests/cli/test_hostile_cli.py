@@ -227,3 +227,33 @@ def test_a_killed_run_leaves_no_workers_and_the_next_run_cleans_up(how: int, tmp
         assert code == -signal.SIGKILL
     assert main(["process", "--workers", "1", "--frames", "0:1", str(session)]) in (0, 1)
     assert not list(session.glob(".output-*"))
+
+
+def test_calibrate_pair_output_is_checked_before_the_work(tmp_path: Path, capsys) -> None:
+    board = ["--board", "9x6", "--square", "25"]
+    code = main(["calibrate-pair", str(tmp_path), str(tmp_path), *board, "--output", str(tmp_path)])
+    assert code == 2
+    assert "is a folder; handle-app writes only regular files" in _last_line(capsys)
+
+
+def test_a_failed_recording_leaves_no_half_made_session(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    from handle_app.core.capture.recorder import Recorder
+    from handle_app.core.errors import CaptureError
+
+    target = tmp_path / "rec"
+
+    def half_made(_self: object, path: Path, *_args: object, **_kwargs: object) -> None:
+        (Path(path) / "cam_1").mkdir(parents=True)
+        raise CaptureError("camera 2 stopped delivering frames")
+
+    monkeypatch.setattr(Recorder, "start_session", half_made)
+    assert main(["record", "--source", "synthetic", "--seconds", "1", "--output", str(target)]) == 2
+    assert not target.exists()
+
+
+def test_synth_of_a_motion_without_glove_does_not_count_glove_markers(tmp_path: Path, capsys) -> None:
+    assert main(["synth", "--motion", "rod", "--frames", "1", "--workers", "1", str(tmp_path / "rod")]) == 0
+    out = capsys.readouterr().out
+    assert "no glove in this motion" in out and "camera 1: 0" not in out
