@@ -1,8 +1,11 @@
-"""Shared fixtures: a small valid session built from the thesis's values."""
+"""Shared fixtures: a small valid session built from the thesis's values; a guard that
+no test writes into the bundled samples (``make demo`` may have processed them: the
+tests copy them with ``helpers.samples.copy_sample``)."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import os
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import cv2
@@ -10,9 +13,30 @@ import numpy as np
 import pytest
 
 from handle_app.core.session import FrameRecord, Session, frame_file_name
+from helpers.samples import SAMPLES
 from helpers.sessions import thesis_calibration
 
 SessionFactory = Callable[..., Session]
+
+
+def _tree(folder: Path) -> dict[str, tuple[int, int]]:
+    """Every file under ``folder``: relative name -> (size, mtime in ns)."""
+    found = {}
+    for root, _dirs, names in os.walk(folder):
+        for name in names:
+            info = os.lstat(os.path.join(root, name))
+            found[os.path.relpath(os.path.join(root, name), folder)] = (info.st_size, info.st_mtime_ns)
+    return found
+
+
+@pytest.fixture(scope="session", autouse=True)
+def samples_untouched() -> Iterator[None]:
+    """Fail the run where a test changed the bundled samples."""
+    before = _tree(SAMPLES)
+    yield
+    after = _tree(SAMPLES)
+    changed = sorted(n for n in before.keys() | after.keys() if before.get(n) != after.get(n))
+    assert not changed, f"tests changed the bundled samples: {changed[:10]}"
 
 
 @pytest.fixture

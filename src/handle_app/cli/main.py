@@ -15,6 +15,7 @@ import argparse
 import os
 import signal
 import sys
+import threading
 import traceback
 from collections.abc import Sequence
 from types import FrameType
@@ -96,8 +97,6 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _main(argv: Sequence[str] | None) -> int:
-    if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
-        signal.signal(signal.SIGTERM, _terminate)
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -113,6 +112,23 @@ def _main(argv: Sequence[str] | None) -> int:
     if not getattr(args, "run", None):
         parser.print_help()
         return ExitCode.ERROR
+    previous = signal.getsignal(signal.SIGTERM)
+    # the window's Qt event loop runs no Python to raise in: `gui` keeps the default
+    terminate = (
+        args.command != "gui"
+        and previous is signal.SIG_DFL
+        and threading.current_thread() is threading.main_thread()
+    )
+    if terminate:
+        signal.signal(signal.SIGTERM, _terminate)
+    try:
+        return _run(args)
+    finally:
+        if terminate:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _run(args: argparse.Namespace) -> int:
     try:
         code = int(args.run(args) or ExitCode.OK)
         sys.stdout.flush()  # a closed pipe shows here, not in the interpreter's exit
