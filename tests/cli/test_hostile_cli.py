@@ -97,7 +97,7 @@ def test_evaluate_rod_plot_into_a_missing_folder(processed: Session, tmp_path: P
     [
         (["--jpeg-quality", "500"], "--jpeg-quality: 500 is not from 1 to 100"),
         (["--fps", "inf"], "--fps: 'inf' is not a finite number"),
-        (["--frames", "0"], "--frames: 0 is not positive"),
+        (["--frames", "0"], "--frames: must be positive, is 0"),
         (["--noise", "nan"], "--noise: 'nan' is not a finite number"),
     ],
 )

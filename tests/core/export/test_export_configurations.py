@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from handle_app.core.errors import ProcessingError
+from handle_app.core.errors import OutputTargetError, ProcessingError
 from handle_app.core.export import export_configurations
 from handle_app.core.session import Session
 from helpers.samples import copy_sample
@@ -46,5 +46,7 @@ def test_existing_file_is_never_overwritten(processed: Session, tmp_path: Path) 
 
 
 def test_own_output_folder_is_refused(processed: Session) -> None:
-    with pytest.raises(ProcessingError, match="own output folder"):
+    with pytest.raises(OutputTargetError, match="is the session's own folder or in it"):
         export_configurations(processed, processed.output_folder)
+    with pytest.raises(OutputTargetError, match="is the session's own folder or in it"):
+        export_configurations(processed, processed.camera_folder(1))

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from handle_app.core.errors import ProcessingError
+from handle_app.core.errors import OutputTargetError, ProcessingError
 from handle_app.core.session import Session
-from handle_app.core.session.xmlio import write_bytes_atomic
+from handle_app.core.session.output import OUTPUT_FOLDER
+from handle_app.core.session.output_folder import is_result_name
+from handle_app.core.session.xmlio import MAX_XML_BYTES, read_regular_file, write_bytes_atomic
 
 
 def export_configurations(session: Session, folder: Path) -> int:
@@ -18,15 +20,22 @@ def export_configurations(session: Session, folder: Path) -> int:
     Raises:
         ProcessingError: the session has no output files, ``folder`` already holds a
             file of the same name, or a file cannot be read or written.
+        OutputTargetError: ``folder`` is the session's own (output/, a camera's
+            folder, ...) or not a folder.
     """
-    sources = sorted(session.output_folder.glob("*.xml")) if session.output_folder.is_dir() else []
+    output = session.output_folder
+    sources = sorted(p for p in output.iterdir() if is_result_name(p.name)) if output.is_dir() else []
     if not sources:
         raise ProcessingError(
             f"{session.path.name}: no output/ results to export; run `handle-app process` first"
         )
     folder = Path(folder)
-    if folder.resolve() == session.output_folder.resolve():
-        raise ProcessingError(f"{folder}: is the session's own output folder; choose another folder")
+    if session.is_own_file(folder):
+        raise OutputTargetError(
+            f"{folder}: is the session's own folder or in it; choose another folder (nothing was copied)"
+        )
+    if folder.exists() and (folder.is_symlink() or not folder.is_dir()):
+        raise OutputTargetError(f"{folder}: is not a folder; name a folder to copy the results into")
     clashes = [p.name for p in sources if (folder / p.name).exists()]
     if clashes:
         raise ProcessingError(
@@ -36,7 +45,8 @@ def export_configurations(session: Session, folder: Path) -> int:
     try:
         folder.mkdir(parents=True, exist_ok=True)
         for source in sources:
-            write_bytes_atomic(folder / source.name, source.read_bytes())
+            data = read_regular_file(source, f"{OUTPUT_FOLDER}/{source.name}", limit=MAX_XML_BYTES)
+            write_bytes_atomic(folder / source.name, data)
     except OSError as error:
         reason = error.strerror or error
         raise ProcessingError(f"{folder}: cannot export the configurations: {reason}") from error
