@@ -257,3 +257,13 @@ def test_synth_of_a_motion_without_glove_does_not_count_glove_markers(tmp_path: 
     assert main(["synth", "--motion", "rod", "--frames", "1", "--workers", "1", str(tmp_path / "rod")]) == 0
     out = capsys.readouterr().out
     assert "no glove in this motion" in out and "camera 1: 0" not in out
+
+
+def test_check_lists_what_the_images_are(make_session, capsys) -> None:
+    session = make_session(frames=3)
+    (session.path / "cam_2" / "000001.jpg").write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(40))
+    assert main(["check", str(session.path)]) == 1
+    captured = capsys.readouterr()
+    assert "camera 1: 3 images: 3 640x480 colour JPEG" in captured.out
+    assert "camera 2: 3 images: 2 640x480 colour JPEG; 1 not usable" in captured.out
+    assert "cam_2/000001.jpg: image of frame 1 is a PNG image, not a JPEG" in captured.err

@@ -133,8 +133,10 @@ def report_results(session: Session) -> bool:
 
 
 def run_check(args: argparse.Namespace) -> int:
-    """Run ``check``."""
+    """Run ``check``: the session's summary, what its images are, what is wrong."""
     session, has_findings = open_and_report(args.session)
+    for camera_id in sorted(session.frames):
+        print(session.image_census(camera_id).summary())
     has_findings = report_results(session) or has_findings
     if not has_findings:
         print("session is valid")

@@ -37,6 +37,12 @@ class ImageHeader:
     height: int
     components: int
 
+    @property
+    def kind(self) -> str:
+        """``640x480 colour JPEG``, for a listing."""
+        colours = {3: "colour", 1: "greyscale"}.get(self.components, f"{self.components}-component")
+        return f"{self.width}x{self.height} {colours} JPEG"
+
 
 def parse_jpeg_header(head: bytes, tail: bytes, *, label: str) -> ImageHeader:
     """The frame header (SOFn) of the JPEG whose first bytes are ``head`` and last ``tail``
@@ -103,12 +109,22 @@ def inspect_image(path: Path, *, label: str, width: int, height: int) -> ImageHe
     Raises:
         ImageError: it is missing, unreadable or not such an image; the message names ``label``.
     """
+    header = read_image_header(path, label=label)
+    check_image(header, label=label, width=width, height=height)
+    return header
+
+
+def read_image_header(path: Path, *, label: str) -> ImageHeader:
+    """The frame header of the JPEG file at ``path``, read cheaply (two small reads).
+
+    Raises:
+        ImageError: it is missing, not a regular file, unreadable, not a JPEG, truncated
+            or without a frame header; the message names ``label``.
+    """
     try:
         head, tail, _size = files.read_head_and_tail(
             path, limit=MAX_IMAGE_BYTES, head=HEAD_BYTES, tail=TAIL_BYTES
         )
     except files.FileReadError as problem:
         raise ImageError(f"{label}: image file {problem.problem}") from None
-    header = parse_jpeg_header(head, tail, label=label)
-    check_image(header, label=label, width=width, height=height)
-    return header
+    return parse_jpeg_header(head, tail, label=label)

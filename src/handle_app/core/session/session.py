@@ -21,7 +21,7 @@ from handle_app.core.errors import ImageError, SessionError, SessionExistsError,
 from handle_app.core.session.calibration_index import read_calibration_index
 from handle_app.core.session.calibration_set import CalibrationSet
 from handle_app.core.session.frames import CameraFrames, FrameRecord, read_camera_frames, write_camera_frames
-from handle_app.core.session.images import inspect_image
+from handle_app.core.session.images import check_image, read_image_header
 from handle_app.core.session.lock import LOCK_FILE
 from handle_app.core.session.output import (
     OUTPUT_FOLDER,
@@ -71,6 +71,36 @@ class SessionIssue:
 
     def __str__(self) -> str:
         return f"{self.file}: {self.message}"
+
+
+def _image_of_frame(index: int, problem: str) -> str:
+    """``image of frame 3 is missing``, ``image of frame 3: truncated JPEG (...)``."""
+    problem = problem.removeprefix("image file ").removeprefix("image ")
+    return f"image of frame {index}{' ' if problem.startswith('is ') else ': '}{problem}"
+
+
+@dataclass
+class ImageCensus:
+    """What one camera's images are (:meth:`Session.image_census`).
+
+    Attributes:
+        kinds: ``640x480 colour JPEG`` and the like -> how many images are one.
+        unusable: each image that cannot be used, with why.
+    """
+
+    camera: int
+    images: int = 0
+    kinds: dict[str, int] = field(default_factory=dict)
+    unusable: list[tuple[FrameRecord, str]] = field(default_factory=list)
+
+    def summary(self) -> str:
+        """``camera 1: 60 images: 60 640x480 colour JPEG`` (and how many are not usable)."""
+        kinds = [
+            f"{n} {kind}" for kind, n in sorted(self.kinds.items(), key=lambda item: (-item[1], item[0]))
+        ]
+        found = ", ".join(kinds) or "none readable"
+        usable = f"; {len(self.unusable)} not usable" if self.unusable else ""
+        return f"camera {self.camera}: {self.images} images: {found}{usable}"
 
 
 @dataclass(frozen=True)
@@ -389,39 +419,42 @@ class Session:
         issues += self._output_issues()
         return issues
 
-    def _image_issues(self, camera_id: int) -> list[SessionIssue]:
-        """Camera ``camera_id``'s images that are missing or unusable (the first few named)."""
+    def image_census(self, camera_id: int) -> ImageCensus:
+        """What camera ``camera_id``'s images are, each opened cheaply (its JPEG header)."""
         camera = self.description.camera(camera_id)
-        bad: list[tuple[FrameRecord, str]] = []
+        census = ImageCensus(camera_id, images=len(self.frames[camera_id].frames))
         for frame in self.frames[camera_id].frames:
             label = self.image_label(camera_id, frame)
+            path = self.image_path(camera_id, frame)
             try:
-                if not is_inside(self.path, self.image_path(camera_id, frame)):
+                if not is_inside(self.path, path):
                     raise ImageError(f"{label}: is a link out of the session; copy the image in instead")
-                inspect_image(
-                    self.image_path(camera_id, frame), label=label, width=camera.width, height=camera.height
-                )
+                header = read_image_header(path, label=label)
+                census.kinds[header.kind] = census.kinds.get(header.kind, 0) + 1
+                check_image(header, label=label, width=camera.width, height=camera.height)
             except ImageError as error:
-                problem = (
-                    str(error).removeprefix(f"{label}: ").removeprefix("image file ").removeprefix("image ")
-                )
-                bad.append((frame, problem if problem.startswith("is ") else f": {problem}"))
+                census.unusable.append((frame, str(error).removeprefix(f"{label}: ")))
+        return census
+
+    def _image_issues(self, camera_id: int) -> list[SessionIssue]:
+        """Camera ``camera_id``'s images that are missing or unusable (the first few named)."""
+        data = self.description.camera(camera_id).data
+        unusable = self.image_census(camera_id).unusable
         issues = [
             SessionIssue(
                 Severity.ERROR,
                 self.image_label(camera_id, frame),
-                f"image of frame {frame.index}{' ' if problem.startswith('is ') else ''}{problem} "
-                f"(listed in {camera.data}); that frame set will "
-                "be processed without it",
+                f"{_image_of_frame(frame.index, problem)} (listed in {data}); that frame set will be "
+                "processed without it",
             )
-            for frame, problem in bad[:MAX_LISTED]
+            for frame, problem in unusable[:MAX_LISTED]
         ]
-        if len(bad) > MAX_LISTED:
+        if len(unusable) > MAX_LISTED:
             issues.append(
                 SessionIssue(
                     Severity.ERROR,
-                    camera.data,
-                    f"{len(bad) - MAX_LISTED} more images listed here are not usable",
+                    data,
+                    f"{len(unusable) - MAX_LISTED} more images listed here are not usable",
                 )
             )
         return issues
