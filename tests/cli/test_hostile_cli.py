@@ -267,3 +267,11 @@ def test_check_lists_what_the_images_are(make_session, capsys) -> None:
     assert "camera 1: 3 images: 3 640x480 colour JPEG" in captured.out
     assert "camera 2: 3 images: 2 640x480 colour JPEG; 1 not usable" in captured.out
     assert "cam_2/000001.jpg: image of frame 1 is a PNG image, not a JPEG" in captured.err
+
+
+def test_a_session_that_cannot_be_locked_is_exit_2(make_session, capsys) -> None:
+    session = make_session(frames=1)
+    (session.path / ".handle-app.lock").mkdir()  # stands in for a folder handle-app cannot write
+    assert main(["process", "--workers", "1", str(session.path)]) == 2
+    assert "cannot lock the session for writing" in _last_line(capsys)
+    assert not (session.path / "output").exists()
