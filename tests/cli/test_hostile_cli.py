@@ -34,6 +34,12 @@ def _last_line(capsys: pytest.CaptureFixture[str]) -> str:
     return lines[-1] if lines else ""
 
 
+def _linked_export_folder(session: Path, tmp: Path) -> Path:
+    (tmp / "elsewhere").mkdir()
+    (session / "export").symlink_to(tmp / "elsewhere")
+    return session / "export" / "joint_angles.csv"
+
+
 EXPORT_TARGETS: dict[str, tuple[Callable[[Path, Path], Path], str]] = {
     # name: the --output to give (from session and tmp folder), what the error says
     "a-folder": (lambda _s, t: t, "is a folder; handle-app writes only regular files"),
@@ -42,6 +48,7 @@ EXPORT_TARGETS: dict[str, tuple[Callable[[Path, Path], Path], str]] = {
     "root-xml": (lambda s, _t: s / "root.xml", "is one of the session's own files"),
     "an-output-file": (lambda s, _t: s / "output" / "000000.xml", "is one of the session's own files"),
     "an-image": (lambda s, _t: s / "cam_1" / "000000.jpg", "is one of the session's own files"),
+    "a-link-out-of-the-session": (_linked_export_folder, "its folder is a link out of the session"),
 }
 
 

@@ -10,6 +10,7 @@ is listed in :attr:`ExportReport.problems`.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import StrEnum
@@ -17,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from handle_app.core.errors import ProcessingError
+from handle_app.core.errors import OutputTargetError, ProcessingError
 from handle_app.core.export.bvh_export import BVH_JOINTS, bvh_export
 from handle_app.core.export.c3d_export import c3d_bytes
 from handle_app.core.export.csv_export import csv_bytes
@@ -35,6 +36,7 @@ from handle_app.core.export.shadow_hand import shadow_angles
 from handle_app.core.export.text_table import filled_table_bytes
 from handle_app.core.export.trc_export import trc_bytes, trc_frame_numbers
 from handle_app.core.session import Session
+from handle_app.core.session.paths import is_inside
 from handle_app.core.session.xmlio import write_bytes_atomic
 
 
@@ -207,6 +209,28 @@ def _shadow_files(results: SessionResults, path: Path) -> tuple[dict[Path, bytes
     return files, notes
 
 
+def check_export_target(session: Session, path: Path) -> None:
+    """Refuse to export onto one of the session's own files or folders, or into the
+    session through a link out of it.
+
+    Raises:
+        OutputTargetError: ``path`` is root.xml, a calibration file, an image, a
+            data.xml, in output/ and the like, or its folder inside the session is a
+            link out of it; nothing is written.
+    """
+    if session.is_own_file(path):
+        raise OutputTargetError(
+            f"{path}: is one of the session's own files or folders; export elsewhere "
+            f"(the default is the session's export/ folder; nothing was written)"
+        )
+    lexically_inside = os.path.abspath(path).startswith(os.path.abspath(session.path) + os.sep)
+    if lexically_inside and not is_inside(session.path, path.parent):
+        raise OutputTargetError(
+            f"{path}: its folder is a link out of the session; name the place outside the session "
+            "itself (nothing was written)"
+        )
+
+
 def export_session(
     session: Session,
     fmt: ExportFormat,
@@ -220,6 +244,8 @@ def export_session(
     Raises:
         ProcessingError: the session has no timestamps to give a rate, bad options, or a
             file cannot be written (a folder in its place, no permission).
+        OutputTargetError: a file would replace one of the session's own, a device, a
+            FIFO or a link, or go through a link out of the session.
     """
     path = Path(path) if path is not None else default_export_path(session, fmt)
     results = load_results(
@@ -247,6 +273,8 @@ def export_session(
         notes += more
     else:
         files = {path: csv_bytes(results)}
+    for target in files:  # every target first: nothing is written where one is refused
+        check_export_target(session, target)
     for target, data in files.items():
         try:
             target.parent.mkdir(parents=True, exist_ok=True)
