@@ -43,7 +43,10 @@ def _linked_export_folder(session: Path, tmp: Path) -> Path:
 EXPORT_TARGETS: dict[str, tuple[Callable[[Path, Path], Path], str]] = {
     # name: the --output to give (from session and tmp folder), what the error says
     "a-folder": (lambda _s, t: t, "is a folder; handle-app writes only regular files"),
-    "a-missing-parent": (lambda _s, t: t / "no" / "such" / "x.csv", "does not exist"),
+    "a-parent-that-is-a-file": (
+        lambda _s, t: (t / "plain").write_text("x") and t / "plain" / "x.csv",
+        "cannot write the export",
+    ),
     "a-device": (lambda _s, _t: Path("/dev/null"), "is a device"),
     "root-xml": (lambda s, _t: s / "root.xml", "is one of the session's own files"),
     "an-output-file": (lambda s, _t: s / "output" / "000000.xml", "is one of the session's own files"),

@@ -245,7 +245,9 @@ class SessionModel(QObject):
         """Make ``session`` the current one (None closes it); the first frame set becomes current."""
         self._session = session
         self._frames = session.frame_set_indices() if session is not None else []
-        self._issues = session.check() if session is not None else []
+        # missing images only: opening a large session stays quick (processing names the
+        # unusable ones in their frame sets' output; `handle-app check` lists them)
+        self._issues = session.check(headers=False) if session is not None else []
         self._projections = camera_projections(session.calibration) if session is not None else {}
         self._rectified = None
         self._images.clear()

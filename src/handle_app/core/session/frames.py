@@ -170,19 +170,19 @@ def read_camera_frames(path: Path, label: str, *, named_by: str | None = None) -
     previous = -1
     previous_time = 0.0
     for record in frames:
-        node = Node(root.element, root.file, f"frame[@index='{record.index}']")
         if record.index <= previous:
-            raise node.error(
-                f"frame index {record.index} follows {previous}; indices must be unique and increasing"
-            )
-        if record.timestamp < 0:
-            raise node.error(f"timestamp {record.timestamp} is negative; timestamps are Unix seconds")
-        if record.timestamp < previous_time:
-            raise node.error(
+            problem = f"frame index {record.index} follows {previous}; indices must be unique and increasing"
+        elif record.timestamp < 0:
+            problem = f"timestamp {record.timestamp} is negative; timestamps are Unix seconds"
+        elif record.timestamp < previous_time:
+            problem = (
                 f"timestamp {record.timestamp:.6f} is before frame {previous}'s ({previous_time:.6f}); "
                 "a camera's frames cannot go back in time"
             )
-        previous, previous_time = record.index, record.timestamp
+        else:
+            previous, previous_time = record.index, record.timestamp
+            continue
+        raise Node(root.element, root.file, f"frame[@index='{record.index}']").error(problem)
     return CameraFrames(camera=camera, frames=frames, extras=root.extras())
 
 

@@ -383,10 +383,19 @@ class Session:
             if f.file not in files and ("/" not in f.file or not self.image_path(camera_id, f).is_file())
         ]
 
-    def check(self, *, images: bool = True) -> list[SessionIssue]:
+    def check(self, *, images: bool = True, headers: bool = True) -> list[SessionIssue]:
         """What is usable but imperfect: differing frame counts, incomplete sets, images
-        that are missing or not usable (each opened cheaply: :mod:`.images`), results
-        made with another calibration, what a killed run left behind."""
+        that are missing or not usable, results made with another calibration, what a
+        killed run left behind.
+
+        Args:
+            images: look at the image files at all.
+            headers: open each image's JPEG header (:meth:`image_census`, two small reads
+                per file: about a second for 10,000 frame sets) and name the empty,
+                truncated, non-JPEG, greyscale and wrong-size ones; without it only
+                missing images are found (one listing per camera folder), as a window
+                that opens large sessions at once wants.
+        """
         issues: list[SessionIssue] = []
         counts = {c: len(f.frames) for c, f in self.frames.items()}
         if len(set(counts.values())) > 1:
@@ -403,8 +412,11 @@ class Session:
             label = self.description.camera(camera_id).data
             if not frames.frames:
                 issues.append(SessionIssue(Severity.WARNING, label, "lists no frames"))
-            if images:
+            if images and headers:
                 issues += self._image_issues(camera_id)
+            elif images:
+                missing = self._missing_images(camera_id, frames)
+                issues += self._listed(camera_id, [(f, "image file is missing") for f in missing], "missing")
         k_right = self.calibration.stereo[1].K_right
         k_left = self.calibration.stereo[2].K_left
         if float(np.max(np.abs(k_right - k_left))) > INTRINSICS_MISMATCH_PX:
@@ -438,8 +450,13 @@ class Session:
 
     def _image_issues(self, camera_id: int) -> list[SessionIssue]:
         """Camera ``camera_id``'s images that are missing or unusable (the first few named)."""
+        return self._listed(camera_id, self.image_census(camera_id).unusable, "not usable")
+
+    def _listed(
+        self, camera_id: int, unusable: list[tuple[FrameRecord, str]], what: str
+    ) -> list[SessionIssue]:
+        """One issue per image in ``unusable`` (the first few), one for how many more."""
         data = self.description.camera(camera_id).data
-        unusable = self.image_census(camera_id).unusable
         issues = [
             SessionIssue(
                 Severity.ERROR,
@@ -454,7 +471,7 @@ class Session:
                 SessionIssue(
                     Severity.ERROR,
                     data,
-                    f"{len(unusable) - MAX_LISTED} more images listed here are not usable",
+                    f"{len(unusable) - MAX_LISTED} more images listed here are {what}",
                 )
             )
         return issues
