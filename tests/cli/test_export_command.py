@@ -64,4 +64,4 @@ def test_an_unwritable_target_is_named(
     folder = tmp_path / "taken.c3d"
     folder.mkdir()
     assert main(["export", str(partly_processed), "--format", "c3d", "--output", str(folder)]) == 2
-    assert f"{folder}: cannot write the export" in capsys.readouterr().err
+    assert f"{folder}: is a folder; handle-app writes only regular files" in capsys.readouterr().err

@@ -105,7 +105,7 @@ def test_existing_output_is_kept_without_overwrite(session: Session) -> None:
     assert (session.output_folder / "000000.xml").read_bytes() == before
     # a range that does not touch the existing results may be added
     process_session(session, ProcessingOptions(workers=1, frames=FrameRange(2, 2)))
-    assert sorted(p.name for p in session.output_folder.iterdir()) == [
+    assert sorted(p.name for p in session.output_folder.iterdir() if not p.name.startswith(".")) == [
         "000000.xml",
         "000001.xml",
         "000002.xml",

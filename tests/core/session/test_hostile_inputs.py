@@ -93,7 +93,7 @@ OPEN_CASES = [
             re.sub(r"<rms>.*?</rms>", "<rms>abc</rms>", (s / "p1_stereo.xml").read_text())
         ),
         "p1_stereo.xml",
-        r"<rms>: value 'abc' is not a finite decimal number",
+        r"<rms>: value 'abc' is not a number \(a finite decimal",
     ),
     OpenCase(
         "stereo-duplicate-matrix",
@@ -127,7 +127,7 @@ OPEN_CASES = [
         "length-with-underscore",
         _replace("hand_dimensions.xml", "<length>45.0</length>", "<length>4_5</length>"),
         "hand_dimensions.xml",
-        r"'4_5' is not a finite decimal number",
+        r"'4_5' is not a number \(a finite decimal",
     ),
     OpenCase(
         "timestamp-going-back",

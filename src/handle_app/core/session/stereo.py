@@ -168,7 +168,7 @@ def _read_matrix(node: Node, shapes: tuple[tuple[int, int], ...]) -> np.ndarray:
         raise data.error(f"holds {len(words)} values; a {rows}x{cols} matrix has {rows * cols}")
 
     def not_a_number(word: str) -> SessionFormatError:
-        return data.error(f"'{word}' is not a finite decimal number")
+        return data.error(f"'{word}' is not a number (a finite decimal such as 12.5)")
 
     values = [parse_float(w, functools.partial(not_a_number, w)) for w in words]
     return np.array(values, dtype=np.float64).reshape(rows, cols)

@@ -258,7 +258,9 @@ class Node:
 
     # conversions -------------------------------------------------------------
     def _to_float(self, raw: str, what: str) -> float:
-        return parse_float(raw, lambda: self.error(f"{what} '{raw}' is not a finite decimal number"))
+        return parse_float(
+            raw, lambda: self.error(f"{what} '{raw}' is not a number (a finite decimal such as 12.5)")
+        )
 
     def _to_int(self, raw: str, what: str) -> int:
         return parse_int(raw, lambda: self.error(f"{what} '{raw}' is not an integer"))
