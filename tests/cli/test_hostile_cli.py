@@ -34,6 +34,11 @@ def _last_line(capsys: pytest.CaptureFixture[str]) -> str:
     return lines[-1] if lines else ""
 
 
+def _under_a_file(_session: Path, tmp: Path) -> Path:
+    (tmp / "plain").write_text("x")
+    return tmp / "plain" / "x.csv"
+
+
 def _linked_export_folder(session: Path, tmp: Path) -> Path:
     (tmp / "elsewhere").mkdir()
     (session / "export").symlink_to(tmp / "elsewhere")
@@ -43,10 +48,7 @@ def _linked_export_folder(session: Path, tmp: Path) -> Path:
 EXPORT_TARGETS: dict[str, tuple[Callable[[Path, Path], Path], str]] = {
     # name: the --output to give (from session and tmp folder), what the error says
     "a-folder": (lambda _s, t: t, "is a folder; handle-app writes only regular files"),
-    "a-parent-that-is-a-file": (
-        lambda _s, t: (t / "plain").write_text("x") and t / "plain" / "x.csv",
-        "cannot write the export",
-    ),
+    "a-parent-that-is-a-file": (_under_a_file, "cannot write the export"),
     "a-device": (lambda _s, _t: Path("/dev/null"), "is a device"),
     "root-xml": (lambda s, _t: s / "root.xml", "is one of the session's own files"),
     "an-output-file": (lambda s, _t: s / "output" / "000000.xml", "is one of the session's own files"),
