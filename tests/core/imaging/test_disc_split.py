@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import cv2
 import numpy as np
 import pytest
 
@@ -130,3 +131,28 @@ def test_discs_outside_a_markers_size_are_not_made(thresholds: ColorThresholds) 
     assert split_discs(region, radius_range=(8.0, 20.0)) is None
     assert split_discs(region, radius_range=(2.0, 20.0)) is not None
     assert MarkerKind.WRIST in _sizes(545.0).kinds_of_area(math.pi * 36.0, wrist_color=True)
+
+
+# a region whose outer contour touches itself at one-pixel necks: OpenCV's hull of it has
+# indices that are not monotonous and cv2.convexityDefects refuses it
+SELF_TOUCHING = """
+.........
+.#.#.....
+..#...#..
+..###.#..
+.#.##..#.
+..#.##.#.
+.#.####..
+...#.#...
+.........
+"""
+
+
+def test_a_region_opencv_cannot_analyse_stays_one_region() -> None:
+    rows = SELF_TOUCHING.split()
+    region = np.array([[255 if c == "#" else 0 for c in row] for row in rows], dtype=np.uint8)
+    contours, _ = cv2.findContours(region, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    contour = max(contours, key=len)
+    with pytest.raises(cv2.error):  # the case is real: OpenCV raises on it
+        cv2.convexityDefects(contour, cv2.convexHull(contour, returnPoints=False))
+    assert split_discs(region, radius_range=(1.0, 3.0)) is None

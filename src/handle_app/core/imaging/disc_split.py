@@ -128,7 +128,12 @@ def split_discs(
     contour = max(contours, key=len)
     if len(contour) < 4:
         return None
-    defects = cv2.convexityDefects(contour, cv2.convexHull(contour, returnPoints=False))
+    try:
+        defects = cv2.convexityDefects(contour, cv2.convexHull(contour, returnPoints=False))
+    except cv2.error:
+        # a self-touching contour (a one-pixel neck or hole) has a hull whose indices
+        # are not monotonous: a region the split cannot analyse stays one region
+        return None
     depths = np.zeros(0) if defects is None else np.asarray(defects).reshape(-1, 4)[:, 3] / 256.0
     if not np.any(depths >= MIN_NECK_PX):
         return None  # convex: one disc, maybe partly hidden

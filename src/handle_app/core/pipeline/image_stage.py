@@ -165,8 +165,21 @@ class FrameStage:
         problems = problems if problems is not None else []
         detections: dict[int, CameraDetections] = {}
         for camera, image in sorted(images.items()):
-            with times.measure(Stage.IMAGE):
-                detections[camera] = self.detect(image, camera)
+            try:
+                with times.measure(Stage.IMAGE):
+                    detections[camera] = self.detect(image, camera)
+            except cv2.error as error:
+                # an OpenCV failure on one image is that camera's problem, never the run's end
+                detections[camera] = CameraDetections(camera=camera)
+                problems.append(
+                    Problem(
+                        "image",
+                        f"frame set {index}, camera {camera}: the image stage failed in OpenCV "
+                        f"({str(error).strip().splitlines()[-1]}); this camera's markers are left out "
+                        "of this frame set; please report the image",
+                        camera=camera,
+                    )
+                )
         with times.measure(Stage.STEREO):
             stereo = self.reconstruct(detections)
         if not self.keep_detections:  # the hand stage needs the merged points only
