@@ -156,3 +156,46 @@ def test_a_region_opencv_cannot_analyse_stays_one_region() -> None:
     with pytest.raises(cv2.error):  # the case is real: OpenCV raises on it
         cv2.convexityDefects(contour, cv2.convexHull(contour, returnPoints=False))
     assert split_discs(region, radius_range=(1.0, 3.0)) is None
+
+
+@pytest.fixture(scope="module")
+def finger_thresholds() -> ColorThresholds:
+    """One finger colour, yellow."""
+    yellow = HsvRange(HsvBound(20, 120, 60), HsvBound(40, 256, 256))
+    return ColorThresholds([MarkerColor("yellow", Finger.INDEX, [yellow], wrist=False)])
+
+
+SMALL_R = 2.4  # a finger marker a few pixels across: its outline shows no neck where two touch
+LONE_SMALL = [(15.0, 15.0, SMALL_R), (100.0, 15.0, SMALL_R), (15.0, 75.0, SMALL_R), (100.0, 75.0, SMALL_R)]
+
+
+@pytest.mark.parametrize("spacing", [1.6, 1.8, 2.0])
+@pytest.mark.parametrize("angle", [0.0, 0.7, 1.9])
+def test_two_touching_small_markers_are_split_by_their_moments(
+    finger_thresholds: ColorThresholds, spacing: float, angle: float
+) -> None:
+    d = spacing * SMALL_R
+    pair = [(55.0, 45.0, SMALL_R), (55.0 + d * math.cos(angle), 45.0 + d * math.sin(angle), SMALL_R)]
+    det = detect_markers(_render([*LONE_SMALL, *pair]), finger_thresholds, camera=1, sizes=_sizes(545.0))
+    blobs = det.blobs["yellow"]
+    assert len(blobs) == 6 and not det.rejected
+    for cx, cy, _ in pair:
+        assert min(float(np.hypot(b.centroid[0] - cx, b.centroid[1] - cy)) for b in blobs) < 0.6
+
+
+def test_a_small_half_hidden_marker_is_not_made_two(finger_thresholds: ColorThresholds) -> None:
+    """Moments cannot tell a half moon from two overlapping discs; its area (about half the
+    image's other markers', not twice) does."""
+    image = _render([*LONE_SMALL, (55.0, 45.0, 1.3 * SMALL_R)])  # the largest a marker is here
+    image[30:60, 56:70] = 0
+    det = detect_markers(image, finger_thresholds, camera=1, sizes=_sizes(545.0))
+    near = [b for b in det.blobs["yellow"] if np.hypot(b.centroid[0] - 54.0, b.centroid[1] - 45.0) < 5.0]
+    assert len(near) + len(det.rejected) == 1
+    assert len(det.blobs["yellow"]) - len(near) == 4
+
+
+def test_an_elongated_region_alone_is_not_split(finger_thresholds: ColorThresholds) -> None:
+    """Without other markers in the image there is no size to tell a pair by."""
+    pair = [(55.0, 45.0, SMALL_R), (55.0 + 1.6 * SMALL_R, 45.0, SMALL_R)]  # overlapping: no neck
+    det = detect_markers(_render(pair), finger_thresholds, camera=1, sizes=_sizes(545.0))
+    assert det.count() == 0 and [r.reason for r in det.rejected] == ["too eccentric"]

@@ -38,6 +38,9 @@ ratio above this) lie on a neck and are left out of the circle fits."""
 MIN_FIT_POINTS = 6
 MIN_NECK_PX = 1.0
 """The least depth of a neck between two discs, pixels (the outline's pixel noise is less)."""
+PAIR_AREA_TOLERANCE = 0.3
+"""How far (a share) a region's area may be from the union of the two discs its moments
+give (:func:`split_pair_by_moments`); a crescent or a sliver is far thinner than a disc."""
 
 
 @dataclass(frozen=True)
@@ -160,3 +163,54 @@ def split_discs(
         if cover >= MIN_COVER and cover >= single + MIN_GAIN and (best is None or cover > best[0] + 0.02):
             best = (cover, discs)
     return best[1] if best is not None else None
+
+
+def _union_area(radius: float, distance: float) -> float:
+    """Area of the union of two discs of ``radius`` whose centres lie ``distance`` apart."""
+    if distance >= 2.0 * radius:
+        return 2.0 * math.pi * radius * radius
+    half = distance / 2.0
+    lens = 2.0 * radius * radius * math.acos(half / radius) - 2.0 * half * math.sqrt(
+        radius * radius - half * half
+    )
+    return 2.0 * math.pi * radius * radius - lens
+
+
+def split_pair_by_moments(
+    area: float,
+    centroid: tuple[float, float],
+    mu20: float,
+    mu02: float,
+    mu11: float,
+    *,
+    radius_range: tuple[float, float],
+) -> list[Disc] | None:
+    """Two equal discs whose union has these moments, or None where the region is not such a pair.
+
+    For markers a few pixels across the outline has no neck to find (:func:`split_discs`
+    needs one); the moments alone still tell two touching discs: across the pair's axis the
+    second moment per area is one disc's, ``r^2 / 4``, along it ``r^2 / 4 + (d / 2)^2``
+    (``d`` the centres' distance). The pair is taken where that ``r`` is a marker's radius
+    in this camera (``radius_range``, pixels), the discs are apart (``d >= r``) and the
+    region's area is the union's of two such discs (within :data:`PAIR_AREA_TOLERANCE`).
+    Centres and radii are in the coordinates of ``centroid``.
+    """
+    if area <= 0:
+        return None
+    trace = mu20 + mu02
+    root = math.sqrt((mu20 - mu02) ** 2 + 4.0 * mu11 * mu11)
+    along, across = (trace + root) / (2.0 * area), (trace - root) / (2.0 * area)
+    if not across > 0:
+        return None
+    radius = 2.0 * math.sqrt(across)
+    distance = 2.0 * math.sqrt(max(along - across, 0.0))
+    least, most = radius_range
+    if not (least <= radius <= most and distance >= radius):
+        return None
+    union = _union_area(radius, distance)
+    if abs(area - union) > PAIR_AREA_TOLERANCE * union:
+        return None
+    angle = 0.5 * math.atan2(2.0 * mu11, mu20 - mu02)  # the major axis
+    dx, dy = 0.5 * distance * math.cos(angle), 0.5 * distance * math.sin(angle)
+    cx, cy = centroid
+    return [Disc(cx - dx, cy - dy, radius), Disc(cx + dx, cy + dy, radius)]

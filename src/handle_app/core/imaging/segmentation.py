@@ -42,7 +42,7 @@ import numpy as np
 
 from handle_app.core.errors import HandleError, ImageError
 from handle_app.core.imaging.blobs import Blob, CameraDetections, MarkerKind, RejectedRegion
-from handle_app.core.imaging.disc_split import maybe_merged, split_discs
+from handle_app.core.imaging.disc_split import Disc, maybe_merged, split_discs, split_pair_by_moments
 from handle_app.core.imaging.marker_sizes import MarkerSizes
 from handle_app.core.imaging.mask_mosaic import MaskWindow, mask_mosaic
 from handle_app.core.imaging.moments import RegionMoments, eccentricity, region_moments
@@ -90,11 +90,20 @@ def _kernel(element: ClosingElement) -> np.ndarray:
     return cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
 
 
+MIN_REFERENCE_MARKERS = 3
+"""The least number of finger markers found in an image for their median area to tell
+two touching markers (a region of twice that area) from one partly hidden marker."""
+MARKER_SIZE_SPREAD = 1.33
+"""How much larger or smaller than the image's median one finger marker may be (its depth
+differs from the others')."""
+
+
 @dataclass(frozen=True)
 class _Region:
     color: str
     moments: RegionMoments
     solidity: float  # the mask's share of the filled region (1: no holes)
+    pair: list[Disc] | None = None  # two touching discs its moments fit (image coordinates)
 
 
 @dataclass(frozen=True)
@@ -144,6 +153,13 @@ def _disc_regions(
     discs = split_discs(region, radius_range=limits.radius_range, max_discs=max_discs)
     if discs is None:
         return None
+    return _regions_of_discs(discs, corner=corner, color=color, solidity=solidity)
+
+
+def _regions_of_discs(
+    discs: list[Disc], *, corner: tuple[float, float], color: str, solidity: float
+) -> list[_Region]:
+    """Discs (centres relative to ``corner`` (x, y) in the image) as regions of their own."""
     regions = []
     for disc in discs:
         area = math.pi * disc.radius**2
@@ -251,6 +267,19 @@ def _regions_in_mask(
             )
             if discs is not None:
                 regions.extend(discs)
+                continue
+        if limits is not None and moments.eccentricity > parameters.max_eccentricity:
+            # too small for a neck: two touching markers told by their moments alone
+            pair = split_pair_by_moments(
+                moments.area,
+                moments.centroid,
+                moments.mu20,
+                moments.mu02,
+                moments.mu11,
+                radius_range=limits.radius_range,
+            )
+            if pair is not None:  # taken or refused by _classify, against this image's markers
+                regions.append(_Region(color, moments, inside / moments.area, pair=pair))
                 continue
         if padded_value is not None:
             centre = _coverage_centroid(region, padded_value[y : y + h + 2, x : x + w + 2])
@@ -405,6 +434,22 @@ def _rejected(region: _Region, reason: RejectionReason) -> RejectedRegion:
     )
 
 
+def _finger_marker_area(by_color: dict[str, list[_Region]], wrist_name: str | None) -> float | None:
+    """The median area of the accepted regions of the finger colours in this image (one
+    finger marker's size here), None where fewer than :data:`MIN_REFERENCE_MARKERS`."""
+    areas = [r.moments.area for name, rs in by_color.items() if name != wrist_name for r in rs]
+    return float(np.median(areas)) if len(areas) >= MIN_REFERENCE_MARKERS else None
+
+
+def _is_pair_of(area: float, reference: float | None) -> bool:
+    """Whether a region of ``area`` pixels is two touching markers of ``reference`` pixels
+    each: their union is 1.61 (centres one radius apart) to 2 times one marker's area,
+    widened by the spread of marker sizes in one image (:data:`MARKER_SIZE_SPREAD`)."""
+    if reference is None:
+        return False
+    return 1.61 * reference / MARKER_SIZE_SPREAD <= area <= 2.0 * reference * MARKER_SIZE_SPREAD
+
+
 def _classify(
     regions: list[_Region],
     thresholds: ColorThresholds,
@@ -415,16 +460,29 @@ def _classify(
     detections = CameraDetections(camera=camera, blobs={c.name: [] for c in thresholds.colors})
     wrist_name = next((c.name for c in thresholds.colors if c.wrist), None)
     by_color: dict[str, list[_Region]] = {c.name: [] for c in thresholds.colors}
+    pairs: list[_Region] = []
     for region in regions:
         m = region.moments
         if m.area < parameters.min_area:
             detections.rejected.append(_rejected(region, RejectionReason.TOO_SMALL))
+        elif m.eccentricity > parameters.max_eccentricity and region.pair is not None:
+            pairs.append(region)
         elif m.eccentricity > parameters.max_eccentricity:
             detections.rejected.append(_rejected(region, RejectionReason.TOO_ECCENTRIC))
         elif region.solidity < parameters.min_solidity:
             detections.rejected.append(_rejected(region, RejectionReason.HOLLOW))
         else:
             by_color[region.color].append(region)
+    reference = _finger_marker_area(by_color, wrist_name)
+    for region in pairs:
+        if region.pair is not None and _is_pair_of(region.moments.area, reference):
+            by_color[region.color].extend(
+                _regions_of_discs(
+                    region.pair, corner=(0.0, 0.0), color=region.color, solidity=region.solidity
+                )
+            )
+        else:
+            detections.rejected.append(_rejected(region, RejectionReason.TOO_ECCENTRIC))
     for name, candidates in by_color.items():
         wrist_color = name == wrist_name
         for region in sorted(candidates, key=lambda r: (r.moments.centroid[1], r.moments.centroid[0])):
