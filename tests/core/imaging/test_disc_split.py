@@ -199,3 +199,52 @@ def test_an_elongated_region_alone_is_not_split(finger_thresholds: ColorThreshol
     pair = [(55.0, 45.0, SMALL_R), (55.0 + 1.6 * SMALL_R, 45.0, SMALL_R)]  # overlapping: no neck
     det = detect_markers(_render(pair), finger_thresholds, camera=1, sizes=_sizes(545.0))
     assert det.count() == 0 and [r.reason for r in det.rejected] == ["too eccentric"]
+
+
+TINY_R = 1.5  # a finger marker 3 px across (its shaded edge lost, 880 mm from a 640 x 480 camera)
+
+
+def _noisy(image: np.ndarray, rng: np.random.Generator, sigma: float = 6.0) -> np.ndarray:
+    """``image`` with sensor noise, through JPEG at quality 90, as recorded."""
+    noisy = np.clip(image + rng.normal(0.0, sigma, image.shape), 0, 255).astype(np.uint8)
+    ok, jpeg = cv2.imencode(".jpg", noisy, [cv2.IMWRITE_JPEG_QUALITY, 90])
+    assert ok
+    return cv2.imdecode(jpeg, cv2.IMREAD_COLOR)
+
+
+def test_filters_shrink_to_markers_a_few_pixels_across(finger_thresholds: ColorThresholds) -> None:
+    rng = np.random.default_rng(4)
+    discs = [
+        (12.0 + 16.0 * i + rng.uniform(-0.5, 0.5), 12.0 + 16.0 * j + rng.uniform(-0.5, 0.5), TINY_R)
+        for i in range(7)
+        for j in range(5)
+    ]
+    image = _noisy(_render(discs), rng)
+    thesis = detect_markers(
+        image,
+        finger_thresholds,
+        camera=1,
+        sizes=_sizes(545.0),
+        parameters=ImagingParameters(scale_filters=False),
+    )
+    scaled = detect_markers(image, finger_thresholds, camera=1, sizes=_sizes(545.0))
+    assert thesis.count() < 0.8 * len(discs)  # two 3 x 3 medians wear such markers away
+    assert scaled.count() == len(discs)
+    for cx, cy, _ in discs:
+        assert min(float(np.hypot(b.centroid[0] - cx, b.centroid[1] - cy)) for b in scaled.all_blobs()) < 0.3
+
+
+def test_filters_stay_the_thesiss_for_markers_of_today_s_samples(finger_thresholds: ColorThresholds) -> None:
+    discs = [(12.0 + 16.0 * i, 12.0 + 16.0 * j, 2.3) for i in range(7) for j in range(5)]
+    image = _render(discs)
+    thesis = detect_markers(
+        image,
+        finger_thresholds,
+        camera=1,
+        sizes=_sizes(545.0),
+        parameters=ImagingParameters(scale_filters=False),
+    )
+    scaled = detect_markers(image, finger_thresholds, camera=1, sizes=_sizes(545.0))
+    assert [b.centroid.tolist() for b in scaled.all_blobs()] == [
+        b.centroid.tolist() for b in thesis.all_blobs()
+    ]

@@ -65,6 +65,9 @@ class ImagingParameters:
         max_merged: the most markers one region is split into.
         centroid: how centroids are computed (coverage-weighted: the most accurate on
             the synthetic rig, see :mod:`~handle_app.core.imaging.segmentation`).
+        scale_filters: where the image's finger markers are smaller than the filters'
+            reach, segment it again with the medians and the closing reduced to their
+            radius (:func:`~handle_app.core.imaging.segmentation.detect_markers`).
     """
 
     median_passes: int = 2
@@ -79,6 +82,7 @@ class ImagingParameters:
     split_merged: bool = True
     max_merged: int = 3
     centroid: CentroidMethod = CentroidMethod.COVERAGE_WEIGHTED
+    scale_filters: bool = True
 
     def __post_init__(self) -> None:
         if self.median_passes < 0:

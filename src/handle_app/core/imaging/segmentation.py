@@ -549,9 +549,57 @@ def detect_markers(
     if camera not in (1, 2, 3):
         raise HandleError(f"camera must be 1, 2 or 3, is {camera}")
     array = _check_image(image, camera)
+    detections = _detect(
+        array, thresholds, camera=camera, parameters=parameters, sizes=sizes, roi=regions_of_interest_only
+    )
+    scaled = _filters_for_markers(detections, thresholds, parameters) if parameters.scale_filters else None
+    if scaled is not None:
+        detections = _detect(
+            array, thresholds, camera=camera, parameters=scaled, sizes=sizes, roi=regions_of_interest_only
+        )
+    return detections
+
+
+def _filters_for_markers(
+    detections: CameraDetections, thresholds: ColorThresholds, parameters: ImagingParameters
+) -> ImagingParameters | None:
+    """Lighter filters where the image's finger markers are smaller than the filters reach,
+    None where they are not.
+
+    Each median pass rounds a region's outline by its aperture's half width, the closing
+    by its element's radius; a marker whose radius is less than that is worn away or fused
+    with its neighbour. The markers' radius here is the median of the finger blobs found
+    (at least :data:`MIN_REFERENCE_MARKERS`); the medians keep as many passes, the closing
+    the element, as reach no farther than it.
+    """
+    wrist = {c.name for c in thresholds.colors if c.wrist}
+    areas = [b.area for name, blobs in detections.blobs.items() if name not in wrist for b in blobs]
+    if len(areas) < MIN_REFERENCE_MARKERS:
+        return None
+    radius = math.sqrt(float(np.median(areas)) / math.pi)
+    step = parameters.median_size // 2
+    passes = min(parameters.median_passes, int(radius // step))
+    closing = parameters.closing
+    if closing.radius > radius:
+        closing = min(ClosingElement, key=lambda element: element.radius)
+    if passes == parameters.median_passes and closing is parameters.closing:
+        return None
+    return replace(parameters, median_passes=passes, closing=closing, scale_filters=False)
+
+
+def _detect(
+    array: np.ndarray,
+    thresholds: ColorThresholds,
+    *,
+    camera: int,
+    parameters: ImagingParameters,
+    sizes: MarkerSizes | None,
+    roi: bool,
+) -> CameraDetections:
+    """:func:`detect_markers` with these filters, on a checked (H, W, 3) BGR ``array``."""
     matchers = list(color_matchers(thresholds))
     height, width = array.shape[:2]
-    if regions_of_interest_only:
+    if roi:
         reach = parameters.median_passes * (parameters.median_size // 2) + (
             parameters.closing_iterations * parameters.closing.radius
         )
