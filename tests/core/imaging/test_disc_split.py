@@ -209,7 +209,9 @@ def _noisy(image: np.ndarray, rng: np.random.Generator, sigma: float = 6.0) -> n
     noisy = np.clip(image + rng.normal(0.0, sigma, image.shape), 0, 255).astype(np.uint8)
     ok, jpeg = cv2.imencode(".jpg", noisy, [cv2.IMWRITE_JPEG_QUALITY, 90])
     assert ok
-    return cv2.imdecode(jpeg, cv2.IMREAD_COLOR)
+    decoded = cv2.imdecode(jpeg, cv2.IMREAD_COLOR)
+    assert decoded is not None
+    return decoded
 
 
 def test_filters_shrink_to_markers_a_few_pixels_across(finger_thresholds: ColorThresholds) -> None:
@@ -248,3 +250,38 @@ def test_filters_stay_the_thesiss_for_markers_of_today_s_samples(finger_threshol
     assert [b.centroid.tolist() for b in scaled.all_blobs()] == [
         b.centroid.tolist() for b in thesis.all_blobs()
     ]
+
+
+def _fraction(discs: list[tuple[float, float, float]], size: tuple[int, int] = (90, 120)) -> np.ndarray:
+    """(h, w) share of each pixel the discs (x, y, r) cover (the render's coverage)."""
+    return _render(discs, size)[..., 1].astype(np.float64) / YELLOW_BGR[1]
+
+
+def test_a_half_hidden_marker_is_used(finger_thresholds: ColorThresholds) -> None:
+    r = 4.0
+    lone = [(15.0, 15.0, r), (100.0, 15.0, r), (15.0, 75.0, r), (100.0, 75.0, r)]
+    image = _render([*lone, (55.0, 45.0, r)])
+    image[_fraction([(59.5, 45.0, 4.5)]) > 0] = 0  # a crescent: the rest hidden behind something dark
+    det = detect_markers(image, finger_thresholds, camera=1, sizes=_sizes(545.0))
+    near = [b for b in det.blobs["yellow"] if np.hypot(b.centroid[0] - 55.0, b.centroid[1] - 45.0) < r]
+    assert len(det.blobs["yellow"]) == 5 and len(near) == 1 and not det.rejected
+
+
+def test_a_red_sliver_on_an_orange_markers_rim_stays_refused() -> None:
+    """Thesis 5.2.6: red pixels on an orange marker's perimeter are no red marker, hollow or not."""
+    red = HsvRange(HsvBound(0, 120, 60), HsvBound(7, 256, 256))
+    orange = HsvRange(HsvBound(10, 120, 60), HsvBound(22, 256, 256))
+    thresholds = ColorThresholds(
+        [MarkerColor("red", Finger.MIDDLE, [red], wrist=False), MarkerColor("orange", Finger.INDEX, [orange])]
+    )
+    h, w = 90, 120
+    y, x = np.mgrid[0:h, 0:w].astype(np.float64)
+    radius = np.hypot(x - 55.0, y - 45.0)
+    rim = (radius > SMALL_R - 0.2) & (radius < SMALL_R + 1.3) & (np.abs(np.arctan2(y - 45.0, x - 55.0)) < 1.1)
+    red_share = np.maximum(_fraction(LONE_SMALL), rim.astype(np.float64))
+    orange_share = _fraction([(55.0, 45.0, SMALL_R)]) * ~rim
+    image = np.zeros((h, w, 3), np.uint8)
+    image[...] = np.clip(red_share[..., None] * (0, 0, 220) + orange_share[..., None] * (0, 140, 255), 0, 255)
+    det = detect_markers(image, thresholds, camera=1, sizes=_sizes(545.0))
+    assert len(det.blobs["red"]) == 4  # the lone red markers only
+    assert all(np.hypot(b.centroid[0] - 55.0, b.centroid[1] - 45.0) > 2 * SMALL_R for b in det.blobs["red"])

@@ -450,6 +450,29 @@ def _is_pair_of(area: float, reference: float | None) -> bool:
     return 1.61 * reference / MARKER_SIZE_SPREAD <= area <= 2.0 * reference * MARKER_SIZE_SPREAD
 
 
+def _is_partly_hidden(
+    region: _Region, reference: float | None, whole: list[_Region], parameters: ImagingParameters
+) -> bool:
+    """Whether an elongated finger-colour region is a marker partly hidden or shaded (a
+    crescent): solid (a ring around a marker is hollow), at least ``min_visible_share`` of
+    one of the image's finger markers (``reference`` pixels, their median) and not larger
+    than one, and its centroid outside every whole marker of another colour found (a
+    sliver of another colour on a marker's rim, thesis 5.2.6, lies inside that marker's
+    disc; the visible part of a marker hidden behind another lies outside it)."""
+    if reference is None or region.solidity < parameters.min_solidity:
+        return False
+    area = region.moments.area
+    if not parameters.min_visible_share * reference <= area <= reference * MARKER_SIZE_SPREAD:
+        return False
+    cx, cy = region.moments.centroid
+    return all(
+        math.hypot(cx - other.moments.centroid[0], cy - other.moments.centroid[1])
+        > other.moments.equivalent_radius + 0.5
+        for other in whole
+        if other.color != region.color
+    )
+
+
 def _classify(
     regions: list[_Region],
     thresholds: ColorThresholds,
@@ -460,27 +483,28 @@ def _classify(
     detections = CameraDetections(camera=camera, blobs={c.name: [] for c in thresholds.colors})
     wrist_name = next((c.name for c in thresholds.colors if c.wrist), None)
     by_color: dict[str, list[_Region]] = {c.name: [] for c in thresholds.colors}
-    pairs: list[_Region] = []
+    elongated: list[_Region] = []
     for region in regions:
         m = region.moments
         if m.area < parameters.min_area:
             detections.rejected.append(_rejected(region, RejectionReason.TOO_SMALL))
-        elif m.eccentricity > parameters.max_eccentricity and region.pair is not None:
-            pairs.append(region)
         elif m.eccentricity > parameters.max_eccentricity:
-            detections.rejected.append(_rejected(region, RejectionReason.TOO_ECCENTRIC))
+            elongated.append(region)  # two touching markers, one partly hidden, or a sliver
         elif region.solidity < parameters.min_solidity:
             detections.rejected.append(_rejected(region, RejectionReason.HOLLOW))
         else:
             by_color[region.color].append(region)
     reference = _finger_marker_area(by_color, wrist_name)
-    for region in pairs:
+    whole = [r for rs in by_color.values() for r in rs]
+    for region in elongated:
         if region.pair is not None and _is_pair_of(region.moments.area, reference):
             by_color[region.color].extend(
                 _regions_of_discs(
                     region.pair, corner=(0.0, 0.0), color=region.color, solidity=region.solidity
                 )
             )
+        elif region.color != wrist_name and _is_partly_hidden(region, reference, whole, parameters):
+            by_color[region.color].append(region)
         else:
             detections.rejected.append(_rejected(region, RejectionReason.TOO_ECCENTRIC))
     for name, candidates in by_color.items():
