@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from handle_app.core.hand.anatomy import Finger
-from handle_app.core.imaging.blobs import MarkerKind
+from handle_app.core.imaging.blobs import CameraDetections, MarkerKind
 from handle_app.core.imaging.disc_split import split_discs, spread_ratio
 from handle_app.core.imaging.marker_sizes import MarkerSizes
 from handle_app.core.imaging.parameters import ImagingParameters
@@ -214,6 +214,17 @@ def _noisy(image: np.ndarray, rng: np.random.Generator, sigma: float = 6.0) -> n
     return decoded
 
 
+def _thesis_and_scaled(
+    image: np.ndarray, thresholds: ColorThresholds
+) -> tuple[CameraDetections, CameraDetections]:
+    """The detections with the thesis's filters, and with the filters scaled to the markers."""
+    sizes = _sizes(545.0)
+    thesis = detect_markers(
+        image, thresholds, camera=1, sizes=sizes, parameters=ImagingParameters(scale_filters=False)
+    )
+    return thesis, detect_markers(image, thresholds, camera=1, sizes=sizes)
+
+
 def test_filters_shrink_to_markers_a_few_pixels_across(finger_thresholds: ColorThresholds) -> None:
     rng = np.random.default_rng(4)
     discs = [
@@ -222,14 +233,7 @@ def test_filters_shrink_to_markers_a_few_pixels_across(finger_thresholds: ColorT
         for j in range(5)
     ]
     image = _noisy(_render(discs), rng)
-    thesis = detect_markers(
-        image,
-        finger_thresholds,
-        camera=1,
-        sizes=_sizes(545.0),
-        parameters=ImagingParameters(scale_filters=False),
-    )
-    scaled = detect_markers(image, finger_thresholds, camera=1, sizes=_sizes(545.0))
+    thesis, scaled = _thesis_and_scaled(image, finger_thresholds)
     assert thesis.count() < 0.8 * len(discs)  # two 3 x 3 medians wear such markers away
     assert scaled.count() == len(discs)
     for cx, cy, _ in discs:
@@ -239,14 +243,7 @@ def test_filters_shrink_to_markers_a_few_pixels_across(finger_thresholds: ColorT
 def test_filters_stay_the_thesiss_for_markers_of_today_s_samples(finger_thresholds: ColorThresholds) -> None:
     discs = [(12.0 + 16.0 * i, 12.0 + 16.0 * j, 2.3) for i in range(7) for j in range(5)]
     image = _render(discs)
-    thesis = detect_markers(
-        image,
-        finger_thresholds,
-        camera=1,
-        sizes=_sizes(545.0),
-        parameters=ImagingParameters(scale_filters=False),
-    )
-    scaled = detect_markers(image, finger_thresholds, camera=1, sizes=_sizes(545.0))
+    thesis, scaled = _thesis_and_scaled(image, finger_thresholds)
     assert [b.centroid.tolist() for b in scaled.all_blobs()] == [
         b.centroid.tolist() for b in thesis.all_blobs()
     ]

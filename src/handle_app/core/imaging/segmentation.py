@@ -16,6 +16,14 @@ where their size says so, else undecided (the stereo stage decides at their dept
 A region of touching same-colour markers is split into its discs
 (:mod:`~handle_app.core.imaging.disc_split`).
 
+The image's own finger markers (the median area of those found, at least
+:data:`MIN_REFERENCE_MARKERS`) give the size one marker has in this image: where it is
+less than the filters reach, the image is segmented again with lighter filters
+(``scale_filters``); an elongated region of two such markers' area whose moments fit two
+touching discs is split into them; a solid elongated region of a third to one marker's
+area is a partly hidden or shaded marker (a crescent) and is used, unless it lies inside
+a marker of another colour (a sliver on its rim).
+
 All of this runs only inside regions of interest (:mod:`~handle_app.core.imaging.roi`),
 which gives exactly the full-image result at a fraction of the time.
 
