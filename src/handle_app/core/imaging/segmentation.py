@@ -16,6 +16,14 @@ where their size says so, else undecided (the stereo stage decides at their dept
 A region of touching same-colour markers is split into its discs
 (:mod:`~handle_app.core.imaging.disc_split`).
 
+The image's own finger markers (the median area of those found, at least
+:data:`MIN_REFERENCE_MARKERS`) give the size one marker has in this image: where it is
+less than the filters reach, the image is segmented again with lighter filters
+(``scale_filters``); an elongated region of two such markers' area whose moments fit two
+touching discs is split into them; a solid elongated region of a third to one marker's
+area is a partly hidden or shaded marker (a crescent) and is used, unless it lies inside
+a marker of another colour (a sliver on its rim).
+
 All of this runs only inside regions of interest (:mod:`~handle_app.core.imaging.roi`),
 which gives exactly the full-image result at a fraction of the time.
 
@@ -42,7 +50,7 @@ import numpy as np
 
 from handle_app.core.errors import HandleError, ImageError
 from handle_app.core.imaging.blobs import Blob, CameraDetections, MarkerKind, RejectedRegion
-from handle_app.core.imaging.disc_split import maybe_merged, split_discs
+from handle_app.core.imaging.disc_split import Disc, maybe_merged, split_discs, split_pair_by_moments
 from handle_app.core.imaging.marker_sizes import MarkerSizes
 from handle_app.core.imaging.mask_mosaic import MaskWindow, mask_mosaic
 from handle_app.core.imaging.moments import RegionMoments, eccentricity, region_moments
@@ -90,11 +98,20 @@ def _kernel(element: ClosingElement) -> np.ndarray:
     return cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
 
 
+MIN_REFERENCE_MARKERS = 3
+"""The least number of finger markers found in an image for their median area to tell
+two touching markers (a region of twice that area) from one partly hidden marker."""
+MARKER_SIZE_SPREAD = 1.33
+"""How much larger or smaller than the image's median one finger marker may be (its depth
+differs from the others')."""
+
+
 @dataclass(frozen=True)
 class _Region:
     color: str
     moments: RegionMoments
     solidity: float  # the mask's share of the filled region (1: no holes)
+    pair: list[Disc] | None = None  # two touching discs its moments fit (image coordinates)
 
 
 @dataclass(frozen=True)
@@ -144,6 +161,13 @@ def _disc_regions(
     discs = split_discs(region, radius_range=limits.radius_range, max_discs=max_discs)
     if discs is None:
         return None
+    return _regions_of_discs(discs, corner=corner, color=color, solidity=solidity)
+
+
+def _regions_of_discs(
+    discs: list[Disc], *, corner: tuple[float, float], color: str, solidity: float
+) -> list[_Region]:
+    """Discs (centres relative to ``corner`` (x, y) in the image) as regions of their own."""
     regions = []
     for disc in discs:
         area = math.pi * disc.radius**2
@@ -251,6 +275,19 @@ def _regions_in_mask(
             )
             if discs is not None:
                 regions.extend(discs)
+                continue
+        if limits is not None and moments.eccentricity > parameters.max_eccentricity:
+            # too small for a neck: two touching markers told by their moments alone
+            pair = split_pair_by_moments(
+                moments.area,
+                moments.centroid,
+                moments.mu20,
+                moments.mu02,
+                moments.mu11,
+                radius_range=limits.radius_range,
+            )
+            if pair is not None:  # taken or refused by _classify, against this image's markers
+                regions.append(_Region(color, moments, inside / moments.area, pair=pair))
                 continue
         if padded_value is not None:
             centre = _coverage_centroid(region, padded_value[y : y + h + 2, x : x + w + 2])
@@ -405,6 +442,45 @@ def _rejected(region: _Region, reason: RejectionReason) -> RejectedRegion:
     )
 
 
+def _finger_marker_area(by_color: dict[str, list[_Region]], wrist_name: str | None) -> float | None:
+    """The median area of the accepted regions of the finger colours in this image (one
+    finger marker's size here), None where fewer than :data:`MIN_REFERENCE_MARKERS`."""
+    areas = [r.moments.area for name, rs in by_color.items() if name != wrist_name for r in rs]
+    return float(np.median(areas)) if len(areas) >= MIN_REFERENCE_MARKERS else None
+
+
+def _is_pair_of(area: float, reference: float | None) -> bool:
+    """Whether a region of ``area`` pixels is two touching markers of ``reference`` pixels
+    each: their union is 1.61 (centres one radius apart) to 2 times one marker's area,
+    widened by the spread of marker sizes in one image (:data:`MARKER_SIZE_SPREAD`)."""
+    if reference is None:
+        return False
+    return 1.61 * reference / MARKER_SIZE_SPREAD <= area <= 2.0 * reference * MARKER_SIZE_SPREAD
+
+
+def _is_partly_hidden(
+    region: _Region, reference: float | None, whole: list[_Region], parameters: ImagingParameters
+) -> bool:
+    """Whether an elongated finger-colour region is a marker partly hidden or shaded (a
+    crescent): solid (a ring around a marker is hollow), at least ``min_visible_share`` of
+    one of the image's finger markers (``reference`` pixels, their median) and not larger
+    than one, and its centroid outside every whole marker of another colour found (a
+    sliver of another colour on a marker's rim, thesis 5.2.6, lies inside that marker's
+    disc; the visible part of a marker hidden behind another lies outside it)."""
+    if reference is None or region.solidity < parameters.min_solidity:
+        return False
+    area = region.moments.area
+    if not parameters.min_visible_share * reference <= area <= reference * MARKER_SIZE_SPREAD:
+        return False
+    cx, cy = region.moments.centroid
+    return all(
+        math.hypot(cx - other.moments.centroid[0], cy - other.moments.centroid[1])
+        > other.moments.equivalent_radius + 0.5
+        for other in whole
+        if other.color != region.color
+    )
+
+
 def _classify(
     regions: list[_Region],
     thresholds: ColorThresholds,
@@ -415,16 +491,30 @@ def _classify(
     detections = CameraDetections(camera=camera, blobs={c.name: [] for c in thresholds.colors})
     wrist_name = next((c.name for c in thresholds.colors if c.wrist), None)
     by_color: dict[str, list[_Region]] = {c.name: [] for c in thresholds.colors}
+    elongated: list[_Region] = []
     for region in regions:
         m = region.moments
         if m.area < parameters.min_area:
             detections.rejected.append(_rejected(region, RejectionReason.TOO_SMALL))
         elif m.eccentricity > parameters.max_eccentricity:
-            detections.rejected.append(_rejected(region, RejectionReason.TOO_ECCENTRIC))
+            elongated.append(region)  # two touching markers, one partly hidden, or a sliver
         elif region.solidity < parameters.min_solidity:
             detections.rejected.append(_rejected(region, RejectionReason.HOLLOW))
         else:
             by_color[region.color].append(region)
+    reference = _finger_marker_area(by_color, wrist_name)
+    whole = [r for rs in by_color.values() for r in rs]
+    for region in elongated:
+        if region.pair is not None and _is_pair_of(region.moments.area, reference):
+            by_color[region.color].extend(
+                _regions_of_discs(
+                    region.pair, corner=(0.0, 0.0), color=region.color, solidity=region.solidity
+                )
+            )
+        elif region.color != wrist_name and _is_partly_hidden(region, reference, whole, parameters):
+            by_color[region.color].append(region)
+        else:
+            detections.rejected.append(_rejected(region, RejectionReason.TOO_ECCENTRIC))
     for name, candidates in by_color.items():
         wrist_color = name == wrist_name
         for region in sorted(candidates, key=lambda r: (r.moments.centroid[1], r.moments.centroid[0])):
@@ -491,9 +581,57 @@ def detect_markers(
     if camera not in (1, 2, 3):
         raise HandleError(f"camera must be 1, 2 or 3, is {camera}")
     array = _check_image(image, camera)
+    detections = _detect(
+        array, thresholds, camera=camera, parameters=parameters, sizes=sizes, roi=regions_of_interest_only
+    )
+    scaled = _filters_for_markers(detections, thresholds, parameters) if parameters.scale_filters else None
+    if scaled is not None:
+        detections = _detect(
+            array, thresholds, camera=camera, parameters=scaled, sizes=sizes, roi=regions_of_interest_only
+        )
+    return detections
+
+
+def _filters_for_markers(
+    detections: CameraDetections, thresholds: ColorThresholds, parameters: ImagingParameters
+) -> ImagingParameters | None:
+    """Lighter filters where the image's finger markers are smaller than the filters reach,
+    None where they are not.
+
+    Each median pass rounds a region's outline by its aperture's half width, the closing
+    by its element's radius; a marker whose radius is less than that is worn away or fused
+    with its neighbour. The markers' radius here is the median of the finger blobs found
+    (at least :data:`MIN_REFERENCE_MARKERS`); the medians keep as many passes, the closing
+    the element, as reach no farther than it.
+    """
+    wrist = {c.name for c in thresholds.colors if c.wrist}
+    areas = [b.area for name, blobs in detections.blobs.items() if name not in wrist for b in blobs]
+    if len(areas) < MIN_REFERENCE_MARKERS:
+        return None
+    radius = math.sqrt(float(np.median(areas)) / math.pi)
+    step = parameters.median_size // 2
+    passes = min(parameters.median_passes, int(radius // step))
+    closing = parameters.closing
+    if closing.radius > radius:
+        closing = min(ClosingElement, key=lambda element: element.radius)
+    if passes == parameters.median_passes and closing is parameters.closing:
+        return None
+    return replace(parameters, median_passes=passes, closing=closing, scale_filters=False)
+
+
+def _detect(
+    array: np.ndarray,
+    thresholds: ColorThresholds,
+    *,
+    camera: int,
+    parameters: ImagingParameters,
+    sizes: MarkerSizes | None,
+    roi: bool,
+) -> CameraDetections:
+    """:func:`detect_markers` with these filters, on a checked (H, W, 3) BGR ``array``."""
     matchers = list(color_matchers(thresholds))
     height, width = array.shape[:2]
-    if regions_of_interest_only:
+    if roi:
         reach = parameters.median_passes * (parameters.median_size // 2) + (
             parameters.closing_iterations * parameters.closing.radius
         )
