@@ -22,6 +22,7 @@ from types import FrameType
 
 from handle_app import __version__
 from handle_app.cli import (
+    batch_command,
     calibration_commands,
     fixture_command,
     gui_command,
@@ -55,6 +56,7 @@ def build_parser() -> argparse.ArgumentParser:
     session_commands.add_process(subparsers)
     session_commands.add_export(subparsers)
     fixture_command.add_measure_fixture(subparsers)
+    batch_command.add_batch(subparsers)
     synth_command.add_synth(subparsers)
     calibration_commands.add_calibration_commands(subparsers)
     gui_command.add_gui(subparsers)

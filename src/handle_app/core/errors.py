@@ -75,3 +75,8 @@ class ProcessingError(HandleError):
 
 class SynthError(HandleError):
     """The synthetic rig was asked for something it cannot render."""
+
+
+class BatchError(HandleError):
+    """A batch cannot start, or a worker cannot do its part (the message names the
+    session and the worker)."""

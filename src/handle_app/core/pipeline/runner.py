@@ -61,6 +61,11 @@ if TYPE_CHECKING:
 
 ProgressCallback = Callable[[int, int], None]
 StopRequested = Callable[[], bool]
+FrameResultsSource = Callable[
+    [Iterator["ImageTask"], Session, "ProcessingOptions"], Iterator[FrameStageResult]
+]
+"""Where a run's image- and stereo-stage results come from, in frame order: this module's
+worker pool by default, a batch's shared pool or cluster (:mod:`handle_app.core.batch`)."""
 LOOKAHEAD_PER_WORKER = 3
 """Chunks in flight per worker."""
 TASKS_PER_CHUNK = 4
@@ -181,7 +186,8 @@ def outcome_of(config: HandConfiguration) -> FrameOutcome:
     return FrameOutcome.COMPLETE if config.model_complete else FrameOutcome.DEGRADED
 
 
-def _tasks(session: Session, frame_sets: Iterable[FrameSet]) -> Iterator[ImageTask]:
+def image_tasks(session: Session, frame_sets: Iterable[FrameSet]) -> Iterator[ImageTask]:
+    """One :class:`ImageTask` per frame set: the image files of the cameras that have a frame."""
     for frame_set in frame_sets:
         images = {
             camera: (str(session.image_path(camera, record)), session.image_label(camera, record))
@@ -191,7 +197,8 @@ def _tasks(session: Session, frame_sets: Iterable[FrameSet]) -> Iterator[ImageTa
         yield ImageTask(frame_set.index, images, session=str(session.path))
 
 
-def _chunks(tasks: Iterator[ImageTask], size: int) -> Iterator[list[ImageTask]]:
+def chunked(tasks: Iterator[ImageTask], size: int = TASKS_PER_CHUNK) -> Iterator[list[ImageTask]]:
+    """``tasks`` in lists of ``size`` (the last one shorter), as the pool takes them."""
     while chunk := list(islice(tasks, size)):
         yield chunk
 
@@ -212,7 +219,7 @@ def _frame_results(
         for task in tasks:
             yield stage.run(task)
         return
-    chunks = _chunks(tasks, TASKS_PER_CHUNK)
+    chunks = chunked(tasks)
     pool = process_pool(
         workers, initializer=init_worker, initargs=(session.calibration, options.imaging, options.stereo)
     )
@@ -348,6 +355,7 @@ def process_session(
     *,
     progress: ProgressCallback | None = None,
     stop_requested: StopRequested | None = None,
+    frame_results: FrameResultsSource | None = None,
 ) -> ProcessingSummary:
     """Process every frame set of ``session`` (or ``options.frames``) into ``output/``.
 
@@ -356,6 +364,8 @@ def process_session(
     for the run (one writer at a time); what a killed run left is cleaned up first.
     A cancelled run that would replace results keeps the old ones and discards its
     own (``summary.kept_previous``); one that replaces nothing keeps what it made.
+    ``frame_results`` replaces the run's own worker pool (a batch shares one pool or a
+    cluster between sessions); the hand stage and the output are this function's either way.
 
     Raises:
         ProcessingError: the session has no frame sets (in the range).
@@ -384,6 +394,7 @@ def process_session(
                 frame_sets,
                 plan.staging,
                 index=index,
+                frame_results=frame_results or _frame_results,
                 progress=progress,
                 stop_requested=stop_requested,
             )
@@ -407,6 +418,7 @@ def _run(
     staging: Path,
     *,
     index: ResultsIndexBuilder,
+    frame_results: FrameResultsSource,
     progress: ProgressCallback | None,
     stop_requested: StopRequested | None,
 ) -> ProcessingSummary:
@@ -416,7 +428,7 @@ def _run(
     started = time.perf_counter()
     hand = HandReconstructor(session.calibration.hand_dimensions, session.calibration.color_thresholds)
     timestamps = {fs.index: fs.timestamp for fs in frame_sets}
-    with closing(_frame_results(_tasks(session, frame_sets), session, options)) as results:
+    with closing(frame_results(image_tasks(session, frame_sets), session, options)) as results:
         for result in results:
             times = result.times
             for camera, count in result.markers_per_camera.items():
