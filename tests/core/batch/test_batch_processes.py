@@ -30,11 +30,11 @@ def references(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     return out
 
 
-def _lab(folder: Path) -> dict[str, Path]:
+def _lab(folder: Path, frames: int = FRAMES) -> dict[str, Path]:
     return {
-        "a": sample_copy(folder / "lab" / "subject-1", "a", frames=FRAMES),
-        "b": sample_copy(folder / "lab" / "subject-1", "b", sample="finger-flex", frames=FRAMES),
-        "c": sample_copy(folder / "lab" / "subject-2", "c", frames=FRAMES),
+        "a": sample_copy(folder / "lab" / "subject-1", "a", frames=frames),
+        "b": sample_copy(folder / "lab" / "subject-1", "b", sample="finger-flex", frames=frames),
+        "c": sample_copy(folder / "lab" / "subject-2", "c", frames=frames),
     }
 
 
@@ -157,3 +157,28 @@ def test_no_sessions_and_frame_ranges_are_refused(tmp_path: Path) -> None:
     partial = BatchOptions(processing=ProcessingOptions(frames=FrameRange(0, 1)))
     with pytest.raises(BatchError, match="--frames"):
         run_batch([tmp_path / "a"], partial)
+
+
+def test_a_worker_that_dies_fails_its_session_and_a_new_pool_takes_the_rest(tmp_path: Path) -> None:
+    psutil = pytest.importorskip("psutil")
+    frames = 40  # ten chunks a session: the second's last ones are not sent when the worker dies
+    lab = _lab(tmp_path, frames)
+    killed: list[int] = []
+
+    def kill_a_worker(progress: object) -> None:
+        if killed or getattr(progress, "frame_sets_done", 0) < frames + 2:
+            return  # early in the second session
+        servers = [p for p in psutil.Process().children() if "forkserver" in " ".join(p.cmdline())]
+        workers = [w for server in servers for w in server.children()]  # forked by the server
+        if workers:
+            workers[0].kill()
+            killed.append(workers[0].pid)
+
+    report = run_batch([tmp_path / "lab"], _options(), progress=kill_a_worker)
+
+    assert killed
+    a, b, c = report.rows
+    assert a.status is SessionStatus.COMPLETE
+    assert b.status is SessionStatus.FAILED and "worker process died" in b.message
+    assert not (lab["b"] / "output").exists()
+    assert c.status is SessionStatus.COMPLETE

@@ -24,6 +24,7 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable, Iterable
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field, replace
 from enum import StrEnum
 from pathlib import Path
@@ -235,29 +236,39 @@ def run_batch(
 
 
 def _run_on_processes(batch: _Batch) -> str:
-    """Every session through one local pool, hand stages here in session order."""
+    """Every session through one local pool, hand stages here in session order.
+
+    A worker process that dies (killed, out of memory) breaks the pool: the session
+    it served fails with that named, and a new pool takes the sessions after it.
+    """
     workers = local_workers(batch.options.processing.workers)
+    remaining = list(batch.todo)
+    while remaining and not batch.stop_requested():
+        remaining = _run_pool(batch, workers, remaining)
+    return f"{workers} local worker process{'es' if workers != 1 else ''}"
+
+
+def _run_pool(batch: _Batch, workers: int, todo: list[int]) -> list[int]:
+    """Run ``todo`` through one pool; return the sessions left when the pool broke."""
     processing = batch.options.processing
-    todo = batch.todo
-    done_before = 0
     with start_pool(workers) as pool:
         feed = ChunkFeed(
             pool, ((i, batch.opener(i)) for i in todo), processing, window=LOCAL_WINDOW_PER_WORKER * workers
         )
         try:
-            for position in todo:
+            for number, position in enumerate(todo):
                 if batch.stop_requested():
-                    break
+                    return []
                 plan = batch.planned[position]
+                done_before = batch.progress.frame_sets_done
 
                 def count(done: int, _total: int, before: int = done_before) -> None:
                     batch.progress.frame_sets_done = before + done
                     batch.tell()
 
                 try:
-                    session = feed.session(position)
                     summary = process_session(
-                        session,
+                        feed.session(position),
                         processing,
                         progress=count,
                         stop_requested=batch.stop_requested,
@@ -265,24 +276,25 @@ def _run_on_processes(batch: _Batch) -> str:
                     )
                     row = SessionRow.of_run(plan, summary)
                     if summary.cancelled:
-                        row = SessionRow(
-                            row.session,
-                            SessionStatus.NOT_RUN,
-                            plan.frame_sets,
-                            message="stopped during its run; its old results (if any) are kept",
-                        )
+                        message = "stopped during its run; its old results (if any) are kept"
+                        row = SessionRow(row.session, SessionStatus.NOT_RUN, plan.frame_sets, message=message)
+                except BrokenProcessPool:
+                    broken = BatchError(
+                        "a worker process died (killed or out of memory); its results are not kept"
+                    )
+                    batch.progress.frame_sets_done = done_before + plan.frame_sets
+                    batch.finished(position, SessionRow.of_error(plan, broken))
+                    return todo[number + 1 :]
                 except HandleError as error:
                     row = SessionRow.of_error(plan, error)
                 except Exception as error:
-                    row = SessionRow.of_error(
-                        plan, BatchError(f"internal error: {type(error).__name__}: {error}")
-                    )
-                done_before += plan.frame_sets
-                batch.progress.frame_sets_done = done_before
+                    internal = BatchError(f"internal error: {type(error).__name__}: {error}")
+                    row = SessionRow.of_error(plan, internal)
+                batch.progress.frame_sets_done = done_before + plan.frame_sets
                 batch.finished(position, row)
         finally:
             feed.close()
-    return f"{workers} local worker process{'es' if workers != 1 else ''}"
+    return []
 
 
 def _run_on_dask(batch: _Batch, announce: Announce | None) -> str:
