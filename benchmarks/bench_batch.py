@@ -38,6 +38,7 @@ from handle_app.core.imaging.segmentation import ImagingParameters
 from handle_app.core.pipeline.runner import ProcessingOptions, chunked, image_tasks, process_session
 from handle_app.core.pipeline.timing import Stage
 from handle_app.core.session import Session
+from handle_app.core.stereo.parameters import StereoParameters
 from long_session import long_session
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -86,7 +87,7 @@ def chunk_costs(folder: Path) -> dict[str, float]:
     shutil.copytree(SAMPLES[0], target, ignore=shutil.ignore_patterns("output", ".output-*"))
     session = Session.open(target)
     chunks = list(chunked(image_tasks(session, session.frame_sets())))
-    tasks = [ChunkTask(str(target), ImagingParameters(), c) for c in chunks]
+    tasks = [ChunkTask(str(target), ImagingParameters(), StereoParameters(), c) for c in chunks]
     run_chunk(tasks[0])  # set the stage up
     started = time.perf_counter()
     results = [run_chunk(t) for t in tasks]

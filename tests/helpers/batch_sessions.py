@@ -27,10 +27,12 @@ def sample_copy(folder: Path, name: str, *, sample: str = "tip-to-tip", frames: 
 
 
 def same_outputs(left: Path, right: Path) -> bool:
-    """The two sessions' output/ folders hold the same files with the same bytes."""
+    """The two sessions' output/ folders hold the same result files (``NNNNNN.xml``, the
+    format's part) with the same bytes. (The results index beside them records each
+    file's mtime, so it differs between any two runs.)"""
     a, b = left / "output", right / "output"
-    names = sorted(p.name for p in a.iterdir())
-    if names != sorted(p.name for p in b.iterdir()) or not names:
+    names = sorted(p.name for p in a.glob("*.xml"))
+    if names != sorted(p.name for p in b.glob("*.xml")) or not names:
         return False
     _match, mismatch, errors = filecmp.cmpfiles(a, b, names, shallow=False)
     return not mismatch and not errors

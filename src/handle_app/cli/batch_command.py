@@ -48,6 +48,11 @@ def add_batch(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--overwrite", action="store_true", help="replace stale or partial results (current ones are skipped)"
     )
+    parser.add_argument(
+        "--thesis-pairs",
+        action="store_true",
+        help="reconstruct from pairs (1,2) and (2,3) only, as 'process --thesis-pairs' does",
+    )
     parser.add_argument("--redo", action="store_true", help="process every session again, current ones too")
     parser.add_argument(
         "--report",
@@ -92,6 +97,7 @@ def run_batch_command(args: argparse.Namespace) -> int:
         raise BatchError(f"--workers {args.workers}: give at least 1")
     from handle_app.core.batch.batch import BatchEngine, BatchOptions, run_batch  # noqa: PLC0415  (heavy)
     from handle_app.core.pipeline.runner import ProcessingOptions  # noqa: PLC0415
+    from handle_app.core.stereo.parameters import PairScheme, StereoParameters  # noqa: PLC0415
 
     if args.scheduler is not None and args.engine == BatchEngine.PROCESSES.value:
         raise BatchError("--scheduler runs the batch on Dask; leave out --engine processes")
@@ -104,7 +110,13 @@ def run_batch_command(args: argparse.Namespace) -> int:
             f"--report {args.report}: folder {args.report.parent} does not exist; create it first"
         )
     options = BatchOptions(
-        processing=ProcessingOptions(workers=args.workers, overwrite=args.overwrite),
+        processing=ProcessingOptions(
+            workers=args.workers,
+            overwrite=args.overwrite,
+            stereo=StereoParameters(
+                scheme=PairScheme.THESIS_PAIRS if args.thesis_pairs else PairScheme.ALL_CAMERAS
+            ),
+        ),
         engine=BatchEngine(args.engine) if args.engine else BatchEngine.PROCESSES,
         scheduler=args.scheduler,
         redo=args.redo,

@@ -14,6 +14,7 @@ from handle_app.core.errors import BatchError
 from handle_app.core.imaging.segmentation import ImagingParameters
 from handle_app.core.pipeline.runner import ProcessingOptions, process_session
 from handle_app.core.session import Session
+from handle_app.core.stereo.parameters import StereoParameters
 from helpers.batch_sessions import same_outputs, sample_copy
 
 pytest.importorskip("distributed")
@@ -60,7 +61,7 @@ def test_a_local_cluster_writes_the_bytes_process_writes(tmp_path: Path) -> None
 def test_a_worker_that_cannot_see_a_session_names_it_and_itself(tmp_path: Path) -> None:
     missing = tmp_path / "not-mounted" / "session-7"
     with pytest.raises(BatchError, match=r"worker .* cannot see session .*session-7.*shared file system"):
-        run_chunk(ChunkTask(str(missing), ImagingParameters(), []))
+        run_chunk(ChunkTask(str(missing), ImagingParameters(), StereoParameters(), []))
 
 
 def test_an_unreachable_scheduler_is_a_clear_error(tmp_path: Path) -> None:

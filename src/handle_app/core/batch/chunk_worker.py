@@ -21,6 +21,7 @@ from handle_app.core.imaging.segmentation import ImagingParameters
 from handle_app.core.pipeline.image_stage import FrameStage, FrameStageResult, ImageTask
 from handle_app.core.processes import reuse_freed_memory
 from handle_app.core.session.calibration_set import CalibrationSet
+from handle_app.core.stereo.parameters import StereoParameters
 
 STAGES_KEPT = 4
 """Sessions whose stages a worker keeps set up (a batch works on a few at a time)."""
@@ -33,15 +34,17 @@ class ChunkTask:
     Attributes:
         session: the session folder, as every worker sees it.
         imaging: the image stage's settings (the same for the whole batch).
+        stereo: the stereo stage's settings (likewise).
         tasks: the frame sets, in frame order.
     """
 
     session: str
     imaging: ImagingParameters
+    stereo: StereoParameters
     tasks: list[ImageTask]
 
 
-_STAGES: OrderedDict[tuple[str, ImagingParameters], FrameStage] = OrderedDict()
+_STAGES: OrderedDict[tuple[str, ImagingParameters, StereoParameters], FrameStage] = OrderedDict()
 
 
 def worker_name() -> str:
@@ -60,14 +63,14 @@ def init_batch_worker() -> None:
     reuse_freed_memory()
 
 
-def stage_for(session: str, imaging: ImagingParameters) -> FrameStage:
+def stage_for(session: str, imaging: ImagingParameters, stereo: StereoParameters) -> FrameStage:
     """The session's stages, set up from its calibration on first use.
 
     Raises:
         BatchError: this worker cannot read the session's calibration; the message
             names the session and the worker.
     """
-    key = (session, imaging)
+    key = (session, imaging, stereo)
     stage = _STAGES.get(key)
     if stage is not None:
         _STAGES.move_to_end(key)
@@ -82,7 +85,10 @@ def stage_for(session: str, imaging: ImagingParameters) -> FrameStage:
         calibration = CalibrationSet.load(path)
     except HandleError as error:
         raise BatchError(f"worker {worker_name()} cannot read session {session}: {error}") from error
-    stage = FrameStage.create(calibration, imaging)
+    try:
+        stage = FrameStage.create(calibration, imaging, stereo=stereo)
+    except HandleError as error:
+        raise BatchError(f"session {session}: {error}") from error
     _STAGES[key] = stage
     while len(_STAGES) > STAGES_KEPT:
         _STAGES.popitem(last=False)
@@ -95,7 +101,7 @@ def run_chunk(chunk: ChunkTask) -> list[FrameStageResult]:
     An image the worker cannot read is a problem of its frame set (as in a single run);
     a session folder it cannot see at all is a :class:`BatchError`.
     """
-    stage = stage_for(chunk.session, chunk.imaging)
+    stage = stage_for(chunk.session, chunk.imaging, chunk.stereo)
     if chunk.tasks and chunk.tasks[0].images:
         first_image = next(iter(chunk.tasks[0].images.values()))[0]
         if not os.path.isdir(os.path.dirname(first_image)):

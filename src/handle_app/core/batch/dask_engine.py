@@ -98,7 +98,7 @@ def submit_session(
     for number, tasks in enumerate(chunked(image_tasks(session, frame_sets))):
         future = client.submit(
             run_chunk,
-            ChunkTask(path, options.imaging, tasks),
+            ChunkTask(path, options.imaging, options.stereo, tasks),
             key=f"handle-chunk-{position}-{number}-{token}",
             priority=-position,
             pure=False,

@@ -67,7 +67,7 @@ class ChunkFeed:
             self.opened[position] = session
             frame_sets = [fs for fs in session.frame_sets() if fs.index in options.frames]
             for tasks in chunked(image_tasks(session, frame_sets)):
-                yield position, ChunkTask(str(session.path), options.imaging, tasks)
+                yield position, ChunkTask(str(session.path), options.imaging, options.stereo, tasks)
 
     def _fill(self) -> None:
         for position, chunk in islice(self._chunks, max(0, self._window - len(self._pending))):
