@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import os
 import uuid
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Generator, Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -53,7 +53,7 @@ def run_session_on_worker(session_path: str, options: ProcessingOptions, dataset
 
         def source(
             tasks: Iterator[ImageTask], _session: Session, _options: ProcessingOptions
-        ) -> Iterator[FrameStageResult]:
+        ) -> Generator[FrameStageResult, None, None]:
             expected = (task.index for task in tasks)
             for future in futures:
                 for result in future.result():

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import os
 from collections import deque
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Generator, Iterator
 from concurrent.futures import Future, ProcessPoolExecutor
 from itertools import islice
 
@@ -128,12 +128,12 @@ def start_pool(workers: int) -> ProcessPoolExecutor:
 
 def feed_source(
     feed: ChunkFeed, position: int
-) -> Callable[[Iterator[ImageTask], Session, ProcessingOptions], Iterator[FrameStageResult]]:
+) -> Callable[[Iterator[ImageTask], Session, ProcessingOptions], Generator[FrameStageResult, None, None]]:
     """A :data:`~handle_app.core.pipeline.runner.FrameResultsSource` reading the feed."""
 
     def source(
         tasks: Iterator[ImageTask], _session: Session, _options: ProcessingOptions
-    ) -> Iterator[FrameStageResult]:
+    ) -> Generator[FrameStageResult, None, None]:
         expected = (task.index for task in tasks)
         for result in feed.results(position):
             if result.index != next(expected, None):

@@ -62,7 +62,7 @@ if TYPE_CHECKING:
 ProgressCallback = Callable[[int, int], None]
 StopRequested = Callable[[], bool]
 FrameResultsSource = Callable[
-    [Iterator["ImageTask"], Session, "ProcessingOptions"], Iterator[FrameStageResult]
+    [Iterator["ImageTask"], Session, "ProcessingOptions"], Generator[FrameStageResult, None, None]
 ]
 """Where a run's image- and stereo-stage results come from, in frame order: this module's
 worker pool by default, a batch's shared pool or cluster (:mod:`handle_app.core.batch`)."""
