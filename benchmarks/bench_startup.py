@@ -77,7 +77,8 @@ def main() -> None:
     for run in range(args.runs):
         with tempfile.TemporaryDirectory() as config:
             env = {**os.environ, "XDG_CONFIG_HOME": config}
-            env.setdefault("QT_QPA_PLATFORM", "offscreen" if "DISPLAY" not in env else env["QT_QPA_PLATFORM"])
+            if "DISPLAY" not in env:  # no X server: Qt's offscreen platform (else Qt's own choice)
+                env.setdefault("QT_QPA_PLATFORM", "offscreen")
             launched = time.time()
             out = subprocess.run(
                 [sys.executable, "-c", CHILD, repr(launched), args.tab],

@@ -82,30 +82,18 @@ CASES: dict[str, tuple[Variant, Motion]] = {
     "random-7": (random_variant(7), Motion.FINGER_FLEX),
 }
 
-FIXTURE_SIDES = (
-    "processing matches the wrist markers to our renderer's triangle (core/hand/wrist.py): no base frame"
+WALL = (
+    "a wall behind the hand (not the black cloth) biases the wrist markers' 3D positions "
+    "(segmentation or centroids assume a dark surround; not yet diagnosed)"
 )
-PIXEL_SIZES = (
-    "marker pixel sizes from a fixed 545 px focal length and a 400-850 mm depth range "
-    "(core/imaging/parameters.py), not from K and hand_dimensions.xml"
-)
-WALL = "a wall behind the hand (not the black cloth) biases the wrist markers' 3D positions"
-XFAIL: dict[str, str] = {
-    "fixture": FIXTURE_SIDES,
-    "fixture-measured": FIXTURE_SIDES + "; <fixture> is not read",
-    "fixture-mounted": FIXTURE_SIDES,
-    "markers-8-18": PIXEL_SIZES
-    + "; all markers found but the 18 mm wrist markers miss the triangle by > 4 mm",
-    "1280x720": PIXEL_SIZES,
-    "1280x960": PIXEL_SIZES,
-    "430mm": PIXEL_SIZES + "; only 2 of the 3 wrist markers reconstructed, no base frame",
-    "1000mm": PIXEL_SIZES,
-    "textured-wall": WALL + ": w3 labelled 6 mm off in every frame, 3D median 0.7 mm (0.28 on black)",
-    "warm-grey-wall": WALL + ": no base frame (the wrist triangle's sides off by more than 4 mm)",
-    "random-3": FIXTURE_SIDES,
-    "random-7": FIXTURE_SIDES,
+XFAIL: dict[tuple[str, str], str] = {
+    ("1280x720", "accuracy"): "labels meet the goals; the 3D accuracy goal is missed (not yet diagnosed)",
+    ("textured-wall", "accuracy"): WALL + ": w3 about 6 mm off, 3D median about 0.7 mm (0.28 on black)",
+    ("warm-grey-wall", "accuracy"): WALL,
+    ("random-3", "labels"): "accuracy meets the goals; too few markers labelled (not yet diagnosed)",
 }
-"""Cases today's processing misses, and why (the audit of issue 11)."""
+"""(case, goal) pairs today's processing misses, and why (main at the end of the third session;
+every other case must meet its goals)."""
 
 
 @dataclass
@@ -116,9 +104,9 @@ class Processed:
     evaluation: SessionEvaluation
     problems: list[str]
 
-    def expect_failure(self, request: pytest.FixtureRequest) -> None:
-        """Mark the goal test xfail where today's processing does not meet this case."""
-        reason = XFAIL.get(self.name)
+    def expect_failure(self, request: pytest.FixtureRequest, goal: str) -> None:
+        """Mark the ``goal`` test xfail where today's processing does not meet it for this case."""
+        reason = XFAIL.get((self.name, goal))
         if reason is not None:
             request.applymarker(pytest.mark.xfail(strict=False, reason=reason))
 
@@ -139,14 +127,14 @@ def test_the_variant_shows_the_hand(processed: Processed) -> None:
 
 
 def test_labels_meet_the_goals(processed: Processed, request: pytest.FixtureRequest) -> None:
-    processed.expect_failure(request)
+    processed.expect_failure(request, "labels")
     evaluation = processed.evaluation
     failures = [f for f in goal_failures(evaluation) if f.startswith("all:")]
     assert failures == [], "; ".join(failures + evaluation.overall.examples[:3] + processed.problems)
 
 
 def test_accuracy_meets_the_goals(processed: Processed, request: pytest.FixtureRequest) -> None:
-    processed.expect_failure(request)
+    processed.expect_failure(request, "accuracy")
     evaluation = processed.evaluation
     assert evaluation.overall.marker_errors, "no marker was labelled; " + "; ".join(processed.problems)
     failures = [f for f in goal_failures(evaluation) if not f.startswith("all:")]
