@@ -30,12 +30,11 @@ from enum import StrEnum
 from pathlib import Path
 
 from handle_app.core.batch.discovery import find_sessions
-from handle_app.core.batch.local_engine import WINDOW_PER_WORKER as LOCAL_WINDOW_PER_WORKER
 from handle_app.core.batch.local_engine import ChunkFeed, feed_source, local_workers, start_pool
 from handle_app.core.batch.plan import PlannedSession, PlanStep, plan_session
-from handle_app.core.batch.report import BatchReport, SessionRow, SessionStatus
+from handle_app.core.batch.report import BatchReport, SessionRow
 from handle_app.core.errors import BatchError, HandleError
-from handle_app.core.pipeline.runner import ProcessingOptions, process_session
+from handle_app.core.pipeline.runner import LOOKAHEAD_PER_WORKER, ProcessingOptions, process_session
 from handle_app.core.session import Session
 
 KEPT_FRAME_SETS = 200_000
@@ -221,11 +220,8 @@ def run_batch(
     for position in todo:
         batch.rows.setdefault(
             position,
-            SessionRow(
-                str(planned[position].path),
-                SessionStatus.NOT_RUN,
-                planned[position].frame_sets,
-                message="the batch was stopped before its turn; run the batch again to do it",
+            SessionRow.not_run(
+                planned[position], "the batch was stopped before its turn; run the batch again to do it"
             ),
         )
     return BatchReport(
@@ -253,7 +249,7 @@ def _run_pool(batch: _Batch, workers: int, todo: list[int]) -> list[int]:
     processing = batch.options.processing
     with start_pool(workers) as pool:
         feed = ChunkFeed(
-            pool, ((i, batch.opener(i)) for i in todo), processing, window=LOCAL_WINDOW_PER_WORKER * workers
+            pool, ((i, batch.opener(i)) for i in todo), processing, window=LOOKAHEAD_PER_WORKER * workers
         )
         try:
             for number, position in enumerate(todo):
@@ -276,8 +272,9 @@ def _run_pool(batch: _Batch, workers: int, todo: list[int]) -> list[int]:
                     )
                     row = SessionRow.of_run(plan, summary)
                     if summary.cancelled:
-                        message = "stopped during its run; its old results (if any) are kept"
-                        row = SessionRow(row.session, SessionStatus.NOT_RUN, plan.frame_sets, message=message)
+                        row = SessionRow.not_run(
+                            plan, "stopped during its run; its old results (if any) are kept"
+                        )
                 except BrokenProcessPool:
                     broken = BatchError(
                         "a worker process died (killed or out of memory); its results are not kept"

@@ -63,6 +63,19 @@ def init_batch_worker() -> None:
     reuse_freed_memory()
 
 
+def check_session_visible(session: str) -> None:
+    """Refuse a session folder this worker cannot see.
+
+    Raises:
+        BatchError: ``session`` is no folder here; the message names it and the worker.
+    """
+    if not os.path.isdir(session):
+        raise BatchError(
+            f"worker {worker_name()} cannot see session {session}: no such folder there; "
+            "every worker must reach the sessions by the same path (a shared file system)"
+        )
+
+
 def stage_for(session: str, imaging: ImagingParameters, stereo: StereoParameters) -> FrameStage:
     """The session's stages, set up from its calibration on first use.
 
@@ -76,11 +89,7 @@ def stage_for(session: str, imaging: ImagingParameters, stereo: StereoParameters
         _STAGES.move_to_end(key)
         return stage
     path = Path(session)
-    if not path.is_dir():
-        raise BatchError(
-            f"worker {worker_name()} cannot see session {session}: no such folder there; "
-            "every worker must reach the sessions by the same path (a shared file system)"
-        )
+    check_session_visible(session)
     try:
         calibration = CalibrationSet.load(path)
     except HandleError as error:

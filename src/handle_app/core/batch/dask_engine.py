@@ -12,7 +12,6 @@ the batch names: on a cluster, a file system every worker mounts at the same pat
 
 from __future__ import annotations
 
-import os
 import uuid
 from collections.abc import Callable, Generator, Iterator
 from dataclasses import dataclass
@@ -21,7 +20,7 @@ from typing import Any
 from distributed import Client, Future, worker_client
 from distributed.diagnostics.plugin import WorkerPlugin
 
-from handle_app.core.batch.chunk_worker import ChunkTask, init_batch_worker, run_chunk, worker_name
+from handle_app.core.batch.chunk_worker import ChunkTask, check_session_visible, init_batch_worker, run_chunk
 from handle_app.core.errors import BatchError
 from handle_app.core.pipeline.image_stage import FrameStageResult, ImageTask
 from handle_app.core.pipeline.runner import (
@@ -42,11 +41,7 @@ def run_session_on_worker(session_path: str, options: ProcessingOptions, dataset
     Runs on a worker; leaves the worker's thread pool while it waits for chunks
     (``worker_client``), so the worker keeps running chunk tasks meanwhile.
     """
-    if not os.path.isdir(session_path):
-        raise BatchError(
-            f"worker {worker_name()} cannot see session {session_path}: no such folder there; "
-            "every worker must reach the sessions by the same path (a shared file system)"
-        )
+    check_session_visible(session_path)
     session = Session.open(session_path)
     with worker_client(separate_thread=True) as client:
         futures: list[Future] = client.get_dataset(dataset)

@@ -18,12 +18,9 @@ from itertools import islice
 from handle_app.core.batch.chunk_worker import ChunkTask, init_batch_worker, run_chunk
 from handle_app.core.errors import HandleError
 from handle_app.core.pipeline.image_stage import FrameStageResult, ImageTask
-from handle_app.core.pipeline.runner import LOOKAHEAD_PER_WORKER, ProcessingOptions, chunked, image_tasks
+from handle_app.core.pipeline.runner import ProcessingOptions, chunked, image_tasks
 from handle_app.core.processes import process_pool
 from handle_app.core.session import Session
-
-ChunksDone = Callable[[int], None]
-"""Told how many frame sets' image stages just finished (for the batch's progress)."""
 
 
 def local_workers(requested: int | None) -> int:
@@ -46,12 +43,10 @@ class ChunkFeed:
         sessions: Iterator[tuple[int, Callable[[], Session]]],
         options: ProcessingOptions,
         window: int,
-        on_done: ChunksDone | None = None,
     ) -> None:
         self._pool = pool
         self._chunks = self._all_chunks(sessions, options)
         self._window = window
-        self._on_done = on_done
         self._pending: deque[tuple[int, Future[list[FrameStageResult]]]] = deque()
         self.opened: dict[int, Session | HandleError] = {}
 
@@ -71,10 +66,7 @@ class ChunkFeed:
 
     def _fill(self) -> None:
         for position, chunk in islice(self._chunks, max(0, self._window - len(self._pending))):
-            future = self._pool.submit(run_chunk, chunk)
-            if self._on_done is not None:
-                future.add_done_callback(_count_when_done(self._on_done, len(chunk.tasks)))
-            self._pending.append((position, future))
+            self._pending.append((position, self._pool.submit(run_chunk, chunk)))
 
     def session(self, position: int) -> Session:
         """The session at ``position``, as the feed opened it (it must have reached it)."""
@@ -113,14 +105,6 @@ class ChunkFeed:
             self._pending.popleft()[1].cancel()
 
 
-def _count_when_done(on_done: ChunksDone, count: int) -> Callable[[Future[list[FrameStageResult]]], None]:
-    def done(future: Future[list[FrameStageResult]]) -> None:
-        if not future.cancelled():
-            on_done(count)
-
-    return done
-
-
 def start_pool(workers: int) -> ProcessPoolExecutor:
     """The batch's pool (forkserver, as every core pool)."""
     return process_pool(workers, initializer=init_batch_worker)
@@ -141,7 +125,3 @@ def feed_source(
             yield result
 
     return source
-
-
-WINDOW_PER_WORKER = LOOKAHEAD_PER_WORKER
-"""Chunks in flight per worker (as a single run keeps)."""

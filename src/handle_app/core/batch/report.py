@@ -77,6 +77,11 @@ class SessionRow:
         )
 
     @classmethod
+    def not_run(cls, planned: PlannedSession, message: str) -> SessionRow:
+        """The row of a session the batch was stopped before (or while) processing."""
+        return cls(str(planned.path), SessionStatus.NOT_RUN, frame_sets=planned.frame_sets, message=message)
+
+    @classmethod
     def of_error(cls, planned: PlannedSession, error: BaseException) -> SessionRow:
         """The row of a session whose run stopped with ``error`` (its old results are kept)."""
         return cls(str(planned.path), SessionStatus.FAILED, frame_sets=planned.frame_sets, message=str(error))
