@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from handle_app.cli.exit_codes import ExitCode
-from handle_app.cli.main import PLANNED, main
+from handle_app.cli.main import main
 from handle_app.core.session.color_thresholds import read_color_thresholds
 from handle_app.core.session.stereo import read_stereo
 from handle_app.core.synth.motions import Motion
@@ -56,11 +56,6 @@ def _one_line_error(err: str) -> str:
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("handle-app: error: "), err
     return lines[0]
-
-
-def test_commands_are_no_longer_planned() -> None:
-    for name in ("calibrate-pair", "calibrate-rig", "calibrate-thresholds", "evaluate-rod"):
-        assert name not in PLANNED
 
 
 def test_calibrate_pair(rig_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -56,9 +56,12 @@ def test_every_subcommand_is_registered() -> None:
     subparsers = build_parser()._subparsers
     assert subparsers is not None
     choices = subparsers._group_actions[0].choices
-    assert choices is not None
-    for name in ("process", "synth", "calibrate-pair", "calibrate-thresholds", "record", "gui", "check"):
-        assert name in choices
+    assert isinstance(choices, dict)
+    commands = {"check", "process", "export", "measure-fixture", "batch", "synth", "calibrate-pair",
+                "calibrate-rig", "calibrate-thresholds", "evaluate-rod", "gui", "record"}  # fmt: skip
+    assert set(choices) == commands
+    for name, subparser in choices.items():
+        assert callable(subparser.get_default("run")), name
 
 
 def test_console_script_runs(tmp_path: Path) -> None:

@@ -35,13 +35,6 @@ from handle_app.core.errors import HandleError
 
 PROG = "handle-app"
 
-# Subcommands whose implementation is not in this build yet: name -> help.
-PLANNED: dict[str, str] = {}
-
-
-def _planned(name: str) -> None:
-    raise HandleError(f"'{PROG} {name}' is not part of this build yet")
-
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every subcommand registered."""
@@ -61,10 +54,6 @@ def build_parser() -> argparse.ArgumentParser:
     calibration_commands.add_calibration_commands(subparsers)
     gui_command.add_gui(subparsers)
     record_command.add_record(subparsers)
-    for name, help_text in PLANNED.items():
-        planned = subparsers.add_parser(name, help=f"{help_text} (not in this build yet)")
-        planned.add_argument("rest", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
-        planned.set_defaults(run=lambda _args, _name=name: _planned(_name))
     return parser
 
 
