@@ -97,18 +97,13 @@ def run_batch_command(args: argparse.Namespace) -> int:
         raise BatchError(f"--workers {args.workers}: give at least 1")
     from handle_app.core.batch.batch import BatchEngine, BatchOptions, run_batch  # noqa: PLC0415  (heavy)
     from handle_app.core.pipeline.runner import ProcessingOptions  # noqa: PLC0415
+    from handle_app.core.session.xmlio import check_write_target  # noqa: PLC0415
     from handle_app.core.stereo.parameters import PairScheme, StereoParameters  # noqa: PLC0415
 
     if args.scheduler is not None and args.engine == BatchEngine.PROCESSES.value:
         raise BatchError("--scheduler runs the batch on Dask; leave out --engine processes")
-    if args.report is not None and args.report.is_dir():
-        raise BatchError(
-            f"--report {args.report}: is a folder; name a file (e.g. {args.report / 'batch.csv'})"
-        )
-    if args.report is not None and not args.report.parent.is_dir():
-        raise BatchError(
-            f"--report {args.report}: folder {args.report.parent} does not exist; create it first"
-        )
+    if args.report is not None:
+        check_write_target(args.report)  # before the work, not after it
     options = BatchOptions(
         processing=ProcessingOptions(
             workers=args.workers,
