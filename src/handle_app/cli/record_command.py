@@ -252,11 +252,11 @@ def run_record(args: argparse.Namespace) -> int:
         return run_repair(args.repair)
     from handle_app.core.capture.recorder import Recorder, RecorderOptions  # noqa: PLC0415
     from handle_app.core.errors import CaptureError  # noqa: PLC0415
-    from handle_app.core.synth.synthesize import check_output_folder  # noqa: PLC0415
+    from handle_app.core.session import Session  # noqa: PLC0415
 
     if args.output is None:
         raise CaptureError("--output DIR is needed: the new session folder")
-    check_output_folder(args.output)  # before any camera is touched
+    Session.check_new_folder(args.output)  # before any camera is touched
     sources, calibration, what = _sources(args)
     seconds = (
         args.seconds if args.seconds is not None else (None if args.source.startswith("replay:") else 10.0)

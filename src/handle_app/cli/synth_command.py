@@ -134,11 +134,8 @@ def variant_from_args(args: argparse.Namespace) -> Variant:
 
 def run_synth(args: argparse.Namespace) -> int:
     """Run ``synth``."""
-    from handle_app.core.synth.synthesize import (  # noqa: PLC0415
-        SynthOptions,
-        check_output_folder,
-        synthesize_session,
-    )
+    from handle_app.core.session import Session  # noqa: PLC0415
+    from handle_app.core.synth.synthesize import SynthOptions, synthesize_session  # noqa: PLC0415
 
     options = SynthOptions(
         motion=Motion.parse(args.motion),
@@ -150,7 +147,7 @@ def run_synth(args: argparse.Namespace) -> int:
         workers=args.workers,
         variant=variant_from_args(args),
     )
-    check_output_folder(args.output)  # before the folder is made (and removed on failure)
+    Session.check_new_folder(args.output)  # before the folder is made (and removed on failure)
     bar = ProgressBar(f"rendering {options.motion.value}")
     with removed_on_failure(args.output):
         try:

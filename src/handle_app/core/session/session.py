@@ -210,6 +210,20 @@ class Session:
                     )
 
     # creating ----------------------------------------------------------------
+    @staticmethod
+    def check_new_folder(path: str | Path) -> None:
+        """Refuse a folder for a new session that exists and is not empty (what
+        :meth:`create` checks; a command calls it before any work).
+
+        Raises:
+            SessionExistsError: ``path`` exists and is not an empty folder.
+        """
+        path = Path(path)
+        if path.exists() and (not path.is_dir() or any(path.iterdir())):
+            raise SessionExistsError(
+                f"{path}: already exists and is not empty; choose a new folder (nothing was overwritten)"
+            )
+
     @classmethod
     def create(
         cls,
@@ -228,10 +242,7 @@ class Session:
                 is touched.
         """
         path = Path(path)
-        if path.exists() and (not path.is_dir() or any(path.iterdir())):
-            raise SessionExistsError(
-                f"{path}: already exists and is not empty; choose a new folder (nothing was overwritten)"
-            )
+        cls.check_new_folder(path)
         cameras = cameras or [CameraDescription.default(c) for c in CAMERA_IDS]
         if sorted(c.id for c in cameras) != list(CAMERA_IDS):
             raise SessionError("a session needs cameras 1, 2 and 3 exactly once each")

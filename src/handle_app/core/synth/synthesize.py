@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from handle_app.core.errors import SessionExistsError, SynthError
+from handle_app.core.errors import SynthError
 from handle_app.core.hand.anatomy import FINGERS
 from handle_app.core.hand.skeleton import hand_skeleton
 from handle_app.core.processes import process_pool
@@ -283,14 +283,6 @@ def synthetic_calibration(rig: Rig, variant: Variant | None = None) -> Calibrati
     )
 
 
-def check_output_folder(path: Path) -> None:
-    """Refuse an output folder that exists and is not empty (nothing is overwritten)."""
-    if path.exists() and (not path.is_dir() or any(path.iterdir())):
-        raise SessionExistsError(
-            f"{path}: already exists and is not empty; choose a new folder (nothing was overwritten)"
-        )
-
-
 def synthesize_session(
     path: Path, options: SynthOptions, *, progress: ProgressCallback | None = None
 ) -> SynthResult:
@@ -301,7 +293,7 @@ def synthesize_session(
         SynthError: the options cannot be rendered.
     """
     path = Path(path)
-    check_output_folder(path)
+    Session.check_new_folder(path)
     variant = options.variant
     rig = variant_rig(variant)
     contents = motion_frames(
