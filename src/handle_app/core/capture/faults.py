@@ -97,8 +97,3 @@ class FaultLog:
     def __len__(self) -> int:
         with self._lock:
             return len(self._faults)
-
-    def clear(self) -> None:
-        """Forget every fault (a new session)."""
-        with self._lock:
-            self._faults.clear()

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import os
 from collections import defaultdict
-from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -111,8 +110,3 @@ def bus_warnings(
                 "ports of different USB controllers (or the stream fails with 'no space left on device')"
             )
     return warnings
-
-
-def describe_locations(names: Iterable[str]) -> dict[str, UsbLocation | None]:
-    """Each device name's USB location (None where sysfs does not tell)."""
-    return {name: usb_location(name) for name in names}

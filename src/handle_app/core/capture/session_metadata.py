@@ -57,15 +57,6 @@ def applied_controls(extras: XmlExtras) -> dict[str, int]:
     return {}
 
 
-def device_identity(extras: XmlExtras) -> dict[str, str]:
-    """The attributes of a ``<device_identity>`` of ``extras`` (empty if none)."""
-    for child in extras.children:
-        node = etree.fromstring(child)
-        if node.tag == IDENTITY:
-            return {str(k): str(v) for k, v in node.attrib.items()}
-    return {}
-
-
 def check_granted_rates(infos: Mapping[int, SourceInfo], fps: float, tolerance: float) -> None:
     """Refuse cameras whose driver granted another rate than ``fps``.
 
