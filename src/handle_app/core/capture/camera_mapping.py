@@ -32,10 +32,10 @@ from handle_app.core.session.calibration_index import (
     read_calibration_index,
     write_calibration_index,
 )
+from handle_app.core.session.root import CAMERA_IDS
 from handle_app.core.session.xmlio import XmlExtras
 
 ELEMENT = "camera_devices"
-CAMERA_IDS = (1, 2, 3)
 
 
 @dataclass(frozen=True)

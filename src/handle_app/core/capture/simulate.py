@@ -20,8 +20,8 @@ import re
 from dataclasses import dataclass, field
 
 from handle_app.core.errors import CaptureError
+from handle_app.core.session.root import CAMERA_IDS
 
-CAMERA_IDS = (1, 2, 3)
 _NUMBER = r"[-+]?\d+(?:\.\d*)?"
 _PATTERNS = {
     "stall": re.compile(rf"([123])@({_NUMBER})\+({_NUMBER})"),
@@ -78,7 +78,9 @@ def parse_faults(text: str) -> FaultPlan:
     Raises:
         CaptureError: a fault that is not one of the forms above, or a value out of range.
     """
-    cameras: dict[int, dict[str, object]] = {c: {} for c in CAMERA_IDS}
+    drift_ppm: dict[int, float] = {}
+    fps: dict[int, float] = {}
+    unplug: dict[int, float] = {}
     stalls: dict[int, list[tuple[float, float]]] = {c: [] for c in CAMERA_IDS}
     drops: dict[int, list[tuple[float, int]]] = {c: [] for c in CAMERA_IDS}
     jitter = 0.0
@@ -111,24 +113,24 @@ def parse_faults(text: str) -> FaultPlan:
             ppm = float(groups[1])
             if abs(ppm) >= 100_000:
                 raise CaptureError(f"--simulate {item}: a drift of {ppm:g} ppm is not a clock error")
-            cameras[camera]["drift_ppm"] = ppm
+            drift_ppm[camera] = ppm
         elif kind == "fps":
             rate = float(groups[1])
             if not 0 < rate <= 240:
                 raise CaptureError(f"--simulate {item}: RATE must be 0-240 fps")
-            cameras[camera]["fps"] = rate
+            fps[camera] = rate
         else:  # unplug
             start = float(groups[1])
             if start < 0:
                 raise CaptureError(f"--simulate {item}: START must be >= 0")
-            cameras[camera]["unplug"] = start
+            unplug[camera] = start
     plan = {
         c: CameraFaults(
             stalls=tuple(stalls[c]),
             drops=tuple(drops[c]),
-            drift_ppm=float(cameras[c].get("drift_ppm", 0.0)),  # type: ignore[arg-type]
-            fps=cameras[c].get("fps"),  # type: ignore[arg-type]
-            unplug=cameras[c].get("unplug"),  # type: ignore[arg-type]
+            drift_ppm=drift_ppm.get(c, 0.0),
+            fps=fps.get(c),
+            unplug=unplug.get(c),
         )
         for c in CAMERA_IDS
     }
