@@ -9,10 +9,12 @@ import time
 from pathlib import Path
 
 from handle_app.cli.arguments import jpeg_quality, positive_int, positive_seconds
+from handle_app.cli.exit_codes import ExitCode
 from handle_app.cli.new_folder import removed_on_failure
 from handle_app.core.capture.faults import CameraFault
-from handle_app.core.capture.source import FrameSource
+from handle_app.core.capture.source import FPS, HEIGHT, WIDTH, FrameSource
 from handle_app.core.session import CalibrationSet
+from handle_app.core.session.root import CAMERA_IDS
 
 SOURCES = "v4l2, synthetic or replay:SESSION"
 POLL_SECONDS = 0.1
@@ -106,11 +108,13 @@ def run_list(calibration: Path | None = None) -> int:
     cameras = list_cameras()
     if not cameras:
         print("no cameras found (/dev/video* is empty); plug the cameras in or use --source synthetic")
-        return 1
+        return ExitCode.PROBLEMS
     for camera in cameras:
         print(camera)
     usable = [c for c in cameras if c.usable]
-    for warning in bus_warnings(dict(enumerate((c.usb for c in usable), 1)), width=640, height=480, fps=60):
+    for warning in bus_warnings(
+        dict(enumerate((c.usb for c in usable), 1)), width=WIDTH, height=HEIGHT, fps=FPS
+    ):
         print(f"warning: {warning}")
     folder = calibration or DEFAULT_CALIBRATION
     mapping = read_camera_mapping(folder) if folder.is_dir() else None
@@ -118,7 +122,7 @@ def run_list(calibration: Path | None = None) -> int:
         print(f"camera mapping saved with {folder}:")
         for camera_id, device in sorted(mapping.devices.items()):
             print(f"  camera {camera_id}: {device}")
-    return 0 if len(usable) >= 3 else 1
+    return ExitCode.OK if len(usable) >= 3 else ExitCode.PROBLEMS
 
 
 def run_repair(path: Path) -> int:
@@ -134,7 +138,7 @@ def run_repair(path: Path) -> int:
         kept = repair_frame_list(path / camera.data)
         print(f"{path / camera.data}: {kept} frames listed")
     Session.open(path)
-    return 0
+    return ExitCode.OK
 
 
 def _v4l2_devices(args: argparse.Namespace) -> list[str]:
@@ -159,7 +163,7 @@ def _v4l2_devices(args: argparse.Namespace) -> list[str]:
             )
         if args.save_mapping:
             names = by_path_names()
-            chosen = CameraMapping({c: names.get(p, p) for c, p in zip((1, 2, 3), paths, strict=True)})
+            chosen = CameraMapping({c: names.get(p, p) for c, p in zip(CAMERA_IDS, paths, strict=True)})
             print(f"camera mapping saved in {save_camera_mapping(folder, chosen)}", file=sys.stderr)
         return paths
     if args.save_mapping:
@@ -167,7 +171,7 @@ def _v4l2_devices(args: argparse.Namespace) -> list[str]:
     mapping = read_camera_mapping(folder) if folder.is_dir() else None
     if mapping is not None:
         mapping.resolved()  # every mapped camera plugged in, or which is not
-        return [mapping.devices[c] for c in (1, 2, 3)]
+        return [mapping.devices[c] for c in CAMERA_IDS]
     found = list_cameras()
     usable = sorted((c for c in found if c.usable), key=lambda c: c.name)
     if len(usable) != 3:
@@ -198,12 +202,12 @@ def _sources(args: argparse.Namespace) -> tuple[dict[int, FrameSource], Calibrat
 
         calibration = load_recording_calibration(args.calibration)
         paths = _v4l2_devices(args)
-        locations = {c: usb_location(p) for c, p in zip((1, 2, 3), paths, strict=True)}
-        for warning in bus_warnings(locations, width=640, height=480, fps=60):
+        locations = {c: usb_location(p) for c, p in zip(CAMERA_IDS, paths, strict=True)}
+        for warning in bus_warnings(locations, width=WIDTH, height=HEIGHT, fps=FPS):
             print(f"warning: {warning}", file=sys.stderr)
         controls = _controls(args.control)
         sources: dict[int, FrameSource] = {
-            c: V4L2Camera(p, controls=controls) for c, p in zip((1, 2, 3), paths, strict=True)
+            c: V4L2Camera(p, controls=controls) for c, p in zip(CAMERA_IDS, paths, strict=True)
         }
         return sources, calibration, f"V4L2 cameras {', '.join(paths)}"
     if source == "synthetic":
@@ -312,7 +316,7 @@ def run_record(args: argparse.Namespace) -> int:
         print(f"handle-app: recording stopped: {report.fault}", file=sys.stderr)
     if interrupted:
         raise KeyboardInterrupt
-    return 0 if report.ok and report.complete == report.frame_sets else 1
+    return ExitCode.OK if report.ok and report.complete == report.frame_sets else ExitCode.PROBLEMS
 
 
 def _count_faults_from(sources: dict[int, FrameSource], start: float) -> None:

@@ -38,6 +38,7 @@ from handle_app.core.capture.source import (
 )
 from handle_app.core.errors import CaptureError, SynthError
 from handle_app.core.processes import process_pool
+from handle_app.core.session.root import CAMERA_IDS
 from handle_app.core.synth.motions import FrameContent, Motion, motion_frames
 from handle_app.core.synth.render import render_rig
 from handle_app.core.synth.rig import Rig, thesis_rig
@@ -45,7 +46,6 @@ from handle_app.core.synth.sensor import NOISE_SIGMA, SensorModel, capture_yuyv
 
 CACHE_VERSION = 1
 DEFAULT_LOOP_FRAMES = 60
-CAMERA_IDS = (1, 2, 3)
 
 
 @dataclass(frozen=True, eq=False)
