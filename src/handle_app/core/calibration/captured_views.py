@@ -24,9 +24,11 @@ import cv2
 import numpy as np
 
 from handle_app.core.calibration.checkerboard import BoardSpec, detect_board
-from handle_app.core.calibration.rig import PAIR_CAMERAS, RigCalibrationResult, pair_folders
+from handle_app.core.calibration.rig import RigCalibrationResult, pair_folders
 from handle_app.core.calibration.stereo_pair import PairCalibrationResult
+from handle_app.core.calibration.view_capture import view_file_name
 from handle_app.core.errors import CalibrationError
+from handle_app.core.session.calibration_index import PAIR_CAMERAS
 
 COVERAGE_CELLS = (8, 6)
 """The coverage grid: columns, rows over the image."""
@@ -71,7 +73,7 @@ def delete_view(directory: Path, number: int) -> int:
         CalibrationError: a file cannot be deleted.
     """
     removed = 0
-    name = f"{number:06d}.jpg"
+    name = view_file_name(number)
     for pair in PAIR_CAMERAS:
         for folder in pair_folders(Path(directory), pair):
             path = folder / name
@@ -157,6 +159,11 @@ def _pair_results(
     return {pairs[0]: result}
 
 
+def _view_number(left_image: Path, index: int) -> int:
+    """A calibrated view's number: its images' stem, else its index in the pair."""
+    return int(left_image.stem) if left_image.stem.isdigit() else index
+
+
 def view_errors(
     result: PairCalibrationResult | RigCalibrationResult, pairs: Sequence[int]
 ) -> dict[int, dict[int, ViewError]]:
@@ -168,14 +175,14 @@ def view_errors(
     for pair, pair_result in _pair_results(result, pairs).items():
         left, right = PAIR_CAMERAS[pair]
         for view in pair_result.views:
-            number = int(view.left.stem) if view.left.stem.isdigit() else view.index
+            number = _view_number(view.left, view.index)
             cameras = out.setdefault(number, {})
             for camera, error in ((left, view.left_error), (right, view.right_error)):
                 known = cameras.get(camera)
                 if known is None or known.rms is None or (known.rms < error):
                     cameras[camera] = ViewError(float(error))
         for dropped in pair_result.dropped:
-            number = int(dropped.left.stem) if dropped.left.stem.isdigit() else dropped.index
+            number = _view_number(dropped.left, dropped.index)
             cameras = out.setdefault(number, {})
             for camera in (left, right):
                 cameras[camera] = ViewError(None, dropped.reason)

@@ -32,10 +32,9 @@ from handle_app.core.calibration.stereo_pair import (
     epipolar_errors,
 )
 from handle_app.core.errors import CalibrationError
+from handle_app.core.session.calibration_index import PAIR_CAMERAS
 from handle_app.core.session.stereo import StereoCalibration, write_stereo
 
-PAIR_CAMERAS: dict[int, tuple[int, int]] = {1: (1, 2), 2: (2, 3)}
-"""Pair id -> (left camera, right camera)."""
 STEREO_FILES: dict[int, str] = {1: "p1_stereo.xml", 2: "p2_stereo.xml"}
 MIDDLE_FOCAL_TOLERANCE = 0.01
 MIDDLE_PRINCIPAL_TOLERANCE = 6.0

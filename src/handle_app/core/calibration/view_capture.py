@@ -12,8 +12,14 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from handle_app.core.calibration.checkerboard import list_images
-from handle_app.core.calibration.rig import PAIR_CAMERAS, pair_folders
+from handle_app.core.calibration.rig import pair_folders
 from handle_app.core.errors import CalibrationError
+from handle_app.core.session.calibration_index import PAIR_CAMERAS
+
+
+def view_file_name(number: int) -> str:
+    """``000012.jpg``: the images of view ``number``, in every folder of its pairs."""
+    return f"{number:06d}.jpg"
 
 
 def pair_view_counts(directory: Path) -> dict[int, int]:
@@ -52,7 +58,7 @@ def store_pair_views(directory: Path, images: Mapping[int, Path], pairs: Sequenc
         if missing:
             raise CalibrationError(f"pair {pair}: no image of camera {missing[0]} in this capture")
     number = next_view_number(directory)
-    name = f"{number:06d}.jpg"
+    name = view_file_name(number)
     written: list[Path] = []
     try:
         data = {c: Path(images[c]).read_bytes() for pair in pairs for c in PAIR_CAMERAS[pair]}
