@@ -43,9 +43,4 @@ def run_gui(args: argparse.Namespace) -> int:
     from handle_app.gui.app import run  # noqa: PLC0415
     from handle_app.gui.placeholders import TabName  # noqa: PLC0415
 
-    return run(
-        session=getattr(args, "session", None),
-        tab=TabName(getattr(args, "tab", "viewer")),
-        frame=getattr(args, "frame", None),
-        screenshot=getattr(args, "screenshot", None),
-    )
+    return run(session=args.session, tab=TabName(args.tab), frame=args.frame, screenshot=args.screenshot)

@@ -1,4 +1,4 @@
-"""A one-line progress bar on stderr (only when stderr is a terminal, unless forced)."""
+"""A one-line progress bar on stderr (drawn only when its stream is a terminal)."""
 
 from __future__ import annotations
 
