@@ -47,7 +47,7 @@ def test_a_frame_costs_one_small_write_however_long_the_list(tmp_path: Path) -> 
     grown = path.stat().st_size - before
     assert grown == len(path.read_bytes().splitlines()[-2]) + 1  # just the new line
     assert len(frames._tail) == TAIL_FRAMES
-    frames.close(compact=False)
+    frames.close()
 
 
 def test_a_torn_list_is_cut_back_to_its_last_whole_frame(tmp_path: Path) -> None:
@@ -55,7 +55,7 @@ def test_a_torn_list_is_cut_back_to_its_last_whole_frame(tmp_path: Path) -> None
     frames = GrowingFrameList(path, 3)
     for index in range(10):
         frames.add(_record(index))
-    frames.close(compact=False)
+    frames.close()
     whole = path.read_bytes()
     assert repair_frame_list(path) == 10 and path.read_bytes() == whole  # whole: untouched
     path.write_bytes(whole[: -len(FOOTER) - 20])  # a power cut in the middle of the last write

@@ -27,8 +27,8 @@ from pathlib import Path
 from lxml import etree
 
 from handle_app.core.errors import SessionError
-from handle_app.core.session import CameraFrames, FrameRecord
-from handle_app.core.session.frames import frame_element, write_camera_frames
+from handle_app.core.session import FrameRecord
+from handle_app.core.session.frames import frame_element
 from handle_app.core.session.xmlio import XML_DECLARATION, fsync_directory, write_bytes_atomic
 
 FOOTER = b"</data>\n"
@@ -39,6 +39,10 @@ _FRAME_LINE = re.compile(rb"^\s*<frame\b[^>]*/>\s*$")
 
 def _index(record: FrameRecord) -> int:
     return record.index
+
+
+def _header(camera: int) -> bytes:
+    return XML_DECLARATION + f'<data camera="{camera}">\n'.encode()
 
 
 def frame_line(record: FrameRecord) -> bytes:
@@ -60,7 +64,7 @@ class GrowingFrameList:
         self.count = 0
         self._tail: deque[tuple[int, int, bytes]] = deque(maxlen=TAIL_FRAMES)  # (index, offset, line)
         self._records: list[FrameRecord] = []
-        header = XML_DECLARATION + f'<data camera="{camera}">\n'.encode()
+        header = _header(camera)
         self._fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_TRUNC, 0o666)
         os.write(self._fd, header + FOOTER)
         self._end = len(header)  # where the closing tag starts
@@ -108,7 +112,7 @@ class GrowingFrameList:
         self._write_all()
 
     def _write_all(self) -> None:
-        header = XML_DECLARATION + f'<data camera="{self.camera}">\n'.encode()
+        header = _header(self.camera)
         lines = [frame_line(r) for r in self._records]
         os.pwrite(self._fd, header + b"".join(lines) + FOOTER, 0)
         position = len(header)
@@ -124,11 +128,9 @@ class GrowingFrameList:
         """Make what is listed durable (``fsync``)."""
         os.fsync(self._fd)
 
-    def close(self, *, compact: bool = True) -> None:
-        """Stop appending; with ``compact`` the file is written once more whole and atomically.
-
-        Safe to call twice.
-        """
+    def close(self) -> None:
+        """Stop appending: the file is fsynced and closed as it is (the contract's data.xml
+        already; rewriting it would cost seconds after an hour). Safe to call twice."""
         if self._fd < 0:
             return
         try:
@@ -136,8 +138,6 @@ class GrowingFrameList:
         finally:
             os.close(self._fd)
             self._fd = -1
-        if compact:
-            write_camera_frames(self.path, CameraFrames(camera=self.camera, frames=list(self._records)))
 
     @property
     def records(self) -> list[FrameRecord]:

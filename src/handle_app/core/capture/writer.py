@@ -116,12 +116,10 @@ class SessionWriter:
             self._close_lists()
 
     def _close_lists(self) -> None:
-        # each list is the contract's data.xml already (valid, in index order): it is
-        # fsynced and closed, not rewritten (a rewrite would cost seconds after an hour)
         for camera, frame_list in self._lists.items():
             try:
                 with self._lock:
-                    frame_list.close(compact=False)
+                    frame_list.close()
             except OSError as error:
                 self._fail(f"writing {frame_list.path.name} of camera {camera} failed", error)
             self.session.frames[camera].frames = frame_list.records
