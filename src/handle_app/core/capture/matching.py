@@ -154,31 +154,12 @@ class SlotMatcher:
         with self._lock:
             return self._grid()[1] if self.anchored else self.nominal_period
 
-    def camera_period(self, camera: int) -> float:
-        """Camera ``camera``'s fitted frame interval, seconds."""
-        with self._lock:
-            return self._cadence[camera].period
-
     def _grid(self) -> tuple[float, float]:
         """``(A, B)``: slot ``s`` is at ``A + B s`` (the mean of the cameras' fitted lines)."""
         n = len(self.cameras)
         start = sum(self._cadence[c].predict(-self._offset[c]) for c in self.cameras) / n
         period = sum(self._cadence[c].period for c in self.cameras) / n
         return start, period
-
-    @property
-    def anchor(self) -> float | None:
-        """The time of slot 0 (absolute seconds), None before the grid is fixed."""
-        with self._lock:
-            return self._grid()[0] if self.anchored else None
-
-    def slot_time(self, slot: int) -> float:
-        """The grid time of slot ``slot`` (absolute seconds)."""
-        with self._lock:
-            if not self.anchored:
-                raise RuntimeError("the grid is not anchored yet")
-            start, period = self._grid()
-            return start + slot * period
 
     def slot_at(self, time: float) -> int:
         """The first slot whose grid time is at or after ``time``."""

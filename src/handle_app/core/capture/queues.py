@@ -71,8 +71,3 @@ class BoundedQueue(Generic[T]):
     def stats(self) -> QueueStats:
         """Depth, high-water mark and capacity now."""
         return QueueStats(self._queue.qsize(), self._high_water, self.capacity)
-
-    def reset_high_water(self) -> None:
-        """Start the high-water mark again."""
-        with self._lock:
-            self._high_water = self._queue.qsize()

@@ -71,7 +71,6 @@ class SessionWriter:
         self.unlisted = 0  # images written but not in data.xml (listing them failed)
         self.busy_seconds = 0.0  # wall time spent writing (images, lists, fsyncs, report)
         self.cpu_seconds = 0.0  # CPU time of the writer thread
-        self.flushes = 0
         self._lists = {
             c: GrowingFrameList(session.path / session.description.camera(c).data, c) for c in session.frames
         }
@@ -167,7 +166,6 @@ class SessionWriter:
                 frame_list.sync()
             if self._report is not None:
                 write_bytes_atomic(self.session.path / REPORT_FILE, self._report())
-            self.flushes += 1
         except OSError as error:
             self._fail("updating the frame lists failed", error)
 
