@@ -191,7 +191,9 @@ def run_calibrate_thresholds(args: argparse.Namespace) -> int:
         threshold_report,
         write_threshold_calibration,
     )
+    from handle_app.core.session.xmlio import check_write_target  # noqa: PLC0415
 
+    check_write_target(args.output)  # before the work, not after it
     options = ThresholdOptions(
         roi_size=args.roi,
         hue_offset=args.hue_offset,

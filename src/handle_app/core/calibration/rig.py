@@ -34,6 +34,7 @@ from handle_app.core.calibration.stereo_pair import (
 from handle_app.core.errors import CalibrationError
 from handle_app.core.session.calibration_index import PAIR_CAMERAS
 from handle_app.core.session.stereo import StereoCalibration, write_stereo
+from handle_app.core.session.xmlio import check_write_target
 
 STEREO_FILES: dict[int, str] = {1: "p1_stereo.xml", 2: "p2_stereo.xml"}
 MIDDLE_FOCAL_TOLERANCE = 0.01
@@ -212,12 +213,16 @@ def write_rig_calibration(directory: Path, result: RigCalibrationResult) -> tupl
 
     Raises:
         CalibrationError: the result did not pass (neither file is written).
+        OutputTargetError: a file's place holds a folder, device, FIFO or link (neither
+            file is written).
     """
     if not result.ok:
         raise CalibrationError(result.failure())
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     paths = (directory / STEREO_FILES[1], directory / STEREO_FILES[2])
+    for path in paths:  # both first: neither is written where one is refused
+        check_write_target(path)
     for pair, path in zip((1, 2), paths, strict=True):
         write_stereo(path, result.final[pair])
     return paths
