@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
 from handle_app.cli.exit_codes import ExitCode
+from handle_app.cli.session_commands import stereo_parameters
 from handle_app.core.errors import BatchError
 
 if TYPE_CHECKING:
@@ -98,7 +99,6 @@ def run_batch_command(args: argparse.Namespace) -> int:
     from handle_app.core.batch.batch import BatchEngine, BatchOptions, run_batch  # noqa: PLC0415  (heavy)
     from handle_app.core.pipeline.runner import ProcessingOptions  # noqa: PLC0415
     from handle_app.core.session.xmlio import check_write_target  # noqa: PLC0415
-    from handle_app.core.stereo.parameters import PairScheme, StereoParameters  # noqa: PLC0415
 
     if args.scheduler is not None and args.engine == BatchEngine.PROCESSES.value:
         raise BatchError("--scheduler runs the batch on Dask; leave out --engine processes")
@@ -108,9 +108,7 @@ def run_batch_command(args: argparse.Namespace) -> int:
         processing=ProcessingOptions(
             workers=args.workers,
             overwrite=args.overwrite,
-            stereo=StereoParameters(
-                scheme=PairScheme.THESIS_PAIRS if args.thesis_pairs else PairScheme.ALL_CAMERAS
-            ),
+            stereo=stereo_parameters(args),
         ),
         engine=BatchEngine(args.engine) if args.engine else BatchEngine.PROCESSES,
         scheduler=args.scheduler,

@@ -5,10 +5,14 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from handle_app.cli.exit_codes import ExitCode
 from handle_app.cli.progress import ProgressBar
 from handle_app.core.session import Session, Severity
+
+if TYPE_CHECKING:
+    from handle_app.core.stereo.parameters import StereoParameters
 
 MAX_LISTED = 10
 
@@ -142,6 +146,13 @@ def run_check(args: argparse.Namespace) -> int:
     return ExitCode.PROBLEMS if has_findings else ExitCode.OK
 
 
+def stereo_parameters(args: argparse.Namespace) -> StereoParameters:
+    """The stereo stage ``--thesis-pairs`` asks for (``process`` and ``batch``)."""
+    from handle_app.core.stereo.parameters import PairScheme, StereoParameters  # noqa: PLC0415
+
+    return StereoParameters(scheme=PairScheme.THESIS_PAIRS if args.thesis_pairs else PairScheme.ALL_CAMERAS)
+
+
 def run_process(args: argparse.Namespace) -> int:
     """Run ``process``: validate, process every frame set, print the summary."""
     from handle_app.core.pipeline.runner import (  # noqa: PLC0415  (keeps `check` light)
@@ -149,16 +160,13 @@ def run_process(args: argparse.Namespace) -> int:
         ProcessingOptions,
         process_session,
     )
-    from handle_app.core.stereo.parameters import PairScheme, StereoParameters  # noqa: PLC0415
 
     session, _has_findings = open_and_report(args.session)
     options = ProcessingOptions(
         workers=args.workers,
         frames=FrameRange.parse(args.frames) if args.frames else FrameRange(),
         overwrite=args.overwrite,
-        stereo=StereoParameters(
-            scheme=PairScheme.THESIS_PAIRS if args.thesis_pairs else PairScheme.ALL_CAMERAS
-        ),
+        stereo=stereo_parameters(args),
     )
     bar = ProgressBar(f"processing {session.description.name}")
     try:
