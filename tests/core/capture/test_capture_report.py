@@ -14,7 +14,7 @@ from handle_app.core.capture.stats import CameraStats
 
 def _stats(camera: int, written: int, error: str | None = None) -> CameraStats:
     return CameraStats(
-        camera, f"/dev/video{camera}", written, written, written, 0, 0, 0, 0, 0, 60.0, 1.0, 0, 0, error
+        camera, f"/dev/video{camera}", written, written, written, 0, 0, 0, 0, 0, 60.0, 1.0, 0, error=error
     )
 
 

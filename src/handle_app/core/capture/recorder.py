@@ -157,7 +157,6 @@ class _Camera:
             self.max_deviation = 0.0
             self.last_index = -1
             self.drops.sequence_drops = self.drops.timestamp_drops = 0
-            self.pending.reset_high_water()
 
     def stats(self) -> CameraStats:
         with self.lock:
@@ -175,7 +174,6 @@ class _Camera:
                 measured_fps=self.watchdog.measured_fps,
                 max_deviation_ms=self.max_deviation * 1e3,
                 pending=self.pending.value,
-                pending_high_water=self.pending.high_water,
                 error=self.error,
                 state=self.watchdog.state.value,
             )

@@ -40,7 +40,6 @@ class CameraStats:
         measured_fps: from the kernel timestamps of the last frames (0 before two).
         max_deviation_ms: largest distance of a frame from its slot's tick (sync).
         pending: its frames waiting to be encoded or written.
-        pending_high_water: the most that ever waited.
         error: why the camera stopped, None while it runs.
         state: what the watchdog makes of it (``running``, ``stalled`` ...).
     """
@@ -58,7 +57,6 @@ class CameraStats:
     measured_fps: float
     max_deviation_ms: float
     pending: int
-    pending_high_water: int
     error: str | None = None
     state: str = "running"
 
@@ -141,25 +139,18 @@ class RateMeter:
 
 
 class PendingCounter:
-    """Items of one camera in the pipeline, and the most there ever were (thread-safe)."""
+    """Items of one camera in the pipeline (thread-safe)."""
 
     def __init__(self) -> None:
         self._lock = threading.Lock()
         self.value = 0
-        self.high_water = 0
 
     def add(self, n: int = 1) -> None:
         """``n`` more items."""
         with self._lock:
             self.value += n
-            self.high_water = max(self.high_water, self.value)
 
     def remove(self, n: int = 1) -> None:
         """``n`` items left the pipeline."""
         with self._lock:
             self.value -= n
-
-    def reset_high_water(self) -> None:
-        """Start the high-water mark again from the current value."""
-        with self._lock:
-            self.high_water = self.value
