@@ -255,6 +255,7 @@ def run_record(args: argparse.Namespace) -> int:
     if args.repair is not None:
         return run_repair(args.repair)
     from handle_app.core.capture.recorder import Recorder, RecorderOptions  # noqa: PLC0415
+    from handle_app.core.capture.synthetic import count_faults_from  # noqa: PLC0415
     from handle_app.core.errors import CaptureError  # noqa: PLC0415
     from handle_app.core.session import Session  # noqa: PLC0415
 
@@ -274,7 +275,7 @@ def run_record(args: argparse.Namespace) -> int:
         with Recorder(sources, options=options) as recorder:
             recorder.start_session(args.output, calibration, description=f"recorded from {what}")
             started = time.monotonic()
-            _count_faults_from(sources, recorder.session_start)
+            count_faults_from(sources, recorder.session_start)
             try:
                 while recorder.fault is None and not recorder.sources_ended:
                     elapsed = time.monotonic() - started
@@ -317,15 +318,6 @@ def run_record(args: argparse.Namespace) -> int:
     if interrupted:
         raise KeyboardInterrupt
     return ExitCode.OK if report.ok and report.complete == report.frame_sets else ExitCode.PROBLEMS
-
-
-def _count_faults_from(sources: dict[int, FrameSource], start: float) -> None:
-    """Simulated faults count their times from the recording's start."""
-    from handle_app.core.capture.synthetic import SyntheticCamera  # noqa: PLC0415
-
-    for source in sources.values():
-        if isinstance(source, SyntheticCamera):
-            source.clock.epoch = start
 
 
 def _show_faults(faults: tuple[CameraFault, ...], shown: dict[int, bool], interactive: bool) -> None:

@@ -10,8 +10,9 @@
     drop=CAM@START+FRAMES     camera CAM loses FRAMES frames from START, with a counter gap
     unplug=CAM@START          camera CAM is unplugged at START (reads fail with ENODEV)
 
-Times are seconds after the cameras start streaming (a recording starts within about
-0.1 s of that).
+Times are seconds after the recording started where the cameras are told when that was
+(:func:`~handle_app.core.capture.synthetic.count_faults_from`, as ``record`` does), else
+after the cameras started streaming.
 """
 
 from __future__ import annotations

@@ -32,6 +32,7 @@ from handle_app.core.capture.source import (
     ControlInfo,
     ControlKind,
     Frame,
+    FrameSource,
     SharedClock,
     SourceInfo,
     wait_until,
@@ -421,3 +422,11 @@ def synthetic_cameras(
         )
         for c in CAMERA_IDS
     }
+
+
+def count_faults_from(sources: Mapping[int, FrameSource], start: float) -> None:
+    """Make the simulated faults of the synthetic cameras among ``sources`` count their
+    times from ``start`` (absolute seconds on the recording clock: the session's start)."""
+    for source in sources.values():
+        if isinstance(source, SyntheticCamera):
+            source.clock.epoch = start
