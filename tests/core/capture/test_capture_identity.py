@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import shutil
 from pathlib import Path
 
@@ -78,3 +79,31 @@ def test_the_mapping_travels_with_the_calibration_into_every_session(tmp_path: P
         mapping.resolved()
     with pytest.raises(CaptureError, match="names one device twice"):
         CameraMapping({1: "x", 2: "x", 3: "y"})
+
+
+@pytest.mark.parametrize(
+    ("cameras", "problem"),
+    [
+        ('<camera id="one" device="/dev/a"/>', "no number"),
+        ('<camera id="1" device="/dev/a"/><camera id="2" device="/dev/b"/>', "needs cameras 1, 2 and 3"),
+        (
+            '<camera id="1" device="/dev/a"/><camera id="2" device="/dev/a"/>'
+            '<camera id="3" device="/dev/c"/>',
+            "names one device twice",
+        ),
+    ],
+)
+def test_a_broken_saved_mapping_names_its_file_and_the_fix(
+    tmp_path: Path, cameras: str, problem: str
+) -> None:
+    folder = tmp_path / "rig"
+    shutil.copytree(DEFAULT_CALIBRATION, folder)
+    save_camera_mapping(folder, CameraMapping({1: "/dev/a", 2: "/dev/b", 3: "/dev/c"}))
+    index = folder / "calibration.xml"
+    text = index.read_text()
+    start, end = text.index("<camera_devices>"), text.index("</camera_devices>")
+    index.write_text(text[: start + len("<camera_devices>")] + cameras + text[end:])
+    with pytest.raises(
+        CaptureError, match=rf"{re.escape(str(index))}: <camera_devices>.*{problem}.*--save-mapping"
+    ):
+        read_camera_mapping(folder)

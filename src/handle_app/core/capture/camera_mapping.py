@@ -77,22 +77,35 @@ def _index(directory: Path) -> CalibrationIndex:
     return read_calibration_index(path, str(path)) if path.is_file() else CalibrationIndex()
 
 
-def mapping_from_extras(extras: XmlExtras) -> CameraMapping | None:
-    """The ``<camera_devices>`` among a calibration.xml's extras, None if there is none."""
+def mapping_from_extras(extras: XmlExtras, *, source: str = INDEX_FILE) -> CameraMapping | None:
+    """The ``<camera_devices>`` among the extras of the calibration.xml ``source``, None if
+    there is none.
+
+    Raises:
+        CaptureError: the element is not a mapping of cameras 1, 2, 3 to three devices;
+            the message names ``source`` and how to save the mapping again.
+    """
+    fix = "save the mapping again (handle-app record --devices A,B,C --save-mapping)"
     for child in extras.children:
         node = etree.fromstring(child)
         if node.tag == ELEMENT:
             try:
                 devices = {int(c.get("id", "0")): c.get("device", "") for c in node.iter("camera")}
+                return CameraMapping(devices)
             except ValueError:
-                raise CaptureError(f"{INDEX_FILE}: <{ELEMENT}> has a camera id that is no number") from None
-            return CameraMapping(devices)
+                raise CaptureError(f"{source}: <{ELEMENT}>: a camera id is no number; {fix}") from None
+            except CaptureError as error:
+                raise CaptureError(f"{source}: <{ELEMENT}>: {error}; {fix}") from None
     return None
 
 
 def read_camera_mapping(directory: Path) -> CameraMapping | None:
-    """The mapping saved with the calibration in ``directory``, None if none is."""
-    return mapping_from_extras(_index(directory).extras)
+    """The mapping saved with the calibration in ``directory``, None if none is.
+
+    Raises:
+        CaptureError: the saved mapping is broken (see :func:`mapping_from_extras`).
+    """
+    return mapping_from_extras(_index(directory).extras, source=str(Path(directory) / INDEX_FILE))
 
 
 def mapping_extras(extras: XmlExtras, mapping: CameraMapping) -> XmlExtras:
