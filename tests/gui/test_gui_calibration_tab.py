@@ -189,6 +189,8 @@ def test_the_report_puts_findings_first_and_saving_asks_and_confirms(
     qtbot.waitUntil(lambda: len(tab.strip.numbers) > 10, timeout=60000)
     tab.calibrate_button.click()
     qtbot.waitUntil(lambda: tab.result is not None, timeout=60000)
+    assert tab.work_progress.step == "pair 1: checks" and tab.work_progress.done == tab.work_progress.total
+    assert not tab.work_progress.isVisible()
     assert tab.findings_label.text().startswith("<b style='color:#2a2'>PASSED")
     rows = [tab.strip.list.item(i).text() for i in range(tab.strip.list.count())]
     pair_1 = [r for info, r in zip(tab.captured, rows, strict=True) if 1 in info.view.pairs]
@@ -208,14 +210,33 @@ def test_the_report_puts_findings_first_and_saving_asks_and_confirms(
     shoot(tab, "calibration")
 
 
-def test_a_calibration_can_be_cancelled(qtbot, setup, tmp_path: Path) -> None:
+def test_a_calibration_shows_its_steps_and_time_left_and_cancels_writing_nothing(
+    qtbot, setup, tmp_path: Path
+) -> None:
+    tab, session, shown = setup
+    shutil.copytree(BOARD_VIEWS, tmp_path / "board")
+    tab.set_folder(tmp_path / "board")
+    before = (session.path / "p1_stereo.xml").read_bytes()
+    tab.calibrate_button.click()
+    assert tab.calibrate_button.text() == "Cancel calibration" and tab.work_progress.isVisible()
+    qtbot.waitUntil(lambda: "left" in tab.work_progress.text, timeout=30000)
+    text = tab.work_progress.text
+    assert text.startswith("finding the board in pair_1/cam_") and "elapsed" in text and " of " in text
+    tab.work_progress.cancel_button.click()  # stops at the end of the step
+    assert "cancelling" in tab.work_progress.text
+    qtbot.waitUntil(lambda: tab.calibrating is None, timeout=60000)
+    assert "cancelled" in tab.report.toPlainText() and tab.result is None
+    assert tab.calibrate_button.text() == "Calibrate" and not tab.save_button.isEnabled() and not shown
+    assert not tab.work_progress.isVisible()
+    assert (session.path / "p1_stereo.xml").read_bytes() == before
+
+
+def test_the_calibrate_button_cancels_a_calibration_that_runs(qtbot, setup, tmp_path: Path) -> None:
     tab, _session, shown = setup
     shutil.copytree(BOARD_VIEWS, tmp_path / "board")
     tab.set_folder(tmp_path / "board")
     tab.calibrate_button.click()
-    assert tab.calibrate_button.text() == "Cancel calibration"
-    qtbot.waitUntil(lambda: "calibrating" in tab.report.toPlainText(), timeout=5000)
+    qtbot.waitUntil(lambda: tab.work_progress.step != "", timeout=30000)
     tab.calibrate_button.click()  # cancels
     qtbot.waitUntil(lambda: tab.calibrating is None, timeout=60000)
-    assert "cancelled" in tab.report.toPlainText() and tab.result is None
-    assert tab.calibrate_button.text() == "Calibrate" and not tab.save_button.isEnabled() and not shown
+    assert "cancelled" in tab.report.toPlainText() and tab.result is None and not shown

@@ -57,6 +57,10 @@ class OutputTargetError(HandleError):
     file, a missing folder, no permission); nothing was written."""
 
 
+class CancelledError(HandleError):
+    """The user stopped a long job; it stopped at a step boundary and wrote nothing."""
+
+
 class CalibrationError(HandleError):
     """A calibration could not be computed or failed its checks (nothing was written)."""
 

@@ -19,7 +19,8 @@ from typing import Any
 from PySide6.QtCore import QObject, QRunnable, QThreadPool, Signal
 from PySide6.QtWidgets import QMessageBox, QWidget
 
-from handle_app.core.errors import HandleError
+from handle_app.core.errors import CancelledError, HandleError
+from handle_app.core.progress import Steps
 
 
 class ErrorSink(QObject):
@@ -56,6 +57,13 @@ class WorkContext:
         """Report ``done`` of ``total`` steps (thread-safe: a queued signal)."""
         self._signals.progress.emit(int(done), int(total))
 
+    def steps(self, job: str) -> Steps:
+        """The core's step counter for ``job`` ("the calibration"), reporting here: its counts
+        as :meth:`progress`, each step's name as the ``step`` signal, stopping where asked."""
+        return Steps(
+            job, progress=self.progress, stop_requested=self.stop_requested, step=self._signals.step.emit
+        )
+
     def stop_requested(self) -> bool:
         """The user asked to cancel."""
         return self._stop.is_set()
@@ -69,6 +77,10 @@ class WorkerSignals(QObject):
     """A worker's signals (a ``QRunnable`` is no ``QObject``)."""
 
     progress = Signal(int, int)
+    step = Signal(str)
+    """The step that begins (from the core's :class:`~handle_app.core.progress.Steps`)."""
+    cancelled = Signal()
+    """The function stopped where the user asked (:class:`CancelledError`): no error, no result."""
     succeeded = Signal(object)
     failed = Signal(object)
     finished = Signal()
@@ -89,6 +101,11 @@ class Worker(QRunnable):
         """Qt calls this on the pool thread."""
         try:
             result = self._function(self.context)
+        except CancelledError as error:
+            if self.context.stop_requested():
+                self.signals.cancelled.emit()
+            else:  # nobody asked: a bug, shown as such
+                self.signals.failed.emit(error)
         except BaseException as error:
             self.signals.failed.emit(error)
         else:
@@ -121,13 +138,20 @@ class WorkerPool(QObject):
         on_success: Callable[[Any], None] | None = None,
         on_progress: Callable[[int, int], None] | None = None,
         on_finished: Callable[[], None] | None = None,
+        on_step: Callable[[str], None] | None = None,
+        on_cancelled: Callable[[], None] | None = None,
     ) -> Worker:
-        """Run ``worker``; its error goes to the sink, titled with the worker's title."""
+        """Run ``worker``; its error goes to the sink, titled with the worker's title (a cancel
+        the user asked for is no error: ``on_cancelled``)."""
         self._running.add(worker)
         if on_success is not None:
             worker.signals.succeeded.connect(on_success)
         if on_progress is not None:
             worker.signals.progress.connect(on_progress)
+        if on_step is not None:
+            worker.signals.step.connect(on_step)
+        if on_cancelled is not None:
+            worker.signals.cancelled.connect(on_cancelled)
         worker.signals.failed.connect(lambda error: self.sink.report(error, title=worker.title))
         worker.signals.finished.connect(lambda: self._running.discard(worker))
         if on_finished is not None:

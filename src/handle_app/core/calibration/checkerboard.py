@@ -33,6 +33,7 @@ import cv2
 import numpy as np
 
 from handle_app.core.errors import CalibrationError, ImageError
+from handle_app.core.progress import Steps
 
 IMAGE_SUFFIXES = frozenset({".jpg", ".jpeg", ".png", ".bmp", ".tif", ".tiff", ".pgm", ".ppm"})
 """File suffixes (lower case) taken for calibration images."""
@@ -319,31 +320,40 @@ def detect_folder(
     *,
     detector: BoardDetector = BoardDetector.CLASSIC,
     image_size: tuple[int, int] | None = None,
+    steps: Steps | None = None,
 ) -> ViewFolder:
     """Detect the board in every image of ``folder`` (sorted by file name).
 
     Args:
         image_size: (width, height) every image must have; None: that of the first.
+        steps: counts one unit per image; may stop between images.
 
     Raises:
         CalibrationError: no images, or images of different sizes (named).
         ImageError: an image cannot be decoded.
+        CancelledError: ``steps`` was asked to stop.
     """
+    folder = Path(folder)
     paths = list_images(folder)
+    counted = steps or Steps()
     detections: list[BoardDetection] = []
     size = image_size
     first = None
-    for path in paths:
-        gray = read_gray(path)
-        this_size = (int(gray.shape[1]), int(gray.shape[0]))
-        if size is None:
-            size, first = this_size, path
-        elif this_size != size:
-            against = f"{first.name} is" if first is not None else "the other camera's images are"
-            raise CalibrationError(
-                f"{path}: image is {this_size[0]}x{this_size[1]} but {against} {size[0]}x{size[1]}; "
-                "every calibration image must have the same size (nothing was written)"
-            )
-        detections.append(detect_board(gray, board, image=path, detector=detector))
+    with counted.part(len(paths)):
+        counted.begin(f"finding the board in {folder.parent.name}/{folder.name} ({len(paths)} images)")
+        for path in paths:
+            counted.stop_point()
+            gray = read_gray(path)
+            this_size = (int(gray.shape[1]), int(gray.shape[0]))
+            if size is None:
+                size, first = this_size, path
+            elif this_size != size:
+                against = f"{first.name} is" if first is not None else "the other camera's images are"
+                raise CalibrationError(
+                    f"{path}: image is {this_size[0]}x{this_size[1]} but {against} {size[0]}x{size[1]}; "
+                    "every calibration image must have the same size (nothing was written)"
+                )
+            detections.append(detect_board(gray, board, image=path, detector=detector))
+            counted.advance()
     assert size is not None
-    return ViewFolder(Path(folder), size, detections)
+    return ViewFolder(folder, size, detections)

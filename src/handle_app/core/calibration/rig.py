@@ -23,15 +23,17 @@ from pathlib import Path
 
 import numpy as np
 
-from handle_app.core.calibration.checkerboard import BoardDetector, BoardSpec
+from handle_app.core.calibration.checkerboard import BoardDetector, BoardSpec, list_images
 from handle_app.core.calibration.multiview import MultiviewResult, refine_rig
 from handle_app.core.calibration.stereo_pair import (
     PairCalibrationResult,
     PairOptions,
     calibrate_pair_folders,
     epipolar_errors,
+    pair_units,
 )
 from handle_app.core.errors import CalibrationError
+from handle_app.core.progress import Steps
 from handle_app.core.session.calibration_index import PAIR_CAMERAS
 from handle_app.core.session.stereo import StereoCalibration, write_stereo
 from handle_app.core.session.xmlio import check_write_target
@@ -158,12 +160,19 @@ def calibrate_rig(
     board: BoardSpec,
     options: RigOptions | None = None,
     detector: BoardDetector = BoardDetector.CLASSIC,
+    steps: Steps | None = None,
 ) -> RigCalibrationResult:
     """Calibrate both pairs from ``directory`` in the rig layout (module docstring).
+
+    Args:
+        steps: counts each pair's :func:`pair_units`, one unit for the middle camera's
+            check and, with the three-camera refinement, two per view of pair 1; may stop
+            between images and between steps.
 
     Raises:
         CalibrationError: a pair folder is missing, or a pair's input is bad (see
             :func:`calibrate_pair_folders`).
+        CancelledError: ``steps`` was asked to stop (nothing was computed).
     """
     options = options or RigOptions()
     directory = Path(directory)
@@ -174,6 +183,16 @@ def calibrate_rig(
                     f"{folder}: missing; a rig folder holds pair_1/cam_1, pair_1/cam_2, pair_2/cam_2 and "
                     "pair_2/cam_3 (nothing was written)"
                 )
+    views = {pair: len(list_images(pair_folders(directory, pair)[0])) for pair in (1, 2)}
+    counted = steps or Steps()
+    multiview_units = 2 * views[1] if options.multiview else 0
+    with counted.part(pair_units(views[1]) + pair_units(views[2]) + 1 + multiview_units):
+        return _calibrate_rig(directory, board=board, options=options, detector=detector, steps=counted)
+
+
+def _calibrate_rig(
+    directory: Path, *, board: BoardSpec, options: RigOptions, detector: BoardDetector, steps: Steps
+) -> RigCalibrationResult:
     pairs = {
         pair: calibrate_pair_folders(
             *pair_folders(directory, pair),
@@ -181,15 +200,19 @@ def calibrate_rig(
             options=options.pair,
             detector=detector,
             label=f"pair {pair}",
+            steps=steps,
         )
         for pair in (1, 2)
     }
     result = RigCalibrationResult(pairs=pairs)
     if not all(p.ok for p in pairs.values()):
         return result
+    steps.begin("camera 2 in both pairs: does it agree with itself?")
     check_middle_camera(result, options)
+    steps.advance()
     result.final = {pair: p.calibration for pair, p in pairs.items() if p.calibration is not None}
     if options.multiview and not result.problems:
+        steps.begin("three-camera refinement")
         first, second = pairs[1], pairs[2]
         assert first.calibration is not None and second.calibration is not None
         multiview = refine_rig(

@@ -42,9 +42,11 @@ from handle_app.core.calibration.checkerboard import (
     BoardSpec,
     ViewFolder,
     detect_folder,
+    list_images,
 )
 from handle_app.core.calibration.corner_order import check_corner_order
 from handle_app.core.errors import CalibrationError
+from handle_app.core.progress import Steps
 from handle_app.core.session.stereo import StereoCalibration, write_stereo
 
 MAX_VIEW_ERROR = 1.0
@@ -55,6 +57,15 @@ MIN_COVERAGE = 0.35
 """Fraction of the image the board corners should cover; less gives a warning."""
 LISTED_NAMES = 8
 """How many file names an error message lists before '...'."""
+CALIBRATION_UNITS_PER_VIEW = 4
+"""Progress units of :func:`calibrate_pair` per view: both cameras' intrinsics (2), the
+stereo step (1), the joint refinement (1); the checks count one unit more."""
+
+
+def pair_units(views: int) -> int:
+    """Progress units of a pair calibration of ``views`` views from its two folders: the
+    board detection in each image (2 per view), then :func:`calibrate_pair`."""
+    return (2 + CALIBRATION_UNITS_PER_VIEW) * views + 1
 
 
 @dataclass(frozen=True)
@@ -412,6 +423,7 @@ def calibrate_pair(
     image_size: tuple[int, int],
     options: PairOptions | None = None,
     label: str = "stereo pair",
+    steps: Steps | None = None,
 ) -> PairCalibrationResult:
     """Calibrate a stereo pair from its views' board detections (see the module docstring).
 
@@ -419,13 +431,27 @@ def calibrate_pair(
         left, right: one detection per view and camera, paired by position.
         board: the board (object points).
         image_size: (width, height) of both cameras' images.
+        steps: counts :data:`CALIBRATION_UNITS_PER_VIEW` units per view and one for the
+            checks; may stop between the steps.
 
     Raises:
         CalibrationError: bad input that leaves nothing to calibrate: different
             numbers of left and right images, a board found in no view, fewer than
             ``min_views`` views with the board in both images.
+        CancelledError: ``steps`` was asked to stop.
     """
-    options = options or PairOptions()
+    counted = steps or Steps()
+    with counted.part(CALIBRATION_UNITS_PER_VIEW * len(left) + 1):
+        return _calibrate_pair(
+            left, right, board=board, image_size=image_size, options=options or PairOptions(), label=label,
+            steps=counted,
+        )  # fmt: skip
+
+
+def _calibrate_pair(
+    left: list[BoardDetection], right: list[BoardDetection], *, board: BoardSpec, image_size: tuple[int, int],
+    options: PairOptions, label: str, steps: Steps,
+) -> PairCalibrationResult:  # fmt: skip
     usable = _check_views(left, right, board, options.min_views, label)
     result = PairCalibrationResult(label=label, board=board, image_size=image_size)
     empty = np.zeros((0, 2), np.float32)
@@ -441,18 +467,26 @@ def calibrate_pair(
             missing = " and ".join(side for side, d in (("left", a), ("right", b)) if not d.found)
             views.dropped[i] = f"board not found in the {missing} image"
 
+    n = len(left)
+    steps.begin(f"{label}: both cameras' intrinsics from {len(usable)} views")
     cal_l, cal_r, kept = _mono_with_outliers(views, usable)
+    steps.advance(2 * n)
     result.left, result.right = cal_l, cal_r
+    steps.begin(f"{label}: the pair's rotation and translation")
     kept = _fix_corner_order(views, kept, cal_l, cal_r, board=board, right=right, reordered=result.reordered)
     if len(kept) >= 3:
         stereo, kept = _stereo_with_outliers(views, kept, start=(cal_l.K, cal_l.D, cal_r.K, cal_r.D))
+        steps.advance(n)
         if options.refine and len(kept) >= options.min_views:
+            steps.begin(f"{label}: joint refinement")
             refined = _refine(views, kept, stereo)
             if refined is not None:
                 stereo = refined
                 result.refined = True
             else:
                 result.warnings.append("joint refinement did not improve the result; kept fixed intrinsics")
+        steps.advance(n)
+        steps.begin(f"{label}: checks")
         _fill(result, views, kept, stereo, left=left, right=right)
     else:
         result.problems.append(f"only {len(kept)} views survived the checks")
@@ -546,17 +580,27 @@ def calibrate_pair_folders(
     options: PairOptions | None = None,
     detector: BoardDetector = BoardDetector.CLASSIC,
     label: str | None = None,
+    steps: Steps | None = None,
 ) -> PairCalibrationResult:
     """Detect the board in two folders of images (paired by sorted file name) and calibrate.
+
+    Args:
+        steps: counts :func:`pair_units` of the left folder's images; may stop between
+            images and between the calibration's steps.
 
     Raises:
         CalibrationError: a folder without images, images of different sizes, unequal
             image counts, too few views with the board (all named).
         ImageError: an image cannot be decoded.
+        CancelledError: ``steps`` was asked to stop (nothing was computed).
     """
-    left = detect_folder(Path(left_dir), board, detector=detector)
-    right = detect_folder(Path(right_dir), board, detector=detector, image_size=left.image_size)
-    return calibrate_detected_pair(left, right, board=board, options=options, label=label)
+    counted = steps or Steps()
+    with counted.part(pair_units(len(list_images(Path(left_dir))))):
+        left = detect_folder(Path(left_dir), board, detector=detector, steps=counted)
+        right = detect_folder(
+            Path(right_dir), board, detector=detector, image_size=left.image_size, steps=counted
+        )
+        return calibrate_detected_pair(left, right, board=board, options=options, label=label, steps=counted)
 
 
 def calibrate_detected_pair(
@@ -566,6 +610,7 @@ def calibrate_detected_pair(
     board: BoardSpec,
     options: PairOptions | None = None,
     label: str | None = None,
+    steps: Steps | None = None,
 ) -> PairCalibrationResult:
     """:func:`calibrate_pair` on two folders' detections."""
     if left.image_size != right.image_size:
@@ -580,6 +625,7 @@ def calibrate_detected_pair(
         image_size=left.image_size,
         options=options,
         label=label or f"{left.folder.name}/{right.folder.name}",
+        steps=steps,
     )
 
 

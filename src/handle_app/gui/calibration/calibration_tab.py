@@ -26,7 +26,6 @@ from typing import Any
 
 import cv2
 import numpy as np
-from PySide6.QtCore import QTimer
 from PySide6.QtGui import QFont, QImage
 from PySide6.QtWidgets import (
     QComboBox,
@@ -75,7 +74,6 @@ from handle_app.core.calibration.stereo_pair import (
 from handle_app.core.calibration.view_capture import pair_view_counts, store_pair_views
 from handle_app.core.errors import CalibrationError, HandleError
 from handle_app.core.imaging.decode import read_image
-from handle_app.core.progress import format_duration
 from handle_app.core.synth.motions import Motion
 from handle_app.gui.calibration.view_strip import ViewStrip
 from handle_app.gui.live.live_cameras import CAMERAS, LoopProvider, SyntheticSpec, prerendered_loop
@@ -83,7 +81,8 @@ from handle_app.gui.live.live_tab import LiveTab
 from handle_app.gui.live.live_view import LiveImageView
 from handle_app.gui.session_guard import confirm_session_write
 from handle_app.gui.session_model import SessionModel
-from handle_app.gui.workers import Worker, WorkerPool
+from handle_app.gui.work_progress import WorkProgress
+from handle_app.gui.workers import WorkContext, Worker, WorkerPool
 
 CALIBRATION_SPEC = SyntheticSpec(Motion.CHECKERBOARD, 24, fps=2.0, preview_frames=4)
 """Each board pose is held for half a second, as a person holds the board still."""
@@ -159,6 +158,8 @@ class CalibrationTab(LiveTab):
         self.calibrate_button = QPushButton("Calibrate")
         self.save_button = QPushButton("Save to the session")
         self.counts_label = QLabel()
+        self.work_progress = WorkProgress()
+        """The calibration's steps, elapsed time, time left and Cancel while it runs."""
         self.capture_label = QLabel("Hold the board still in front of the cameras and capture a view.")
         self.capture_label.setWordWrap(True)
         self.strip = ViewStrip()
@@ -222,6 +223,7 @@ class CalibrationTab(LiveTab):
         layout.addLayout(views, 3)
         layout.addLayout(options)
         layout.addLayout(buttons)
+        layout.addWidget(self.work_progress)
         layout.addWidget(self.strip)
         layout.addLayout(bottom, 2)
 
@@ -446,28 +448,17 @@ class CalibrationTab(LiveTab):
         self._update_buttons()
         self.findings_label.setText("")
         views = sum(pair_view_counts(folder)[p] for p in pairs)
-        started = time.monotonic()
-        self.report.setPlainText(f"calibrating {views} views…")
+        self.report.setPlainText(f"calibrating {views} views… (Cancel stops it at the end of a step)")
 
-        def work(_context: Any) -> CalibrationOutcome:
+        def work(context: WorkContext) -> CalibrationOutcome:
+            steps = context.steps("the calibration")
             if pairs == (1, 2):
-                return calibrate_rig(folder, board=board)
+                return calibrate_rig(folder, board=board, steps=steps)
             (pair,) = pairs
-            return calibrate_pair_folders(*pair_folders(folder, pair), board=board, label=f"pair {pair}")
-
-        def tick() -> None:
-            if worker.context.stop_requested():
-                self.report.setPlainText("cancelling: the calibration's current step ends first…")
-            else:
-                elapsed = format_duration(time.monotonic() - started)
-                self.report.setPlainText(
-                    f"calibrating {views} views… {elapsed} (Cancel calibration stops it)"
-                )
+            left, right = pair_folders(folder, pair)
+            return calibrate_pair_folders(left, right, board=board, label=f"pair {pair}", steps=steps)
 
         def done(result: CalibrationOutcome) -> None:
-            if worker.context.stop_requested():
-                self.report.setPlainText("calibration cancelled; nothing was kept or written")
-                return
             self.result, self.result_pairs = result, pairs
             text = rig_report(result) if isinstance(result, RigCalibrationResult) else pair_report(result)
             verdict = "PASSED — save it to the session" if result.ok else f"FAILED: {result.failure()}"
@@ -477,8 +468,10 @@ class CalibrationTab(LiveTab):
             self._show_views()
             self._update_buttons()
 
+        def cancelled() -> None:
+            self.report.setPlainText("calibration cancelled; nothing was kept or written")
+
         def finished() -> None:
-            timer.stop()
             self.calibrating = None
             self.calibrate_button.setText("Calibrate")
             self._update_buttons()
@@ -489,10 +482,8 @@ class CalibrationTab(LiveTab):
         self.calibrating = worker
         self.calibrate_button.setText("Cancel calibration")
         self.calibrate_button.setEnabled(True)
-        timer = QTimer(self)
-        timer.timeout.connect(tick)
-        timer.start(500)
-        return self.workers.start(worker, on_success=done, on_finished=finished)
+        self.work_progress.follow(worker)
+        return self.workers.start(worker, on_success=done, on_finished=finished, on_cancelled=cancelled)
 
     def save(self, *, confirm: bool = False) -> bool:
         """Write the passing result's p1/p2_stereo.xml into the open session and reload it (with
