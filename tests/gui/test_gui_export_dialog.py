@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
+import threading
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 from PySide6.QtCore import QSettings, Qt
-from PySide6.QtWidgets import QDialog, QFileDialog, QMenu, QMessageBox
+from PySide6.QtWidgets import QDialog, QDialogButtonBox, QFileDialog, QMenu, QMessageBox
 
-from handle_app.core.export import ExportFormat, ExportOptions, default_export_path
+from handle_app.core.export import ExportFormat, ExportOptions, default_export_path, session_export
 from handle_app.core.export.trajectory_gaps import DISTANCE_KEY, fill_trajectory_gaps
 from handle_app.core.hand.anatomy import Finger
 from handle_app.core.session import Session
@@ -92,25 +94,32 @@ def test_dialog_defaults_follow_the_format_and_browse(qtbot, processed: Path, mo
     assert dialog.ask() is None
 
 
-def test_session_menu_export_runs_and_says_what_is_missing(
-    window: MainWindow, qtbot, processed: Path, monkeypatch
-) -> None:
-    assert window.open_session(processed)
-    window.viewer.fill_gaps_box.setValue(2)  # the dialog starts with the viewer's gap filling
-
-    def answer(dialog: ExportDialog) -> QDialog.DialogCode:
-        assert dialog.fill_gaps_box.value() == 2
-        dialog.format_box.setCurrentIndex(dialog.format_box.findData(ExportFormat.TRC))
-        return QDialog.DialogCode.Accepted
-
-    monkeypatch.setattr(ExportDialog, "exec", answer)
-    shown = _shown_messages(monkeypatch)
+def _open_export_dialog(window: MainWindow) -> ExportDialog:
+    """Session ▸ Export…, as a user chooses it; the dialog it opened."""
     action = next(a for a in window.menuBar().actions() if a.text() == "&Session")
     menu = action.menu()
     assert isinstance(menu, QMenu)
     export = next(a for a in menu.actions() if a.text() == "&Export…")
     export.trigger()
+    dialog = window.export_dialog
+    assert dialog is not None and dialog.isVisible()
+    return dialog
+
+
+def test_session_menu_export_runs_and_says_what_is_missing(
+    window: MainWindow, qtbot, processed: Path, monkeypatch
+) -> None:
+    assert window.open_session(processed)
+    window.viewer.fill_gaps_box.setValue(2)  # the dialog starts with the viewer's gap filling
+    shown = _shown_messages(monkeypatch)
+    dialog = _open_export_dialog(window)
+    assert dialog.fill_gaps_box.value() == 2
+    dialog.format_box.setCurrentIndex(dialog.format_box.findData(ExportFormat.TRC))
+    dialog.buttons.button(QDialogButtonBox.StandardButton.Ok).click()
+    assert dialog.running is not None and dialog.work_progress.isVisible()
+    assert not dialog.format_box.isEnabled()  # nothing to change while it runs
     qtbot.waitUntil(lambda: window._current_worker is None and bool(shown), timeout=60000)
+    assert not dialog.isVisible() and window.export_dialog is None  # the report replaces the dialog
     target = processed / "export" / "markers.trc"
     assert target.is_file() and (processed / "export" / "markers.trc.filled.csv").is_file()
     kind, text = shown[-1]
@@ -120,10 +129,75 @@ def test_session_menu_export_runs_and_says_what_is_missing(
     assert window.messages[-1].endswith(f"exported TRC to {target}")
 
 
-def test_cancelled_dialog_exports_nothing(window: MainWindow, processed: Path, monkeypatch) -> None:
+@pytest.fixture
+def held_export(monkeypatch: pytest.MonkeyPatch) -> tuple[threading.Event, threading.Event]:
+    """The export holds after reading the results until ``release`` is set (``read`` says it got
+    there), so that a test's Cancel lands while it runs, not before or after."""
+    read, release = threading.Event(), threading.Event()
+    real = session_export.load_results
+
+    def load_then_hold(*args: Any, **kwargs: Any) -> Any:
+        results = real(*args, **kwargs)
+        read.set()
+        release.wait(60)
+        return results
+
+    monkeypatch.setattr(session_export, "load_results", load_then_hold)
+    return read, release
+
+
+def test_an_export_shows_its_progress_and_cancel_writes_nothing(
+    window: MainWindow, qtbot, processed: Path, *, monkeypatch, held_export, tmp_path: Path
+) -> None:
+    read, release = held_export
     assert window.open_session(processed)
-    monkeypatch.setattr(ExportDialog, "exec", lambda _self: QDialog.DialogCode.Rejected)
-    assert window.export_session() is None and window._current_worker is None
+    shown = _shown_messages(monkeypatch)
+    dialog = _open_export_dialog(window)
+    target = tmp_path / "out" / "hand.bvh"
+    target.parent.mkdir()
+    target.write_text("an earlier export")
+    dialog.format_box.setCurrentIndex(dialog.format_box.findData(ExportFormat.BVH))
+    dialog.path_edit.setText(str(target))
+    dialog.buttons.button(QDialogButtonBox.StandardButton.Ok).click()
+    qtbot.waitUntil(read.is_set, timeout=60000)
+    qtbot.waitUntil(lambda: dialog.work_progress.total > 0, timeout=10000)
+    assert dialog.work_progress.done == dialog.work_progress.total  # every frame set read
+    assert "elapsed" in dialog.work_progress.text
+    dialog.work_progress.cancel_button.click()
+    assert "cancelling" in dialog.work_progress.text
+    release.set()
+    qtbot.waitUntil(lambda: dialog.running is None, timeout=60000)
+    assert dialog.isVisible() and "cancelled; nothing was written" in dialog.status_label.text()
+    assert dialog.format_box.isEnabled() and not shown  # no error, no report: the user may export again
+    assert target.read_text() == "an earlier export" and sorted(target.parent.iterdir()) == [target]
+    assert window.messages[-1].endswith("BVH export cancelled; nothing was written")
+    dialog.reject()
+    assert not dialog.isVisible()
+
+
+def test_closing_the_dialog_cancels_the_export_that_runs(
+    window: MainWindow, qtbot, processed: Path, *, monkeypatch, held_export, tmp_path: Path
+) -> None:
+    read, release = held_export
+    assert window.open_session(processed)
+    _shown_messages(monkeypatch)
+    dialog = _open_export_dialog(window)
+    dialog.path_edit.setText(str(tmp_path / "markers.c3d"))
+    dialog.buttons.button(QDialogButtonBox.StandardButton.Ok).click()
+    qtbot.waitUntil(read.is_set, timeout=60000)
+    dialog.buttons.button(QDialogButtonBox.StandardButton.Cancel).click()
+    assert dialog.isVisible()  # until the export stopped
+    release.set()
+    qtbot.waitUntil(lambda: not dialog.isVisible(), timeout=60000)
+    assert window._current_worker is None and not (tmp_path / "markers.c3d").exists()
+
+
+def test_cancelled_dialog_exports_nothing(window: MainWindow, processed: Path) -> None:
+    assert window.open_session(processed)
+    dialog = _open_export_dialog(window)
+    dialog.buttons.button(QDialogButtonBox.StandardButton.Cancel).click()
+    assert not dialog.isVisible() and window._current_worker is None
+    assert not (processed / "export" / "markers.c3d").exists()
 
 
 def test_gui_wording_replaces_command_line_advice() -> None:

@@ -120,6 +120,8 @@ class MainWindow(QMainWindow):
         self.cancel_button.clicked.connect(self.cancel_work)
         self._set_busy(None)
         self._current_worker: Worker | None = None
+        self.export_dialog: export_dialog.ExportDialog | None = None
+        """The Export… dialog while it is open."""
 
         self._build_menus()
         self.model.session_changed.connect(self._on_session)
@@ -284,7 +286,7 @@ class MainWindow(QMainWindow):
         left = self._eta.update(done, total)
         self.progress.setFormat("%v / %m" + (f" · {format_duration(left)} left" if left is not None else ""))
 
-    def _run(self, title: str, function: Any, on_success: Any) -> Worker | None:
+    def _run(self, title: str, function: Any, on_success: Any, *, on_cancelled: Any = None) -> Worker | None:
         if self._current_worker is not None:
             self.errors.report(
                 HandleError(f"{self._current_worker.title} is still running; wait or cancel it")
@@ -303,7 +305,11 @@ class MainWindow(QMainWindow):
                 self.statusBar().clearMessage()
 
         return self.workers.start(
-            worker, on_success=on_success, on_progress=self._on_progress, on_finished=finished
+            worker,
+            on_success=on_success,
+            on_progress=self._on_progress,
+            on_finished=finished,
+            on_cancelled=on_cancelled,
         )
 
     def cancel_work(self) -> None:
@@ -357,39 +363,65 @@ class MainWindow(QMainWindow):
                 return None
         target = Path(destination)
 
-        def work(_context: WorkContext) -> Any:
-            return session_actions.export(session, target, kind)
+        def work(context: WorkContext) -> Any:
+            return session_actions.export(
+                session, target, kind, progress=context.progress, stop_requested=context.stop_requested
+            )
 
         return self._run(
             f"Exporting {kind.value.upper()}",
             work,
             lambda _r: self.show_message(f"exported to {target}"),
+            on_cancelled=lambda: self.show_message(
+                f"{kind.value.upper()} export cancelled; nothing was written"
+            ),
         )
 
     def export_session(self, request: export_dialog.ExportRequest | None = None) -> Worker | None:
-        """Export in a format the :class:`ExportDialog` asks for (unless ``request`` is given);
-        a dialog then says what was written and what is missing."""
+        """Export in a format the :class:`ExportDialog` asks for (it stays open with the
+        export's progress and Cancel), or as ``request`` says without the dialog; a box then
+        says what was written and what is missing."""
         session = self.model.session
         if session is None:
             return None
-        from handle_app.gui.viewer.export_dialog import ExportDialog, report_text  # noqa: PLC0415 (scipy, ezc3d: not at start-up)
+        from handle_app.gui.viewer.export_dialog import ExportDialog  # noqa: PLC0415 (scipy, ezc3d: not at start-up)
 
         if request is None:
-            request = ExportDialog(session, self, fill_gaps=self.model.fill_gaps).ask()
-            if request is None:
-                return None
+            self.export_dialog = ExportDialog(
+                session, self, fill_gaps=self.model.fill_gaps, start=self._start_export
+            )
+            self.export_dialog.open()
+            return None
+        return self._start_export(request)
+
+    def _start_export(self, request: export_dialog.ExportRequest) -> Worker | None:
+        session = self.model.session
+        if session is None:
+            return None
+        from handle_app.gui.viewer.export_dialog import report_text  # noqa: PLC0415 (scipy, ezc3d: not at start-up)
 
         def work(context: WorkContext) -> Any:
             return session_actions.export_session(
-                session, request.fmt, request.path, request.options, context.progress
+                session,
+                request.fmt,
+                request.path,
+                request.options,
+                progress=context.progress,
+                stop_requested=context.stop_requested,
             )
 
         def done(report: Any) -> None:
+            if self.export_dialog is not None:
+                self.export_dialog.accept()  # the export is done: the report replaces the dialog
+                self.export_dialog = None
             self.show_message(f"exported {request.fmt.value.upper()} to {request.path}")
             box = QMessageBox.warning if report.finished_with_problems else QMessageBox.information
             box(self, "Export", report_text(report))
 
-        return self._run(f"Exporting {request.fmt.value.upper()}", work, done)
+        def cancelled() -> None:
+            self.show_message(f"{request.fmt.value.upper()} export cancelled; nothing was written")
+
+        return self._run(f"Exporting {request.fmt.value.upper()}", work, done, on_cancelled=cancelled)
 
     def _open_recorded(self, path: Path) -> None:
         if self.open_session(path):

@@ -80,24 +80,42 @@ def process(
     return run(session, options_type(overwrite=overwrite), progress=progress, stop_requested=stop_requested)
 
 
-def export(session: Session, destination: Path, kind: ExportKind) -> Any:
-    """Export ``session``'s results to ``destination`` with the core's export function.
+def export(
+    session: Session,
+    destination: Path,
+    kind: ExportKind,
+    *,
+    progress: Callable[[int, int], None] | None = None,
+    stop_requested: Callable[[], bool] | None = None,
+) -> Any:
+    """Export ``session``'s results to ``destination`` with the core's export function (the CSV
+    reports its progress and stops where asked, before it writes).
 
     Raises:
         HandleError: the export is not in this build, or the core's error.
+        CancelledError: the CSV export was asked to stop.
     """
     function = _core_function(EXPORT_MODULE, EXPORT_FUNCTIONS[kind], f"{kind.value.upper()} export")
+    if kind is ExportKind.CSV:
+        return function(session, destination, progress=progress, stop_requested=stop_requested)
     return function(session, destination)
 
 
 def export_session(
-    session: Session, fmt: Any, destination: Path, options: Any, progress: Callable[[int, int], None]
+    session: Session,
+    fmt: Any,
+    destination: Path,
+    options: Any,
+    *,
+    progress: Callable[[int, int], None],
+    stop_requested: Callable[[], bool],
 ) -> Any:
     """Export ``session`` as ``fmt`` (:class:`handle_app.core.export.ExportFormat`) with
     ``options`` to ``destination``; the core's :class:`ExportReport`.
 
     Raises:
         HandleError: the export is not in this build, or the core's error.
+        CancelledError: ``stop_requested()`` said so before anything was written.
     """
     function = _core_function(EXPORT_MODULE, "export_session", f"{str(fmt).upper()} export")
-    return function(session, fmt, destination, options, progress=progress)
+    return function(session, fmt, destination, options, progress=progress, stop_requested=stop_requested)

@@ -6,12 +6,16 @@
 atomic writer and returns what it wrote, what it filled and what is missing. A partly
 processed or unprocessed session is exported as far as it exists; everything missing
 is listed in :attr:`ExportReport.problems`.
+
+It reports ``progress(done, total)`` over the frame sets read and stops where
+``stop_requested()`` says so, between chunks of frame sets and before it writes
+(:class:`~handle_app.core.errors.CancelledError`); once it writes, it writes every file,
+each atomically, so a cancelled export leaves no file, old or partial, changed.
 """
 
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import StrEnum
 from pathlib import Path
@@ -35,6 +39,7 @@ from handle_app.core.export.shadow_export import shadow_csv_bytes, shadow_json_b
 from handle_app.core.export.shadow_hand import shadow_angles
 from handle_app.core.export.text_table import filled_table_bytes
 from handle_app.core.export.trc_export import trc_bytes, trc_frame_numbers
+from handle_app.core.progress import ProgressCallback, Steps, StopRequested
 from handle_app.core.session import Session
 from handle_app.core.session.paths import is_inside
 from handle_app.core.session.xmlio import write_bytes_atomic
@@ -237,24 +242,39 @@ def export_session(
     path: Path | None = None,
     options: ExportOptions = ExportOptions(),
     *,
-    progress: Callable[[int, int], None] | None = None,
+    progress: ProgressCallback | None = None,
+    stop_requested: StopRequested | None = None,
 ) -> ExportReport:
     """Export ``session``'s results as ``fmt`` to ``path`` (default :func:`default_export_path`).
+
+    Args:
+        progress: called with (done, total) frame sets read.
+        stop_requested: polled between chunks of frame sets and before writing.
 
     Raises:
         ProcessingError: the session has no timestamps to give a rate, bad options, or a
             file cannot be written (a folder in its place, no permission).
         OutputTargetError: a file would replace one of the session's own, a device, a
             FIFO or a link, or go through a link out of the session.
+        CancelledError: ``stop_requested()`` said so before anything was written.
     """
     path = Path(path) if path is not None else default_export_path(session, fmt)
+    steps = Steps("the export", stop_requested=stop_requested)
+
+    def read(done: int, total: int) -> None:
+        if progress is not None:
+            progress(done, total)
+        steps.stop_point()
+
+    steps.stop_point()
     results = load_results(
         session,
         angles=fmt in (ExportFormat.CSV, ExportFormat.SHADOW),
         kinematics=fmt is ExportFormat.BVH,
         with_markers=fmt not in (ExportFormat.CSV, ExportFormat.SHADOW),
-        progress=progress,
+        progress=read,
     )
+    steps.stop_point()
     notes = prepare(results, options)
     files: dict[Path, bytes]
     if fmt is ExportFormat.C3D:
@@ -275,6 +295,7 @@ def export_session(
         files = {path: csv_bytes(results)}
     for target in files:  # every target first: nothing is written where one is refused
         check_export_target(session, target)
+    steps.stop_point()  # the last point to stop: from here every file is written
     for target, data in files.items():
         try:
             target.parent.mkdir(parents=True, exist_ok=True)
@@ -299,6 +320,16 @@ def export_session(
     )
 
 
-def export_csv(session: Session, path: Path, options: ExportOptions = ExportOptions()) -> ExportReport:
-    """The joint-angle CSV of ``session`` (:mod:`handle_app.core.export.csv_export`) at ``path``."""
-    return export_session(session, ExportFormat.CSV, path, options)
+def export_csv(
+    session: Session,
+    path: Path,
+    options: ExportOptions = ExportOptions(),
+    *,
+    progress: ProgressCallback | None = None,
+    stop_requested: StopRequested | None = None,
+) -> ExportReport:
+    """The joint-angle CSV of ``session`` (:mod:`handle_app.core.export.csv_export`) at ``path``
+    (progress and stop as :func:`export_session`)."""
+    return export_session(
+        session, ExportFormat.CSV, path, options, progress=progress, stop_requested=stop_requested
+    )

@@ -1,12 +1,16 @@
 """The Session menu's "Export…" dialog: format, file, gap filling and low-pass.
 
 :class:`ExportDialog` asks what :func:`handle_app.core.export.export_session` needs
-(:class:`ExportRequest`); the main window runs the export in a worker and shows
-:func:`report_text` of the core's report: what was written, what is missing.
+(:class:`ExportRequest`). Given a ``start`` function (the main window's, which runs the
+export in a worker), Export starts it and the dialog stays open with the export's
+progress, the time left and Cancel (the core stops before it writes anything: no file,
+old or partial, is changed); it closes when the export succeeds, and the main window
+shows :func:`report_text` of the core's report: what was written, what is missing.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -18,6 +22,7 @@ from PySide6.QtWidgets import (
     QFileDialog,
     QFormLayout,
     QHBoxLayout,
+    QLabel,
     QLineEdit,
     QPushButton,
     QSpinBox,
@@ -26,6 +31,8 @@ from PySide6.QtWidgets import (
 
 from handle_app.core.export import ExportFormat, ExportOptions, ExportReport, default_export_path
 from handle_app.core.session import Session
+from handle_app.gui.work_progress import WorkProgress
+from handle_app.gui.workers import Worker
 
 FORMAT_NAMES: dict[ExportFormat, str] = {
     ExportFormat.C3D: "C3D markers and joint centres (Vicon, Visual3D, ezc3d)",
@@ -73,12 +80,31 @@ def report_text(report: ExportReport) -> str:
     return "\n".join(lines)
 
 
-class ExportDialog(QDialog):
-    """Format, output path (Browse…), fill gaps up to N frames, low-pass Hz."""
+StartExport = Callable[[ExportRequest], Worker | None]
+"""Runs an export in a worker (None where it cannot start now)."""
 
-    def __init__(self, session: Session, parent: QWidget | None = None, *, fill_gaps: int = 0) -> None:
+
+class ExportDialog(QDialog):
+    """Format, output path (Browse…), fill gaps up to N frames, low-pass Hz; with ``start``,
+    the running export's progress and Cancel."""
+
+    def __init__(
+        self,
+        session: Session,
+        parent: QWidget | None = None,
+        *,
+        fill_gaps: int = 0,
+        start: StartExport | None = None,
+    ) -> None:
         super().__init__(parent)
         self.session = session
+        self._start = start
+        self.running: Worker | None = None
+        """The export that runs (its progress shows; Cancel stops it)."""
+        self._close_when_stopped = False
+        self.work_progress = WorkProgress()
+        self.status_label = QLabel()
+        self.status_label.setWordWrap(True)
         self.setWindowTitle(f"Export {session.description.name}")
         self.format_box = QComboBox()
         for fmt, name in FORMAT_NAMES.items():
@@ -109,13 +135,15 @@ class ExportDialog(QDialog):
         form.addRow("Save to", path_row)
         form.addRow("Fill gaps up to", self.fill_gaps_box)
         form.addRow("Low-pass", self.lowpass_box)
+        form.addRow(self.work_progress)
+        form.addRow(self.status_label)
         form.addRow(self.buttons)
         self._default = self._default_path()
         self.path_edit.setText(str(self._default))
         self.format_box.currentIndexChanged.connect(lambda _i: self._on_format())
         self.path_edit.textChanged.connect(lambda _t: self._update_ok())
         self.browse_button.clicked.connect(self.browse)
-        self.buttons.accepted.connect(self.accept)
+        self.buttons.accepted.connect(self.export if start is not None else self.accept)
         self.buttons.rejected.connect(self.reject)
 
     @property
@@ -158,6 +186,51 @@ class ExportDialog(QDialog):
                 fill_gaps=self.fill_gaps_box.value(), lowpass_hz=lowpass if lowpass > 0 else None
             ),
         )
+
+    def export(self) -> Worker | None:
+        """Start the export the widgets say (with ``start``) and show its progress until it ends."""
+        if self._start is None or self.running is not None:
+            return None
+        worker = self._start(self.request())
+        if worker is None:
+            return None
+        self.running = worker
+        self._close_when_stopped = False
+        self.status_label.setText("")
+        self._set_editable(False)
+        self.work_progress.follow(worker)
+        worker.signals.cancelled.connect(self._on_cancelled)
+        worker.signals.finished.connect(self._on_finished)
+        return worker
+
+    def _set_editable(self, editable: bool) -> None:
+        for widget in (
+            self.format_box,
+            self.path_edit,
+            self.browse_button,
+            self.fill_gaps_box,
+            self.lowpass_box,
+        ):
+            widget.setEnabled(editable)
+        self.buttons.button(QDialogButtonBox.StandardButton.Ok).setEnabled(editable)
+
+    def _on_cancelled(self) -> None:
+        self.status_label.setText("export cancelled; nothing was written")
+
+    def _on_finished(self) -> None:
+        self.running = None
+        self._set_editable(True)
+        self._update_ok()
+        if self._close_when_stopped:
+            super().reject()
+
+    def reject(self) -> None:
+        """Close; an export that runs is cancelled first (the dialog closes when it stopped)."""
+        if self.running is not None:
+            self._close_when_stopped = True
+            self.work_progress.cancel()
+            return
+        super().reject()
 
     def ask(self) -> ExportRequest | None:
         """Show the dialog; the request, or None when cancelled."""
