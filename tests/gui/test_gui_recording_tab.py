@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from PySide6.QtCore import QSettings
-from PySide6.QtWidgets import QFileDialog, QMessageBox
+from PySide6.QtCore import QPoint, QSettings
+from PySide6.QtWidgets import QFileDialog, QMessageBox, QWidget
 
 from handle_app.core.capture.calibration import DEFAULT_CALIBRATION
 from handle_app.core.capture.synthetic import SyntheticLoop
@@ -74,6 +74,25 @@ def test_live_views_and_stats_follow_the_cameras(qtbot, tab: RecordingTab) -> No
     assert all(view.image_array is not None for view in tab.views.values())
     qtbot.waitUntil(lambda: tab.stats_panel.cells[(1, "frames")].text() not in ("–", "0"), timeout=5000)
     assert float(tab.stats_panel.cells[(2, "fps")].text()) > 0
+
+
+def test_each_camera_identity_sits_under_its_view_and_the_live_hand_beside_them(
+    qtbot, tab: RecordingTab
+) -> None:
+    tab.resize(1500, 950)
+    qtbot.waitUntil(lambda: tab.views[3].width() > 200, timeout=5000)
+
+    def span(widget: QWidget) -> tuple[int, int]:
+        left = widget.mapTo(tab, QPoint(0, 0)).x()
+        return left, left + widget.width()
+
+    for camera, view in tab.views.items():
+        column = tab.mapping_panel.columns[camera]
+        assert span(column) == span(view)  # same left and right edge
+        assert column.mapTo(tab, QPoint(0, 0)).y() >= view.mapTo(tab, QPoint(0, 0)).y() + view.height()
+    assert span(tab.live_hand)[0] > span(tab.views[3])[1]  # the 4th column holds only the live hand
+    widths = [tab.views[c].width() for c in tab.views] + [tab.live_hand.width()]
+    assert max(widths) - min(widths) <= 0.05 * max(widths)
 
 
 def test_recording_yields_a_valid_session_and_the_next_name(qtbot, tab: RecordingTab, tmp_path: Path) -> None:

@@ -1,8 +1,9 @@
 """Which physical camera is camera 1, 2 and 3: a row under the live views, with swaps.
 
-Each column sits under its camera's live view and names the device it shows (its
-``/dev/v4l/by-path`` name, USB bus and driver); a swap button between two columns
-exchanges the two cameras (the tab reopens the cameras in the new order, so the views
+Each camera's column (:attr:`CameraMappingPanel.columns`, placed by the tab in the grid
+of the live views, under its camera's view) names the device it shows (its
+``/dev/v4l/by-path`` name, USB bus and driver); a swap button at a column's right
+exchanges the camera with the next one (the tab reopens the cameras in the new order, so the views
 show the result at once), USB buses the cameras overload are warned of, and *Save with
 the calibration* stores the mapping in the calibration folder
 (:func:`~handle_app.core.capture.camera_mapping.save_camera_mapping`), where the CLI
@@ -15,7 +16,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from PySide6.QtCore import Signal
-from PySide6.QtWidgets import QGridLayout, QLabel, QPushButton, QWidget
+from PySide6.QtWidgets import QGridLayout, QHBoxLayout, QLabel, QPushButton, QWidget
 
 from handle_app.core.capture.camera_mapping import CameraMapping, read_camera_mapping, save_camera_mapping
 from handle_app.core.capture.identity import bus_warnings, usb_location
@@ -26,6 +27,10 @@ from handle_app.gui.live.live_cameras import CAMERAS, LiveCameras, SourceChoice,
 
 class CameraMappingPanel(QWidget):
     """The cameras' identities side by side, a swap between neighbours, and a save.
+
+    The panel itself holds the save and open buttons and the status line; each camera's
+    identity and swap button are in :attr:`columns`, which the tab lays out under that
+    camera's view (in the same grid column, so they stay aligned however wide the views are).
 
     Signals:
         swap_requested(object): the :class:`CameraMapping` the user asked for.
@@ -42,17 +47,24 @@ class CameraMappingPanel(QWidget):
         self.open_saved_button = QPushButton("Open the cameras of the saved mapping")
         self.status = QLabel("")
         self.status.setWordWrap(True)
-        grid = QGridLayout(self)
-        grid.setContentsMargins(0, 0, 0, 0)
-        for column, camera in enumerate(CAMERAS):
+        self.columns: dict[int, QWidget] = {}
+        """Camera -> its identity (and the swap with the next camera), to sit under its view."""
+        for camera in CAMERAS:
             label = self.labels[camera]
             label.setWordWrap(True)
-            grid.addWidget(label, 0, 2 * column)
+            column = QWidget()
+            row = QHBoxLayout(column)
+            row.setContentsMargins(0, 0, 0, 0)
+            row.addWidget(label, 1)
             if (camera, camera + 1) in self.swaps:
-                grid.addWidget(self.swaps[(camera, camera + 1)], 0, 2 * column + 1)
-        grid.addWidget(self.save_button, 1, 0)
-        grid.addWidget(self.open_saved_button, 1, 1)
-        grid.addWidget(self.status, 1, 2, 1, 2 * len(CAMERAS) - 3)
+                row.addWidget(self.swaps[(camera, camera + 1)])
+            self.columns[camera] = column
+        grid = QGridLayout(self)
+        grid.setContentsMargins(0, 0, 0, 0)
+        grid.addWidget(self.save_button, 0, 0)
+        grid.addWidget(self.open_saved_button, 0, 1)
+        grid.addWidget(self.status, 0, 2)
+        grid.setColumnStretch(2, 1)
         for (a, b), button in self.swaps.items():
             button.clicked.connect(lambda _checked=False, a=a, b=b: self.swap(a, b))
         self.show_sources(None)

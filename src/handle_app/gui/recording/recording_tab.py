@@ -25,6 +25,7 @@ from PySide6.QtGui import QHideEvent, QShowEvent
 from PySide6.QtWidgets import (
     QFileDialog,
     QFormLayout,
+    QGridLayout,
     QGroupBox,
     QHBoxLayout,
     QLabel,
@@ -122,10 +123,14 @@ class RecordingTab(LiveTab):
         self.last_report: RecordingReport | None = None
         self._busy = False
 
-        views = QHBoxLayout()
-        for view in self.views.values():
-            views.addWidget(view, 1)
-        views.addWidget(self.live_hand, 1)
+        views = QGridLayout()  # the cameras' identities under their views; the live hand beside them
+        for column, (camera, view) in enumerate(self.views.items()):
+            views.addWidget(view, 0, column)
+            views.addWidget(self.mapping_panel.columns[camera], 1, column)
+            views.setColumnStretch(column, 1)
+        views.addWidget(self.live_hand, 0, len(self.views), 2, 1)
+        views.setColumnStretch(len(self.views), 1)
+        views.setRowStretch(0, 1)
         form_box = QGroupBox("Session")
         form = QFormLayout(form_box)
         form.addRow("Folder", _with_button(self.folder_edit, self.folder_browse))
