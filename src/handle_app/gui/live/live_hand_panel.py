@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import time
 
-from PySide6.QtWidgets import QCheckBox, QHBoxLayout, QLabel, QVBoxLayout, QWidget
+from PySide6.QtWidgets import QCheckBox, QLabel, QVBoxLayout, QWidget
 
 from handle_app.core.pipeline.live_hand import LiveHand, LiveHandResult
 from handle_app.core.session import CalibrationSet
@@ -37,18 +37,17 @@ class LiveHandPanel(QWidget):
         )
         self.status = QLabel("live hand off")
         self.status.setWordWrap(True)
+        self.status.setFixedHeight(3 * self.status.fontMetrics().lineSpacing() + 4)  # the 3D view never jumps
         self.live: LiveHand | None = None
         self.calibration: CalibrationSet | None = None
         self.shown: LiveHandResult | None = None
         self.results_shown = 0
         self._stats_at = 0.0
         self._held = 0
-        top = QHBoxLayout()
-        top.addWidget(self.enabled)
-        top.addWidget(self.status, 1)
         layout = QVBoxLayout(self)
         layout.setContentsMargins(0, 0, 0, 0)
-        layout.addLayout(top)
+        layout.addWidget(self.enabled)
+        layout.addWidget(self.status)  # its own line: a long status wraps instead of being cut
         layout.addWidget(self.view, 1)
 
     @property

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from OpenGL import GL
 from OpenGL.error import Error as GLError
-from PySide6.QtCore import QPoint, QPointF, QSize, Qt
+from PySide6.QtCore import QPoint, QPointF, QRect, QRectF, QSize, Qt
 from PySide6.QtGui import (
     QColor,
     QImage,
@@ -374,7 +374,13 @@ class HandGLView(QWidget):
     def _paint_legend(self, painter: QPainter) -> None:
         """The reference frame's axes as the view turns them, and what the colours mean."""
         rotation = self.camera.ref2view()[:3, :3]  # (3, 3) ref axes in view coordinates (y up)
-        origin = QPointF(16.0 + LEGEND_LENGTH_PX, self.height() - 40.0 - LEGEND_LENGTH_PX)
+        width = max(self.width() - 16, 1)
+        flags = int(Qt.TextFlag.TextWordWrap)
+        text_height = (
+            painter.fontMetrics().boundingRect(QRect(0, 0, width, 1000), flags, LEGEND_TEXT).height()
+        )
+        text_top = self.hint_label.y() - 2 - text_height  # wrapped above the hint, never over it
+        origin = QPointF(16.0 + LEGEND_LENGTH_PX, text_top - 8.0 - LEGEND_LENGTH_PX)
         painter.setRenderHint(QPainter.RenderHint.Antialiasing)
         order = np.argsort(rotation[2])  # far axes first
         for axis in order:
@@ -385,7 +391,7 @@ class HandGLView(QWidget):
             painter.drawLine(origin, tip)
             painter.drawText(QPointF(tip.x() + 3 * x - 3, tip.y() - 3 * y + 4), "xyz"[axis])
         painter.setPen(QColor(170, 170, 170))
-        painter.drawText(QPointF(8, self.height() - 28.0), LEGEND_TEXT)
+        painter.drawText(QRectF(8, text_top, width, text_height), flags, LEGEND_TEXT)
 
     def _draw(self, size: QSize) -> None:
         hand, markers = self._hand, self._markers
@@ -458,7 +464,9 @@ class HandGLView(QWidget):
         """Keep the overlay labels along the top and bottom edges."""
         super().resizeEvent(event)
         self.message_label.setGeometry(8, 4, self.width() - 16, 40)
-        self.hint_label.setGeometry(8, self.height() - 22, self.width() - 16, 18)
+        width = max(self.width() - 16, 1)
+        hint_height = self.hint_label.heightForWidth(width)  # wrapped where the view is narrow
+        self.hint_label.setGeometry(8, self.height() - hint_height - 4, width, hint_height)
         self.update()
 
     # mouse ------------------------------------------------------------------------
