@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
 import time
@@ -14,6 +15,7 @@ from PySide6.QtGui import QImage
 from PySide6.QtWidgets import QMessageBox
 
 from handle_app.core.errors import HandleError, ProcessingError
+from handle_app.core.pipeline.results_index import INDEX_FILE
 from handle_app.gui import session_actions
 from handle_app.gui.live.live_tab import LiveTab
 from handle_app.gui.main_window import MainWindow
@@ -194,3 +196,16 @@ def test_gui_command_with_a_bad_session_is_one_line(tmp_path: Path) -> None:
     )
     assert result.returncode == 2
     assert "root.xml" in result.stderr.strip().splitlines()[-1]
+
+
+def test_the_status_bar_says_while_the_results_are_read(
+    window: MainWindow, qtbot, processed: Path, tmp_path: Path
+) -> None:
+    copy = tmp_path / "no-index"
+    shutil.copytree(processed, copy)
+    (copy / "output" / INDEX_FILE).unlink()  # every result file must be read again
+    assert window.open_session(copy)
+    assert "reading the results" in window.session_label.text()
+    qtbot.waitUntil(lambda: window.model.results_reading is None, timeout=60000)
+    assert "reading the results" not in window.session_label.text()
+    assert "59 of 60 processed" in window.session_label.text()

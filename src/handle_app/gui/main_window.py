@@ -243,6 +243,12 @@ class MainWindow(QMainWindow):
             state += " (stale: made with other calibration files)"
         issues = self.model.issues
         problems = f"{len(issues)} problem{'s' if len(issues) != 1 else ''}" if issues else "no problems"
+        reading = self.model.results_reading
+        if reading is not None:  # the results index fills in: the plots grow as it does
+            done, total = reading
+            left = self.model.results_reading_left
+            state = "reading the results" + (f": {done} of {total}" if total else "…")
+            state += f" · about {format_duration(left)} left" if left is not None else ""
         self.session_label.setText(f"{session.description.name} · {frames} frame sets · {state} · {problems}")
         self.session_label.setToolTip(
             str(session.path) + ("\n" + "\n".join(str(i) for i in issues) if issues else "")

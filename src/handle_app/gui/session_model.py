@@ -29,6 +29,7 @@ from PySide6.QtCore import QObject, Signal
 from handle_app.core.errors import CalibrationError, HandleError, ImageError
 from handle_app.core.imaging.decode import read_image
 from handle_app.core.pipeline.results_index import ResultsIndex, refresh_results_index, session_trajectories
+from handle_app.core.progress_eta import EtaEstimator
 from handle_app.core.session import FrameSet, HandConfiguration, Session, SessionIssue, Severity
 from handle_app.core.session.session import StaleResults
 from handle_app.core.session.trajectories import SessionTrajectories, frame_set_times, session_frame_rate
@@ -161,7 +162,7 @@ class _IndexRefresh:
     to the GUI thread by a queued signal); :meth:`stop` makes the thread end soon.
     """
 
-    def __init__(self, session: Session, on_progress: Callable[[ResultsIndex, bool], None]) -> None:
+    def __init__(self, session: Session, on_progress: Callable[[ResultsIndex, bool, int, int], None]) -> None:
         self._stop = threading.Event()
         self._on_progress = on_progress
         self._last = 0.0
@@ -175,13 +176,13 @@ class _IndexRefresh:
     def _run(self, session: Session) -> None:
         index = refresh_results_index(session, progress=self._progress, stop_requested=self._stop.is_set)
         if not self._stop.is_set():
-            self._on_progress(index, True)
+            self._on_progress(index, True, 0, 0)
 
-    def _progress(self, _done: int, _total: int, index: ResultsIndex) -> None:
+    def _progress(self, done: int, total: int, index: ResultsIndex) -> None:
         now = time.monotonic()
         if now - self._last >= FILL_INTERVAL_S and not self._stop.is_set():
             self._last = now
-            self._on_progress(index, False)
+            self._on_progress(index, False, done, total)
 
 
 def _stale_results(session: Session | None) -> StaleResults | None:
@@ -200,7 +201,7 @@ class SessionModel(QObject):
     frame_changed = Signal(int)
     outputs_changed = Signal()
     fill_gaps_changed = Signal(int)
-    _index_progress = Signal(object, object, bool)  # session, ResultsIndex, complete
+    _index_progress = Signal(object, object, bool, int, int)  # session, ResultsIndex, complete, done, total
 
     def __init__(self, parent: QObject | None = None, *, image_cache_mb: float = IMAGE_CACHE_MB) -> None:
         super().__init__(parent)
@@ -222,6 +223,11 @@ class SessionModel(QObject):
         self._times = np.zeros(0)
         self._decoders = ThreadPoolExecutor(max_workers=len(CAMERAS), thread_name_prefix="decode")
         self._refresh: _IndexRefresh | None = None
+        self.results_reading: tuple[int, int] | None = None
+        """(done, total) of the output files being read into the results index, None when none are."""
+        self.results_reading_left: float | None = None
+        """Seconds the reading has left (the core's estimate), None before it is known."""
+        self._reading_eta = EtaEstimator()
         self._index_progress.connect(self._on_index_progress)
 
     # the session -------------------------------------------------------------
@@ -459,6 +465,7 @@ class SessionModel(QObject):
         if self._refresh is not None:
             self._refresh.stop()
             self._refresh = None
+        self.results_reading, self.results_reading_left = None, None
         session = self._session
         if session is None:
             self._trajectories = None
@@ -467,14 +474,25 @@ class SessionModel(QObject):
         index = refresh_results_index(session, stop_requested=lambda: True)  # rows still valid, no reading
         self._trajectories = session_trajectories(index, frames)
         if np.any(index.pending):
+            self.results_reading = (0, 0)
+            self._reading_eta = EtaEstimator()
             self._refresh = _IndexRefresh(
-                session, lambda found, done: self._index_progress.emit(session, found, done)
+                session,
+                lambda found, complete, done, total: self._index_progress.emit(
+                    session, found, complete, done, total
+                ),
             )
 
-    def _on_index_progress(self, session: Session, index: ResultsIndex, complete: bool) -> None:
+    def _on_index_progress(
+        self, session: Session, index: ResultsIndex, complete: bool, done: int, total: int
+    ) -> None:
         if session is not self._session:
             return
         if complete:
             self._refresh = None
+            self.results_reading, self.results_reading_left = None, None
+        else:
+            self.results_reading = (done, total)
+            self.results_reading_left = self._reading_eta.update(done, total)
         self._trajectories = session_trajectories(index, np.asarray(self._frames, dtype=np.int64))
         self.outputs_changed.emit()
