@@ -88,17 +88,15 @@ def export(
     progress: Callable[[int, int], None] | None = None,
     stop_requested: Callable[[], bool] | None = None,
 ) -> Any:
-    """Export ``session``'s results to ``destination`` with the core's export function (the CSV
-    reports its progress and stops where asked, before it writes).
+    """Export ``session``'s results to ``destination`` with the core's export function (it
+    reports its progress and, asked to stop, leaves no file of it behind).
 
     Raises:
         HandleError: the export is not in this build, or the core's error.
-        CancelledError: the CSV export was asked to stop.
+        CancelledError: the export was asked to stop.
     """
     function = _core_function(EXPORT_MODULE, EXPORT_FUNCTIONS[kind], f"{kind.value.upper()} export")
-    if kind is ExportKind.CSV:
-        return function(session, destination, progress=progress, stop_requested=stop_requested)
-    return function(session, destination)
+    return function(session, destination, progress=progress, stop_requested=stop_requested)
 
 
 def export_session(

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from handle_app.core.errors import OutputTargetError, ProcessingError
+from handle_app.core.errors import CancelledError, OutputTargetError, ProcessingError
 from handle_app.core.export import export_configurations
 from handle_app.core.session import Session
 from helpers.samples import copy_sample
@@ -26,6 +26,20 @@ def test_every_output_is_copied_byte_for_byte(processed: Session, tmp_path: Path
     assert sorted(p.name for p in target.iterdir()) == [p.name for p in originals]
     for original in originals:
         assert (target / original.name).read_bytes() == original.read_bytes()
+
+
+def test_a_cancelled_copy_leaves_none_of_its_files(processed: Session, tmp_path: Path) -> None:
+    target = tmp_path / "configs"
+    target.mkdir()
+    (target / "notes.txt").write_text("the user's own file")
+    counts: list[tuple[int, int]] = []
+    with pytest.raises(CancelledError, match="the 5 files copied were removed"):
+        export_configurations(
+            processed, target, progress=lambda *c: counts.append(c), stop_requested=lambda: len(counts) >= 5
+        )
+    total = len(list(processed.output_folder.glob("*.xml")))
+    assert counts == [(done, total) for done in range(1, 6)]
+    assert sorted(p.name for p in target.iterdir()) == ["notes.txt"]
 
 
 def test_unprocessed_session_is_refused(tmp_path: Path) -> None:
