@@ -187,6 +187,9 @@ def test_the_report_puts_findings_first_and_saving_asks_and_confirms(
     shutil.copytree(BOARD_VIEWS, tmp_path / "board")
     tab.set_folder(tmp_path / "board")
     qtbot.waitUntil(lambda: len(tab.strip.numbers) > 10, timeout=60000)
+    looked = tab.views_progress  # the look at the views showed its progress as it ran
+    assert looked.step == f"looking for the board in {len(tab.strip.numbers)} captured views"
+    assert looked.done == looked.total == len(tab.strip.numbers) and not looked.isVisible()
     tab.calibrate_button.click()
     qtbot.waitUntil(lambda: tab.result is not None, timeout=60000)
     assert tab.work_progress.step == "pair 1: checks" and tab.work_progress.done == tab.work_progress.total

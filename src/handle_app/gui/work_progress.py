@@ -48,15 +48,16 @@ class WorkProgress(QWidget):
         self.setVisible(False)
 
     def follow(self, worker: Worker) -> None:
-        """Show ``worker``'s progress until it ends."""
+        """Show ``worker``'s progress until it ends (instead of the worker followed so far)."""
         self.worker, self.step, self.done, self.total, self.left = worker, "", 0, 0, None
         self._eta = EtaEstimator()
         self._started = time.monotonic()
         self.bar.setRange(0, 0)  # busy until the first count
         self.cancel_button.setEnabled(True)
-        worker.signals.progress.connect(self._on_progress)
-        worker.signals.step.connect(self._on_step)
-        worker.signals.finished.connect(self._on_finished)
+        # a worker followed before (and superseded) no longer reaches the widget
+        worker.signals.progress.connect(lambda done, total: self._on_progress(worker, done, total))
+        worker.signals.step.connect(lambda step: self._on_step(worker, step))
+        worker.signals.finished.connect(lambda: self._on_finished(worker))
         self._timer.start(TICK_MS)
         self._show()
         self.setVisible(True)
@@ -73,7 +74,9 @@ class WorkProgress(QWidget):
             self.cancel_button.setEnabled(False)
         self._show()
 
-    def _on_progress(self, done: int, total: int) -> None:
+    def _on_progress(self, worker: Worker, done: int, total: int) -> None:
+        if worker is not self.worker:
+            return
         self.done, self.total = done, total
         self.left = self._eta.update(done, total)
         if total > 0:
@@ -81,11 +84,15 @@ class WorkProgress(QWidget):
             self.bar.setValue(done)
         self._show()
 
-    def _on_step(self, step: str) -> None:
+    def _on_step(self, worker: Worker, step: str) -> None:
+        if worker is not self.worker:
+            return
         self.step = step
         self._show()
 
-    def _on_finished(self) -> None:
+    def _on_finished(self, worker: Worker) -> None:
+        if worker is not self.worker:
+            return
         self._timer.stop()
         self.worker = None
         self.setVisible(False)

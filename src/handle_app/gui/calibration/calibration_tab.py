@@ -74,6 +74,7 @@ from handle_app.core.calibration.stereo_pair import (
 from handle_app.core.calibration.view_capture import pair_view_counts, store_pair_views
 from handle_app.core.errors import CalibrationError, HandleError
 from handle_app.core.imaging.decode import read_image
+from handle_app.core.progress import Steps
 from handle_app.core.synth.motions import Motion
 from handle_app.gui.calibration.view_strip import ViewStrip
 from handle_app.gui.live.live_cameras import CAMERAS, LoopProvider, SyntheticSpec, prerendered_loop
@@ -107,16 +108,29 @@ class ViewInfo:
     thumbnail: np.ndarray
 
 
-def inspect_views(folder: Path, board: BoardSpec, known: dict[int, ViewInfo]) -> list[ViewInfo]:
-    """Every view of ``folder`` with its board detections and thumbnail (``known`` ones reused)."""
+def inspect_views(
+    folder: Path, board: BoardSpec, known: dict[int, ViewInfo], steps: Steps | None = None
+) -> list[ViewInfo]:
+    """Every view of ``folder`` with its board detections and thumbnail (``known`` ones reused);
+    ``steps`` counts one unit a view and may stop between views.
+
+    Raises:
+        CancelledError: ``steps`` was asked to stop.
+    """
     out = []
-    for view in list_views(folder):
+    views = list_views(folder)
+    counted = steps or Steps()
+    counted.plan(len(views))
+    counted.begin(f"looking for the board in {len(views)} captured views")
+    for view in views:
+        counted.stop_point()
         info = known.get(view.number)
         if info is None or info.view != view:
             first = view.files[min(view.files)]
             thumbnail = read_image(first, label=first.name, reduction=THUMB_REDUCTION)
             info = ViewInfo(view, detect_view(view.files, board), thumbnail)
         out.append(info)
+        counted.advance()
     return out
 
 
@@ -160,6 +174,9 @@ class CalibrationTab(LiveTab):
         self.counts_label = QLabel()
         self.work_progress = WorkProgress()
         """The calibration's steps, elapsed time, time left and Cancel while it runs."""
+        self.views_progress = WorkProgress()
+        """The look at the captured views (board per camera, thumbnails) while it runs."""
+        self._inspecting: Worker | None = None
         self.capture_label = QLabel("Hold the board still in front of the cameras and capture a view.")
         self.capture_label.setWordWrap(True)
         self.strip = ViewStrip()
@@ -224,6 +241,7 @@ class CalibrationTab(LiveTab):
         layout.addLayout(options)
         layout.addLayout(buttons)
         layout.addWidget(self.work_progress)
+        layout.addWidget(self.views_progress)
         layout.addWidget(self.strip)
         layout.addLayout(bottom, 2)
 
@@ -315,8 +333,20 @@ class CalibrationTab(LiveTab):
                 self.captured = views
                 self._show_views()
 
-        worker = Worker(lambda _c: inspect_views(folder, board, known), title="Looking at the captured views")
-        return self.workers.start(worker, on_success=done)
+        if self._inspecting is not None:
+            self._inspecting.cancel()  # superseded: this one looks at the folder as it is now
+        worker = Worker(
+            lambda context: inspect_views(folder, board, known, context.steps("the look at the views")),
+            title="Looking at the captured views",
+        )
+        self._inspecting = worker
+
+        def finished() -> None:
+            if self._inspecting is worker:
+                self._inspecting = None
+
+        self.views_progress.follow(worker)
+        return self.workers.start(worker, on_success=done, on_finished=finished)
 
     def _show_views(self) -> None:
         """The strip and the coverage maps from :attr:`views` (and the last calibration's errors)."""
