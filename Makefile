@@ -1,8 +1,9 @@
 # handle-app: `make demo` installs everything and runs the main job on the bundled
-# sample session; `make test` installs everything and runs the tests.
+# sample session; `make test` installs everything and runs the tests; `make screenshots`
+# renews the README's screenshots from the GUI tests' runs.
 SAMPLE ?= sessions_sample/tip-to-tip
 
-.PHONY: setup demo test lint
+.PHONY: setup demo test lint screenshots
 
 setup:
 	@bash scripts/setup
@@ -18,3 +19,6 @@ lint: setup
 	.venv/bin/ruff format --check .
 	.venv/bin/mypy
 	.venv/bin/lint-imports
+
+screenshots: setup
+	@bash scripts/screenshots

@@ -179,6 +179,7 @@ def test_views_follow_the_session_and_can_be_deleted_and_cleared(
     assert "pair 1: 0 views" in tab.counts_label.text()
 
 
+@pytest.mark.screenshot
 def test_the_report_puts_findings_first_and_saving_asks_and_confirms(
     qtbot, setup, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
 ) -> None:

@@ -186,6 +186,7 @@ def test_the_indicator_shows_a_recording_and_stopping_it_is_asked_first(
     assert not tab.dialogs
 
 
+@pytest.mark.screenshot
 def test_the_live_hand_is_drawn_from_the_live_frames(
     qtbot, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
 ) -> None:

@@ -142,6 +142,7 @@ def test_save_writes_the_session_file(tmp_path: Path, qtbot, monkeypatch: pytest
     assert (tmp_path / "s" / "color_thresholds.xml").read_bytes() == before
 
 
+@pytest.mark.screenshot
 def test_a_sample_of_the_wrong_plate_is_taken_only_when_the_user_says_so(
     qtbot, tab: ThresholdsTab, monkeypatch: pytest.MonkeyPatch
 ) -> None:

@@ -3,7 +3,6 @@ one colour per joint, the palm, a session whose results are still being read."""
 
 from __future__ import annotations
 
-import os
 import shutil
 from pathlib import Path
 
@@ -24,6 +23,7 @@ from handle_app.gui.placeholders import TabName
 from handle_app.gui.viewer.camera_views import ImageView, LabelMode
 from handle_app.gui.viewer.trajectory_plot import Curve, TrajectoryPlot, split_filled
 from handle_app.gui.viewer.viewer_tab import ViewerTab
+from helpers.screenshots import shoot
 from helpers.truth_outputs import SAMPLE_SESSION, UNPROCESSED_FRAME, processed_sample_copy
 from helpers.viewer import shown_viewer_tab
 
@@ -200,10 +200,10 @@ def test_a_session_without_its_index_opens_at_once_and_fills_in(
     assert written is not None and len(written) == 59  # and the index is back for next time
 
 
+@pytest.mark.screenshot
 def test_viewer_screenshot(qtbot, pipeline_processed: Path, tmp_path: Path) -> None:
-    """The README's picture, as a user sees the viewer: set ``HANDLE_APP_SCREENSHOTS`` to a
-    folder (``docs/screenshots``) to renew ``viewer.png`` there."""
-    folder = Path(os.environ.get("HANDLE_APP_SCREENSHOTS", tmp_path))
+    """The README's picture, as a user sees the viewer: ``--screenshot``'s rendering of the window
+    (the 3D view included), and with ``HANDLE_APP_SCREENSHOTS`` set, ``viewer.png`` there."""
     window = MainWindow(settings=QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat))
     qtbot.addWidget(window)
     window.resize(1500, 950)
@@ -224,8 +224,9 @@ def test_viewer_screenshot(qtbot, pipeline_processed: Path, tmp_path: Path) -> N
     )
     qtbot.waitUntil(lambda: view.hovered is not None, timeout=3000)
     qtbot.waitUntil(lambda: tab.gl_view.painted_frame == 40, timeout=5000)
-    path = folder / "viewer.png"
+    path = tmp_path / "viewer.png"
     save_screenshot(window, path)
+    shoot(window, "viewer")
     window.close()
     image = QImage(str(path))
     assert (image.width(), image.height()) == (1500, 950)
