@@ -12,10 +12,12 @@ from PySide6.QtWidgets import QFileDialog, QMessageBox, QWidget
 
 from handle_app.core.capture.calibration import DEFAULT_CALIBRATION
 from handle_app.core.capture.synthetic import SyntheticLoop
+from handle_app.core.hand.hand_figure import hand_figure
 from handle_app.core.imaging.decode import read_image
 from handle_app.core.session import Session
 from handle_app.core.synth.motions import Motion
 from handle_app.core.synth.sensor import bgr_to_yuyv
+from handle_app.gui.colors import Palette
 from handle_app.gui.live.live_cameras import SyntheticSpec
 from handle_app.gui.main_window import MainWindow
 from handle_app.gui.placeholders import TabName
@@ -198,6 +200,12 @@ def test_the_live_hand_is_drawn_from_the_live_frames(
         shown = tab.live_hand.shown
         assert shown is not None and shown.configuration.model_complete
         assert len(tab.live_hand.view.scene.spheres) > 20  # the joints of a whole hand
+        figure = hand_figure(shown.configuration, model.session.calibration.hand_dimensions)
+        joints = list(zip(figure.joint_fingers, figure.joint_names, strict=True))
+        drawn = [s.color for s in tab.live_hand.view.scene.spheres]
+        viewer, fallback = Palette.of_session(model.session), Palette.of_session(None)
+        assert drawn == [viewer.joint(f, n) for f, n in joints]  # each joint as the viewer colours it
+        assert drawn != [fallback.joint(f, n) for f, n in joints]
         qtbot.waitUntil(lambda: "fps" in tab.live_hand.status.text(), timeout=5000)
         tab.record_button.click()
         qtbot.waitUntil(lambda: tab.recording, timeout=10000)

@@ -16,6 +16,7 @@ from PySide6.QtWidgets import QCheckBox, QLabel, QVBoxLayout, QWidget
 
 from handle_app.core.pipeline.live_hand import LiveHand, LiveHandResult
 from handle_app.core.session import CalibrationSet
+from handle_app.gui.colors import Palette
 from handle_app.gui.session_model import SessionModel
 from handle_app.gui.viewer.hand_gl_view import HandGLView
 
@@ -61,6 +62,8 @@ class LiveHandPanel(QWidget):
         if not self.enabled.isChecked():
             return
         self.calibration = live.calibration
+        # each joint in the colour it has everywhere: its finger's marker hue in the recording's thresholds
+        self.view.joint_palette = Palette.of_thresholds(live.calibration.color_thresholds)
         self.live = live
         self.live.start()
         self.status.setText("live hand: starting…")
