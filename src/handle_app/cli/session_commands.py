@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 
 from handle_app.cli.exit_codes import ExitCode
 from handle_app.cli.progress import ProgressBar
-from handle_app.core.session import Session, Severity
+from handle_app.core.session import ImageCensus, Session, Severity
 
 if TYPE_CHECKING:
     from handle_app.core.stereo.parameters import StereoParameters
@@ -104,15 +104,17 @@ def run_export(args: argparse.Namespace) -> int:
     return ExitCode.PROBLEMS if report.finished_with_problems else ExitCode.OK
 
 
-def open_and_report(path: Path) -> tuple[Session, bool]:
-    """Open the session, print its summary and findings; True where there are findings."""
+def open_and_report(path: Path, censuses: bool = False) -> tuple[Session, bool, dict[int, ImageCensus]]:
+    """Open the session, print its summary and findings; True where there are findings, and
+    each camera's image census where ``censuses`` (else none)."""
     session = Session.open(path)
     counts = ", ".join(f"camera {c}: {len(f.frames)}" for c, f in sorted(session.frames.items()))
     print(f"{session.description.name}: {len(session.frame_set_indices())} frame sets ({counts})")
-    issues = session.check()
+    made = {c: session.image_census(c) for c in sorted(session.frames)} if censuses else {}
+    issues = session.check(censuses=made or None)
     for issue in issues:
         print(f"{issue.severity.value}: {issue}", file=sys.stderr)
-    return session, any(i.severity in (Severity.WARNING, Severity.ERROR) for i in issues)
+    return session, any(i.severity in (Severity.WARNING, Severity.ERROR) for i in issues), made
 
 
 def report_results(session: Session) -> bool:
@@ -137,9 +139,9 @@ def report_results(session: Session) -> bool:
 
 def run_check(args: argparse.Namespace) -> int:
     """Run ``check``: the session's summary, what its images are, what is wrong."""
-    session, has_findings = open_and_report(args.session)
-    for camera_id in sorted(session.frames):
-        print(session.image_census(camera_id).summary())
+    session, has_findings, censuses = open_and_report(args.session, censuses=True)
+    for _camera_id, census in sorted(censuses.items()):
+        print(census.summary())
     has_findings = report_results(session) or has_findings
     if not has_findings:
         print("session is valid")
@@ -161,7 +163,7 @@ def run_process(args: argparse.Namespace) -> int:
         process_session,
     )
 
-    session, _has_findings = open_and_report(args.session)
+    session, _has_findings, _censuses = open_and_report(args.session)
     options = ProcessingOptions(
         workers=args.workers,
         frames=FrameRange.parse(args.frames) if args.frames else FrameRange(),

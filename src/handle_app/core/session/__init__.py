@@ -8,6 +8,7 @@ from handle_app.core.session.calibration_set import CalibrationSet
 from handle_app.core.session.color_thresholds import ColorThresholds, HsvBound, HsvRange, MarkerColor
 from handle_app.core.session.frames import CameraFrames, FrameRecord, frame_file_name
 from handle_app.core.session.hand_dimensions import FingerDimensions, HandDimensions, MarkerDimensions
+from handle_app.core.session.image_census import ImageCensus
 from handle_app.core.session.output import (
     BaseFrame,
     DHFrame,
@@ -36,6 +37,7 @@ __all__ = [
     "HandDimensions",
     "HsvBound",
     "HsvRange",
+    "ImageCensus",
     "LabelledPoint",
     "MarkerColor",
     "MarkerDimensions",

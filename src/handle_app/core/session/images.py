@@ -9,6 +9,8 @@ decode can (corrupt entropy-coded data).
 
 from __future__ import annotations
 
+import functools
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -19,6 +21,9 @@ MAX_IMAGE_BYTES = files.MAX_IMAGE_BYTES
 HEAD_BYTES = 256 << 10
 """Bytes read for the frame header: past any EXIF block (at most 64 kB) and the tables."""
 TAIL_BYTES = 64
+FIRST_HEAD_BYTES = 4096
+"""Bytes first read of each image by :class:`FolderImageReader`: past the tables of a plain
+JFIF (the frame header lies some 200 bytes in); a file with more before it is read again."""
 _SOF_MARKERS = frozenset({0xC0, 0xC1, 0xC2, 0xC3, 0xC5, 0xC6, 0xC7, 0xC9, 0xCA, 0xCB, 0xCD, 0xCE, 0xCF})
 _STANDALONE = frozenset({0x01, *range(0xD0, 0xD8)})
 _SIGNATURES = {
@@ -37,7 +42,7 @@ class ImageHeader:
     height: int
     components: int
 
-    @property
+    @functools.cached_property
     def kind(self) -> str:
         """``640x480 colour JPEG``, for a listing."""
         colours = {3: "colour", 1: "greyscale"}.get(self.components, f"{self.components}-component")
@@ -52,13 +57,32 @@ def parse_jpeg_header(head: bytes, tail: bytes, *, label: str) -> ImageHeader:
         ImageError: the file is empty, not a JPEG, truncated (no end-of-image marker at
             its end) or holds no frame header.
     """
+    _check_ends(head, tail, label=label)
+    return _frame_header(head, label=label)[0]
+
+
+def _check_ends(head: bytes, tail: bytes, *, label: str) -> None:
+    """Refuse an empty file, one that is no JPEG, one cut short."""
     if not head:
         raise ImageError(f"{label}: image file is empty; the recording of this frame was lost")
     if not head.startswith(b"\xff\xd8"):
         kind = next((k for sig, k in _SIGNATURES.items() if head.startswith(sig)), "not a JPEG image")
         raise ImageError(f"{label}: is {kind}, not a JPEG (it does not start with the JPEG marker FFD8)")
+    _check_end_marker(tail, label=label)
+
+
+def _check_end_marker(tail: bytes, *, label: str) -> None:
     if not tail.rstrip(b"\x00").endswith(b"\xff\xd9"):
         raise ImageError(f"{label}: truncated JPEG (no end-of-image marker); the file was cut short")
+
+
+def _frame_header(head: bytes, *, label: str) -> tuple[ImageHeader, int]:
+    """The frame header in ``head`` (a JPEG's first bytes, past its start marker) and where
+    its segment ends: the header depends on ``head[:end]`` alone.
+
+    Raises:
+        ImageError: ``head`` holds no frame header.
+    """
     position = 2
     while position + 4 <= len(head):
         if head[position] != 0xFF:
@@ -74,12 +98,13 @@ def parse_jpeg_header(head: bytes, tail: bytes, *, label: str) -> ImageHeader:
             break
         length = int.from_bytes(head[position + 2 : position + 4], "big")
         if marker in _SOF_MARKERS:
-            segment = head[position + 4 : position + 2 + length]
+            end = position + 2 + length
+            segment = head[position + 4 : end]
             if len(segment) < 6:
                 break
             height = int.from_bytes(segment[1:3], "big")
             width = int.from_bytes(segment[3:5], "big")
-            return ImageHeader(width=width, height=height, components=segment[5])
+            return ImageHeader(width=width, height=height, components=segment[5]), end
         if length < 2:
             break
         position += 2 + length
@@ -128,3 +153,91 @@ def read_image_header(path: Path, *, label: str) -> ImageHeader:
     except files.FileReadError as problem:
         raise ImageError(f"{label}: image file {problem.problem}") from None
     return parse_jpeg_header(head, tail, label=label)
+
+
+class FolderImageReader:
+    """The JPEG headers of many images of one folder, read as cheaply as can be.
+
+    What :func:`read_image_header` reads of each file, with the same answers, for the
+    tens of thousands of images of a camera folder (``Session.image_census``): each
+    name looked up in the open folder (not its whole path), symbolic links not
+    followed but handed back (:meth:`header` returns None: the caller decides where
+    they may lead), a small first read (:data:`FIRST_HEAD_BYTES`, then
+    :data:`HEAD_BYTES` only where the frame header lies further in), and the frame
+    header parsed once for every file whose bytes up to the end of it are the last
+    parsed file's (a camera writes the same tables into every frame).
+
+    Use as a context manager; :class:`OSError` where the folder cannot be opened.
+    """
+
+    def __init__(self, folder: Path) -> None:
+        flags = os.O_RDONLY | getattr(os, "O_DIRECTORY", 0) | getattr(os, "O_CLOEXEC", 0)
+        self._fd: int | None = os.open(folder, flags)
+        self._prefix = b""
+        self._header: ImageHeader | None = None
+        self.opened = 0
+        """How many files :meth:`header` has opened."""
+
+    def __enter__(self) -> FolderImageReader:
+        return self
+
+    def __exit__(self, *_exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Close the folder."""
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+
+    def header(self, name: str, *, label: str) -> ImageHeader | None:
+        """The frame header of the image ``name`` (a plain file name) in the folder; None
+        where it is a symbolic link (not followed).
+
+        Raises:
+            ImageError: as :func:`read_image_header`.
+        """
+        if self._fd is None:
+            raise ValueError("FolderImageReader: the folder is closed")
+        self.opened += 1
+        try:
+            head, tail, size = files.read_head_and_tail(
+                name,
+                limit=MAX_IMAGE_BYTES,
+                head=FIRST_HEAD_BYTES,
+                tail=TAIL_BYTES,
+                dir_fd=self._fd,
+                follow_links=False,
+            )
+        except files.FileReadError as problem:
+            if problem.link:
+                return None
+            raise ImageError(f"{label}: image file {problem.problem}") from None
+        if self._header is not None and head.startswith(self._prefix):
+            _check_end_marker(tail, label=label)  # the same bytes: not empty, a JPEG
+            return self._header
+        _check_ends(head, tail, label=label)
+        try:
+            header, end = _frame_header(head, label=label)
+        except ImageError:
+            if len(head) >= size:
+                raise
+            return self._header_further_in(name, label=label)
+        self._prefix, self._header = head[:end], header
+        return header
+
+    def _header_further_in(self, name: str, *, label: str) -> ImageHeader:
+        """The frame header past the first read: :data:`HEAD_BYTES` read (the file may
+        have changed since: every check again)."""
+        try:
+            head, tail, _size = files.read_head_and_tail(
+                name,
+                limit=MAX_IMAGE_BYTES,
+                head=HEAD_BYTES,
+                tail=TAIL_BYTES,
+                dir_fd=self._fd,
+                follow_links=False,
+            )
+        except files.FileReadError as problem:
+            raise ImageError(f"{label}: image file {problem.problem}") from None
+        return parse_jpeg_header(head, tail, label=label)

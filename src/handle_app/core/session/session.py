@@ -17,11 +17,11 @@ from pathlib import Path
 
 import numpy as np
 
-from handle_app.core.errors import ImageError, SessionError, SessionExistsError, SessionFormatError
+from handle_app.core.errors import SessionError, SessionExistsError, SessionFormatError
 from handle_app.core.session.calibration_index import read_calibration_index
 from handle_app.core.session.calibration_set import CalibrationSet
 from handle_app.core.session.frames import CameraFrames, FrameRecord, read_camera_frames, write_camera_frames
-from handle_app.core.session.images import check_image, read_image_header
+from handle_app.core.session.image_census import CameraImages, ImageCensus, take_census
 from handle_app.core.session.lock import LOCK_FILE
 from handle_app.core.session.output import (
     OUTPUT_FOLDER,
@@ -77,30 +77,6 @@ def _image_of_frame(index: int, problem: str) -> str:
     """``image of frame 3 is missing``, ``image of frame 3: truncated JPEG (...)``."""
     problem = problem.removeprefix("image file ").removeprefix("image ")
     return f"image of frame {index}{' ' if problem.startswith('is ') else ': '}{problem}"
-
-
-@dataclass
-class ImageCensus:
-    """What one camera's images are (:meth:`Session.image_census`).
-
-    Attributes:
-        kinds: ``640x480 colour JPEG`` and the like -> how many images are one.
-        unusable: each image that cannot be used, with why.
-    """
-
-    camera: int
-    images: int = 0
-    kinds: dict[str, int] = field(default_factory=dict)
-    unusable: list[tuple[FrameRecord, str]] = field(default_factory=list)
-
-    def summary(self) -> str:
-        """``camera 1: 60 images: 60 640x480 colour JPEG`` (and how many are not usable)."""
-        kinds = [
-            f"{n} {kind}" for kind, n in sorted(self.kinds.items(), key=lambda item: (-item[1], item[0]))
-        ]
-        found = ", ".join(kinds) or "none readable"
-        usable = f"; {len(self.unusable)} not usable" if self.unusable else ""
-        return f"camera {self.camera}: {self.images} images: {found}{usable}"
 
 
 @dataclass(frozen=True)
@@ -394,7 +370,9 @@ class Session:
             if f.file not in files and ("/" not in f.file or not self.image_path(camera_id, f).is_file())
         ]
 
-    def check(self, *, images: bool = True, headers: bool = True) -> list[SessionIssue]:
+    def check(
+        self, *, images: bool = True, headers: bool = True, censuses: dict[int, ImageCensus] | None = None
+    ) -> list[SessionIssue]:
         """What is usable but imperfect: differing frame counts, incomplete sets, images
         that are missing or not usable, results made with another calibration, what a
         killed run left behind.
@@ -406,6 +384,7 @@ class Session:
                 truncated, non-JPEG, greyscale and wrong-size ones; without it only
                 missing images are found (one listing per camera folder), as a window
                 that opens large sessions at once wants.
+            censuses: camera id -> its :meth:`image_census`, made already (not made again).
         """
         issues: list[SessionIssue] = []
         counts = {c: len(f.frames) for c, f in self.frames.items()}
@@ -424,7 +403,8 @@ class Session:
             if not frames.frames:
                 issues.append(SessionIssue(Severity.WARNING, label, "lists no frames"))
             if images and headers:
-                issues += self._image_issues(camera_id)
+                census = censuses[camera_id] if censuses is not None else self.image_census(camera_id)
+                issues += self._listed(camera_id, census.unusable, "not usable")
             elif images:
                 missing = self._missing_images(camera_id, frames)
                 issues += self._listed(camera_id, [(f, "image file is missing") for f in missing], "missing")
@@ -443,25 +423,20 @@ class Session:
         return issues
 
     def image_census(self, camera_id: int) -> ImageCensus:
-        """What camera ``camera_id``'s images are, each opened cheaply (its JPEG header)."""
+        """What camera ``camera_id``'s images are: each one's JPEG header, read cheaply or
+        remembered from the last census where the file is the same
+        (:mod:`~handle_app.core.session.image_census`; a bundled sample keeps no memory)."""
         camera = self.description.camera(camera_id)
-        census = ImageCensus(camera_id, images=len(self.frames[camera_id].frames))
-        for frame in self.frames[camera_id].frames:
-            label = self.image_label(camera_id, frame)
-            path = self.image_path(camera_id, frame)
-            try:
-                if not is_inside(self.path, path):
-                    raise ImageError(f"{label}: is a link out of the session; copy the image in instead")
-                header = read_image_header(path, label=label)
-                census.kinds[header.kind] = census.kinds.get(header.kind, 0) + 1
-                check_image(header, label=label, width=camera.width, height=camera.height)
-            except ImageError as error:
-                census.unusable.append((frame, str(error).removeprefix(f"{label}: ")))
-        return census
-
-    def _image_issues(self, camera_id: int) -> list[SessionIssue]:
-        """Camera ``camera_id``'s images that are missing or unusable (the first few named)."""
-        return self._listed(camera_id, self.image_census(camera_id).unusable, "not usable")
+        images = CameraImages(
+            camera=camera_id,
+            session=self.path,
+            folder=self.camera_folder(camera_id),
+            folder_label=camera.folder,
+            frames=self.frames[camera_id].frames,
+            width=camera.width,
+            height=camera.height,
+        )
+        return take_census(images, remember=not self.is_bundled_sample)
 
     def _listed(
         self, camera_id: int, unusable: list[tuple[FrameRecord, str]], what: str
