@@ -17,10 +17,15 @@ processing writes. Each measurement is a cold start of the open in a fresh proce
   trajectories from the index;
 - with ``--without-index`` also the same with the index deleted first: the first
   frame set as soon, the plots filling in while the files are read;
-- ``handle-app check`` and ``handle-app export`` wall time (each a new process).
+- ``handle-app check`` and ``handle-app export`` wall time (each a new process);
+  ``check`` three times: the first in the session (every image's header read: the
+  camera folders' ``.image-headers.npz`` deleted first), again (the headers
+  remembered, one ``stat`` per image), and again with the session's files evicted
+  from the page cache (``posix_fadvise(DONTNEED)`` on each file: their data is read
+  from disk again; inodes and folder entries the kernel may keep cached).
 
-The OS page cache is warm (the files were just made or read): the machine is
-shared, so the benchmark does not drop it. Each time comes with the CPU time it
+The OS page cache is otherwise warm (the files were just made or read): the machine
+is shared, so the benchmark does not drop the whole cache. Each time comes with the CPU time it
 took (the process's own; on a loaded machine the wall time is longer by the share
 of the cores the process got).
 """
@@ -165,6 +170,47 @@ def _cli_seconds(*args: str) -> tuple[float, float]:
     return time.perf_counter() - started, cpu
 
 
+def _forget_headers(path: Path) -> None:
+    """Delete what ``check`` remembers of the images (each camera folder's headers file)."""
+    from handle_app.core.session.image_census import HEADERS_FILE  # noqa: PLC0415
+
+    for folder in path.glob("cam_*"):
+        (folder / HEADERS_FILE).unlink(missing_ok=True)
+
+
+def _evict(path: Path) -> int:
+    """Drop the data of every file under ``path`` from the page cache (each inode once)."""
+    seen: set[tuple[int, int]] = set()
+    for folder, _dirs, names in os.walk(path):
+        for name in names:
+            file = os.path.join(folder, name)
+            info = os.stat(file, follow_symlinks=False)
+            if (info.st_dev, info.st_ino) in seen or not os.path.isfile(file):
+                continue
+            seen.add((info.st_dev, info.st_ino))
+            fd = os.open(file, os.O_RDONLY | os.O_NONBLOCK)
+            try:
+                os.posix_fadvise(fd, 0, 0, os.POSIX_FADV_DONTNEED)
+            finally:
+                os.close(fd)
+    return len(seen)
+
+
+def _report_check(path: Path) -> None:
+    """``handle-app check`` first, again, and again with the files out of the page cache."""
+    _forget_headers(path)
+    first, first_cpu = _cli_seconds("check", str(path))
+    again, again_cpu = _cli_seconds("check", str(path))
+    _evict(path)
+    cold, cold_cpu = _cli_seconds("check", str(path))
+    print(
+        f"{'':>7} handle-app check: first {first:.2f} s ({first_cpu:.2f} s CPU; every header read), "
+        f"again {again:.2f} s ({again_cpu:.2f} s CPU; headers remembered), "
+        f"files out of the page cache {cold:.2f} s ({cold_cpu:.2f} s CPU) [{_load()}]",
+        flush=True,
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -172,6 +218,7 @@ def main() -> None:
     parser.add_argument("--frames", type=int, nargs="+", default=[3600, 108_000])
     parser.add_argument("--workdir", type=Path, default=Path(tempfile.gettempdir()) / "handle-app-bench-open")
     parser.add_argument("--without-index", action="store_true", help="also open with the index deleted")
+    parser.add_argument("--cli-only", action="store_true", help="measure check and export only (no viewer)")
     parser.add_argument("--child", type=Path, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child is not None:
@@ -182,6 +229,9 @@ def main() -> None:
     source = _source(args.workdir)
     for frame_sets in args.frames:
         path = _long(args.workdir, source, frame_sets)
+        if args.cli_only:
+            _report_check(path)
+            continue
         result = _run_child(path)
         print(
             f"{frame_sets:>7} frame sets: first frame set shown {result['first_frame_s']:.2f} s "
@@ -189,14 +239,10 @@ def main() -> None:
             f"{result['processed_at_first']} processed frame sets plotted at once)",
             flush=True,
         )
-        check, check_cpu = _cli_seconds("check", str(path))
+        _report_check(path)
         export_csv = str(args.workdir / f"export-{frame_sets}.csv")
         export, export_cpu = _cli_seconds("export", str(path), "--output", export_csv)
-        print(
-            f"{'':>7} handle-app check {check:.2f} s ({check_cpu:.2f} s CPU), "
-            f"handle-app export {export:.2f} s ({export_cpu:.2f} s CPU)",
-            flush=True,
-        )
+        print(f"{'':>7} handle-app export {export:.2f} s ({export_cpu:.2f} s CPU)", flush=True)
         if args.without_index:
             (path / "output" / ".results-index.npz").unlink()
             result = _run_child(path)

@@ -114,10 +114,9 @@ def take_census(images: CameraImages, *, remember: bool = True) -> ImageCensus:
             census.read = reader.opened
             reader.close()
     valid = shapes[:, 0] >= 0
-    if np.any(valid):
-        kinds, counts = np.unique(shapes[valid], axis=0, return_counts=True)
-        for shape, count in zip(kinds.tolist(), counts.tolist(), strict=True):
-            census.kinds[ImageHeader(*shape).kind] = count
+    codes = shapes[valid] @ np.array([1 << 40, 1 << 20, 1], dtype=np.int64)  # 16, 16, 8 bits each
+    for code, count in zip(*(a.tolist() for a in np.unique(codes, return_counts=True)), strict=True):
+        census.kinds[ImageHeader(code >> 40, (code >> 20) & 0xFFFFF, code & 0xFFFFF).kind] = count
     wrong = valid & np.any(shapes != (images.width, images.height, 3), axis=1)
     for row in np.flatnonzero(wrong).tolist():
         label = f"{images.folder_label}/{names[row]}"
