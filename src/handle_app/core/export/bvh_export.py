@@ -44,7 +44,6 @@ import io
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from handle_app.core.export.results import BONE_KEYS, SessionResults
 from handle_app.core.hand.anatomy import FINGERS, WRIST, WRIST_JOINT
@@ -201,6 +200,8 @@ def bvh_export(results: SessionResults, dims: HandDimensions) -> BvhExport:
     parents = [0] + [0 if k == 0 else 1 + 4 * f + k - 1 for f in range(len(FINGERS)) for k in range(4)]
     local = np.einsum("nkji,nkjl->nkil", global_rot[:, parents], global_rot)  # parent^T @ own
     local[:, 0] = global_rot[:, 0]
+    from scipy.spatial.transform import Rotation  # noqa: PLC0415  (only a BVH export needs scipy)
+
     euler = Rotation.from_matrix(local.reshape(-1, 3, 3)).as_euler(EULER_ORDER, degrees=True)
     euler = np.unwrap(euler.reshape(n, len(BVH_JOINTS), 3), period=360.0, axis=0)
     channels = np.concatenate([root_position, euler.reshape(n, -1)], axis=1)  # (n, 66)
@@ -223,6 +224,8 @@ def bvh_joint_centres(channels: np.ndarray, offsets: np.ndarray) -> np.ndarray:
     Order: :data:`JOINT_KEYS`.
     """
     n = len(channels)
+    from scipy.spatial.transform import Rotation  # noqa: PLC0415  (only a BVH export needs scipy)
+
     rotations = Rotation.from_euler(EULER_ORDER, channels[:, 3:].reshape(-1, 3), degrees=True)
     local = rotations.as_matrix().reshape(n, len(BVH_JOINTS), 3, 3)
     out = np.zeros((n, len(JOINT_KEYS), 3))

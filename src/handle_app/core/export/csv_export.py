@@ -27,7 +27,7 @@ import io
 import numpy as np
 
 from handle_app.core.export.results import ANGLE_LABELS, SessionResults
-from handle_app.core.export.text_table import number_cells
+from handle_app.core.export.text_table import number_cells, number_text
 from handle_app.core.hand.anatomy import FINGERS
 from handle_app.core.session.trajectories import JOINT_KEYS
 
@@ -47,6 +47,10 @@ HEADER: tuple[str, ...] = (
 )
 
 
+_QUOTED = frozenset(',"\r\n')
+"""What makes the CSV writer quote a cell (its delimiter, quote character, line ends)."""
+
+
 def fingertip_distances(joints: np.ndarray) -> np.ndarray:
     """(n, 4) mm: thumb tip to the index, middle, ring and little tips; NaN where one is missing.
 
@@ -64,25 +68,32 @@ def csv_bytes(results: SessionResults) -> bytes:
     distances = fingertip_distances(results.joints)
     joints_filled = results.filled_mask("joints", len(JOINT_KEYS))
     angles_filled = results.filled_mask("angles", len(ANGLE_LABELS))
+    joints = results.joints.reshape(len(results.joints), -1)
+    numbers = np.concatenate([results.angles, distances, joints], axis=1)  # (n, A + D + 3J)
+    any_filled = joints_filled.any(axis=1) | angles_filled.any(axis=1)  # (n,)
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(HEADER)
     for sample in np.flatnonzero(results.frame_sets >= 0).tolist():
-        outcome = results.outcomes[sample]
+        outcome = str(results.outcomes[sample])
         processed = outcome != "unprocessed"
-        filled = [JOINT_KEYS[i] for i in np.flatnonzero(joints_filled[sample])] + [
-            ANGLE_LABELS[i] for i in np.flatnonzero(angles_filled[sample])
-        ]
-        writer.writerow(
-            [
-                str(int(results.frame_sets[sample])),
-                f"{results.timestamps[sample]:.6f}",
-                outcome,
-                ("1" if results.model_complete[sample] else "0") if processed else "",
-                *number_cells(results.angles[sample]),
-                *number_cells(distances[sample]),
-                *number_cells(results.joints[sample].reshape(-1)),
-                " ".join(filled),
-            ]
+        filled = (
+            " ".join(
+                [JOINT_KEYS[i] for i in np.flatnonzero(joints_filled[sample])]
+                + [ANGLE_LABELS[i] for i in np.flatnonzero(angles_filled[sample])]
+            )
+            if any_filled[sample]
+            else ""
         )
+        frame = str(int(results.frame_sets[sample]))
+        timestamp = f"{results.timestamps[sample]:.6f}"
+        complete = ("1" if results.model_complete[sample] else "0") if processed else ""
+        if _QUOTED.isdisjoint(
+            outcome + filled
+        ):  # nothing the CSV writer would quote: the row as it writes it
+            buffer.write(
+                f"{frame},{timestamp},{outcome},{complete},{number_text(numbers[sample])},{filled}\n"
+            )
+        else:
+            writer.writerow([frame, timestamp, outcome, complete, *number_cells(numbers[sample]), filled])
     return buffer.getvalue().encode("utf-8")

@@ -21,8 +21,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import make_smoothing_spline
-from scipy.signal import butter, sosfiltfilt
 
 DEFAULT_CONTEXT = 10
 """Measured samples used either side of a gap (at least the gap's length)."""
@@ -74,6 +72,8 @@ def fill_gaps(
             y = points[near, column]  # (m, d)
             gap = t[start:stop]
             if len(near) >= MIN_SPLINE_SAMPLES:
+                from scipy.interpolate import make_smoothing_spline  # noqa: PLC0415  (an export without gaps needs no scipy)
+
                 spline = make_smoothing_spline(t[near], y, axis=0)
                 points[start:stop, column] = spline(gap)
             else:
@@ -99,6 +99,8 @@ def lowpass(values: np.ndarray, rate: float, cutoff: float, *, order: int = LOWP
     """
     if not 0.0 < cutoff < rate / 2.0:
         raise ValueError(f"the low-pass cut-off must lie between 0 and {rate / 2.0:g} Hz (half the rate)")
+    from scipy.signal import butter, sosfiltfilt  # noqa: PLC0415  (an export without a low-pass needs no scipy)
+
     sos = butter(order, cutoff, btype="low", fs=rate, output="sos")
     padlen = 3 * (2 * len(sos) + 1 - min((sos[:, 2] == 0).sum(), (sos[:, 5] == 0).sum()))
     data = np.array(values, dtype=np.float64)

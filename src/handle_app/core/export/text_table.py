@@ -3,21 +3,32 @@
 
 from __future__ import annotations
 
-import math
+import functools
 
 import numpy as np
 
 
 def number_cells(values: np.ndarray) -> list[str]:
-    """``f"{v:.6f}"`` of each value of the 1-D ``values``; empty for NaN; no ``-0.000000``."""
-    out = []
-    for value in values.tolist():
-        if math.isnan(value):
-            out.append("")
-        else:
-            text = f"{value:.6f}"
-            out.append("0.000000" if text == "-0.000000" else text)
-    return out
+    """``f"{v:.6f}"`` of each value of the 1-D ``values``; empty for NaN; no ``-0.000000``.
+
+    The row is formatted by one ``%`` of a template of ``%.6f`` cells (what ``f"{v:.6f}"``
+    gives, in one call), then split: a cell holds ``nan`` or ``-0.000000`` only whole, so
+    both are replaced in the joined text.
+    """
+    return number_text(values).split(",") if len(values) else []
+
+
+def number_text(values: np.ndarray, separator: str = ",") -> str:
+    """:func:`number_cells` of the 1-D ``values`` joined by ``separator`` (not a digit,
+    ``.``, ``-``, ``n`` or ``a``), made in one go."""
+    row = values.tolist()
+    text = _row_template(len(row), separator) % tuple(row)
+    return text.replace("nan", "").replace("-0.000000", "0.000000")
+
+
+@functools.lru_cache(maxsize=64)
+def _row_template(cells: int, separator: str) -> str:
+    return separator.join(["%.6f"] * cells)
 
 
 def filled_table_bytes(

@@ -23,7 +23,7 @@ import numpy as np
 
 from handle_app.core.export.points import POINT_LABELS, point_arrays
 from handle_app.core.export.results import SessionResults
-from handle_app.core.export.text_table import number_cells
+from handle_app.core.export.text_table import number_text
 
 TAB = "\t"
 
@@ -61,5 +61,5 @@ def trc_bytes(results: SessionResults, file_name: str) -> bytes:
     times = results.times.tolist()
     flat = positions.reshape(n, count * 3)
     for k in range(n):
-        lines.append(TAB.join((str(frames[k]), f"{times[k]:.6f}", *number_cells(flat[k]))))
+        lines.append(TAB.join((str(frames[k]), f"{times[k]:.6f}", number_text(flat[k], TAB))))
     return ("\n".join(lines) + "\n").encode("utf-8")
