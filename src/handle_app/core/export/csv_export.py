@@ -70,7 +70,7 @@ def csv_bytes(results: SessionResults) -> bytes:
     angles_filled = results.filled_mask("angles", len(ANGLE_LABELS))
     joints = results.joints.reshape(len(results.joints), -1)
     numbers = np.concatenate([results.angles, distances, joints], axis=1)  # (n, A + D + 3J)
-    any_filled = joints_filled.any(axis=1) | angles_filled.any(axis=1)  # (n,)
+    any_filled = (np.any(joints_filled, axis=1) | np.any(angles_filled, axis=1)).tolist()  # (n,)
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(HEADER)
