@@ -5,6 +5,7 @@ tests copy them with ``helpers.samples.copy_sample``)."""
 from __future__ import annotations
 
 import os
+import shutil
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
@@ -13,7 +14,7 @@ import numpy as np
 import pytest
 
 from handle_app.core.session import FrameRecord, Session, frame_file_name
-from helpers.samples import SAMPLES
+from helpers.samples import SAMPLES, copy_sample
 from helpers.sessions import thesis_calibration
 
 SessionFactory = Callable[..., Session]
@@ -59,3 +60,28 @@ def make_session(tmp_path: Path) -> SessionFactory:
         return session
 
     return build
+
+
+@pytest.fixture(scope="session")
+def processed_path(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The tip-to-tip sample, all 60 frame sets processed by the pipeline (once per run; for
+    the export tests and the readers of output files). Tests must not change it."""
+    from handle_app.core.pipeline.runner import ProcessingOptions, process_session
+
+    path = copy_sample("tip-to-tip", tmp_path_factory.mktemp("processed") / "tip")
+    process_session(Session.open(path), ProcessingOptions(workers=1))
+    return path
+
+
+@pytest.fixture
+def processed(processed_path: Path) -> Session:
+    """The processed sample, opened."""
+    return Session.open(processed_path)
+
+
+@pytest.fixture
+def processed_copy(processed_path: Path, tmp_path: Path) -> Session:
+    """A copy of the processed sample the test may change."""
+    target = tmp_path / "tip"
+    shutil.copytree(processed_path, target)
+    return Session.open(target)

@@ -1,4 +1,4 @@
-"""A processed synthetic session shared by the export tests (processed once per run)."""
+"""Helpers of the export tests (the processed sample they share is in ``tests/conftest.py``)."""
 
 from __future__ import annotations
 
@@ -6,9 +6,6 @@ import shutil
 from collections.abc import Iterable
 from pathlib import Path
 
-import pytest
-
-from handle_app.core.pipeline.runner import ProcessingOptions, process_session
 from handle_app.core.session import LabelledPoint, Session
 
 SAMPLE = Path(__file__).parents[3] / "sessions_sample" / "tip-to-tip"
@@ -18,28 +15,6 @@ def copy_sample(target: Path) -> Path:
     """The sample session (with its ground truth, without outputs) copied to ``target``."""
     shutil.copytree(SAMPLE, target, ignore=shutil.ignore_patterns("output", ".output-*"))
     return target
-
-
-@pytest.fixture(scope="session")
-def processed_path(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The tip-to-tip sample, all 60 frame sets processed by the pipeline. Tests must not change it."""
-    path = copy_sample(tmp_path_factory.mktemp("export") / "tip")
-    process_session(Session.open(path), ProcessingOptions(workers=1))
-    return path
-
-
-@pytest.fixture
-def processed(processed_path: Path) -> Session:
-    """The processed sample, opened."""
-    return Session.open(processed_path)
-
-
-@pytest.fixture
-def processed_copy(processed_path: Path, tmp_path: Path) -> Session:
-    """A copy of the processed sample the test may change."""
-    target = tmp_path / "tip"
-    shutil.copytree(processed_path, target)
-    return Session.open(target)
 
 
 def hide(

@@ -23,7 +23,6 @@ from pathlib import Path
 import numpy as np
 
 from handle_app.core.errors import HandleError, ProcessingError
-from handle_app.core.export.output_reader import read_markers_quickly, read_output_quickly
 from handle_app.core.hand.anatomy import FINGERS, WRIST, WRIST_MARKERS
 from handle_app.core.hand.dh import FrameKind, frame_specs
 from handle_app.core.hand.kinematics import chain_poses, frame1_to_ref
@@ -33,6 +32,7 @@ from handle_app.core.pipeline.runner import outcome_of
 from handle_app.core.processes import process_pool
 from handle_app.core.session import HandConfiguration, Session
 from handle_app.core.session.output import OUTPUT_FOLDER, output_file_name
+from handle_app.core.session.output_reader import read_markers_quickly, read_output_quickly
 from handle_app.core.session.trajectories import JOINT_KEYS, session_frame_rate
 
 MARKER_KEYS: tuple[str, ...] = (

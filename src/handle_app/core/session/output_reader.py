@@ -1,8 +1,9 @@
-"""Output files read quickly for a bulk export, the strict reader their referee.
+"""Output files read quickly, the strict reader their referee: the one way to read them.
 
 :func:`~handle_app.core.session.output.read_hand_configuration` checks every element
 through typed nodes that track what was read (to keep unknown elements); on a long
-session that is most of an export's time (about 2.5 ms a file on a 2-core machine).
+session that is most of the time of whatever reads every file (about 2.5 ms a file on a
+2-core machine): the export, the results index, the session's :meth:`Session.read_output`.
 :func:`read_output_quickly` parses the file (with the session's parser,
 :func:`~handle_app.core.session.xmlio.parse_xml_file`) and walks the elements the
 processing writes directly, building the same :class:`HandConfiguration`. Anything it

@@ -7,9 +7,9 @@ from pathlib import Path
 import pytest
 
 from handle_app.core.errors import SessionFormatError
-from handle_app.core.export.output_reader import read_output_quickly
 from handle_app.core.session import Session
 from handle_app.core.session.output import read_hand_configuration
+from handle_app.core.session.output_reader import read_output_quickly
 from helpers.truth_outputs import processed_sample_copy
 
 PROBLEMS = '<problems><problem stage="image" camera="2" file="cam_2/000010.jpg">bad</problem></problems>'
