@@ -41,13 +41,13 @@ def processed(processed_master: Path, tmp_path: Path) -> Session:
 def _reads(monkeypatch: pytest.MonkeyPatch) -> list[Path]:
     """Every output file the index reads from now on."""
     seen: list[Path] = []
-    real = results_index.read_hand_configuration
+    real = results_index.read_output_quickly
 
-    def counting(path: Path, label: str | None = None) -> HandConfiguration:
+    def counting(path: Path) -> HandConfiguration:
         seen.append(Path(path))
-        return real(path, label)
+        return real(path)
 
-    monkeypatch.setattr(results_index, "read_hand_configuration", counting)
+    monkeypatch.setattr(results_index, "read_output_quickly", counting)
     return seen
 
 

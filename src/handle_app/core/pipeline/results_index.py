@@ -32,12 +32,8 @@ from handle_app.core.hand.angles import fingertip_distances, joint_angles
 from handle_app.core.hand.limits import JOINT_DOFS
 from handle_app.core.pipeline.runner import FrameOutcome, outcome_of
 from handle_app.core.session import HandConfiguration, Session
-from handle_app.core.session.output import (
-    OUTPUT_FOLDER,
-    as_read_back,
-    output_file_name,
-    read_hand_configuration,
-)
+from handle_app.core.session.output import as_read_back, output_file_name
+from handle_app.core.session.output_reader import read_output_quickly
 from handle_app.core.session.trajectories import JOINT_KEYS, SessionTrajectories
 
 INDEX_FILE = ".results-index.npz"
@@ -437,7 +433,7 @@ def _read_rows(
 
 def _read_row(index: ResultsIndex, row: int, frame: int, path: Path, stamp: FileStamp) -> None:
     try:
-        config = read_hand_configuration(path, f"{OUTPUT_FOLDER}/{output_file_name(frame)}")
+        config = read_output_quickly(path)  # labelled output/NNNNNN.xml in its errors
     except HandleError as error:
         index.set_unreadable(row, frame, stamp, str(error))
     else:

@@ -27,7 +27,6 @@ from handle_app.core.session.output import (
     OUTPUT_FOLDER,
     HandConfiguration,
     output_file_name,
-    read_hand_configuration,
     write_hand_configuration,
 )
 from handle_app.core.session.output_folder import (
@@ -37,6 +36,7 @@ from handle_app.core.session.output_folder import (
     leftovers,
     read_manifest,
 )
+from handle_app.core.session.output_reader import read_output_quickly
 from handle_app.core.session.paths import check_inside_session, is_inside
 from handle_app.core.session.root import (
     CAMERA_IDS,
@@ -302,7 +302,7 @@ class Session:
         path = self.output_path(index)
         if not path.exists():
             return None
-        return read_hand_configuration(path)
+        return read_output_quickly(path)
 
     def write_output(self, config: HandConfiguration) -> Path:
         """Write ``config`` (which must name its frame) to the output folder atomically."""
