@@ -197,22 +197,11 @@ class FolderImageReader:
         Raises:
             ImageError: as :func:`read_image_header`.
         """
-        if self._fd is None:
-            raise ValueError("FolderImageReader: the folder is closed")
         self.opened += 1
-        try:
-            head, tail, size = files.read_head_and_tail(
-                name,
-                limit=MAX_IMAGE_BYTES,
-                head=FIRST_HEAD_BYTES,
-                tail=TAIL_BYTES,
-                dir_fd=self._fd,
-                follow_links=False,
-            )
-        except files.FileReadError as problem:
-            if problem.link:
-                return None
-            raise ImageError(f"{label}: image file {problem.problem}") from None
+        read = self._read(name, FIRST_HEAD_BYTES, label=label)
+        if read is None:
+            return None
+        head, tail, size = read
         if self._header is not None and head.startswith(self._prefix):
             _check_end_marker(tail, label=label)  # the same bytes: not empty, a JPEG
             return self._header
@@ -222,22 +211,25 @@ class FolderImageReader:
         except ImageError:
             if len(head) >= size:
                 raise
-            return self._header_further_in(name, label=label)
+            # the frame header lies further in: read as far as read_image_header does (the
+            # file may have changed since: every check again)
+            read = self._read(name, HEAD_BYTES, label=label)
+            if read is None:
+                return None
+            return parse_jpeg_header(read[0], read[1], label=label)
         self._prefix, self._header = head[:end], header
         return header
 
-    def _header_further_in(self, name: str, *, label: str) -> ImageHeader:
-        """The frame header past the first read: :data:`HEAD_BYTES` read (the file may
-        have changed since: every check again)."""
+    def _read(self, name: str, head: int, *, label: str) -> tuple[bytes, bytes, int] | None:
+        """The first ``head`` and last :data:`TAIL_BYTES` bytes of ``name`` and its size;
+        None where it is a symbolic link."""
+        if self._fd is None:
+            raise ValueError("FolderImageReader: the folder is closed")
         try:
-            head, tail, _size = files.read_head_and_tail(
-                name,
-                limit=MAX_IMAGE_BYTES,
-                head=HEAD_BYTES,
-                tail=TAIL_BYTES,
-                dir_fd=self._fd,
-                follow_links=False,
+            return files.read_head_and_tail(
+                name, limit=MAX_IMAGE_BYTES, head=head, tail=TAIL_BYTES, dir_fd=self._fd, follow_links=False
             )
         except files.FileReadError as problem:
+            if problem.link:
+                return None
             raise ImageError(f"{label}: image file {problem.problem}") from None
-        return parse_jpeg_header(head, tail, label=label)
