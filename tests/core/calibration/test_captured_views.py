@@ -10,6 +10,8 @@ import pytest
 
 from handle_app.core.calibration.captured_views import (
     Severity,
+    ViewDetection,
+    camera_coverage,
     clear_views,
     coverage_image,
     coverage_map,
@@ -77,6 +79,23 @@ def test_coverage_counts_the_cells_under_each_board() -> None:
     image = coverage_image(grid, (160, 120))
     assert image.shape == (120, 160, 3)
     assert image[5, 5, 1] > image[50, 5, 1] > 0 and image[50, 150, 2] > image[50, 150, 1]
+
+
+def test_a_camera_s_coverage_gathers_the_boards_of_every_view_that_saw_it() -> None:
+    left_half = np.array([[0, 0], [319, 0], [319, 479], [0, 479]], np.float32)
+    top_left = np.array([[0, 0], [159, 0], [159, 119], [0, 119]], np.float32)
+    sizes = {1: (640, 480), 2: (640, 480)}
+    detections = [
+        ViewDetection({1: left_half, 2: None}, {1: "", 2: "no board found"}, sizes),
+        ViewDetection({1: None, 2: None}, {1: "no board found", 2: "no board found"}, sizes),
+        ViewDetection({1: top_left, 2: None}, {1: "", 2: "no board found"}, sizes),
+    ]
+    coverage = camera_coverage(detections, 1, cells=(4, 4))
+    assert coverage is not None and coverage.views == 2
+    expected = np.array([[2, 1, 0, 0], [1, 1, 0, 0], [1, 1, 0, 0], [1, 1, 0, 0]])  # as drawn above
+    np.testing.assert_array_equal(coverage.grid, expected)
+    assert coverage.share == 0.5
+    assert camera_coverage(detections, 2) is None and camera_coverage([], 1) is None
 
 
 def test_errors_per_view_and_findings_of_a_calibration(views: Path) -> None:

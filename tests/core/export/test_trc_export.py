@@ -13,6 +13,8 @@ from handle_app.core.session import Session
 
 from .conftest import hide
 
+# The metadata keys OpenSim's TRCFileAdapter requires, written out from its documented
+# layout (not taken from trc_export, whose header this checks: the expectation is independent).
 OPENSIM_KEYS = [
     "DataRate",
     "CameraRate",

@@ -7,8 +7,9 @@ view ``N`` is ``DIR/pair_P/cam_C/N.jpg`` for each pair it was captured for. Here
 - :func:`detect_view`: which cameras see the board in a view (at capture time);
 - :func:`view_errors`: each view's reprojection RMS per camera after a calibration, and
   why a dropped view was dropped;
-- :func:`coverage_map` and :func:`coverage_image`: where in a camera's image the board
-  has been, as a grid of view counts (a calibration wants the whole image covered);
+- :func:`camera_coverage` (:func:`coverage_map`) and :func:`coverage_image`: where in a
+  camera's image the board has been, as a grid of view counts (a calibration wants the
+  whole image covered);
 - :func:`findings`: a calibration's problems and warnings, most serious first.
 """
 
@@ -207,6 +208,37 @@ def coverage_map(
         inside = [cv2.pointPolygonTest(hull, (float(x), float(y)), False) >= 0 for x, y in centres]
         counts += np.array(inside, dtype=np.int64)
     return counts.reshape(rows, columns)
+
+
+@dataclass(frozen=True, eq=False)
+class CameraCoverage:
+    """Where the board has been in one camera's image.
+
+    Attributes:
+        grid: (rows, columns) how many views' boards cover each cell (:func:`coverage_map`).
+        views: how many views saw the board in this camera.
+    """
+
+    grid: np.ndarray
+    views: int
+
+    @property
+    def share(self) -> float:
+        """The share of cells some view covers."""
+        return coverage_share(self.grid)
+
+
+def camera_coverage(
+    detections: Iterable[ViewDetection], camera: int, *, cells: tuple[int, int] = COVERAGE_CELLS
+) -> CameraCoverage | None:
+    """The coverage of ``camera``'s image by the boards ``detections`` found in it (its image
+    size from the first view that has one); None where no view saw the board there."""
+    seen = list(detections)
+    boards = [c for d in seen if (c := d.corners.get(camera)) is not None]
+    sizes = [d.image_size[camera] for d in seen if camera in d.image_size]
+    if not boards or not sizes:
+        return None
+    return CameraCoverage(coverage_map(boards, sizes[0], cells=cells), len(boards))
 
 
 def coverage_share(coverage: np.ndarray) -> float:

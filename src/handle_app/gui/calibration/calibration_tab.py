@@ -47,10 +47,9 @@ from handle_app.core.calibration.captured_views import (
     Severity,
     ViewDetection,
     ViewError,
+    camera_coverage,
     clear_views,
     coverage_image,
-    coverage_map,
-    coverage_share,
     delete_view,
     detect_view,
     findings,
@@ -325,16 +324,12 @@ class CalibrationTab(LiveTab):
             {i.view.number: _qimage(i.thumbnail) for i in self.captured},
         )
         for camera, view in self.coverage.items():
-            boards = [c for i in self.captured if (c := i.detection.corners.get(camera)) is not None]
-            if not boards:
+            coverage = camera_coverage((i.detection for i in self.captured), camera)
+            if coverage is None:
                 view.set_image(None, message=f"camera {camera}: no board seen yet")
                 continue
-            size = next(
-                i.detection.image_size[camera] for i in self.captured if camera in i.detection.image_size
-            )
-            grid = coverage_map(boards, size)
-            view.title = f"camera {camera}: {coverage_share(grid):.0%} covered, {len(boards)} views"
-            view.set_image(coverage_image(grid, COVERAGE_SIZE))
+            view.title = f"camera {camera}: {coverage.share:.0%} covered, {coverage.views} views"
+            view.set_image(coverage_image(coverage.grid, COVERAGE_SIZE))
 
     def _update_buttons(self) -> None:
         counts = pair_view_counts(self.folder)
