@@ -19,7 +19,7 @@ processing writes. Each measurement is a cold start of the open in a fresh proce
   frame set as soon, the plots filling in while the files are read;
 - ``handle-app check`` and ``handle-app export`` wall time (each a new process);
   ``check`` three times: the first in the session (every image's header read: the
-  camera folders' ``.image-headers.npz`` deleted first), again (the headers
+  image headers remembered in the user's cache deleted first), again (the headers
   remembered, one ``stat`` per image), and again with the session's files evicted
   from the page cache (``posix_fadvise(DONTNEED)`` on each file: their data is read
   from disk again; inodes and folder entries the kernel may keep cached).
@@ -171,11 +171,11 @@ def _cli_seconds(*args: str) -> tuple[float, float]:
 
 
 def _forget_headers(path: Path) -> None:
-    """Delete what ``check`` remembers of the images (each camera folder's headers file)."""
-    from handle_app.core.session.image_census import HEADERS_FILE  # noqa: PLC0415
+    """Delete what ``check`` remembers of the images (each camera folder's cache file)."""
+    from handle_app.core.session.image_census import headers_cache_file  # noqa: PLC0415
 
     for folder in path.glob("cam_*"):
-        (folder / HEADERS_FILE).unlink(missing_ok=True)
+        headers_cache_file(folder).unlink(missing_ok=True)
 
 
 def _evict(path: Path) -> int:

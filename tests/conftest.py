@@ -13,7 +13,7 @@ import cv2
 import numpy as np
 import pytest
 
-from handle_app.core.session import FrameRecord, Session, frame_file_name
+from handle_app.core.session import FrameRecord, Session, frame_file_name, image_census
 from helpers.samples import SAMPLES, copy_sample
 from helpers.sessions import thesis_calibration
 
@@ -28,6 +28,15 @@ def _tree(folder: Path) -> dict[str, tuple[int, int]]:
             info = os.lstat(os.path.join(root, name))
             found[os.path.relpath(os.path.join(root, name), folder)] = (info.st_size, info.st_mtime_ns)
     return found
+
+
+@pytest.fixture(scope="session", autouse=True)
+def image_headers_cache(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
+    """The image census's cache in the run's temporary folder, not the user's."""
+    folder = tmp_path_factory.mktemp("image-headers")
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(image_census, "cache_dir", lambda: folder)
+        yield folder
 
 
 @pytest.fixture(scope="session", autouse=True)

@@ -3,19 +3,22 @@
 A 30-minute session has 324,000 images; reading each one's header (an open, two small
 reads) costs seconds even from the page cache, and minutes from a cold disk. So what
 the header of each usable image says (its size and colour components; a complete
-JPEG) is kept in the camera folder's ``.image-headers.npz``, keyed by the file's
-identity as the file system gives it: inode, size, modification and status-change
-time (``ctime``, which no tool sets back). A check reads again only the images that
+JPEG) is kept in the user's cache (``$XDG_CACHE_HOME/handle-app/image-headers``, one
+file per camera folder: :func:`headers_cache_file`), never in the session, keyed by
+the file's identity as the file system gives it: inode, size, modification and
+status-change time (``ctime``, which no tool sets back). A check reads again only the images that
 changed, appeared or were never read; every other costs one ``stat`` from the
 folder's listing. A copied or unpacked session has new inodes and change times, so its
 images are all read again whatever file it brought; unusable images are never
 remembered (each check reads them again). The file is a cache: missing, unreadable or
-of another version, it is rebuilt; a folder that cannot be written keeps none.
+of another version, it is rebuilt; a cache that cannot be written keeps none. A check
+thus never writes into a session, and a read-only session is checked the same way.
 """
 
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import io
 import os
 import stat
@@ -32,7 +35,6 @@ from handle_app.core.session.images import FolderImageReader, ImageHeader, check
 from handle_app.core.session.paths import is_inside
 from handle_app.core.session.xmlio import write_bytes_atomic
 
-HEADERS_FILE = ".image-headers.npz"
 FORMAT_VERSION = 1
 MAX_HEADERS_BYTES = 256 << 20
 """Largest headers file read (a 108,000-frame camera's is about 5 MB)."""
@@ -87,7 +89,7 @@ def take_census(images: CameraImages, *, remember: bool = True) -> ImageCensus:
     """What ``images`` are, each image's header read or remembered (module doc).
 
     Args:
-        remember: keep what was read in the folder's headers file for the next census.
+        remember: keep what was read in the user's cache for the next census.
     """
     frames = images.frames
     names = [frame.file for frame in frames]
@@ -134,6 +136,23 @@ def take_census(images: CameraImages, *, remember: bool = True) -> ImageCensus:
         if known is None or not seen.same(known):
             seen.save(images.folder)
     return census
+
+
+def cache_dir() -> Path:
+    """``$XDG_CACHE_HOME/handle-app/image-headers`` (``~/.cache/...`` by default)."""
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "handle-app" / "image-headers"
+
+
+def headers_cache_file(folder: Path) -> Path:
+    """The cache file of the camera folder ``folder``: named after its device, inode and real
+    path, so a folder moved, copied or replaced by another of the same name starts afresh."""
+    try:
+        info = folder.stat()
+        identity = f"{info.st_dev}:{info.st_ino}:{os.path.realpath(folder)}"
+    except OSError:
+        identity = f"?:{os.path.realpath(folder)}"
+    return cache_dir() / f"{hashlib.sha256(identity.encode()).hexdigest()[:24]}.npz"
 
 
 def _stamps(folder: Path, names: list[str]) -> np.ndarray:
@@ -226,9 +245,11 @@ class _Remembered:
 
     @classmethod
     def load(cls, folder: Path) -> _Remembered | None:
-        """The headers file in ``folder``; None where it is missing or unusable."""
+        """The headers remembered for the camera folder ``folder``; None where there are none
+        or the cache file is unusable."""
+        path = headers_cache_file(folder)
         try:
-            data = files.read_regular_file(folder / HEADERS_FILE, limit=MAX_HEADERS_BYTES, within=folder)
+            data = files.read_regular_file(path, limit=MAX_HEADERS_BYTES, within=path.parent)
             with np.load(io.BytesIO(data), allow_pickle=False) as stored:
                 if int(stored["version"]) != FORMAT_VERSION:
                     return None
@@ -242,7 +263,8 @@ class _Remembered:
         return cls(names, stamps, shapes)
 
     def save(self, folder: Path) -> None:
-        """Write the rows to ``folder``'s headers file (atomically; nothing where it cannot)."""
+        """Remember the rows for the camera folder ``folder`` (atomically; nothing where the
+        cache cannot be written)."""
         buffer = io.BytesIO()
         np.savez(
             buffer,
@@ -251,5 +273,7 @@ class _Remembered:
             stamps=self.stamps,
             shapes=self.shapes,
         )
+        path = headers_cache_file(folder)
         with contextlib.suppress(OutputTargetError, OSError):
-            write_bytes_atomic(folder / HEADERS_FILE, buffer.getvalue())
+            path.parent.mkdir(parents=True, exist_ok=True)
+            write_bytes_atomic(path, buffer.getvalue())
