@@ -40,3 +40,23 @@ def test_tiles_hold_the_foreground_and_map_back() -> None:
 def test_no_foreground_gives_none() -> None:
     empty = np.zeros((8, 8), np.uint8)
     assert mask_mosaic([MaskWindow(0, empty, empty)], empty) is None
+
+
+def test_each_window_brings_its_own_coverage_signal() -> None:
+    value = np.zeros((40, 50), np.uint8)
+    masks, signals = [], []
+    for key in range(2):
+        mask = np.zeros((40, 50), np.uint8)
+        mask[5 + 10 * key : 9 + 10 * key, 10:14] = 255
+        masks.append(mask)
+        signals.append(np.full((40, 50), 0.25 * (key + 1), np.float32))
+    windows = [MaskWindow(k, masks[k], masks[k], signal=signals[k]) for k in range(2)]
+    mosaic = mask_mosaic(windows, value)
+    assert mosaic is not None and mosaic.signal is not None
+    for tile in mosaic.tiles:
+        width = tile.x1 - tile.x0
+        part = mosaic.signal[: tile.y1 - tile.y0, tile.canvas_x : tile.canvas_x + width]
+        assert np.all(part == 0.25 * (tile.key + 1))
+    assert np.all(mosaic.signal[:, mosaic.tiles[0].x1 - mosaic.tiles[0].x0 : mosaic.tiles[1].canvas_x] == 0)
+    without = mask_mosaic([MaskWindow(0, masks[0], masks[0])], value)
+    assert without is not None and without.signal is None

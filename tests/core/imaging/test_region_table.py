@@ -10,11 +10,12 @@ import pytest
 
 from handle_app.core.imaging.moments import PIXEL_SPREAD, region_moments
 from handle_app.core.imaging.region_table import region_table
-from handle_app.core.imaging.segmentation import _coverage_centroid, _coverage_table
+from handle_app.core.imaging.segmentation import _coverage_centroid
 
 
 def scene(seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(mask, unclosed, value): discs, rings and bars, some touching the border, some close together."""
+    """(mask, unclosed, signal): discs, rings and bars, some touching the border, some close
+    together, and a random float32 coverage signal."""
     rng = np.random.default_rng(seed)
     height, width = 120, 160
     mask = np.zeros((height, width), np.uint8)
@@ -28,14 +29,14 @@ def scene(seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         else:
             cv2.rectangle(mask, centre, (centre[0] + int(rng.integers(1, 20)), centre[1] + 2), 255, -1)
     unclosed = np.where(rng.random(mask.shape) < 0.9, mask, 0).astype(np.uint8)
-    value = rng.integers(0, 256, mask.shape).astype(np.uint8)
-    return mask, unclosed, value
+    signal = rng.random(mask.shape).astype(np.float32)
+    return mask, unclosed, signal
 
 
-def regions_alone(mask: np.ndarray, unclosed: np.ndarray, value: np.ndarray) -> list[dict[str, Any]]:
+def regions_alone(mask: np.ndarray, unclosed: np.ndarray, signal: np.ndarray) -> list[dict[str, Any]]:
     """The reference: each outer contour drawn filled on its own and measured alone."""
     contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-    padded = cv2.copyMakeBorder(value, 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=0)
+    padded = cv2.copyMakeBorder(signal, 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=0)
     found = []
     for contour in contours:
         x, y, w, h = cv2.boundingRect(contour)
@@ -60,10 +61,10 @@ def regions_alone(mask: np.ndarray, unclosed: np.ndarray, value: np.ndarray) -> 
 
 @pytest.mark.parametrize("seed", range(6))
 def test_table_equals_regions_measured_alone(seed: int) -> None:
-    mask, unclosed, value = scene(seed)
-    table = region_table(mask, unclosed=unclosed, coverage=(value, _coverage_table()))
+    mask, unclosed, signal = scene(seed)
+    table = region_table(mask, unclosed=unclosed, coverage=signal)
     binary = region_table(mask, unclosed=unclosed)
-    reference = {r["bbox"]: r for r in regions_alone(mask, unclosed, value)}
+    reference = {r["bbox"]: r for r in regions_alone(mask, unclosed, signal)}
     assert len(table) == len(reference) > 5
     checked_coverage = 0
     for k in range(len(table)):
@@ -110,7 +111,7 @@ def test_holes_are_filled_and_a_region_inside_a_hole_belongs_to_it() -> None:
 
 def test_empty_mask_gives_an_empty_table() -> None:
     mask = np.zeros((10, 12), np.uint8)
-    table = region_table(mask, unclosed=mask, coverage=(mask, _coverage_table()))
+    table = region_table(mask, unclosed=mask, coverage=mask.astype(np.float32))
     assert len(table) == 0
     assert table.centroid.shape == (0, 2)
 

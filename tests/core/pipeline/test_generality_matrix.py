@@ -53,8 +53,10 @@ CASES: dict[str, tuple[Variant, Motion]] = {
     ),
     "fixture-mounted": (replace(THESIS, name="fixture-mounted", fixture=SCALENE_MOUNTED), Motion.TIP_TO_TIP),
     "markers-8-18": (replace(with_markers(THESIS, 8.0, 18.0), name="markers-8-18"), Motion.FINGER_FLEX),
+    # at 660 mm, inside the 400-700 mm band: at 700 mm the wrist (whose depth files the
+    # flexion errors) lay at 702.6 mm, in no band, and the band's flexion median was empty
     "1280x720": (
-        replace(with_resolution(THESIS, (1280, 720)), name="1280x720", distance=700.0),
+        replace(with_resolution(THESIS, (1280, 720)), name="1280x720", distance=660.0),
         Motion.TIP_TO_TIP,
     ),
     "1280x960": (NAMED["1280x960"], Motion.FINGER_FLEX),
@@ -82,14 +84,7 @@ CASES: dict[str, tuple[Variant, Motion]] = {
     "random-7": (random_variant(7), Motion.FINGER_FLEX),
 }
 
-WALL = (
-    "a wall behind the hand (not the black cloth) biases the wrist markers' 3D positions "
-    "(segmentation or centroids assume a dark surround; not yet diagnosed)"
-)
 XFAIL: dict[tuple[str, str], str] = {
-    ("1280x720", "accuracy"): "labels meet the goals; the 3D accuracy goal is missed (not yet diagnosed)",
-    ("textured-wall", "accuracy"): WALL + ": w3 about 6 mm off, 3D median about 0.7 mm (0.28 on black)",
-    ("warm-grey-wall", "accuracy"): WALL,
     ("random-3", "labels"): "accuracy meets the goals; too few markers labelled (not yet diagnosed)",
 }
 """(case, goal) pairs today's processing misses, and why (main at the end of the third session;

@@ -4,9 +4,10 @@ Each colour's regions are measured the same way, and most of the cost of measuri
 is per call, not per pixel. So the part of every colour's mask that holds foreground
 (its bounding box grown by a one-pixel ring) is copied into one canvas, tiles side by
 side with empty columns between them, together with the same windows of the unclosed
-mask and of the V channel; :func:`~handle_app.core.imaging.region_table.region_table`
-then measures every region of every colour at once. The empty columns keep regions of
-different tiles apart: no contour, closing ring or coverage ring crosses them.
+mask, of the V channel and of each colour's own coverage signal;
+:func:`~handle_app.core.imaging.region_table.region_table` then measures every region of
+every colour at once. The empty columns keep regions of different tiles apart: no
+contour, closing ring or coverage ring crosses them.
 """
 
 from __future__ import annotations
@@ -33,6 +34,8 @@ class MaskWindow:
         closed: (h, w) uint8, the mask after closing.
         unclosed: (h, w) uint8, the mask before closing.
         x0, y0: where ``closed[0, 0]`` lies in the region of interest.
+        signal: optional (h, w) float32, the colour's coverage signal over the same
+            pixels (:func:`~handle_app.core.imaging.coverage.coverage_signal`).
     """
 
     key: int
@@ -40,6 +43,7 @@ class MaskWindow:
     unclosed: np.ndarray
     x0: int = 0
     y0: int = 0
+    signal: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -66,12 +70,15 @@ class MaskMosaic:
     Attributes:
         closed, unclosed, value: (H, W) uint8 canvases.
         tiles: the windows in canvas order (left to right).
+        signal: (H, W) float32 canvas of the windows' coverage signals (0 between
+            tiles), None where some window has none.
     """
 
     closed: np.ndarray
     unclosed: np.ndarray
     value: np.ndarray
     tiles: tuple[Tile, ...]
+    signal: np.ndarray | None = None
 
     def tile_at(self, canvas_x: int) -> Tile:
         """The tile holding canvas column ``canvas_x``."""
@@ -108,6 +115,8 @@ def mask_mosaic(windows: list[MaskWindow], value: np.ndarray) -> MaskMosaic | No
     closed = np.zeros(shape, dtype=np.uint8)
     unclosed = np.zeros(shape, dtype=np.uint8)
     canvas_value = np.zeros(shape, dtype=np.uint8)
+    with_signal = all(window.signal is not None for window in placed)
+    signal = np.zeros(shape, dtype=np.float32) if with_signal else None
     for tile, window in zip(tiles, placed, strict=True):
         local = (
             slice(tile.y0 - window.y0, tile.y1 - window.y0),
@@ -117,4 +126,6 @@ def mask_mosaic(windows: list[MaskWindow], value: np.ndarray) -> MaskMosaic | No
         closed[target] = window.closed[local]
         unclosed[target] = window.unclosed[local]
         canvas_value[target] = value[tile.y0 : tile.y1, tile.x0 : tile.x1]
-    return MaskMosaic(closed, unclosed, canvas_value, tuple(tiles))
+        if signal is not None and window.signal is not None:
+            signal[target] = window.signal[local]
+    return MaskMosaic(closed, unclosed, canvas_value, tuple(tiles), signal)

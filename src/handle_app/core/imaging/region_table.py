@@ -8,9 +8,9 @@ calls per region, some 23 regions per image. Here a colour's mask is filled once
 ``np.bincount`` over the labels: area, first and second moments, the weighted centroid
 and the share of unclosed mask pixels.
 
-The coverage-weighted centroid (:mod:`~handle_app.core.imaging.segmentation`) of a
-region sums over the region and the one-pixel ring around it, each pixel's reference
-value being the brightest region pixel in its 3 x 3 neighbourhood. Measured together,
+The coverage-weighted centroid (:mod:`~handle_app.core.imaging.coverage`) of a region
+sums over the region and the one-pixel ring around it, each pixel's reference signal
+being the largest of a region pixel in its 3 x 3 neighbourhood. Measured together,
 a pixel whose neighbourhood touches two regions would mix them; regions whose
 bounding boxes grown by one pixel overlap are flagged (:attr:`RegionTable.shared`)
 and the caller measures them alone.
@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from handle_app.core.imaging.coverage import coverage_weights
 from handle_app.core.imaging.moments import PIXEL_SPREAD
 
 _RING = np.ones((3, 3), dtype=np.uint8)
@@ -109,7 +110,7 @@ def region_table(
     *,
     unclosed: np.ndarray,
     value_weights: np.ndarray | None = None,
-    coverage: tuple[np.ndarray, np.ndarray] | None = None,
+    coverage: np.ndarray | None = None,
 ) -> RegionTable:
     """Measure every filled outer-contour region of ``mask`` at once.
 
@@ -118,10 +119,10 @@ def region_table(
         unclosed: (h, w) uint8, the mask before closing (for the solidity).
         value_weights: optional (h, w) uint8: centroids become these weights' centroids
             over each region (the value-weighted centroid).
-        coverage: optional ``(value, table)``: (h, w) uint8 V channel and the (256, 256)
-            float32 coverage table ``[v, v_ref]``: centroids become the coverage-weighted
-            ones over each region and its one-pixel ring (module doc). Takes precedence
-            over ``value_weights``.
+        coverage: optional (h, w) float32 coverage signal of the regions' colour
+            (:func:`~handle_app.core.imaging.coverage.coverage_signal`): centroids become
+            the coverage-weighted ones over each region and its one-pixel ring (module
+            doc). Takes precedence over ``value_weights``.
     """
     contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     n = len(contours)
@@ -172,12 +173,10 @@ def region_table(
     window = (slice(y0, y1), slice(x0, x1))
     shared = _windows_overlap(boxes)
     if coverage is not None:
-        value, table = coverage
-        value_window = np.ascontiguousarray(value[window])
-        reference = cv2.dilate(cv2.bitwise_and(value_window, value_window, mask=filled), _RING)
+        weights = coverage_weights(np.ascontiguousarray(coverage[window]), filled)
         owner = cv2.dilate(labels, _RING)
-        rx, ry = _points(reference)
-        w = table[value_window[ry, rx], reference[ry, rx]].astype(np.float64)
+        rx, ry = _points(np.greater(weights, 0).view(np.uint8))
+        w = weights[ry, rx].astype(np.float64)
         owners = owner[ry, rx].astype(np.int64) - 1
         centroid = _weighted(
             owners, n, w, xs=rx + x0 - rects[owners, 0], ys=ry + y0 - rects[owners, 1], fallback=centroid

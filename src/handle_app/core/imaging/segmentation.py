@@ -31,16 +31,18 @@ Centroids (``ImagingParameters.centroid``). The binary region's centroid (thesis
 2.14, 2.15) is pulled towards the light: the markers' shaded side loses more edge
 pixels below the value threshold. The default, ``COVERAGE_WEIGHTED``, weighs every
 pixel of the region and of a one-pixel ring around it by its estimated coverage
-(:func:`_coverage_centroid`), so edge pixels count in proportion to how much marker
-they show. On the synthetic rig (tip-to-tip, noise 2, JPEG 90, markers at least 95 %
-visible) the median error against the projected centres is 0.16 px for it, 0.23 px
-for the binary centroid and 0.25 px for the plain value-weighted one; it costs
-~1 ms more per image (``benchmarks/bench_imaging.py`` prints all three).
+(:mod:`~handle_app.core.imaging.coverage`: the pixel's linear light projected on the
+colour's hue, so a grey, checked or black background and the glove count for nothing),
+so edge pixels count in proportion to how much marker they show. On the synthetic rig
+(tip-to-tip, noise 2, JPEG 90, markers at least 95 % visible) the median error against
+the projected centres is about 0.15 px for it, 0.23 px for the binary centroid and
+0.26 px for the plain value-weighted one, on a grey or checked wall 0.2, 0.28 and
+0.27 px; it costs ~1-2 ms more per image (``benchmarks/bench_imaging.py`` prints all
+three).
 """
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass, replace
 from enum import StrEnum
@@ -50,6 +52,7 @@ import numpy as np
 
 from handle_app.core.errors import HandleError, ImageError
 from handle_app.core.imaging.blobs import Blob, CameraDetections, MarkerKind, RejectedRegion
+from handle_app.core.imaging.coverage import coverage_signal, coverage_weights, linear_light
 from handle_app.core.imaging.disc_split import Disc, maybe_merged, split_discs, split_pair_by_moments
 from handle_app.core.imaging.marker_sizes import MarkerSizes
 from handle_app.core.imaging.mask_mosaic import MaskWindow, mask_mosaic
@@ -73,9 +76,6 @@ __all__ = [
 ]
 
 DEFAULT_PARAMETERS = ImagingParameters()
-COVERAGE_GAMMA = 2.2
-"""Encoded value to linear light: a pixel's coverage is about ``(V / V_neighbour) ** 2.2``."""
-_RING = np.ones((3, 3), dtype=np.uint8)
 
 
 class RejectionReason(StrEnum):
@@ -179,30 +179,18 @@ def _regions_of_discs(
     return regions
 
 
-@functools.cache
-def _coverage_table() -> np.ndarray:
-    """(256, 256) float32: ``[v, v_ref] -> min(1, v / v_ref) ** COVERAGE_GAMMA``, 0 where ``v_ref`` is 0."""
-    v = np.arange(256, dtype=np.float64)[:, None]
-    ref = np.arange(256, dtype=np.float64)[None, :]
-    ratio = np.divide(v, ref, out=np.zeros((256, 256)), where=ref > 0)
-    return (np.clip(ratio, 0.0, 1.0) ** COVERAGE_GAMMA).astype(np.float32)
-
-
-def _coverage_centroid(region: np.ndarray, value: np.ndarray) -> tuple[float, float] | None:
+def _coverage_centroid(region: np.ndarray, signal: np.ndarray) -> tuple[float, float] | None:
     """Coverage-weighted centroid (x, y) of ``region``, relative to its window.
 
     Args:
         region: (h, w) uint8, the filled region with a border of one empty pixel.
-        value: (h, w) uint8, the V channel of the same window.
+        signal: (h, w) float32, the region's colour's coverage signal over the same window
+            (:func:`~handle_app.core.imaging.coverage.coverage_signal`).
 
     Each pixel of the region and of the one-pixel ring around it weighs its estimated
-    coverage by the marker, ``min(1, V / V_ref) ** COVERAGE_GAMMA`` (gamma-encoded value
-    back to linear light), ``V_ref`` the brightest V of the region in its 3 x 3
-    neighbourhood: edge pixels mixed with the dark background count in proportion.
+    coverage by the marker (:func:`~handle_app.core.imaging.coverage.coverage_weights`).
     """
-    reference = cv2.dilate(cv2.bitwise_and(value, value, mask=region), _RING)
-    weights = _coverage_table()[value, reference]
-    m = cv2.moments(weights)
+    m = cv2.moments(coverage_weights(signal, region))
     if m["m00"] <= 0:
         return None
     return (m["m10"] / m["m00"], m["m01"] / m["m00"])
@@ -215,12 +203,15 @@ def _regions_in_mask(
     color: str,
     origin: tuple[int, int],
     value: np.ndarray,
-    padded_value: np.ndarray | None,
+    padded_signal: np.ndarray | None,
     parameters: ImagingParameters,
     split_fused: bool = True,
     limits: _SplitLimits | None = None,
 ) -> list[_Region]:
     """Regions inside the outer contours of the (h, w) uint8 ``mask``; ``origin`` (x, y) of mask[0, 0].
+
+    ``padded_signal``: (h + 2, w + 2) float32, the colour's coverage signal over the mask
+    and a border of one pixel (None: no coverage-weighted centroids).
 
     A region too eccentric whose unclosed mask ``unclosed`` falls apart into several
     pieces (markers the closing fused) is replaced by those pieces; a region that is
@@ -253,7 +244,7 @@ def _regions_in_mask(
                         color=color,
                         origin=origin,
                         value=value,
-                        padded_value=padded_value,
+                        padded_signal=padded_signal,
                         parameters=parameters,
                         split_fused=False,
                         limits=limits,
@@ -289,8 +280,8 @@ def _regions_in_mask(
             if pair is not None:  # taken or refused by _classify, against this image's markers
                 regions.append(_Region(color, moments, inside / moments.area, pair=pair))
                 continue
-        if padded_value is not None:
-            centre = _coverage_centroid(region, padded_value[y : y + h + 2, x : x + w + 2])
+        if padded_signal is not None:
+            centre = _coverage_centroid(region, padded_signal[y : y + h + 2, x : x + w + 2])
             if centre is not None:
                 moments = replace(
                     moments, centroid=(origin[0] + x - 1 + centre[0], origin[1] + y - 1 + centre[1])
@@ -305,13 +296,15 @@ def _measured_regions(
     names: list[str],
     origin: tuple[int, int],
     value: np.ndarray,
-    padded_value: np.ndarray | None,
+    padded_signals: dict[int, np.ndarray] | None,
     parameters: ImagingParameters,
     limits: list[_SplitLimits | None],
 ) -> list[_Region]:
     """The regions :func:`_regions_in_mask` finds in each window's mask (``names[window.key]`` its
     colour, ``limits[window.key]`` its sizes for splitting), measured all at once
-    (:mod:`.mask_mosaic`, :mod:`.region_table`).
+    (:mod:`.mask_mosaic`, :mod:`.region_table`). ``padded_signals[window.key]``: the
+    colour's coverage signal over the window and a border of one pixel (None: no
+    coverage-weighted centroids).
 
     A region too eccentric after the closing (maybe fused markers), one that may be
     several touching discs, or one whose coverage ring may touch another region, is
@@ -320,9 +313,7 @@ def _measured_regions(
     mosaic = mask_mosaic(windows, value)
     if mosaic is None:
         return []
-    coverage = None
-    if parameters.centroid is CentroidMethod.COVERAGE_WEIGHTED:
-        coverage = (mosaic.value, _coverage_table())
+    coverage = mosaic.signal if padded_signals is not None else None
     weights = mosaic.value if parameters.centroid is CentroidMethod.VALUE_WEIGHTED else None
     table = region_table(mosaic.closed, unclosed=mosaic.unclosed, value_weights=weights, coverage=coverage)
     closed = parameters.closing_iterations > 0
@@ -363,9 +354,9 @@ def _measured_regions(
                     color=names[tile.key],
                     origin=(origin[0] + vx, origin[1] + vy),
                     value=value[vy : vy + y1 - y0, vx : vx + x1 - x0],
-                    padded_value=None
-                    if padded_value is None
-                    else padded_value[vy : vy + y1 - y0 + 2, vx : vx + x1 - x0 + 2],
+                    padded_signal=None
+                    if padded_signals is None
+                    else padded_signals[tile.key][y0 : y1 + 2, x0 : x1 + 2],
                     parameters=parameters,
                     split_fused=closed,
                     limits=limit,
@@ -401,9 +392,10 @@ def _segment_box(
         filtered = cv2.medianBlur(filtered, parameters.median_size)
     hsv = cv2.cvtColor(filtered, cv2.COLOR_BGR2HSV)
     value = np.ascontiguousarray(hsv[..., 2])
-    padded_value = None
+    linear = None
     if parameters.centroid is CentroidMethod.COVERAGE_WEIGHTED:
-        padded_value = cv2.copyMakeBorder(value, 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=0)
+        linear = linear_light(cv2.copyMakeBorder(filtered, 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=0))
+    padded_signals: dict[int, np.ndarray] = {}
     kernel = _kernel(parameters.closing)
     # the closing of a mask's part holding its foreground grown by twice the closing's
     # reach equals the whole mask's closing there (and is empty elsewhere)
@@ -423,13 +415,17 @@ def _segment_box(
             mask = cv2.morphologyEx(
                 unclosed, cv2.MORPH_CLOSE, kernel, iterations=parameters.closing_iterations
             )
-        windows.append(MaskWindow(key, mask, unclosed, x0, y0))
+        signal = None
+        if linear is not None:  # the window and a border of one pixel (``linear`` is padded by one)
+            padded_signals[key] = coverage_signal(linear[y0 : y1 + 2, x0 : x1 + 2], matcher.coverage_axis)
+            signal = padded_signals[key][1:-1, 1:-1]
+        windows.append(MaskWindow(key, mask, unclosed, x0, y0, signal))
     return _measured_regions(
         windows,
         names=[m.name for m in matchers],
         origin=(box.x0, box.y0),
         value=value,
-        padded_value=padded_value,
+        padded_signals=padded_signals if linear is not None else None,
         parameters=parameters,
         limits=limits,
     )

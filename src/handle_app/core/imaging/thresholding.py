@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from handle_app.core.imaging.coverage import CoverageAxis, coverage_axis
 from handle_app.core.session.color_thresholds import ColorThresholds, HsvRange, MarkerColor
 
 _CHANNEL_MAX = (179, 255, 255)  # OpenCV 8-bit HSV: hue 0-179, saturation and value 0-255
@@ -50,10 +51,12 @@ def _integer_bounds(lower: tuple[float, float, float], upper: tuple[float, float
 
 @dataclass(frozen=True)
 class ColorMatcher:
-    """A colour's thresholds prepared for 8-bit HSV images."""
+    """A colour's thresholds prepared for 8-bit HSV images, and the projection of linear
+    light that measures its markers' coverage (:func:`~handle_app.core.imaging.coverage.coverage_axis`)."""
 
     name: str
     ranges: tuple[IntegerRange, ...]
+    coverage_axis: CoverageAxis = (1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0)
 
     @classmethod
     def of(cls, color: MarkerColor) -> ColorMatcher:
@@ -85,7 +88,8 @@ def _color_key(color: MarkerColor) -> tuple[str, tuple[Bounds, ...]]:
 
 def _matcher(name: str, ranges: tuple[Bounds, ...]) -> ColorMatcher:
     integer = (_integer_bounds(lower, upper) for lower, upper in ranges)
-    return ColorMatcher(name=name, ranges=tuple(r for r in integer if not r.empty))
+    axis = coverage_axis([(lower[0], upper[0], lower[1]) for lower, upper in ranges])
+    return ColorMatcher(name=name, ranges=tuple(r for r in integer if not r.empty), coverage_axis=axis)
 
 
 def color_matchers(thresholds: ColorThresholds) -> tuple[ColorMatcher, ...]:
