@@ -157,3 +157,13 @@ def test_coverage_centroid_is_right_on_any_background(kind: str) -> None:
     binary = _errors(image, centres, CentroidMethod.BINARY)
     assert coverage.max() < 0.03, coverage  # the V-ratio weights of before: 0.12-0.32 px off on walls
     assert np.median(coverage) <= np.median(binary)
+
+
+@pytest.mark.parametrize("shape", [(1, 1), (1, 4), (4, 1), (3, 5)])
+def test_signals_of_tiny_windows_keep_their_shape(shape: tuple[int, int]) -> None:
+    """A tile of one pixel or one row (OpenCV takes a 1 x 1 array for a scalar)."""
+    bgr = np.full((*shape, 3), 200, np.uint8)
+    bgr[..., 0] = 10
+    signal = coverage_signal(linear_light(bgr), coverage_axis([(25.0, 36.0, 116.0)]))
+    assert signal.shape == shape and signal.dtype == np.float32
+    assert np.all(signal > 0)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from handle_app.core.imaging.coverage import LINEAR_GAMMA, CoverageImage, coverage_axis
 from handle_app.core.imaging.mask_mosaic import GAP_PX, RING_PX, MaskWindow, mask_mosaic
 from handle_app.core.imaging.region_table import region_table
 
@@ -42,21 +43,25 @@ def test_no_foreground_gives_none() -> None:
     assert mask_mosaic([MaskWindow(0, empty, empty)], empty) is None
 
 
-def test_each_window_brings_its_own_coverage_signal() -> None:
+def test_each_tile_brings_its_colours_coverage_signal() -> None:
     value = np.zeros((40, 50), np.uint8)
-    masks, signals = [], []
+    bgr = np.zeros((40, 50, 3), np.uint8)
+    bgr[..., 2] = 200  # red everywhere
+    masks = []
     for key in range(2):
         mask = np.zeros((40, 50), np.uint8)
         mask[5 + 10 * key : 9 + 10 * key, 10:14] = 255
         masks.append(mask)
-        signals.append(np.full((40, 50), 0.25 * (key + 1), np.float32))
-    windows = [MaskWindow(k, masks[k], masks[k], signal=signals[k]) for k in range(2)]
-    mosaic = mask_mosaic(windows, value)
+    red, grey = coverage_axis([(170.0, 180.0, 100.0), (0.0, 10.0, 100.0)]), (1 / 3, 1 / 3, 1 / 3)
+    coverage = CoverageImage.of(bgr, [red, grey])
+    mosaic = mask_mosaic([MaskWindow(k, masks[k], masks[k]) for k in range(2)], value, coverage)
     assert mosaic is not None and mosaic.signal is not None
+    red_light = (200 / 255) ** LINEAR_GAMMA
+    expected = {0: red_light, 1: red_light / 3}  # red's own axis: all of it; brightness: the mean
     for tile in mosaic.tiles:
-        width = tile.x1 - tile.x0
-        part = mosaic.signal[: tile.y1 - tile.y0, tile.canvas_x : tile.canvas_x + width]
-        assert np.all(part == 0.25 * (tile.key + 1))
-    assert np.all(mosaic.signal[:, mosaic.tiles[0].x1 - mosaic.tiles[0].x0 : mosaic.tiles[1].canvas_x] == 0)
+        part = mosaic.signal[: tile.y1 - tile.y0, tile.canvas_x : tile.canvas_x + tile.x1 - tile.x0]
+        np.testing.assert_allclose(part, expected[tile.key], rtol=1e-5)
+    first = mosaic.tiles[0]
+    assert np.all(mosaic.signal[:, first.x1 - first.x0 : mosaic.tiles[1].canvas_x] == 0)
     without = mask_mosaic([MaskWindow(0, masks[0], masks[0])], value)
     assert without is not None and without.signal is None

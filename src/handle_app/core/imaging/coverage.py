@@ -25,6 +25,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
@@ -55,7 +56,7 @@ def _linear_table() -> np.ndarray:
 
 def linear_light(bgr: np.ndarray) -> np.ndarray:
     """(h, w, 3) float32 linear light 0-1 of the (h, w, 3) uint8 gamma-encoded BGR ``bgr``."""
-    return cv2.LUT(bgr, _linear_table())
+    return cv2.LUT(bgr, _linear_table()).reshape(bgr.shape)
 
 
 def coverage_axis(ranges: Sequence[HueRange]) -> CoverageAxis:
@@ -86,20 +87,60 @@ def coverage_axis(ranges: Sequence[HueRange]) -> CoverageAxis:
 
 def coverage_signal(linear: np.ndarray, axis: CoverageAxis) -> np.ndarray:
     """(h, w) float32, the (h, w, 3) float32 linear BGR ``linear`` projected on ``axis``, at least 0."""
-    signal = cv2.transform(linear, np.array([axis], dtype=np.float32))
-    return cv2.max(signal.reshape(linear.shape[:2]), 0.0)
+    signal = cv2.transform(linear, np.array([axis], dtype=np.float32)).reshape(linear.shape[:2])
+    return np.maximum(signal, np.float32(0.0))  # not cv2.max: it takes a 1 x 1 array for a scalar
+
+
+def coverage_reference(signal: np.ndarray, filled: np.ndarray) -> np.ndarray:
+    """(h, w) float32: the largest ``signal`` of a pixel of the regions ``filled`` in each
+    pixel's 3 x 3 neighbourhood (0 where there is none: outside the regions and their
+    one-pixel ring).
+
+    Args:
+        signal: (h, w) float32 :func:`coverage_signal`.
+        filled: (h, w) uint8, 1 (or any nonzero) inside the regions.
+    """
+    return cv2.dilate(np.where(filled > 0, signal, np.float32(0.0)), _RING)
+
+
+def coverage_ratio(signal: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """float32 estimated coverage ``min(1, signal / reference)`` (0 where ``reference`` is 0)."""
+    ratio = np.divide(signal, reference, out=np.zeros_like(signal), where=reference > 0)
+    return np.minimum(ratio, np.float32(1.0))
 
 
 def coverage_weights(signal: np.ndarray, filled: np.ndarray) -> np.ndarray:
     """(h, w) float32 estimated marker coverage of each pixel of the regions ``filled`` and
-    of the one-pixel ring around them: ``min(1, signal / reference)``, the reference the
-    largest signal of a region pixel in the pixel's 3 x 3 neighbourhood (0 where none).
+    of the one-pixel ring around them (:func:`coverage_ratio` of the pixel's signal and
+    its :func:`coverage_reference`); 0 elsewhere.
 
     Args:
         signal: (h, w) float32 :func:`coverage_signal`.
         filled: (h, w) uint8, nonzero inside the regions.
     """
-    inside = np.where(filled > 0, signal, np.float32(0.0))
-    reference = cv2.dilate(inside, _RING)
-    ratio = np.divide(signal, reference, out=np.zeros_like(signal), where=reference > 0)
-    return cv2.min(ratio, 1.0)
+    return coverage_ratio(signal, coverage_reference(signal, filled))
+
+
+@dataclass(frozen=True)
+class CoverageImage:
+    """What the coverage signals of one region of interest are computed from.
+
+    Attributes:
+        padded_bgr: (h + 2, w + 2, 3) uint8, the region's filtered BGR image with a
+            border of one black pixel.
+        axes: each colour's :func:`coverage_axis`, by the caller's colour index.
+    """
+
+    padded_bgr: np.ndarray
+    axes: tuple[CoverageAxis, ...]
+
+    @classmethod
+    def of(cls, bgr: np.ndarray, axes: Sequence[CoverageAxis]) -> CoverageImage:
+        """The coverage image of the (h, w, 3) uint8 filtered BGR ``bgr``."""
+        return cls(cv2.copyMakeBorder(bgr, 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=0), tuple(axes))
+
+    def signal(self, key: int, x0: int, y0: int, x1: int, y1: int) -> np.ndarray:
+        """(y1 - y0, x1 - x0) float32 :func:`coverage_signal` of colour ``key`` over the
+        region's pixels ``[y0:y1, x0:x1]`` (up to one pixel beyond the region: 0 there)."""
+        window = self.padded_bgr[y0 + 1 : y1 + 1, x0 + 1 : x1 + 1]
+        return coverage_signal(linear_light(window), self.axes[key])

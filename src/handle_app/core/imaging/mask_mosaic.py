@@ -19,6 +19,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from handle_app.core.imaging.coverage import CoverageImage
+
 RING_PX = 1
 """Pixels around a mask's foreground copied with it (the coverage-weighted centroid's ring)."""
 GAP_PX = 4
@@ -34,8 +36,6 @@ class MaskWindow:
         closed: (h, w) uint8, the mask after closing.
         unclosed: (h, w) uint8, the mask before closing.
         x0, y0: where ``closed[0, 0]`` lies in the region of interest.
-        signal: optional (h, w) float32, the colour's coverage signal over the same
-            pixels (:func:`~handle_app.core.imaging.coverage.coverage_signal`).
     """
 
     key: int
@@ -43,7 +43,6 @@ class MaskWindow:
     unclosed: np.ndarray
     x0: int = 0
     y0: int = 0
-    signal: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -70,8 +69,8 @@ class MaskMosaic:
     Attributes:
         closed, unclosed, value: (H, W) uint8 canvases.
         tiles: the windows in canvas order (left to right).
-        signal: (H, W) float32 canvas of the windows' coverage signals (0 between
-            tiles), None where some window has none.
+        signal: (H, W) float32 canvas of each tile's colour's coverage signal (0
+            between tiles), None where :func:`mask_mosaic` was given no coverage image.
     """
 
     closed: np.ndarray
@@ -89,12 +88,17 @@ class MaskMosaic:
         return [t.canvas_x for t in self.tiles]
 
 
-def mask_mosaic(windows: list[MaskWindow], value: np.ndarray) -> MaskMosaic | None:
+def mask_mosaic(
+    windows: list[MaskWindow], value: np.ndarray, coverage: CoverageImage | None = None
+) -> MaskMosaic | None:
     """Lay out the windows' foreground parts (module doc); None when no window has any.
 
     Args:
-        windows: the colours' masks, each inside the region of interest.
+        windows: the colours' masks, each inside the region of interest (``window.key``
+            the colour's index in ``coverage.axes``).
         value: (H, W) uint8, the V channel of the region of interest.
+        coverage: the region of interest's coverage image: each tile's coverage signal
+            comes along (None: no signal canvas).
     """
     tiles: list[Tile] = []
     placed: list[MaskWindow] = []
@@ -115,8 +119,7 @@ def mask_mosaic(windows: list[MaskWindow], value: np.ndarray) -> MaskMosaic | No
     closed = np.zeros(shape, dtype=np.uint8)
     unclosed = np.zeros(shape, dtype=np.uint8)
     canvas_value = np.zeros(shape, dtype=np.uint8)
-    with_signal = all(window.signal is not None for window in placed)
-    signal = np.zeros(shape, dtype=np.float32) if with_signal else None
+    signal = np.zeros(shape, dtype=np.float32) if coverage is not None else None
     for tile, window in zip(tiles, placed, strict=True):
         local = (
             slice(tile.y0 - window.y0, tile.y1 - window.y0),
@@ -126,6 +129,6 @@ def mask_mosaic(windows: list[MaskWindow], value: np.ndarray) -> MaskMosaic | No
         closed[target] = window.closed[local]
         unclosed[target] = window.unclosed[local]
         canvas_value[target] = value[tile.y0 : tile.y1, tile.x0 : tile.x1]
-        if signal is not None and window.signal is not None:
-            signal[target] = window.signal[local]
+        if signal is not None and coverage is not None:
+            signal[target] = coverage.signal(tile.key, tile.x0, tile.y0, tile.x1, tile.y1)
     return MaskMosaic(closed, unclosed, canvas_value, tuple(tiles), signal)

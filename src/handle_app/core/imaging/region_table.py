@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from handle_app.core.imaging.coverage import coverage_weights
+from handle_app.core.imaging.coverage import coverage_ratio, coverage_reference
 from handle_app.core.imaging.moments import PIXEL_SPREAD
 
 _RING = np.ones((3, 3), dtype=np.uint8)
@@ -70,7 +70,7 @@ class RegionTable:
 
 
 def _points(image: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(xs, ys) int64 of the nonzero pixels of the (h, w) uint8 ``image`` (``cv2.findNonZero``:
+    """(xs, ys) int64 of the nonzero pixels of the (h, w) ``image`` (``cv2.findNonZero``:
     a tenth of ``np.nonzero``'s cost)."""
     found = cv2.findNonZero(image)
     if found is None:
@@ -173,10 +173,11 @@ def region_table(
     window = (slice(y0, y1), slice(x0, x1))
     shared = _windows_overlap(boxes)
     if coverage is not None:
-        weights = coverage_weights(np.ascontiguousarray(coverage[window]), filled)
+        signal = np.ascontiguousarray(coverage[window])
+        reference = coverage_reference(signal, filled)
         owner = cv2.dilate(labels, _RING)
-        rx, ry = _points(np.greater(weights, 0).view(np.uint8))
-        w = weights[ry, rx].astype(np.float64)
+        rx, ry = _points(reference)
+        w = coverage_ratio(signal[ry, rx], reference[ry, rx]).astype(np.float64)
         owners = owner[ry, rx].astype(np.int64) - 1
         centroid = _weighted(
             owners, n, w, xs=rx + x0 - rects[owners, 0], ys=ry + y0 - rects[owners, 1], fallback=centroid

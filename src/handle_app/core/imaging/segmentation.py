@@ -52,7 +52,7 @@ import numpy as np
 
 from handle_app.core.errors import HandleError, ImageError
 from handle_app.core.imaging.blobs import Blob, CameraDetections, MarkerKind, RejectedRegion
-from handle_app.core.imaging.coverage import coverage_signal, coverage_weights, linear_light
+from handle_app.core.imaging.coverage import CoverageImage, coverage_weights
 from handle_app.core.imaging.disc_split import Disc, maybe_merged, split_discs, split_pair_by_moments
 from handle_app.core.imaging.marker_sizes import MarkerSizes
 from handle_app.core.imaging.mask_mosaic import MaskWindow, mask_mosaic
@@ -296,26 +296,26 @@ def _measured_regions(
     names: list[str],
     origin: tuple[int, int],
     value: np.ndarray,
-    padded_signals: dict[int, np.ndarray] | None,
+    coverage: CoverageImage | None,
     parameters: ImagingParameters,
     limits: list[_SplitLimits | None],
 ) -> list[_Region]:
     """The regions :func:`_regions_in_mask` finds in each window's mask (``names[window.key]`` its
     colour, ``limits[window.key]`` its sizes for splitting), measured all at once
-    (:mod:`.mask_mosaic`, :mod:`.region_table`). ``padded_signals[window.key]``: the
-    colour's coverage signal over the window and a border of one pixel (None: no
-    coverage-weighted centroids).
+    (:mod:`.mask_mosaic`, :mod:`.region_table`). ``coverage``: the region of interest's
+    coverage image (None: no coverage-weighted centroids).
 
     A region too eccentric after the closing (maybe fused markers), one that may be
     several touching discs, or one whose coverage ring may touch another region, is
     measured alone by :func:`_regions_in_mask`.
     """
-    mosaic = mask_mosaic(windows, value)
+    mosaic = mask_mosaic(windows, value, coverage)
     if mosaic is None:
         return []
-    coverage = mosaic.signal if padded_signals is not None else None
     weights = mosaic.value if parameters.centroid is CentroidMethod.VALUE_WEIGHTED else None
-    table = region_table(mosaic.closed, unclosed=mosaic.unclosed, value_weights=weights, coverage=coverage)
+    table = region_table(
+        mosaic.closed, unclosed=mosaic.unclosed, value_weights=weights, coverage=mosaic.signal
+    )
     closed = parameters.closing_iterations > 0
     by_key = {w.key: w for w in windows}
     regions: list[_Region] = []
@@ -355,8 +355,8 @@ def _measured_regions(
                     origin=(origin[0] + vx, origin[1] + vy),
                     value=value[vy : vy + y1 - y0, vx : vx + x1 - x0],
                     padded_signal=None
-                    if padded_signals is None
-                    else padded_signals[tile.key][y0 : y1 + 2, x0 : x1 + 2],
+                    if coverage is None
+                    else coverage.signal(tile.key, vx - 1, vy - 1, vx + x1 - x0 + 1, vy + y1 - y0 + 1),
                     parameters=parameters,
                     split_fused=closed,
                     limits=limit,
@@ -392,10 +392,9 @@ def _segment_box(
         filtered = cv2.medianBlur(filtered, parameters.median_size)
     hsv = cv2.cvtColor(filtered, cv2.COLOR_BGR2HSV)
     value = np.ascontiguousarray(hsv[..., 2])
-    linear = None
+    coverage = None
     if parameters.centroid is CentroidMethod.COVERAGE_WEIGHTED:
-        linear = linear_light(cv2.copyMakeBorder(filtered, 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=0))
-    padded_signals: dict[int, np.ndarray] = {}
+        coverage = CoverageImage.of(filtered, [m.coverage_axis for m in matchers])
     kernel = _kernel(parameters.closing)
     # the closing of a mask's part holding its foreground grown by twice the closing's
     # reach equals the whole mask's closing there (and is empty elsewhere)
@@ -415,17 +414,13 @@ def _segment_box(
             mask = cv2.morphologyEx(
                 unclosed, cv2.MORPH_CLOSE, kernel, iterations=parameters.closing_iterations
             )
-        signal = None
-        if linear is not None:  # the window and a border of one pixel (``linear`` is padded by one)
-            padded_signals[key] = coverage_signal(linear[y0 : y1 + 2, x0 : x1 + 2], matcher.coverage_axis)
-            signal = padded_signals[key][1:-1, 1:-1]
-        windows.append(MaskWindow(key, mask, unclosed, x0, y0, signal))
+        windows.append(MaskWindow(key, mask, unclosed, x0, y0))
     return _measured_regions(
         windows,
         names=[m.name for m in matchers],
         origin=(box.x0, box.y0),
         value=value,
-        padded_signals=padded_signals if linear is not None else None,
+        coverage=coverage,
         parameters=parameters,
         limits=limits,
     )
