@@ -83,6 +83,41 @@ def test_merged_discs_are_split_at_their_centres(thresholds: ColorThresholds, fo
     assert max(errors) < 1.0
 
 
+@pytest.mark.parametrize("overlap", [0.47, 0.55])
+def test_discs_overlapping_by_much_are_split_by_their_arcs(
+    thresholds: ColorThresholds, overlap: float
+) -> None:
+    """One marker half behind another of its colour, seen edge-on: centres ``overlap``
+    diameters apart (k-means cannot part them; the outline's arcs can)."""
+    rng = np.random.default_rng(int(100 * overlap))
+    errors = []
+    for _ in range(4):
+        r = rng.uniform(9.0, 16.0)
+        cx, cy, angle = rng.uniform(45.0, 55.0), rng.uniform(40.0, 50.0), rng.uniform(0.0, math.pi)
+        d = 2.0 * r * overlap
+        layout = [
+            (cx, cy, r),
+            (cx + d * math.cos(angle), cy + d * math.sin(angle), r * rng.uniform(0.92, 1.08)),
+        ]
+        blobs = detect_markers(_render(layout, (100, 130)), thresholds, camera=1, sizes=_sizes(1090.0)).blobs[
+            "yellow"
+        ]
+        assert len(blobs) == 2, layout
+        for x, y, _ in layout:
+            errors.append(min(float(np.hypot(b.centroid[0] - x, b.centroid[1] - y)) for b in blobs))
+    assert max(errors) < 0.6, errors
+
+
+def test_a_disc_with_a_bite_out_of_it_is_not_split() -> None:
+    """A marker partly hidden by something round (a finger in front): its outline has a
+    neck and two arcs, but no second disc lies inside the region."""
+    image = _render([(50.0, 40.0, 12.0)], (90, 120))[..., 1] > 100
+    ys, xs = np.mgrid[0:90, 0:120]
+    image &= (xs - 62.0) ** 2 + (ys - 48.0) ** 2 > 8.0**2
+    region = np.pad(image.astype(np.uint8), 1)
+    assert split_discs(region, radius_range=(2.0, 20.0)) is None
+
+
 def test_split_can_be_switched_off(thresholds: ColorThresholds) -> None:
     layout = [(40.0, 40.0, 6.0), (52.0, 40.0, 6.0)]
     det = detect_markers(

@@ -84,9 +84,7 @@ CASES: dict[str, tuple[Variant, Motion]] = {
     "random-7": (random_variant(7), Motion.FINGER_FLEX),
 }
 
-XFAIL: dict[tuple[str, str], str] = {
-    ("random-3", "labels"): "accuracy meets the goals; too few markers labelled (not yet diagnosed)",
-}
+XFAIL: dict[tuple[str, str], str] = {}
 """(case, goal) pairs today's processing misses, and why (main at the end of the third session;
 every other case must meet its goals)."""
 

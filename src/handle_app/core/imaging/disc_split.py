@@ -16,6 +16,16 @@ radius. The ``k`` discs replace the region when their union covers it much bette
 than one disc does (intersection over union at least :data:`MIN_COVER` and
 :data:`MIN_GAIN` above the single disc's) and every disc has a marker's size
 (``radius_range``, from the camera's :class:`~handle_app.core.imaging.marker_sizes.MarkerSizes`).
+
+Discs that overlap by much (a wrist marker half behind another, seen edge-on) defeat
+k-means: its parts do not follow the discs. So the outline's arcs are fitted too
+(:func:`_arc_discs`), and the split that covers the region best is taken: the circle
+of a marker's size through the most outline pixels (circles through three outline
+pixels a fixed share of the outline apart), then the same among the outline pixels
+outside it, up to ``max_discs``. Each such disc must lie inside the region (a marker
+in front shows whole; a partly hidden one shows its outline, and the union of the two
+is the region), be borne by an arc of at least :data:`MIN_ARC_SHARE` of its
+circumference, and the discs together must pass the same cover test.
 """
 
 from __future__ import annotations
@@ -26,8 +36,10 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-SPREAD_TRIGGER = 1.12
-"""A region whose :func:`spread_ratio` exceeds this may be several discs."""
+SPREAD_TRIGGER = 1.025
+"""A region whose :func:`spread_ratio` exceeds this may be several discs: two equal discs
+whose centres lie 0.74 radii apart give 1.06, 0.7 radii apart with one 7 % smaller ~1.04;
+one disc 1.00-1.01, an ellipse of axes 1.3 : 1 1.035 (its outline has no neck)."""
 MIN_COVER = 0.8
 """The least intersection over union of the discs' union and the region."""
 MIN_GAIN = 0.08
@@ -38,6 +50,16 @@ ratio above this) lie on a neck and are left out of the circle fits."""
 MIN_FIT_POINTS = 6
 MIN_NECK_PX = 1.0
 """The least depth of a neck between two discs, pixels (the outline's pixel noise is less)."""
+ARC_TOLERANCE_PX = 1.0
+"""How far from a circle an outline pixel may lie to be on its arc."""
+MIN_ARC_SHARE = 0.3
+"""The least share of a fitted disc's circumference its arc of outline pixels must cover."""
+MIN_INSIDE = 0.9
+"""The least share of a fitted disc's area inside the region (a whole marker lies inside)."""
+ARC_STEPS = (12, 8, 5)
+"""Three outline pixels ``len / step`` apart along the outline span each circle tried."""
+ARC_STARTS = 32
+"""Starting pixels per step, evenly along the outline."""
 PAIR_AREA_TOLERANCE = 0.3
 """How far (a share) a region's area may be from the union of the two discs its moments
 give (:func:`split_pair_by_moments`); a crescent or a sliver is far thinner than a disc."""
@@ -88,6 +110,73 @@ def _cover(region: np.ndarray, discs: list[Disc]) -> float:
     both = int(np.count_nonzero(union & inside))
     either = int(np.count_nonzero(union | inside))
     return both / either if either else 0.0
+
+
+def _circles_through(points: np.ndarray) -> np.ndarray:
+    """(K, 3) circles (x, y, r) through the (K, 3, 2) point triples (nan where collinear)."""
+    a, b, c = points[:, 0], points[:, 1], points[:, 2]
+    sa, sb, sc = (a * a).sum(axis=1), (b * b).sum(axis=1), (c * c).sum(axis=1)
+    d = 2.0 * (a[:, 0] * (b[:, 1] - c[:, 1]) + b[:, 0] * (c[:, 1] - a[:, 1]) + c[:, 0] * (a[:, 1] - b[:, 1]))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x = (sa * (b[:, 1] - c[:, 1]) + sb * (c[:, 1] - a[:, 1]) + sc * (a[:, 1] - b[:, 1])) / d
+        y = (sa * (c[:, 0] - b[:, 0]) + sb * (a[:, 0] - c[:, 0]) + sc * (b[:, 0] - a[:, 0])) / d
+    return np.stack([x, y, np.hypot(a[:, 0] - x, a[:, 1] - y)], axis=1)
+
+
+def _best_arc(outline: np.ndarray, radius_range: tuple[float, float]) -> tuple[Disc, np.ndarray] | None:
+    """The circle of a marker's size through the most of the (M, 2) ``outline`` pixels (in
+    outline order), refitted to them, and which pixels lie on it; None where none fits."""
+    m = len(outline)
+    triples = [
+        (i, (i + m // step) % m, (i + 2 * (m // step)) % m)
+        for step in ARC_STEPS
+        if m // step >= 2
+        for i in range(0, m, max(1, m // ARC_STARTS))
+    ]
+    if not triples:
+        return None
+    circles = _circles_through(outline[np.array(triples)])
+    least, most = radius_range
+    # outline pixels' centres lie half a pixel inside the edge
+    sized = np.isfinite(circles).all(axis=1) & (circles[:, 2] + 0.5 >= least) & (circles[:, 2] + 0.5 <= most)
+    circles = circles[sized]
+    if not len(circles):
+        return None
+    distance = np.hypot(outline[None, :, 0] - circles[:, None, 0], outline[None, :, 1] - circles[:, None, 1])
+    on_arc = np.abs(distance - circles[:, None, 2]) <= ARC_TOLERANCE_PX  # (K, M)
+    best = on_arc[int(np.argmax(on_arc.sum(axis=1)))]
+    fit = _circle_fit(outline[best])
+    if fit is None:
+        return None
+    return Disc(fit[0], fit[1], fit[2] + 0.5), best
+
+
+def _arc_discs(
+    region: np.ndarray, outline: np.ndarray, radius_range: tuple[float, float], max_discs: int
+) -> list[Disc] | None:
+    """Two to ``max_discs`` discs fitted to the arcs of the region's ``outline`` (module
+    doc), None where the outline is not such discs."""
+    inside = region > 0
+    h, w = region.shape
+    ys, xs = np.mgrid[0:h, 0:w]
+    discs: list[Disc] = []
+    remaining = outline
+    while len(discs) < max_discs and len(remaining) >= MIN_FIT_POINTS:
+        found = _best_arc(remaining, radius_range)
+        if found is None:
+            break
+        disc, on_arc = found
+        if np.count_nonzero(on_arc) < MIN_ARC_SHARE * 2.0 * math.pi * disc.radius:
+            break
+        area = (xs - disc.x) ** 2 + (ys - disc.y) ** 2 <= disc.radius * disc.radius
+        if np.count_nonzero(area & inside) < MIN_INSIDE * np.count_nonzero(area):
+            return None  # not a whole disc: part of one partly hidden
+        discs.append(disc)
+        outside = (
+            np.hypot(remaining[:, 0] - disc.x, remaining[:, 1] - disc.y) > disc.radius + ARC_TOLERANCE_PX
+        )
+        remaining = remaining[outside]
+    return discs if len(discs) >= 2 else None
 
 
 def _split(region: np.ndarray, pixels: np.ndarray, boundary: np.ndarray, k: int) -> list[Disc] | None:
@@ -162,6 +251,11 @@ def split_discs(
         cover = _cover(region, discs)
         if cover >= MIN_COVER and cover >= single + MIN_GAIN and (best is None or cover > best[0] + 0.02):
             best = (cover, discs)
+    arcs = _arc_discs(region, boundary, radius_range, max_discs)
+    if arcs is not None:
+        cover = _cover(region, arcs)
+        if cover >= MIN_COVER and cover >= single + MIN_GAIN and (best is None or cover >= best[0]):
+            best = (cover, arcs)
     return best[1] if best is not None else None
 
 
