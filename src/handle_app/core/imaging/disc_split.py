@@ -19,7 +19,8 @@ than one disc does (intersection over union at least :data:`MIN_COVER` and
 
 Discs that overlap by much (a wrist marker half behind another, seen edge-on) defeat
 k-means: its parts do not follow the discs. So the outline's arcs are fitted too
-(:func:`_arc_discs`), and the split that covers the region best is taken: the circle
+(:func:`_arc_discs`, unless k-means covers the region by :data:`CLEAN_COVER`), and the
+split that covers the region best is taken: the circle
 of a marker's size through the most outline pixels (circles through three outline
 pixels a fixed share of the outline apart), then the same among the outline pixels
 outside it, up to ``max_discs``. Each such disc must lie inside the region (a marker
@@ -36,10 +37,15 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-SPREAD_TRIGGER = 1.025
-"""A region whose :func:`spread_ratio` exceeds this may be several discs: two equal discs
-whose centres lie 0.74 radii apart give 1.06, 0.7 radii apart with one 7 % smaller ~1.04;
-one disc 1.00-1.01, an ellipse of axes 1.3 : 1 1.035 (its outline has no neck)."""
+SPREAD_TRIGGER = 1.12
+"""A region whose :func:`spread_ratio` exceeds this may be several discs."""
+FINE_SPREAD_TRIGGER = 1.04
+"""The same for a region of at least :data:`FINE_SPREAD_AREA` pixels: two equal discs whose
+centres lie 0.74 radii apart give 1.06, 0.7 radii apart with one 7 % smaller ~1.04."""
+FINE_SPREAD_AREA = 300.0
+"""From this area (a disc of ~10 px radius) one disc's spread stays within 1.01 of 1 (a
+digital disc of 3 px radius reaches 1.06, so smaller regions keep :data:`SPREAD_TRIGGER`:
+splitting every small finger marker would cost much and find nothing)."""
 MIN_COVER = 0.8
 """The least intersection over union of the discs' union and the region."""
 MIN_GAIN = 0.08
@@ -60,6 +66,10 @@ ARC_STEPS = (12, 8, 5)
 """Three outline pixels ``len / step`` apart along the outline span each circle tried."""
 ARC_STARTS = 32
 """Starting pixels per step, evenly along the outline."""
+CLEAN_COVER = 0.95
+"""A k-means split covering the region this well is taken without fitting the arcs."""
+KMEANS_PIXELS = 400
+"""k-means runs on at most about this many of a region's pixels (evenly spread)."""
 PAIR_AREA_TOLERANCE = 0.3
 """How far (a share) a region's area may be from the union of the two discs its moments
 give (:func:`split_pair_by_moments`); a crescent or a sliver is far thinner than a disc."""
@@ -82,7 +92,8 @@ def spread_ratio(area: float, mu20: float, mu02: float) -> float:
 def maybe_merged(area: float, mu20: float, mu02: float, *, least_area: float) -> bool:
     """Whether a region of these moments could be two or more discs of at least
     ``least_area`` pixels each."""
-    return area >= 2.0 * least_area and spread_ratio(area, mu20, mu02) > SPREAD_TRIGGER
+    trigger = FINE_SPREAD_TRIGGER if area >= FINE_SPREAD_AREA else SPREAD_TRIGGER
+    return area >= 2.0 * least_area and spread_ratio(area, mu20, mu02) > trigger
 
 
 def _circle_fit(points: np.ndarray) -> tuple[float, float, float] | None:
@@ -183,7 +194,8 @@ def _split(region: np.ndarray, pixels: np.ndarray, boundary: np.ndarray, k: int)
     """``k`` discs of the region (module doc), None where a part gives no circle."""
     criteria = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_MAX_ITER, 20, 0.01)
     cv2.setRNGSeed(k)  # k-means++ seeding: the same split every run
-    _, _, centres = cv2.kmeans(pixels, k, None, criteria, 3, cv2.KMEANS_PP_CENTERS)
+    stride = max(1, len(pixels) // KMEANS_PIXELS)  # every stride-th pixel: the same parts, far cheaper
+    _, _, centres = cv2.kmeans(pixels[::stride], k, None, criteria, 3, cv2.KMEANS_PP_CENTERS)
     centres = centres.astype(np.float64)  # (k, 2)
     distance = np.linalg.norm(boundary[:, None, :] - centres[None, :, :], axis=2)  # (M, k)
     order = np.argsort(distance, axis=1)
@@ -251,7 +263,11 @@ def split_discs(
         cover = _cover(region, discs)
         if cover >= MIN_COVER and cover >= single + MIN_GAIN and (best is None or cover > best[0] + 0.02):
             best = (cover, discs)
-    arcs = _arc_discs(region, boundary, radius_range, max_discs)
+    arcs = (
+        None
+        if best is not None and best[0] >= CLEAN_COVER
+        else _arc_discs(region, boundary, radius_range, max_discs)
+    )
     if arcs is not None:
         cover = _cover(region, arcs)
         if cover >= MIN_COVER and cover >= single + MIN_GAIN and (best is None or cover >= best[0]):
