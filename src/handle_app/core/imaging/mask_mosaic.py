@@ -4,9 +4,10 @@ Each colour's regions are measured the same way, and most of the cost of measuri
 is per call, not per pixel. So the part of every colour's mask that holds foreground
 (its bounding box grown by a one-pixel ring) is copied into one canvas, tiles side by
 side with empty columns between them, together with the same windows of the unclosed
-mask and of the V channel; :func:`~handle_app.core.imaging.region_table.region_table`
-then measures every region of every colour at once. The empty columns keep regions of
-different tiles apart: no contour, closing ring or coverage ring crosses them.
+mask, of the V channel and of each colour's own coverage signal;
+:func:`~handle_app.core.imaging.region_table.region_table` then measures every region of
+every colour at once. The empty columns keep regions of different tiles apart: no
+contour, closing ring or coverage ring crosses them.
 """
 
 from __future__ import annotations
@@ -17,6 +18,8 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
+
+from handle_app.core.imaging.coverage import CoverageImage
 
 RING_PX = 1
 """Pixels around a mask's foreground copied with it (the coverage-weighted centroid's ring)."""
@@ -66,12 +69,15 @@ class MaskMosaic:
     Attributes:
         closed, unclosed, value: (H, W) uint8 canvases.
         tiles: the windows in canvas order (left to right).
+        signal: (H, W) float32 canvas of each tile's colour's coverage signal (0
+            between tiles), None where :func:`mask_mosaic` was given no coverage image.
     """
 
     closed: np.ndarray
     unclosed: np.ndarray
     value: np.ndarray
     tiles: tuple[Tile, ...]
+    signal: np.ndarray | None = None
 
     def tile_at(self, canvas_x: int) -> Tile:
         """The tile holding canvas column ``canvas_x``."""
@@ -82,12 +88,17 @@ class MaskMosaic:
         return [t.canvas_x for t in self.tiles]
 
 
-def mask_mosaic(windows: list[MaskWindow], value: np.ndarray) -> MaskMosaic | None:
+def mask_mosaic(
+    windows: list[MaskWindow], value: np.ndarray, coverage: CoverageImage | None = None
+) -> MaskMosaic | None:
     """Lay out the windows' foreground parts (module doc); None when no window has any.
 
     Args:
-        windows: the colours' masks, each inside the region of interest.
+        windows: the colours' masks, each inside the region of interest (``window.key``
+            the colour's index in ``coverage.axes``).
         value: (H, W) uint8, the V channel of the region of interest.
+        coverage: the region of interest's coverage image: each tile's coverage signal
+            comes along (None: no signal canvas).
     """
     tiles: list[Tile] = []
     placed: list[MaskWindow] = []
@@ -108,6 +119,7 @@ def mask_mosaic(windows: list[MaskWindow], value: np.ndarray) -> MaskMosaic | No
     closed = np.zeros(shape, dtype=np.uint8)
     unclosed = np.zeros(shape, dtype=np.uint8)
     canvas_value = np.zeros(shape, dtype=np.uint8)
+    signal = np.zeros(shape, dtype=np.float32) if coverage is not None else None
     for tile, window in zip(tiles, placed, strict=True):
         local = (
             slice(tile.y0 - window.y0, tile.y1 - window.y0),
@@ -117,4 +129,6 @@ def mask_mosaic(windows: list[MaskWindow], value: np.ndarray) -> MaskMosaic | No
         closed[target] = window.closed[local]
         unclosed[target] = window.unclosed[local]
         canvas_value[target] = value[tile.y0 : tile.y1, tile.x0 : tile.x1]
-    return MaskMosaic(closed, unclosed, canvas_value, tuple(tiles))
+        if signal is not None and coverage is not None:
+            signal[target] = coverage.signal(tile.key, tile.x0, tile.y0, tile.x1, tile.y1)
+    return MaskMosaic(closed, unclosed, canvas_value, tuple(tiles), signal)
