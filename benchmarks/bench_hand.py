@@ -24,7 +24,6 @@ import numpy as np
 
 from handle_app.core.hand.anatomy import WRIST
 from handle_app.core.hand.reconstruction import HandReconstructor
-from handle_app.core.hand.skeleton import hand_skeleton
 from handle_app.core.imaging.blobs import MarkerKind
 from handle_app.core.session import HandDimensions
 from handle_app.core.session.hand_dimensions import MeasuredFixture
@@ -37,6 +36,7 @@ from handle_app.core.synth.glove import (
 )
 from handle_app.core.synth.glove_thresholds import glove_color_thresholds
 from handle_app.core.synth.motions import HAND_MOTIONS, Motion, motion_frames
+from handle_app.core.synth.skeleton import hand_skeleton
 
 
 def point_sets(motion: Motion, n: int, *, sigma: float = 0.3, seed: int = 0) -> list[list[MarkerPoint]]:

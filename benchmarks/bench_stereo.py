@@ -33,7 +33,6 @@ from pathlib import Path
 
 import numpy as np
 
-from handle_app.core.hand.skeleton import hand_skeleton
 from handle_app.core.imaging.blobs import Blob, CameraDetections, MarkerKind
 from handle_app.core.session import HandDimensions
 from handle_app.core.stereo.parameters import PairScheme, StereoParameters
@@ -43,6 +42,7 @@ from handle_app.core.stereo.rig import StereoRig
 from handle_app.core.synth.glove import glove_marker_positions
 from handle_app.core.synth.motions import Motion, motion_frames
 from handle_app.core.synth.rig import thesis_rig
+from handle_app.core.synth.skeleton import hand_skeleton
 
 COLORS = {
     "thumb": "yellow",

@@ -8,11 +8,11 @@ import numpy as np
 
 from handle_app.core.hand.anatomy import WRIST, Finger
 from handle_app.core.hand.pose import HandPose
-from handle_app.core.hand.skeleton import HandSkeleton, hand_skeleton
 from handle_app.core.imaging.blobs import MarkerKind
 from handle_app.core.session.hand_dimensions import HandDimensions
 from handle_app.core.stereo.points import MarkerPoint
 from handle_app.core.synth.glove import FINGER_COLORS, WRIST_COLOR, glove_marker_positions
+from handle_app.core.synth.skeleton import HandSkeleton, hand_skeleton
 
 MarkerName = tuple[str, str]
 

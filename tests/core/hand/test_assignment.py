@@ -9,11 +9,11 @@ from handle_app.core.hand.anatomy import FINGERS, Finger
 from handle_app.core.hand.assignment import assign_finger, choose_labelling, distance_bands
 from handle_app.core.hand.bone_lengths import BoneLengthTracker
 from handle_app.core.hand.reconstruction import HandReconstructor
-from handle_app.core.hand.skeleton import hand_skeleton
 from handle_app.core.session.hand_dimensions import HandDimensions
 from handle_app.core.synth.glove import finger_marker_positions
 from handle_app.core.synth.glove_thresholds import glove_color_thresholds
 from handle_app.core.synth.motions import HAND_MOTIONS, Motion, motion_frames
+from handle_app.core.synth.skeleton import hand_skeleton
 from helpers.hand_markers import glove_points, true_name
 
 DIMS = HandDimensions.thesis()

@@ -36,13 +36,13 @@ from handle_app.core.hand.joint_centres import (
     neutral_thumb_axis_base,
 )
 from handle_app.core.hand.reconstruction import HandReconstructor
-from handle_app.core.hand.skeleton import HandSkeleton, hand_skeleton
 from handle_app.core.session.hand_dimensions import HandDimensions
 from handle_app.core.session.output import DHFrame
 from handle_app.core.stereo.points import MarkerPoint
 from handle_app.core.synth.glove import finger_marker_positions
 from handle_app.core.synth.glove_thresholds import glove_color_thresholds
 from handle_app.core.synth.motions import HAND_MOTIONS, motion_frames
+from handle_app.core.synth.skeleton import HandSkeleton, hand_skeleton
 from helpers.hand_markers import glove_points
 
 DIMS = HandDimensions.thesis()

@@ -12,7 +12,6 @@ from handle_app.core.hand.anatomy import FINGERS, WRIST_MARKERS, Finger
 from handle_app.core.hand.base_frame import base_frame_from_fixture
 from handle_app.core.hand.limits import THESIS_LIMITS
 from handle_app.core.hand.pose import HandPose, rotation_about
-from handle_app.core.hand.skeleton import hand_skeleton
 from handle_app.core.session.hand_dimensions import HandDimensions
 from handle_app.core.synth.glove import (
     FIXTURE_APEX,
@@ -24,6 +23,7 @@ from handle_app.core.synth.glove import (
     wrist_marker_positions,
 )
 from handle_app.core.synth.scene import Box, Capsule, MarkerId, Scene
+from handle_app.core.synth.skeleton import hand_skeleton
 
 DIMS = HandDimensions.thesis()
 

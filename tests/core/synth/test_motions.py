@@ -7,7 +7,6 @@ import pytest
 
 from handle_app.core.errors import SynthError
 from handle_app.core.hand.anatomy import FINGERS, Finger
-from handle_app.core.hand.skeleton import hand_skeleton
 from handle_app.core.session.hand_dimensions import HandDimensions
 from handle_app.core.synth.glove import GLOVE_COLORS, glove_marker_positions
 from handle_app.core.synth.motions import (
@@ -21,6 +20,7 @@ from handle_app.core.synth.motions import (
 )
 from handle_app.core.synth.rig import IMAGE_SIZE, thesis_rig
 from handle_app.core.synth.scene import Scene
+from handle_app.core.synth.skeleton import hand_skeleton
 
 DIMS = HandDimensions.thesis()
 RIG = thesis_rig()

@@ -13,11 +13,11 @@ from lxml import etree
 from handle_app.cli.main import main
 from handle_app.core.errors import SynthError
 from handle_app.core.hand.pose import FINGERS_UP_FOREARM2REF, HandPose
-from handle_app.core.hand.skeleton import hand_skeleton
 from handle_app.core.session import Session
 from handle_app.core.synth.glove import Fixture, glove_marker_positions
 from handle_app.core.synth.ground_truth import read_ground_truth
 from handle_app.core.synth.motions import Motion
+from handle_app.core.synth.skeleton import hand_skeleton
 from handle_app.core.synth.synthesize import SynthOptions, synthesize_session
 from handle_app.core.synth.variants import (
     DEFAULT_HOME,

@@ -7,7 +7,7 @@ the wrist reference point to the next closest marker while its distance is withi
 (the tip can be closer to the MCP than the DIP is), a spurious point of the colour is
 taken as a joint, and with the joints flexed the marker distances exceed the bone
 lengths by more than 5 mm (the markers ride ``joint radius + marker radius`` above the
-joint centres on the bisector normal, :mod:`handle_app.core.hand.skeleton`).
+joint centres on the bisector normal, thesis 4.4).
 
 Here every ordered selection of the candidate points is a hypothesis of a chain
 prefix (RU centre, then CMC/MCP, ...). A hypothesis is *plausible* when

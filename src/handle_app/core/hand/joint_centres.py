@@ -1,7 +1,7 @@
 """Joint centres from a finger's labelled markers (thesis 4.4, solved exactly).
 
 The glove puts each marker at ``joint centre + (joint radius + marker radius) * n``
-where ``n`` is the dorsal unit normal of the joint (:mod:`handle_app.core.hand.skeleton`):
+where ``n`` is the dorsal unit normal of the joint (thesis 4.4):
 perpendicular to the bisector of the incoming and outgoing bone and to the finger's
 flexion axis; at the fingertip perpendicular to the distal bone; at the thumb's CMC
 perpendicular to the metacarpal. Thesis 4.4 approximates the centres by turning a

@@ -12,8 +12,8 @@ deviation of the hand *relative to* the base frame; the base frame itself is mea
 from the wrist fixture in every frame. ``forearm2ref`` is that measured frame's
 rotation and is not one of the 26 DOF.
 
-Sign conventions (all angles in radians; axes of the base frame, see
-:mod:`handle_app.core.hand.skeleton`: X distal, Y radial, Z dorsal, right hand):
+Sign conventions (all angles in radians; axes of the base frame of thesis 4.6.1:
+X distal, Y radial, Z dorsal, right hand):
 
 - flexion is positive and moves the distal bone towards the palmar side,
   extension is negative;

@@ -6,7 +6,7 @@ session's own glove is in its ``hand_dimensions.xml`` and ``color_thresholds.xml
 Markers. Each finger carries four 6 mm spheres, one over each joint and one over
 the fingertip, on the dorsal side: a marker's centre is at ``joint centre + (joint
 radius + marker radius) * dorsal`` (the assumption thesis 4.4 inverts; ``dorsal`` from
-:mod:`handle_app.core.hand.skeleton`). Five colours, one per finger; the thumb's colour
+:mod:`handle_app.core.synth.skeleton`). Five colours, one per finger; the thumb's colour
 also marks the three 15 mm wrist-fixture spheres (:data:`GLOVE_COLORS`).
 
 Wrist fixture. The three 15 mm spheres form a scalene triangle in the transverse plane
@@ -42,9 +42,9 @@ import numpy as np
 from handle_app.core.errors import SynthError
 from handle_app.core.hand.anatomy import FINGERS, WRIST, WRIST_MARKERS, Finger
 from handle_app.core.hand.pose import rotation_y, rotation_z
-from handle_app.core.hand.skeleton import HandSkeleton
 from handle_app.core.session.hand_dimensions import HandDimensions
 from handle_app.core.synth.scene import Box, Capsule, MarkerId, Scene, Sphere
+from handle_app.core.synth.skeleton import HandSkeleton
 
 GLOVE_ALBEDO = np.array([0.03, 0.03, 0.03])
 """Linear-RGB albedo of the black cotton glove and the fixture mount."""

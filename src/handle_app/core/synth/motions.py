@@ -54,7 +54,6 @@ from handle_app.core.hand.pose import (
     rotation_y,
     rotation_z,
 )
-from handle_app.core.hand.skeleton import hand_skeleton
 from handle_app.core.session.hand_dimensions import HandDimensions
 from handle_app.core.synth.glove import (
     DEFAULT_FIXTURE,
@@ -66,6 +65,7 @@ from handle_app.core.synth.glove import (
 )
 from handle_app.core.synth.rig import Rig, thesis_rig
 from handle_app.core.synth.scene import Box, Capsule, Quad, QuadTexture, Scene, Sphere
+from handle_app.core.synth.skeleton import hand_skeleton
 
 SceneObject = Sphere | Capsule | Box | Quad
 

@@ -26,7 +26,6 @@ import numpy as np
 
 from handle_app.core.errors import SynthError
 from handle_app.core.hand.anatomy import FINGERS
-from handle_app.core.hand.skeleton import hand_skeleton
 from handle_app.core.processes import process_pool
 from handle_app.core.session import (
     CalibrationSet,
@@ -50,6 +49,7 @@ from handle_app.core.synth.render import MarkerVisibility, Rendering, render_bac
 from handle_app.core.synth.rig import Rig
 from handle_app.core.synth.scene import MarkerId, Quad, Scene
 from handle_app.core.synth.sensor import JPEG_QUALITY, NOISE_SIGMA, SensorModel, capture_bgr, encode_jpeg
+from handle_app.core.synth.skeleton import hand_skeleton
 from handle_app.core.synth.variants import (
     RigSpec,
     Variant,

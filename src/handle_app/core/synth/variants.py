@@ -524,8 +524,8 @@ def markers_in_view(variant: Variant, rig: Rig | None = None) -> np.ndarray:
     """(23,) how many cameras have each marker of the hand at rest (the scripts' home,
     placed as ``variant`` places it) inside their image, ``FIT_MARGIN_PX`` in."""
     from handle_app.core.hand.pose import FINGERS_UP_FOREARM2REF  # noqa: PLC0415
-    from handle_app.core.hand.skeleton import hand_skeleton  # noqa: PLC0415
     from handle_app.core.synth.glove import glove_marker_positions  # noqa: PLC0415
+    from handle_app.core.synth.skeleton import hand_skeleton  # noqa: PLC0415
 
     rig = rig or variant_rig(variant)
     home = HandPose.rest(wrist_position=DEFAULT_HOME, forearm2ref=FINGERS_UP_FOREARM2REF)

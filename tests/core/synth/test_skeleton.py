@@ -8,8 +8,8 @@ import pytest
 from handle_app.core.hand.anatomy import FINGERS, Finger
 from handle_app.core.hand.limits import JOINT_DOFS, THESIS_LIMITS, dof
 from handle_app.core.hand.pose import HandPose, rotation_about
-from handle_app.core.hand.skeleton import hand_skeleton
 from handle_app.core.session.hand_dimensions import HandDimensions
+from handle_app.core.synth.skeleton import hand_skeleton
 
 DIMS = HandDimensions.thesis()
 

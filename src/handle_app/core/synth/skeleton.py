@@ -1,4 +1,8 @@
-"""Forward kinematics of the 26-DOF hand: joint centres and dorsal directions.
+"""Our renderer's hand: forward kinematics of the 26-DOF hand, joint centres and dorsal directions.
+
+The layout below (where each finger's first segment points, the thumb's neutral frame)
+is this synthetic hand's, one hand among many: processing never reads it (a session's
+hand is its ``hand_dimensions.xml`` and its markers).
 
 Frames (all right-handed, mm):
 
