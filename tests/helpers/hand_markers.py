@@ -6,12 +6,18 @@ from collections.abc import Iterable, Mapping
 
 import numpy as np
 
-from handle_app.core.hand.anatomy import WRIST, Finger
+from handle_app.core.hand.anatomy import WRIST, Finger, Handedness
 from handle_app.core.hand.pose import HandPose
 from handle_app.core.imaging.blobs import MarkerKind
 from handle_app.core.session.hand_dimensions import HandDimensions
 from handle_app.core.stereo.points import MarkerPoint
-from handle_app.core.synth.glove import FINGER_COLORS, WRIST_COLOR, glove_marker_positions
+from handle_app.core.synth.glove import (
+    DEFAULT_FIXTURE,
+    FINGER_COLORS,
+    WRIST_COLOR,
+    Fixture,
+    glove_marker_positions,
+)
 from handle_app.core.synth.skeleton import HandSkeleton, hand_skeleton
 
 MarkerName = tuple[str, str]
@@ -25,21 +31,24 @@ def glove_points(
     sigma: float = 0.3,
     drop: Iterable[MarkerName] = (),
     fixture: Mapping[str, np.ndarray] | None = None,
+    hand: Handedness = Handedness.RIGHT,
 ) -> tuple[list[MarkerPoint], list[MarkerName], HandSkeleton]:
     """The glove's markers of ``pose`` as stereo points with Gaussian noise ``sigma`` mm,
     without those named in ``drop``, shuffled; plus each point's true name and the skeleton.
 
     ``fixture`` (``w1 w2 w3`` -> (3,) offset from the skeleton's fixture point in the
-    base frame, mm) replaces the glove's wrist fixture by another one."""
-    skeleton = hand_skeleton(pose, dims)
+    base frame, mm, as on a right hand) replaces the glove's wrist fixture by another one.
+    A left ``hand`` is the mirror image of the right one, its fixture too."""
+    skeleton = hand_skeleton(pose, dims, hand)
     dropped = set(drop)
     points: list[MarkerPoint] = []
     names: list[MarkerName] = []
-    positions = glove_marker_positions(skeleton, dims)
+    positions = glove_marker_positions(skeleton, dims, DEFAULT_FIXTURE.worn_on(hand))
     if fixture is not None:
         R = skeleton.base2ref[:3, :3]
+        offsets = Fixture(dict(fixture)).worn_on(hand).offsets
         positions.update(
-            {m: skeleton.fixture_point + R @ fixture[m.joint] for m in positions if m.finger == WRIST}
+            {m: skeleton.fixture_point + R @ offsets[m.joint] for m in positions if m.finger == WRIST}
         )
     for marker, position in positions.items():
         name = (marker.finger, marker.joint)

@@ -10,6 +10,7 @@ from handle_app.cli.arguments import jpeg_quality, non_negative_number, positive
 from handle_app.cli.new_folder import removed_on_failure
 from handle_app.cli.progress import ProgressBar
 from handle_app.core.errors import SynthError
+from handle_app.core.hand.anatomy import Handedness
 from handle_app.core.synth.motions import Motion
 from handle_app.core.synth.sensor import JPEG_QUALITY, NOISE_SIGMA
 from handle_app.core.synth.variants import (
@@ -84,6 +85,14 @@ def add_synth(subparsers: argparse._SubParsersAction) -> None:
         default=None,
         help="write the fixture as <fixture> into hand_dimensions.xml",
     )
+    variant.add_argument(
+        "--hand", choices=[h.value for h in Handedness], help="the hand wearing the glove (right)"
+    )
+    variant.add_argument(
+        "--declare-hand",
+        action="store_true",
+        help="write which hand it is as <hand> into hand_dimensions.xml (else processing tells it)",
+    )
     parser.set_defaults(run=run_synth)
 
 
@@ -127,6 +136,10 @@ def variant_from_args(args: argparse.Namespace) -> Variant:
         variant = replace(variant, background=Background(args.background))
     if args.measured_fixture is not None:
         variant = replace(variant, measured_fixture=args.measured_fixture)
+    if args.hand is not None:
+        variant = replace(variant, handedness=Handedness(args.hand))
+    if args.declare_hand:
+        variant = replace(variant, declared_hand=True)
     if not variant.is_thesis and variant.name == "thesis":
         variant = replace(variant, name="custom")
     return variant

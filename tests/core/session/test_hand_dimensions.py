@@ -9,6 +9,7 @@ import pytest
 from lxml import etree
 
 from handle_app.core.errors import SessionFormatError
+from handle_app.core.hand.anatomy import Handedness
 from handle_app.core.session.hand_dimensions import (
     HandDimensions,
     MeasuredFixture,
@@ -97,3 +98,32 @@ def test_a_bad_fixture_names_the_file_and_what_to_do(tmp_path: Path, xml: str, w
         read_hand_dimensions(path)
     assert info.value.file == "hand_dimensions.xml"
     assert words in str(info.value)
+
+
+def _with_hand(tmp_path: Path, text: str) -> Path:
+    path = tmp_path / "hand_dimensions.xml"
+    write_hand_dimensions(path, HandDimensions.thesis())
+    tree = etree.parse(str(path))
+    etree.SubElement(tree.getroot(), "hand").text = text
+    tree.write(str(path), xml_declaration=True, encoding="UTF-8")
+    return path
+
+
+@pytest.mark.parametrize("hand", list(Handedness))
+def test_the_optional_hand_is_read_and_written_back(tmp_path: Path, hand: Handedness) -> None:
+    dims = read_hand_dimensions(_with_hand(tmp_path, f" {hand.value} "))
+    assert dims.hand is hand and not dims.extras  # read, not kept as unknown
+    again = tmp_path / "again.xml"
+    write_hand_dimensions(again, dims)
+    assert read_hand_dimensions(again).hand is hand
+
+
+def test_without_hand_none_is_written(tmp_path: Path) -> None:
+    path = tmp_path / "hand_dimensions.xml"
+    write_hand_dimensions(path, HandDimensions.thesis())
+    assert "<hand>" not in path.read_text() and read_hand_dimensions(path).hand is None
+
+
+def test_a_hand_that_is_neither_left_nor_right_is_refused(tmp_path: Path) -> None:
+    with pytest.raises(SessionFormatError, match=r"hand.*must be left or right, is 'both'"):
+        read_hand_dimensions(_with_hand(tmp_path, "both"))

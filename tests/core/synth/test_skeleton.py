@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from handle_app.core.hand.anatomy import FINGERS, Finger
+from handle_app.core.hand.anatomy import FINGERS, Finger, Handedness
 from handle_app.core.hand.limits import JOINT_DOFS, THESIS_LIMITS, dof
 from handle_app.core.hand.pose import HandPose, rotation_about
 from handle_app.core.session.hand_dimensions import HandDimensions
@@ -151,3 +151,37 @@ def test_named_centres_use_session_names():
     assert ("wrist", "ru") in names
     assert ("thumb", "cmc") in names and ("little", "tip") in names
     assert len(names) == 21
+
+
+@pytest.mark.parametrize("pose", [HandPose.rest(), *random_poses(10, seed=5)])
+def test_a_left_hand_is_the_right_ones_mirror_image(pose: HandPose):
+    right = hand_skeleton(pose, DIMS)
+    left = hand_skeleton(pose, DIMS, Handedness.LEFT)
+    assert np.array_equal(left.base2ref, right.base2ref)  # the format's frame: Y = Z x X, ulnar here
+    R, ru = right.base2ref[:3, :3], right.wrist_centre
+    flip = np.array([1.0, -1.0, 1.0])
+    for key, p in right.centres.items():
+        assert np.allclose(R.T @ (left.centres[key] - ru), flip * (R.T @ (p - ru)))
+        assert np.allclose(R.T @ left.dorsal[key], flip * (R.T @ right.dorsal[key]))
+    for finger in FINGERS:
+        lengths = np.linalg.norm(np.diff(left.chain(finger), axis=0), axis=1)
+        assert lengths == pytest.approx([DIMS.bone_length(finger, b) for b in finger.bones], abs=1e-9)
+    assert np.allclose(left.fixture_point, right.fixture_point)
+    palm = left.palm2ref[:3, :3]
+    assert np.linalg.det(palm) == pytest.approx(1.0) and np.allclose(palm.T @ palm, np.eye(3))
+
+
+def test_a_left_hands_thumb_is_on_the_base_frames_minus_y_and_flexion_stays_palmar():
+    left = hand_skeleton(HandPose.rest(), DIMS, Handedness.LEFT)
+    R, ru = left.base2ref[:3, :3], left.wrist_centre
+    thumb_vs_little = left.centres[(Finger.THUMB, "tip")] - left.centres[(Finger.LITTLE, "tip")]
+    assert np.dot(thumb_vs_little, R[:, 1]) < -50.0
+    rest = HandPose.rest()
+    flexed = hand_skeleton(rest.replace({dof(Finger.INDEX, "pip"): 0.6}), DIMS, Handedness.LEFT)
+    moved = flexed.centres[(Finger.INDEX, "tip")] - left.centres[(Finger.INDEX, "tip")]
+    assert np.dot(moved, R[:, 2]) < -5.0  # towards the palm (-Z), as on a right hand
+    axis = left.flexion_axes[(Finger.INDEX, "pip")]
+    bone = left.centres[(Finger.INDEX, "dip")] - left.centres[(Finger.INDEX, "pip")]
+    turned = rotation_about(axis, 0.6) @ bone  # positive flexion about the axis: palmar
+    assert np.dot(turned - bone, left.dorsal[(Finger.INDEX, "pip")]) < 0.0
+    assert np.linalg.norm(ru - rest.wrist_position) == pytest.approx(0.0)

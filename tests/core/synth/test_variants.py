@@ -12,6 +12,7 @@ from lxml import etree
 
 from handle_app.cli.main import main
 from handle_app.core.errors import SynthError
+from handle_app.core.hand.anatomy import Handedness
 from handle_app.core.hand.pose import FINGERS_UP_FOREARM2REF, HandPose
 from handle_app.core.session import Session
 from handle_app.core.synth.glove import Fixture, glove_marker_positions
@@ -227,3 +228,20 @@ def test_random_lenses_are_valid_over_their_images() -> None:
     for seed in range(100):
         rig = variant_rig(random_variant(seed))  # raises SynthError where a lens folds back
         assert all(camera.image_size == rig.camera(2).image_size for camera in rig.cameras)
+
+
+def test_cli_renders_a_declared_left_hand(tmp_path: Path) -> None:
+    args = ["synth", str(tmp_path / "l"), "--motion", "fist", "--frames", "1", "--workers", "1"]
+    assert main([*args, "--hand", "left", "--declare-hand", "--measured-fixture"]) == 0
+    truth = read_ground_truth(tmp_path / "l" / "ground_truth.json")
+    assert truth.variant is not None and truth.variant["hand"] == "left" and truth.variant["declared_hand"]
+    dims = Session.open(tmp_path / "l").calibration.hand_dimensions
+    assert dims.hand is Handedness.LEFT
+    assert dims.fixture is not None and dims.fixture.markers["w1"][1] < 0.0  # radial is -Y on a left hand
+    frame = truth.frames[0]
+    assert frame.base2ref is not None
+    y = frame.base2ref[:3, 1]
+    thumb, little = frame.marker("thumb.tip").centre, frame.marker("little.tip").centre
+    assert np.dot(thumb - little, y) < 0.0  # the thumb on the base frame's -Y
+    assert "left hand" in replace(Variant.thesis(), handedness=Handedness.LEFT).summary()
+    assert "hand" not in Variant.thesis().describe()  # a right hand's description is what it was

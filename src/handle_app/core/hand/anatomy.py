@@ -40,6 +40,14 @@ class Finger(StrEnum):
         return THUMB_BONES if self is Finger.THUMB else FINGER_BONES
 
 
+class Handedness(StrEnum):
+    """Which hand: the session format's conventions (``w1`` radial, the base frame's
+    ``Y = Z x X`` radial) are a right hand's; a left hand is its mirror image."""
+
+    RIGHT = "right"
+    LEFT = "left"
+
+
 FINGERS: tuple[Finger, ...] = tuple(Finger)
 THUMB_JOINTS: tuple[str, ...] = ("cmc", "mcp", "ip")
 FINGER_JOINTS: tuple[str, ...] = ("mcp", "pip", "dip")

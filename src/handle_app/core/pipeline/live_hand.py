@@ -2,7 +2,7 @@
 
 A worker process runs the image, stereo and hand stages
 (:class:`~handle_app.core.pipeline.image_stage.FrameStage`,
-:class:`~handle_app.core.hand.reconstruction.HandReconstructor`) on one frame set at a
+:class:`~handle_app.core.hand.handed_reconstruction.HandedReconstructor`) on one frame set at a
 time. The driver's feeder thread asks the frame-set source for a frame set newer than the
 last one sent (the recorder's :meth:`~handle_app.core.capture.recorder.Recorder.latest_frame_set`,
 which only hands out frames it keeps anyway), copies its three YUYV frames into shared
@@ -38,7 +38,7 @@ import numpy as np
 from handle_app.core.capture.recorder import Recorder
 from handle_app.core.capture.source import Frame
 from handle_app.core.errors import HandleError
-from handle_app.core.hand.reconstruction import HandReconstructor
+from handle_app.core.hand.handed_reconstruction import HandedReconstructor
 from handle_app.core.imaging.decode import yuyv_to_bgr
 from handle_app.core.imaging.segmentation import DEFAULT_PARAMETERS, ImagingParameters
 from handle_app.core.pipeline.image_stage import FrameStage
@@ -137,7 +137,7 @@ def _worker(connection: Connection, calibration: CalibrationSet, parameters: Ima
     reuse_freed_memory()
     try:
         stage = FrameStage.create(calibration, parameters)
-        hand = HandReconstructor(calibration.hand_dimensions, calibration.color_thresholds)
+        hand = HandedReconstructor(calibration.hand_dimensions, calibration.color_thresholds)
     except HandleError as error:
         connection.send(("error", str(error)))
         return

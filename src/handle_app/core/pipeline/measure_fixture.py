@@ -24,7 +24,7 @@ from handle_app.core.hand.fixture_measurement import (
     FixtureMeasurementOptions,
     measure_fixture,
 )
-from handle_app.core.hand.reconstruction import HandReconstructor
+from handle_app.core.hand.handed_reconstruction import HandedReconstructor
 from handle_app.core.imaging.segmentation import ImagingParameters
 from handle_app.core.pipeline.image_stage import FrameStage, ImageTask
 from handle_app.core.session import HandConfiguration, Session
@@ -82,7 +82,7 @@ def measure_session_fixture(
         calibration = session.calibration
         dims = dataclasses.replace(calibration.hand_dimensions, fixture=None)
         stage = FrameStage.create(calibration, imaging or ImagingParameters())
-        hand = HandReconstructor(dims, calibration.color_thresholds)
+        hand = HandedReconstructor(dims, calibration.color_thresholds)
         for k, fs in enumerate(frame_sets):
             images = {
                 camera: (str(session.image_path(camera, record)), session.image_label(camera, record))

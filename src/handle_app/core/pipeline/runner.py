@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from handle_app.core.errors import ProcessingError, SessionError, SessionExistsError
-from handle_app.core.hand.reconstruction import HandReconstructor
+from handle_app.core.hand.handed_reconstruction import HandedReconstructor
 from handle_app.core.imaging.segmentation import ImagingParameters
 from handle_app.core.pipeline.image_stage import (
     FrameStage,
@@ -426,7 +426,7 @@ def _run(
     where ``stop_requested``."""
     summary = ProcessingSummary()
     started = time.perf_counter()
-    hand = HandReconstructor(session.calibration.hand_dimensions, session.calibration.color_thresholds)
+    hand = HandedReconstructor(session.calibration.hand_dimensions, session.calibration.color_thresholds)
     timestamps = {fs.index: fs.timestamp for fs in frame_sets}
     with closing(frame_results(image_tasks(session, frame_sets), session, options)) as results:
         for result in results:

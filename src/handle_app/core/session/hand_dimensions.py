@@ -13,7 +13,7 @@ from pathlib import Path
 from lxml import etree
 
 from handle_app.core.errors import SessionFormatError
-from handle_app.core.hand.anatomy import FINGERS, Finger
+from handle_app.core.hand.anatomy import FINGERS, Finger, Handedness
 from handle_app.core.session.xmlio import (
     NO_EXTRAS,
     Node,
@@ -97,6 +97,8 @@ class HandDimensions:
         markers: marker sizes; None only in a partial file (``<markers>`` absent).
         fixture: the measured wrist-fixture triangle, None where not measured (then
             the hand stage learns it from the session).
+        hand: the optional ``<hand>`` (``left`` or ``right``): which hand wears the
+            glove; None where not said (then the hand stage tells it from the markers).
     """
 
     fingers: dict[Finger, FingerDimensions]
@@ -108,6 +110,7 @@ class HandDimensions:
     joint_dimensions_extras: XmlExtras = NO_EXTRAS
     wrist_extras: XmlExtras = NO_EXTRAS
     fixture: MeasuredFixture | None = None
+    hand: Handedness | None = None
 
     @classmethod
     def thesis(cls) -> HandDimensions:
@@ -287,6 +290,14 @@ def read_hand_dimensions(
             extras=markers_node.extras(),
         )
 
+    hand_node = root.optional_child("hand")
+    hand = None
+    if hand_node is not None:
+        text = hand_node.text()
+        if text not in {h.value for h in Handedness}:
+            raise hand_node.error(f"must be left or right, is '{text}'")
+        hand = Handedness(text)
+
     dimensions = HandDimensions(
         fingers=fingers,
         wrist_offset=wrist_offset,
@@ -297,6 +308,7 @@ def read_hand_dimensions(
         joint_dimensions_extras=joints_node.extras(),
         wrist_extras=wrist_extras,
         fixture=fixture,
+        hand=hand,
     )
     if not partial:
         gaps = dimensions.missing()
@@ -379,6 +391,8 @@ def hand_dimensions_tree(dimensions: HandDimensions) -> etree._Element:
         sub(sub(markers, "finger"), "diameter", fmt_float(dimensions.markers.finger_diameter))
         sub(sub(markers, "wrist"), "diameter", fmt_float(dimensions.markers.wrist_diameter))
         dimensions.markers.extras.apply(markers)
+    if dimensions.hand is not None:
+        sub(root, "hand", dimensions.hand.value)
     dimensions.extras.apply(root)
     return root
 

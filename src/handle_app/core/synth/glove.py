@@ -40,7 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from handle_app.core.errors import SynthError
-from handle_app.core.hand.anatomy import FINGERS, WRIST, WRIST_MARKERS, Finger
+from handle_app.core.hand.anatomy import FINGERS, WRIST, WRIST_MARKERS, Finger, Handedness
 from handle_app.core.hand.pose import rotation_y, rotation_z
 from handle_app.core.session.hand_dimensions import HandDimensions
 from handle_app.core.synth.scene import Box, Capsule, MarkerId, Scene, Sphere
@@ -151,6 +151,20 @@ class Fixture:
             f"{a}-{b}": float(np.linalg.norm(o[a] - o[b]))
             for a, b in (("w1", "w2"), ("w1", "w3"), ("w2", "w3"))
         }
+
+    def worn_on(self, hand: Handedness) -> Fixture:
+        """This fixture as worn on ``hand``: on a left hand, the mirror image of how it sits
+        on a right one (``w1`` still radial, which is the base frame's -Y there; the turn
+        towards the radial side with it), so that the same motion script and mount give
+        the mirrored hand (:func:`handle_app.core.synth.skeleton.mirror_image`)."""
+        if hand is Handedness.RIGHT:
+            return self
+        flip = np.array([1.0, -1.0, 1.0])
+        return Fixture(
+            {name: offset * flip for name, offset in self.offsets.items()},
+            turn_deg=-self.turn_deg,
+            tilt_deg=self.tilt_deg,
+        )
 
     def mount_rotation(self) -> np.ndarray:
         """(3, 3) the anatomical forearm frame in the base frame: ``Rz(turn) @ Ry(tilt)``.
@@ -296,7 +310,7 @@ def glove_occluders(
     offsets = fixture.offsets
     bar_top = -r_w - 0.5
     bar = np.array([0.0, (offsets["w1"][1] + offsets["w2"][1]) / 2.0, bar_top - 2.5])
-    bar_half = np.array([6.0, (offsets["w1"][1] - offsets["w2"][1]) / 2.0 + r_w, 2.5])
+    bar_half = np.array([6.0, abs(offsets["w1"][1] - offsets["w2"][1]) / 2.0 + r_w, 2.5])
     post_bottom, post_top = bar_top, offsets["w3"][2] - r_w - 0.5
     post = np.array([0.0, 0.0, (post_bottom + post_top) / 2.0])
     post_half = np.array([2.5, 2.5, (post_top - post_bottom) / 2.0])

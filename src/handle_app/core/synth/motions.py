@@ -44,7 +44,7 @@ from enum import StrEnum
 import numpy as np
 
 from handle_app.core.errors import SynthError
-from handle_app.core.hand.anatomy import FINGERS, Finger
+from handle_app.core.hand.anatomy import FINGERS, Finger, Handedness
 from handle_app.core.hand.limits import THESIS_LIMITS, Dof, DofKind, dof
 from handle_app.core.hand.pose import (
     FINGERS_UP_FOREARM2REF,
@@ -251,12 +251,17 @@ class FrameContent:
     checkerboard: CheckerboardView | None = None
     color_plate: ColorPlateView | None = None
 
-    def scene(self, dims: HandDimensions | None = None, fixture: Fixture = DEFAULT_FIXTURE) -> Scene:
-        """The renderable scene: the glove of ``pose`` (hand of ``dims``, default the
-        thesis subject's, wearing ``fixture``) plus :attr:`objects`."""
+    def scene(
+        self,
+        dims: HandDimensions | None = None,
+        fixture: Fixture = DEFAULT_FIXTURE,
+        hand: Handedness = Handedness.RIGHT,
+    ) -> Scene:
+        """The renderable scene: the glove of ``pose`` (a right or left ``hand`` of
+        ``dims``, default the thesis subject's, wearing ``fixture``) plus :attr:`objects`."""
         if self.pose is not None:
             dims = dims if dims is not None else HandDimensions.thesis()
-            scene = glove_scene(hand_skeleton(self.pose, dims), dims, fixture)
+            scene = glove_scene(hand_skeleton(self.pose, dims, hand), dims, fixture.worn_on(hand))
         else:
             scene = Scene()
         for obj in self.objects:

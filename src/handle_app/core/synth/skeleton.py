@@ -53,7 +53,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from handle_app.core.hand.anatomy import FINGERS, WRIST, WRIST_JOINT, Finger
+from handle_app.core.hand.anatomy import FINGERS, WRIST, WRIST_JOINT, Finger, Handedness
 from handle_app.core.hand.limits import DofKind
 from handle_app.core.hand.pose import HandPose, rotation_x, rotation_y, rotation_z
 from handle_app.core.session.hand_dimensions import HandDimensions
@@ -136,12 +136,49 @@ class HandSkeleton:
         return out
 
 
-def hand_skeleton(pose: HandPose, dims: HandDimensions) -> HandSkeleton:
+def hand_skeleton(pose: HandPose, dims: HandDimensions, hand: Handedness = Handedness.RIGHT) -> HandSkeleton:
     """Forward kinematics of ``pose`` for a hand of ``dims`` (module docstring).
 
     The distance between consecutive centres of a finger's chain (RU, CMC/MCP, ...,
-    tip) is exactly the bone length of table 4.7 for every pose.
+    tip) is exactly the bone length of table 4.7 for every pose. A left ``hand`` is the
+    right hand's :func:`mirror_image`: its angles mean what a right hand's do.
     """
+    right = _right_hand_skeleton(pose, dims)
+    return mirror_image(right) if hand is Handedness.LEFT else right
+
+
+def mirror_image(skeleton: HandSkeleton) -> HandSkeleton:
+    """The left hand whose mirror image ``skeleton`` is, reflected in the plane of the
+    base frame's X and Z axes through the RU centre.
+
+    The base frame stays what it is (X distal, Z dorsal, ``Y = Z x X``, a rotation), so
+    the left hand's radial side is its -Y: the session format's frame for a left hand.
+    Joint centres and dorsal directions are reflected; a flexion axis is reflected and
+    reversed (a mirror reverses the sense of turning, so positive flexion stays palmar);
+    the palm frame (for the palm's box) is the reflected one with its Y reversed, again a
+    rotation.
+    """
+    R = skeleton.base2ref[:3, :3]
+    origin = skeleton.base2ref[:3, 3]
+    flip = np.diag([1.0, -1.0, 1.0])
+    M = R @ flip @ R.T  # (3, 3) the reflection, reference frame
+
+    def point(p: np.ndarray) -> np.ndarray:
+        return origin + M @ (p - origin)
+
+    palm2ref = skeleton.palm2ref.copy()
+    palm2ref[:3, :3] = M @ skeleton.palm2ref[:3, :3] @ flip
+    return HandSkeleton(
+        base2ref=skeleton.base2ref.copy(),
+        palm2ref=palm2ref,
+        fixture_point=point(skeleton.fixture_point),
+        centres={k: point(p) for k, p in skeleton.centres.items()},
+        dorsal={k: M @ n for k, n in skeleton.dorsal.items()},
+        flexion_axes={k: -(M @ a) for k, a in skeleton.flexion_axes.items()},
+    )
+
+
+def _right_hand_skeleton(pose: HandPose, dims: HandDimensions) -> HandSkeleton:
     R_base = pose.forearm2ref
     origin = pose.wrist_position
 
@@ -217,5 +254,6 @@ __all__ = [
     "HandSkeleton",
     "JointKey",
     "hand_skeleton",
+    "mirror_image",
     "wrist_fixture_point_base",
 ]

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from handle_app.core.errors import SynthError
-from handle_app.core.hand.anatomy import FINGERS
+from handle_app.core.hand.anatomy import FINGERS, Handedness
 from handle_app.core.processes import process_pool
 from handle_app.core.session import (
     CalibrationSet,
@@ -174,10 +174,16 @@ def _clean_in(rendering: Rendering) -> dict[MarkerId, bool]:
     return {v.marker: bool(f) for v, f in zip(views, flags, strict=True)}
 
 
-def frame_truth(
-    content: FrameContent, scene: Scene, renderings: list[Rendering], dims: HandDimensions, timestamp: float
+def frame_truth(  # noqa: PLR0917 (what one frame set's truth is made of)
+    content: FrameContent,
+    scene: Scene,
+    renderings: list[Rendering],
+    dims: HandDimensions,
+    timestamp: float,
+    hand: Handedness = Handedness.RIGHT,
 ) -> FrameTruth:
-    """The ground truth of one rendered frame set."""
+    """The ground truth of one rendered frame set (a left ``hand``: its joint centres are
+    the mirrored skeleton's, its angles the pose's, which mean the same for either hand)."""
     truth = FrameTruth(index=content.index, timestamp=timestamp)
     by_camera = [{m.marker: m for m in r.markers} for r in renderings]
     clean = [_clean_in(r) for r in renderings]
@@ -203,7 +209,7 @@ def frame_truth(
         )
     if content.pose is not None:
         pose = content.pose
-        skeleton = hand_skeleton(pose, dims)
+        skeleton = hand_skeleton(pose, dims, hand)
         truth.wrist_position = pose.wrist_position
         truth.forearm2ref = pose.forearm2ref
         truth.angles_deg = {d.label: math.degrees(a) for d, a in pose.as_dict().items()}
@@ -240,7 +246,7 @@ def render_frame_set(
     variant = options.variant
     rig = rig or _worker_rig(variant)
     dims = dims or variant.hand
-    scene = content.scene(dims, variant.fixture)
+    scene = content.scene(dims, variant.fixture, variant.handedness)
     scene.lighting = lighting_of(variant)
     backdrops = _backdrops(content, variant, rig) if content.backdrop else None
     renderings = render_rig(scene, rig, supersample=variant.supersample, backdrops=backdrops)
@@ -251,7 +257,9 @@ def render_frame_set(
         bgr = capture_bgr(rendering.image, sensor=sensor, rng=rng)
         jpegs[rendering.camera] = encode_jpeg(bgr, options.jpeg_quality)
     timestamp = options.start_time + (content.index + 1) / options.fps
-    return RenderedFrameSet(content.index, jpegs, frame_truth(content, scene, renderings, dims, timestamp))
+    return RenderedFrameSet(
+        content.index, jpegs, frame_truth(content, scene, renderings, dims, timestamp, variant.handedness)
+    )
 
 
 def _render_task(task: tuple[FrameContent, SynthOptions]) -> RenderedFrameSet:

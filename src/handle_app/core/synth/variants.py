@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from handle_app.core.errors import SynthError
-from handle_app.core.hand.anatomy import FINGERS, Finger
+from handle_app.core.hand.anatomy import FINGERS, Finger, Handedness
 from handle_app.core.hand.limits import DofKind, dof
 from handle_app.core.hand.pose import HandPose, rotation_x, rotation_y, rotation_z
 from handle_app.core.session.hand_dimensions import FingerDimensions, HandDimensions, MarkerDimensions
@@ -171,6 +171,9 @@ class Variant:
         background: the background.
         measured_fixture: hand_dimensions.xml carries the fixture as ``<fixture>``.
         supersample: rays per pixel side (fewer for large images: the same rays per marker).
+        handedness: the hand rendered; a left one is the right one's mirror image
+            (:func:`~handle_app.core.synth.skeleton.mirror_image`), its fixture too.
+        declared_hand: hand_dimensions.xml says which hand it is (``<hand>``).
     """
 
     name: str = "thesis"
@@ -184,6 +187,8 @@ class Variant:
     background: Background = Background.BLACK
     measured_fixture: bool = False
     supersample: int = 4
+    handedness: Handedness = Handedness.RIGHT
+    declared_hand: bool = False
 
     @classmethod
     def thesis(cls) -> Variant:
@@ -236,6 +241,9 @@ class Variant:
             "background": self.background.value,
             "measured_fixture": self.measured_fixture,
             "supersample": self.supersample,
+            # only where not the default, so a right hand's description is what it always was
+            **({"hand": self.handedness.value} if self.handedness is not Handedness.RIGHT else {}),
+            **({"declared_hand": True} if self.declared_hand else {}),
         }
 
     def summary(self) -> str:
@@ -253,6 +261,7 @@ class Variant:
             f"{w}x{h} {distance}mm fixture {sides}{mount}{measured} markers "
             f"{markers.finger_diameter:g}/{markers.wrist_diameter:g} hand {hand_length(self.hand):.0f}mm "
             f"{self.orientation.value} {self.lighting.value} {self.background.value}"
+            + (f" {self.handedness.value} hand" if self.handedness is not Handedness.RIGHT else "")
         )
 
 
@@ -317,9 +326,11 @@ def variant_dimensions(variant: Variant) -> HandDimensions:
     """The hand_dimensions.xml a session of ``variant`` carries: the rendered hand and
     glove, with ``<fixture>`` where the variant says the fixture was measured."""
     dims = variant.hand
+    if variant.declared_hand:
+        dims = replace(dims, hand=variant.handedness)
     if not variant.measured_fixture:
         return dims
-    return replace(dims, wrist_extras=fixture_extras(variant.fixture))
+    return replace(dims, wrist_extras=fixture_extras(variant.fixture.worn_on(variant.handedness)))
 
 
 def scaled_hand(
@@ -532,7 +543,11 @@ def markers_in_view(variant: Variant, rig: Rig | None = None) -> np.ndarray:
     pose = placement(variant, home).pose(home)
     points = np.array(
         list(
-            glove_marker_positions(hand_skeleton(pose, variant.hand), variant.hand, variant.fixture).values()
+            glove_marker_positions(
+                hand_skeleton(pose, variant.hand, variant.handedness),
+                variant.hand,
+                variant.fixture.worn_on(variant.handedness),
+            ).values()
         )
     )
     counts = np.zeros(len(points), dtype=int)
