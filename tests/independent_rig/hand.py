@@ -240,6 +240,22 @@ def hand_state(pose: Pose, fixture: Fixture, colors: dict[str, str], wrist_color
     return HandState(centres, markers, occluders)
 
 
+def left_hand(state: HandState) -> HandState:
+    """The left hand whose mirror image ``state`` is: every centre's Y negated in the hand
+    frame (so the thumb and ``w1`` are on its -Y side; X, Z and ``Y = Z x X`` stay, the
+    session format's base frame of a left hand)."""
+    flip = np.array([1.0, -1.0, 1.0])
+
+    def mirrored(spheres: list[Sphere]) -> list[Sphere]:
+        return [Sphere(s.centre * flip, s.radius, s.kind, s.label, s.color) for s in spheres]
+
+    return HandState(
+        {k: c * flip for k, c in state.joint_centres.items()},
+        mirrored(state.markers),
+        mirrored(state.occluders),
+    )
+
+
 def _add_capsule(out: list[Sphere], a: Array, b: Array, ra: float, rb: float) -> None:
     """A tapered capsule from a to b as overlapping spheres (a step of 0.6 radius)."""
     length = float(np.linalg.norm(b - a))

@@ -44,6 +44,8 @@ class Scenario:
     roll_deg: float = 0.0  # about the hand's Y: the fixture's plane no longer along the image rows
     frame_sets: int = 10
     write_fixture: bool = False
+    left: bool = False  # a left hand: the right one's mirror image (hand.left_hand)
+    seed: int | None = None  # of the sensor noise; None: from the name (per process, str hashes vary)
 
 
 SCENARIOS = {
@@ -60,6 +62,8 @@ SCENARIOS = {
         Scenario("vga-880-flat-scalene", Sensor.VGA, 880.0, "flat", "scalene"),
         Scenario("vga-600-flat-format-triangle", Sensor.VGA, 600.0, "flat", "format-example"),
         Scenario("vga-600-flat-scalene-measured", Sensor.VGA, 600.0, "flat", "scalene", write_fixture=True),
+        Scenario("vga-600-flat-scalene-left", Sensor.VGA, 600.0, "flat", "scalene", left=True),
+        Scenario("vga-600-fist-isosceles-left", Sensor.VGA, 600.0, "fist", "isosceles", left=True),
         Scenario("sxga-600-flat-scalene", Sensor.SXGA, 600.0, "flat", "scalene"),
         Scenario("sxga-430-pinch-isosceles", Sensor.SXGA, 430.0, "pinch", "isosceles"),
         Scenario(
@@ -313,13 +317,15 @@ def write_session(out: Path, sc: Scenario, log: bool = False) -> Path:
     write_hand_dimensions(folder / "hand_dimensions.xml", fixture if sc.write_fixture else None)
     rays = rig_rays(sc.sensor, 2)  # 4 samples per pixel
     write_color_thresholds(folder / "color_thresholds.xml", calibrate_thresholds(rig, rays[1]))
-    rng = np.random.default_rng(abs(hash(sc.name)) % (2**32))
+    rng = np.random.default_rng(sc.seed if sc.seed is not None else abs(hash(sc.name)) % (2**32))
     t0 = 1765620000.0
     data_roots = [etree.Element("data", camera=str(cam.number)) for cam in rig.cameras]
     truth_frames = []
     for i in range(sc.frame_sets):
         pose, shift, tilt, turn, roll = _frame_pose(sc, i)
         state = hm.hand_state(pose, fixture, COLORS, WRIST_COLOR)
+        if sc.left:
+            state = hm.left_hand(state)
         R, t = hm.hand2ref(sc.depth, tilt, turn, shift, roll)
         spheres_ref = [
             hm.Sphere(R @ s.centre + t, s.radius, s.kind, s.label, s.color)

@@ -55,6 +55,26 @@ def _assert_goals(name: str, out: Path) -> None:
     assert s.labelled_invisible == 0, s
 
 
+def test_a_left_hand_meets_the_goals(tmp_path: Path) -> None:
+    """The rig's hand mirrored (thumb and w1 on the base frame's -Y). Main 229941e: 30 % labelled,
+    51 % of its labels wrong (w1 and w3 swapped, the fingers labelled from a wrong RU centre)."""
+    _assert_goals("vga-600-flat-scalene-left", tmp_path)
+
+
+def test_a_left_fist_scores_as_its_right_twin(tmp_path: Path) -> None:
+    """The fist on an isosceles fixture, mirrored, with the same sensor noise: what the right one
+    gets (with seed 11, 49 % labelled right, 46 % left, 4 frame sets; main 229941e: no base frame
+    and 0 % labelled for the left one)."""
+    scores = {}
+    for name in ("vga-600-fist-isosceles", "vga-600-fist-isosceles-left"):
+        scenario = dataclasses.replace(SCENARIOS[name], frame_sets=4, seed=11)  # the same noise
+        scores[name] = process_and_score(write_session(tmp_path, scenario), HANDLE_APP)
+    right, left = scores.values()
+    assert left.base_frame_found == right.base_frame_found > 0
+    assert left.labelled_pct >= right.labelled_pct - 5.0, (left, right)
+    assert left.wrong_pct <= 1.0 and left.labelled_invisible == 0, left
+
+
 def test_flat_hand_meets_the_goals(tmp_path: Path) -> None:
     """Thesis cameras, hand at 600 mm, a scalene fixture of other sides than ours (50, 25.2, 41.6 mm).
     Main d4275d7 failed it (0 % labelled: the fixture triangle was fixed, w1 and w3 merged in
