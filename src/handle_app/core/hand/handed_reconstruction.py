@@ -21,7 +21,7 @@ from handle_app.core.hand.anatomy import FINGERS, Finger, Handedness
 from handle_app.core.hand.fixture import hand_cue
 from handle_app.core.hand.handedness import HandednessDecision, HandednessOptions, handedness_vote
 from handle_app.core.hand.mirroring import left_hand_configuration, mirrored_points
-from handle_app.core.hand.reconstruction import STAGE, HandReconstructor, ReconstructionParameters
+from handle_app.core.hand.reconstruction import STAGE, HandReconstructor, ReconstructionParameters, no_hand
 from handle_app.core.imaging.blobs import MarkerKind
 from handle_app.core.session.color_thresholds import ColorThresholds
 from handle_app.core.session.hand_dimensions import HandDimensions
@@ -95,14 +95,8 @@ class HandedReconstructor:
         hand = self.decision.hand
         if hand is None:
             unassigned = [position for _, position in _finite(points)]
-            return HandConfiguration(
-                model_complete=False,
-                frame=frame,
-                timestamp=timestamp,
-                chains={f: [] for f in FINGERS},
-                unassigned=unassigned,
-                problems=[Problem(STAGE, f"frame {frame}: no hand: {self.decision.why_unknown()}")],
-            )
+            problem = Problem(STAGE, f"frame {frame}: no hand: {self.decision.why_unknown()}")
+            return no_hand(frame, timestamp, unassigned, [problem])
         reconstructor = self._reconstructor(hand)
         if hand is Handedness.RIGHT:
             config = reconstructor.reconstruct(points, frame=frame, timestamp=timestamp)

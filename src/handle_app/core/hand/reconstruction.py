@@ -201,14 +201,7 @@ class HandReconstructor:
             unassigned.extend(wrist_points)
             for finger in FINGERS:
                 unassigned.extend(by_finger[finger])  # its rows
-            return HandConfiguration(
-                model_complete=False,
-                frame=frame,
-                timestamp=timestamp,
-                chains={f: [] for f in FINGERS},
-                unassigned=unassigned,
-                problems=problems,
-            )
+            return no_hand(frame, timestamp, unassigned, problems)
 
         base2ref = fixture.base2ref
         ru = fixture.ru_centre
@@ -342,6 +335,20 @@ class HandReconstructor:
         )
 
 
+def no_hand(
+    frame: int, timestamp: float | None, unassigned: list[np.ndarray], problems: list[Problem]
+) -> HandConfiguration:
+    """The configuration of a frame set without a hand: every point unassigned, ``problems`` why."""
+    return HandConfiguration(
+        model_complete=False,
+        frame=frame,
+        timestamp=timestamp,
+        chains={f: [] for f in FINGERS},
+        unassigned=unassigned,
+        problems=problems,
+    )
+
+
 def _positions(points: list[MarkerPoint]) -> tuple[np.ndarray, list[bool]]:
     """(N, 3) positions of the points (NaN rows where not three numbers) and whether
     each is three finite numbers; one array for all, not numpy calls per point."""
@@ -371,4 +378,4 @@ def _bone_lengths(ru: np.ndarray, centres: np.ndarray) -> list[float]:
     return out
 
 
-__all__ = ["FingerResult", "HandReconstructor", "ReconstructionParameters"]
+__all__ = ["FingerResult", "HandReconstructor", "ReconstructionParameters", "no_hand"]
