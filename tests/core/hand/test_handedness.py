@@ -107,8 +107,12 @@ def test_the_decision_needs_a_clear_majority_and_a_declared_hand_wins() -> None:
         decision.add(left)
     assert sum(decision.votes.values()) == 10  # the decision stands after max_votes
     declared = HandednessDecision.of(dataclasses.replace(DIMS, hand=Handedness.LEFT), options)
-    declared.add(right)
-    assert declared.hand is Handedness.LEFT and not declared.wants_votes
+    declared.add(left)
+    assert declared.hand is Handedness.LEFT and declared.contradiction() is None
+    for _ in range(4):
+        declared.add(right)
+    assert declared.hand is Handedness.LEFT  # declared, but the votes say otherwise:
+    assert "says <hand>left</hand>, but the markers look like a right hand" in str(declared.contradiction())
 
 
 def _names(config, points, names) -> dict[tuple[str, str], tuple[str, str] | None]:
@@ -177,6 +181,17 @@ def test_a_declared_left_hand_needs_no_votes(frames) -> None:
     config = reconstructor.reconstruct(points, frame=0)
     assert handedness_of(config) is Handedness.LEFT
     assert all(label == truth for label, truth in _names(config, points, names).items())
+
+
+def test_a_wrongly_declared_hand_is_reported(frames) -> None:
+    rng = np.random.default_rng(14)
+    reconstructor = HandedReconstructor(dataclasses.replace(DIMS, hand=Handedness.RIGHT), THRESHOLDS)
+    configs = [
+        reconstructor.reconstruct(glove_points(f.pose, DIMS, rng, hand=Handedness.LEFT)[0], frame=k)
+        for k, f in enumerate(frames[:3])
+    ]
+    assert all(handedness_of(c) is Handedness.RIGHT for c in configs)  # as declared
+    assert all(any("but the markers look like a left hand" in p.message for p in c.problems) for c in configs)
 
 
 def test_an_unknown_hand_is_reported_not_guessed(frames) -> None:

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import pytest
 
+from handle_app.core.hand.anatomy import Handedness
 from handle_app.core.pipeline.runner import ProcessingOptions, process_session
 from handle_app.core.session import Session
 from handle_app.core.synth.evaluation import SessionEvaluation, evaluate_session, goal_failures
@@ -77,6 +78,10 @@ CASES: dict[str, tuple[Variant, Motion]] = {
             THESIS, name="dark-bright-object", lighting=LightingKind.DARK, background=Background.BRIGHT_OBJECT
         ),
         Motion.FINGER_FLEX,
+    ),
+    "left-hand": (
+        replace(THESIS, name="left-hand", handedness=Handedness.LEFT, fixture=SCALENE_MOUNTED),
+        Motion.TIP_TO_TIP,
     ),
     "random-3": (random_variant(3), Motion.TIP_TO_TIP),
     "random-7": (random_variant(7), Motion.FINGER_FLEX),

@@ -104,6 +104,9 @@ class HandedReconstructor:
             config = left_hand_configuration(
                 reconstructor.reconstruct(mirrored_points(points), frame=frame, timestamp=timestamp)
             )
+        contradiction = self.decision.contradiction()
+        if contradiction is not None:
+            config.problems.append(Problem(STAGE, f"frame {frame}: {contradiction}"))
         if self._written_as is not None and self._written_as is not hand:
             config.problems.append(
                 Problem(

@@ -27,7 +27,8 @@ frame set with exactly three wrist-kind points and finger markers casts a **vote
 
 The session's hand is the votes' majority once it leads the other hand ``dominance``
 to one; before any vote, or while neither leads so, the hand is not known and the
-frame set is reported, not guessed (:class:`HandednessDecision`). Votes are counted
+frame set is reported, not guessed (:class:`HandednessDecision`). A declared hand is
+still checked: where the votes decide the other one, every frame set says so. Votes are counted
 over the first ``max_votes`` frame sets that cast one (then the decision stands and
 costs nothing more).
 """
@@ -163,8 +164,9 @@ class HandednessDecision:
 
     @property
     def wants_votes(self) -> bool:
-        """Whether a frame set's vote still counts."""
-        return self.declared is None and sum(self.votes.values()) < self.options.max_votes
+        """Whether a frame set's vote still counts (also where the hand is declared: the
+        votes then check the declaration, :meth:`contradiction`)."""
+        return sum(self.votes.values()) < self.options.max_votes
 
     def add(self, vote: HandednessVote | None) -> None:
         """Count ``vote`` (None: the frame set did not decide)."""
@@ -174,8 +176,11 @@ class HandednessDecision:
     @property
     def hand(self) -> Handedness | None:
         """The session's hand, None while it is not known (no votes, or neither leads)."""
-        if self.declared is not None:
-            return self.declared
+        return self.declared if self.declared is not None else self.voted
+
+    @property
+    def voted(self) -> Handedness | None:
+        """The hand the votes alone decide (None: no votes, or neither leads)."""
         right, left = self.votes[Handedness.RIGHT], self.votes[Handedness.LEFT]
         dominance = self.options.dominance
         if right > 0 and right >= dominance * left:
@@ -183,6 +188,16 @@ class HandednessDecision:
         if left > 0 and left >= dominance * right:
             return Handedness.LEFT
         return None
+
+    def contradiction(self) -> str | None:
+        """Why the declared hand looks wrong (the votes decide the other one), else None."""
+        voted = self.voted
+        if self.declared is None or voted is None or voted is self.declared:
+            return None
+        return (
+            f"hand_dimensions.xml says <hand>{self.declared.value}</hand>, but the markers look like a "
+            f"{voted.value} hand ({self.tally()}): check which hand wears the glove"
+        )
 
     def tally(self) -> str:
         """The votes in words: ``"5 frame sets look like a right hand, 1 like a left one"``."""
