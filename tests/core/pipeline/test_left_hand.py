@@ -12,7 +12,9 @@ import pytest
 
 from handle_app.core.hand.anatomy import WRIST, Handedness
 from handle_app.core.hand.angles import joint_angles
+from handle_app.core.hand.fixture_measurement import FixtureMeasurementOptions
 from handle_app.core.hand.mirroring import handedness_of
+from handle_app.core.pipeline.measure_fixture import measure_session_fixture
 from handle_app.core.pipeline.runner import ProcessingOptions, process_session
 from handle_app.core.session import Session
 from handle_app.core.synth.evaluation import evaluate_session, goal_failures
@@ -69,3 +71,14 @@ def test_the_file_names_the_hand_and_keeps_w1_radial(left_session: Path) -> None
     assert all(np.linalg.norm(wrist[n] - true_wrist[n]) < 1.0 for n in ("w1", "w2", "w3"))
     assert truth.base2ref is not None
     assert np.allclose(config.base_frame.base2ref[:3, :3], truth.base2ref[:3, :3], atol=0.05)
+
+
+def test_its_fixture_is_measured_in_the_left_hands_own_base_frame(left_session: Path) -> None:
+    session = Session.open(left_session)
+    result = measure_session_fixture(session, options=FixtureMeasurementOptions(min_frames=FRAMES))
+    assert result.measurement.ok, result.measurement.reason
+    fixture = result.measurement.fixture
+    assert fixture is not None
+    true = Variant.thesis().fixture.worn_on(Handedness.LEFT).offsets
+    for name in ("w1", "w2", "w3"):
+        assert np.allclose(fixture.markers[name], true[name], atol=1.0), name  # w1 on -Y

@@ -25,7 +25,9 @@ stage does the same:
      format lets readers ignore elements they do not know, so they read everything
      else as before. A right hand's file has no ``<hand>`` and is what it always was.
 
-:func:`handedness_of` reads it back.
+:func:`handedness_of` reads it back. A fixture measured on a left hand
+(:func:`left_hand_fixture`) is given in its own base frame, as the format says: ``w1``
+on its -Y.
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ import numpy as np
 from lxml import etree
 
 from handle_app.core.hand.anatomy import Handedness
+from handle_app.core.session.hand_dimensions import MeasuredFixture
 from handle_app.core.session.output import BaseFrame, HandConfiguration, LabelledPoint
 from handle_app.core.session.xmlio import XmlExtras
 from handle_app.core.stereo.points import MarkerPoint
@@ -86,6 +89,13 @@ def left_hand_configuration(mirror_image: HandConfiguration) -> HandConfiguratio
     )
 
 
+def left_hand_fixture(mirror_image: MeasuredFixture) -> MeasuredFixture:
+    """The fixture measured on a left hand from its ``mirror_image``'s labelled markers
+    (``w1`` on +Y): the same triangle in the left hand's base frame, every y negated."""
+    markers = {name: (x, -y, z) for name, (x, y, z) in mirror_image.markers.items()}
+    return dataclasses.replace(mirror_image, markers=markers)
+
+
 def handedness_of(config: HandConfiguration) -> Handedness:
     """Which hand an output file describes: ``<hand>`` where it has one, else right (the
     session format's hand)."""
@@ -96,4 +106,11 @@ def handedness_of(config: HandConfiguration) -> Handedness:
     return Handedness.RIGHT
 
 
-__all__ = ["HAND_ELEMENT", "MIRROR", "handedness_of", "left_hand_configuration", "mirrored_points"]
+__all__ = [
+    "HAND_ELEMENT",
+    "MIRROR",
+    "handedness_of",
+    "left_hand_configuration",
+    "left_hand_fixture",
+    "mirrored_points",
+]

@@ -6,11 +6,13 @@ the image, stereo and hand stages here, in frame order, with the fixture identif
 from the data (any ``<fixture>`` the session has is not used, so a wrong one cannot
 bias its own replacement). :func:`~handle_app.core.hand.fixture_measurement.measure_fixture`
 checks the result; :func:`write_measured_fixture` writes only a measurement that passed.
+On a left hand the coordinates are in its own base frame (``w1``, radial, on its -Y).
 """
 
 from __future__ import annotations
 
 import dataclasses
+from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
 from enum import StrEnum
@@ -18,13 +20,14 @@ from enum import StrEnum
 import numpy as np
 
 from handle_app.core.errors import ProcessingError
-from handle_app.core.hand.anatomy import WRIST, WRIST_MARKERS
+from handle_app.core.hand.anatomy import WRIST, WRIST_MARKERS, Handedness
 from handle_app.core.hand.fixture_measurement import (
     FixtureMeasurement,
     FixtureMeasurementOptions,
     measure_fixture,
 )
 from handle_app.core.hand.handed_reconstruction import HandedReconstructor
+from handle_app.core.hand.mirroring import handedness_of, left_hand_fixture
 from handle_app.core.imaging.segmentation import ImagingParameters
 from handle_app.core.pipeline.image_stage import FrameStage, ImageTask
 from handle_app.core.session import HandConfiguration, Session
@@ -48,9 +51,13 @@ class SessionFixtureMeasurement:
     source: MarkerSource
 
 
-def _wrist_markers(config: HandConfiguration) -> dict[str, np.ndarray] | None:
+def _wrist_markers(config: HandConfiguration, hands: Counter[Handedness]) -> dict[str, np.ndarray] | None:
+    """The labelled fixture markers of ``config`` (None: not all three), its hand counted."""
     found = {m.name: m.position for m in config.markers if m.finger == WRIST and m.name in WRIST_MARKERS}
-    return found if len(found) == len(WRIST_MARKERS) else None
+    if len(found) != len(WRIST_MARKERS):
+        return None
+    hands[handedness_of(config)] += 1
+    return found
 
 
 def measure_session_fixture(
@@ -70,11 +77,12 @@ def measure_session_fixture(
     if not frame_sets:
         raise ProcessingError(f"{session.path.name}: no frame sets (the cameras' data.xml list no frames)")
     labelled: list[dict[str, np.ndarray] | None] = []
+    hands: Counter[Handedness] = Counter()
     processed = [session.output_path(fs.index).exists() for fs in frame_sets]
     if not reprocess and all(processed):
         for k, fs in enumerate(frame_sets):
             config = session.read_output(fs.index)
-            labelled.append(None if config is None else _wrist_markers(config))
+            labelled.append(None if config is None else _wrist_markers(config, hands))
             if progress is not None:
                 progress(k + 1, len(frame_sets))
         source = MarkerSource.OUTPUT
@@ -90,7 +98,7 @@ def measure_session_fixture(
                 if record is not None
             }
             result = stage.run(ImageTask(fs.index, images))
-            labelled.append(_wrist_markers(hand.reconstruct(result.stereo.points, frame=fs.index)))
+            labelled.append(_wrist_markers(hand.reconstruct(result.stereo.points, frame=fs.index), hands))
             if progress is not None:
                 progress(k + 1, len(frame_sets))
         source = MarkerSource.PROCESSED
@@ -99,6 +107,8 @@ def measure_session_fixture(
         marker_diameter=session.calibration.hand_dimensions.wrist_marker_diameter,
         options=options or FixtureMeasurementOptions(),
     )
+    if measurement.fixture is not None and hands[Handedness.LEFT] > hands[Handedness.RIGHT]:
+        measurement = dataclasses.replace(measurement, fixture=left_hand_fixture(measurement.fixture))
     return SessionFixtureMeasurement(measurement, source)
 
 
