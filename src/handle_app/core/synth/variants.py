@@ -740,7 +740,7 @@ def with_markers(variant: Variant, finger: float, wrist: float) -> Variant:
 def named_variants() -> dict[str, Variant]:
     """The cases issue 11 reports, by name: the thesis set-up as rendered, then with a
     fixture of other sides, cameras of 1280x960 (focal length doubled), and the hand at
-    430 mm and at 880 mm; each one thing changed."""
+    430 mm and at 880 mm, and a left hand; each one thing changed."""
     thesis = Variant.thesis()
     other_fixture = Fixture.triangle(22.0, 26.0, 38.0)
     return {
@@ -749,4 +749,5 @@ def named_variants() -> dict[str, Variant]:
         "1280x960": replace(with_resolution(thesis, (1280, 960)), name="1280x960"),
         "430mm": replace(thesis, name="430mm", distance=430.0),
         "880mm": replace(thesis, name="880mm", distance=880.0),
+        "left-hand": replace(thesis, name="left-hand", handedness=Handedness.LEFT),
     }
