@@ -20,6 +20,9 @@ Per frame set, :meth:`HandReconstructor.reconstruct`
 The reconstructor's state is one :class:`~handle_app.core.hand.tracking.HandState`
 (fixture, bone lengths, last labels, the thumb's axis): frame sets are processed in
 order. ``model_complete`` is set when the base frame and all five chains are complete.
+The hand is a right one, whose conventions the session format's are; a session's
+processing uses :class:`~handle_app.core.hand.handed_reconstruction.HandedReconstructor`,
+which gives it a left hand as its mirror image.
 """
 
 from __future__ import annotations
