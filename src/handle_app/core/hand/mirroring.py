@@ -14,7 +14,8 @@ stage does the same:
      format names them;
    - the base frame: X (normal to the triangle, towards the hand) and Z (``P`` to
      ``w3``, dorsal) mirrored back, ``Y = Z x X`` as the format defines it, so still a
-     rotation; on a left hand it points ulnar (from ``w1`` to ``w2``);
+     rotation (thesis 4.6.1: "a right-hand coordinate system", Z dorsal, X towards the
+     hand); on a left hand it points ulnar (from ``w1`` to ``w2``);
    - the DH parameters are the mirror image's, unchanged: a left hand's angles mean
      what a right hand's do (flexion palmar positive, abduction radial positive, the
      thumb's away from the palm). Composed with the base frame they place the mirror
