@@ -44,7 +44,7 @@ from enum import StrEnum
 import numpy as np
 
 from handle_app.core.errors import SynthError
-from handle_app.core.hand.anatomy import FINGERS, Finger
+from handle_app.core.hand.anatomy import FINGERS, Finger, Handedness
 from handle_app.core.hand.limits import THESIS_LIMITS, Dof, DofKind, dof
 from handle_app.core.hand.pose import (
     FINGERS_UP_FOREARM2REF,
@@ -54,7 +54,6 @@ from handle_app.core.hand.pose import (
     rotation_y,
     rotation_z,
 )
-from handle_app.core.hand.skeleton import hand_skeleton
 from handle_app.core.session.hand_dimensions import HandDimensions
 from handle_app.core.synth.glove import (
     DEFAULT_FIXTURE,
@@ -66,6 +65,7 @@ from handle_app.core.synth.glove import (
 )
 from handle_app.core.synth.rig import Rig, thesis_rig
 from handle_app.core.synth.scene import Box, Capsule, Quad, QuadTexture, Scene, Sphere
+from handle_app.core.synth.skeleton import hand_skeleton
 
 SceneObject = Sphere | Capsule | Box | Quad
 
@@ -251,12 +251,17 @@ class FrameContent:
     checkerboard: CheckerboardView | None = None
     color_plate: ColorPlateView | None = None
 
-    def scene(self, dims: HandDimensions | None = None, fixture: Fixture = DEFAULT_FIXTURE) -> Scene:
-        """The renderable scene: the glove of ``pose`` (hand of ``dims``, default the
-        thesis subject's, wearing ``fixture``) plus :attr:`objects`."""
+    def scene(
+        self,
+        dims: HandDimensions | None = None,
+        fixture: Fixture = DEFAULT_FIXTURE,
+        hand: Handedness = Handedness.RIGHT,
+    ) -> Scene:
+        """The renderable scene: the glove of ``pose`` (a right or left ``hand`` of
+        ``dims``, default the thesis subject's, wearing ``fixture``) plus :attr:`objects`."""
         if self.pose is not None:
             dims = dims if dims is not None else HandDimensions.thesis()
-            scene = glove_scene(hand_skeleton(self.pose, dims), dims, fixture)
+            scene = glove_scene(hand_skeleton(self.pose, dims, hand), dims, fixture.worn_on(hand))
         else:
             scene = Scene()
         for obj in self.objects:
