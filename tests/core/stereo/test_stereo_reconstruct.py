@@ -7,7 +7,7 @@ import pytest
 
 from conftest import SessionFactory
 from handle_app.core.errors import CalibrationError, ProcessingError
-from handle_app.core.imaging.blobs import Blob, CameraDetections
+from handle_app.core.imaging.blobs import Blob, CameraDetections, MarkerKind
 from handle_app.core.session import CalibrationSet, StereoCalibration
 from handle_app.core.stereo.parameters import PairScheme, StereoParameters
 from handle_app.core.stereo.reconstruct import reconstruct
@@ -232,3 +232,36 @@ def test_row_tolerance_follows_the_calibration_rms() -> None:
     assert parameters.row_tolerance(None) == 2.0
     assert parameters.row_tolerance(0.5) == 5.0
     assert StereoParameters(row_tolerance_px=1.0).row_tolerance(0.5) == 1.0
+
+
+def _merge_blobs(detections: dict[int, CameraDetections], camera: int, first: int, second: int) -> None:
+    """Camera ``camera`` sees its yellow blobs ``first`` and ``second`` as one region (at
+    their mean, twice the area); the others keep their order before it."""
+    blobs = detections[camera].blobs["yellow"]
+    kept = [b for i, b in enumerate(blobs) if i not in (first, second)]
+    centroid = (blobs[first].centroid + blobs[second].centroid) / 2.0
+    merged = Blob(centroid, blobs[first].area + blobs[second].area, 1.0, "yellow", blobs[first].kind)
+    detections[camera].blobs["yellow"] = [*kept, merged]
+
+
+def test_a_pair_takes_the_other_pairs_certain_matches_as_anchors(rig: StereoRig) -> None:
+    """The wrist fixture of a fist seen from the thesis cameras: its three markers on one
+    image row, camera 1 seeing w2 behind w3 (one region), camera 3 w1 behind w3. Pair
+    (2, 3) alone cannot tell w2's match from matches through the merged regions (ambiguous,
+    or a pairing of other markers' blobs is cheaper than leaving three blobs unmatched);
+    pair (1, 2)'s certain match of w1 fixes where camera 1 sees w1's camera-2 blob, which
+    refuses those, so w2 gets its own point (main 229941e: w2 has no point of its own in 9 of these 10)."""
+    rng = np.random.default_rng(7)
+    for k in range(10):
+        centre = np.array([-15.0 + 3.0 * k, 90.0 - k, 565.0 + k])
+        offsets = np.array([[-24.0, 0.0, 8.0], [24.0, 0.0, 8.0 + 0.5 * k], [0.0, 0.0, -22.0]])
+        w1, w2, w3 = centre + offsets
+        points = [ScenePoint(p, "yellow", MarkerKind.WRIST) for p in (w1, w2, w3)]
+        detections, _ = film(points, noise_px=0.05, rng=rng)
+        _merge_blobs(detections, 1, 1, 2)  # camera 1: w1, then w2 + w3
+        _merge_blobs(detections, 3, 0, 2)  # camera 3: w2, then w1 + w3
+        result = reconstruct(detections, rig)
+        for marker, blobs in ((w1, {1: 0, 2: 0}), (w2, {2: 1, 3: 0})):
+            near = [p for p in result.points if np.linalg.norm(p.position - marker) < 0.5]
+            assert len(near) == 1, (k, [(p.position.round(1), p.blobs) for p in result.points])
+            assert near[0].blobs == blobs

@@ -29,12 +29,17 @@ one row that break the ordering constraint. Fingers stand upright, so one finger
 markers share columns rather than rows; where markers of one colour do share a row,
 the third view decides, and the ordering constraint where the third camera cannot
 tell. Matches that stay ambiguous are left out, not guessed.
+
+Another pair's certain matches can be given as *anchors* (:func:`anchors_for`): a blob
+that pair matched, unambiguously and not contradicted by its own third camera, fixes
+where this pair's third camera sees that marker, and a candidate using the blob whose
+point projects elsewhere there is refused.
 """
 
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -46,7 +51,7 @@ from handle_app.core.stereo.blob_table import CODE_KINDS, KIND_CODES, BlobTable,
 from handle_app.core.stereo.parameters import StereoParameters
 from handle_app.core.stereo.points import MarkerPoint, marker_point
 from handle_app.core.stereo.rectification import Side
-from handle_app.core.stereo.rig import CAMERAS, StereoRig
+from handle_app.core.stereo.rig import CAMERAS, RIG_PAIRS, StereoRig
 
 MISS_COST = 1.0
 """Third-view cost of a candidate the third camera should see but sees no blob near."""
@@ -232,6 +237,7 @@ class PairChoice:
         found: per match, its colour, kind and left and right blob index.
         left_centroids, right_centroids: (K, 2) the matched blobs' distorted centroids.
         costs: (K,) each match's own cost (row, size and third-view residuals).
+        third_costs: (K,) the third-view part of ``costs``.
         candidates, ambiguous, exact: as in :class:`PairMatches`.
     """
 
@@ -241,6 +247,7 @@ class PairChoice:
     left_centroids: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     right_centroids: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     costs: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    third_costs: np.ndarray = field(default_factory=lambda: np.zeros(0))
     candidates: int = 0
     ambiguous: int = 0
     exact: bool = True
@@ -268,9 +275,15 @@ def choose_pair(
     parameters: StereoParameters,
     depth_range: tuple[float, float],
     marker_radii_mm: tuple[float, float] | None = None,
+    anchors: Anchors | None = None,
 ) -> PairChoice:
     """The matching of :func:`match_pair`, its points' reprojection errors left to the
-    caller (who can project all pairs' and merged points camera by camera at once)."""
+    caller (who can project all pairs' and merged points camera by camera at once).
+
+    ``anchors`` (:func:`anchors_for`): blobs of this pair's cameras that another pair
+    matched with certainty, with their partner's centroid in this pair's third camera;
+    a candidate using such a blob whose point does not project within the third-view
+    tolerance of that centroid is refused (it contradicts the other pair)."""
     geometry = rig.pair(pair_id)
     row_tolerance = parameters.row_tolerance(geometry.calibration.rms)
     d_min, d_max = geometry.disparity_bounds(depth_range)
@@ -336,7 +349,21 @@ def choose_pair(
         parameters=parameters,
     )
     # an undecided kind (no marker sizes known) is never matched: it could be either
-    cost_array = np.where(kinds == _UNDECIDED, np.inf, row * row + size_costs + third_costs)
+    refused = kinds == _UNDECIDED
+    if anchors:
+        refused |= _contradicts_anchors(
+            rig,
+            pair_id,
+            triangulation.points_ref,
+            [keys[g] for g in candidate_group.tolist()],
+            (
+                np.array([i for k in keys for i in left.indices[k]], dtype=np.int64)[candidate_left],
+                np.array([i for k in keys for i in right.indices[k]], dtype=np.int64)[candidate_right],
+            ),
+            anchors=anchors,
+            tolerance=parameters.third_view_tolerance_px,
+        )
+    cost_array = np.where(refused, np.inf, row * row + size_costs + third_costs)
     costs = cost_array.tolist()
     groups = candidate_group.tolist()
     lefts = (candidate_left - left_start[candidate_group]).tolist()
@@ -386,7 +413,88 @@ def choose_pair(
     result.left_centroids = raw_left.take(candidate_left.take(chosen), axis=0)
     result.right_centroids = raw_right.take(candidate_right.take(chosen), axis=0)
     result.costs = cost_array.take(chosen)
+    result.third_costs = third_costs.take(chosen)
     return result
+
+
+Anchors = dict[tuple[int, str, int], tuple[float, float]]
+"""(camera, colour, blob index) -> (x, y) distorted centroid of the blob another pair
+matched it with, in the camera that pair and the anchored pair do not share."""
+
+
+def anchors_for(rig: StereoRig, pair_id: int, choices: Mapping[int, PairChoice]) -> Anchors:
+    """The certain matches of the other pairs in ``choices`` as anchors of pair ``pair_id``.
+
+    A match is certain where its pair left it unambiguous and its third camera did not
+    contradict it (:data:`MISS_COST`). A match of pair Q between blob ``b`` of a camera
+    it shares with pair ``pair_id`` and blob ``b'`` of ``pair_id``'s third camera anchors
+    ``b`` at ``b'``'s centroid: a candidate of ``pair_id`` that uses ``b`` must be seen
+    there by its third camera.
+
+    Args:
+        rig: the rig.
+        pair_id: the pair to anchor.
+        choices: the other pairs' matchings (``pair_id``'s own is ignored).
+    """
+    third = rig.third_camera(pair_id)
+    own = set(RIG_PAIRS[pair_id])
+    anchors: Anchors = {}
+    for other, choice in choices.items():
+        if other == pair_id:
+            continue
+        left_camera, right_camera = RIG_PAIRS[other]
+        if third not in (left_camera, right_camera):
+            continue
+        shared = right_camera if left_camera == third else left_camera
+        if shared not in own:
+            continue
+        certain = (choice.third_costs < MISS_COST).tolist()
+        third_centroids = choice.left_centroids if left_camera == third else choice.right_centroids
+        for k, (color, _, left_blob, right_blob) in enumerate(choice.found):
+            if certain[k]:
+                blob = right_blob if left_camera == third else left_blob
+                x, y = third_centroids[k].tolist()
+                anchors[(shared, color, blob)] = (x, y)
+    return anchors
+
+
+def _contradicts_anchors(
+    rig: StereoRig,
+    pair_id: int,
+    points_ref: np.ndarray,
+    colors: list[str],
+    blobs: tuple[np.ndarray, np.ndarray],
+    *,
+    anchors: Anchors,
+    tolerance: float,
+) -> np.ndarray:
+    """(N,) whether each candidate uses an anchored blob (:func:`anchors_for`) and its
+    (N, 3) point projects farther than ``tolerance`` px from the anchor's centroid.
+
+    Args:
+        colors: (N,) each candidate's colour.
+        blobs: (N,) its left and right blob indices (in ``blobs[color]``).
+    """
+    left_camera, right_camera = RIG_PAIRS[pair_id]
+    targets = np.full((len(points_ref), 2), np.nan)
+    for camera, indices in zip((left_camera, right_camera), blobs, strict=True):
+        for n, (color, blob) in enumerate(zip(colors, indices.tolist(), strict=True)):
+            anchor = anchors.get((camera, color, blob))
+            if anchor is not None:
+                if not np.isnan(targets[n, 0]) and np.hypot(*(targets[n] - anchor)) > tolerance:
+                    targets[n] = np.inf  # its two blobs are anchored at different places
+                else:
+                    targets[n] = anchor
+    anchored = ~np.isnan(targets[:, 0])
+    out = np.zeros(len(points_ref), dtype=bool)
+    if not np.any(anchored):
+        return out
+    rows = np.nonzero(anchored)[0]
+    pixels = rig.view(rig.third_camera(pair_id)).pixels(points_ref[rows])
+    with np.errstate(invalid="ignore"):
+        distance = np.hypot(*(pixels - targets[rows]).T)
+    out[rows] = ~(distance <= tolerance)
+    return out
 
 
 def _group_rows(table: BlobTable, keys: list[GroupKey]) -> slice | np.ndarray:

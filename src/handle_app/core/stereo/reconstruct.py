@@ -9,7 +9,13 @@ rectified pair, thesis 3.4-3.6), the third camera as referee. Then, by
 - ``ALL_CAMERAS`` (the default): pairs (1, 2), (2, 3) and the composed outer pair
   (1, 3), the last on the blobs of cameras 1 and 3 the first two pairs left
   unmatched (markers camera 2 does not see; the others have all three cameras
-  already, and this keeps the stage's cost). The pairs' matches are joined into one
+  already, and this keeps the stage's cost). Pair (1, 2) or (2, 3), where it left a
+  match ambiguous or took one its third camera contradicts, is matched again with the
+  other's certain matches as anchors (``anchors_for`` in
+  :mod:`~handle_app.core.stereo.correspondence`): the wrist fixture's three markers often
+  lie on one image row, and where a side camera sees two of them as one region the
+  pair through the other side camera cannot tell them apart by rows and third view;
+  the other pair's match of a blob says where that side camera sees its marker. The pairs' matches are joined into one
   track per marker by the blobs they share (:mod:`handle_app.core.stereo.tracks`).
   A marker all three cameras see is placed by the three-view least-squares
   refinement (:mod:`handle_app.core.stereo.multiview`) where its reprojection RMS
@@ -37,7 +43,14 @@ from handle_app.core.imaging.blobs import CameraDetections, MarkerKind
 from handle_app.core.imaging.marker_sizes import kind_scores
 from handle_app.core.session.calibration_index import PAIR_CAMERAS
 from handle_app.core.stereo.blob_table import BlobTable
-from handle_app.core.stereo.correspondence import PairChoice, choose_pair, reprojection_rms_of
+from handle_app.core.stereo.correspondence import (
+    MISS_COST,
+    Anchors,
+    PairChoice,
+    anchors_for,
+    choose_pair,
+    reprojection_rms_of,
+)
 from handle_app.core.stereo.merge import MergeSide, merge_options, partners_of
 from handle_app.core.stereo.multiview import refine_points, undistorted
 from handle_app.core.stereo.parameters import PairScheme, StereoParameters
@@ -166,25 +179,52 @@ def reconstruct(
             volume = rig_volume(rig, marker_radii_mm[0] if marker_radii_mm else None)
     thesis = parameters.scheme is PairScheme.THESIS_PAIRS
     choices: dict[int, PairChoice] = {}
-    for pair_id in PAIR_CAMERAS if thesis else RIG_PAIRS:
+
+    def choose(pair_id: int, anchors: Anchors | None = None) -> PairChoice:
         left, right = RIG_PAIRS[pair_id]
-        if left in tables and right in tables and pair_id in rig.pairs:
-            left_table, right_table = tables[left], tables[right]
-            if pair_id == OUTER_PAIR:  # only what pairs 1 and 2 left unexplained
-                left_table = left_table.without(_used(choices.get(1), left=True))
-                right_table = right_table.without(_used(choices.get(2), left=False))
-            choices[pair_id] = choose_pair(
-                rig,
-                pair_id,
-                left_table,
-                right_table,
-                tables.get(rig.third_camera(pair_id)),
-                parameters=parameters,
-                depth_range=volume.pair_depths[pair_id],
-                marker_radii_mm=marker_radii_mm,
-            )
-    if not thesis:
-        return _all_camera_result(rig, tables, choices, parameters, marker_radii_mm)
+        left_table, right_table = tables[left], tables[right]
+        if pair_id == OUTER_PAIR:  # only what pairs 1 and 2 left unexplained
+            left_table = left_table.without(_used(choices.get(1), left=True))
+            right_table = right_table.without(_used(choices.get(2), left=False))
+        return choose_pair(
+            rig,
+            pair_id,
+            left_table,
+            right_table,
+            tables.get(rig.third_camera(pair_id)),
+            parameters=parameters,
+            depth_range=volume.pair_depths[pair_id],
+            marker_radii_mm=marker_radii_mm,
+            anchors=anchors,
+        )
+
+    def usable(pair_id: int) -> bool:
+        left, right = RIG_PAIRS[pair_id]
+        return left in tables and right in tables and pair_id in rig.pairs
+
+    for pair_id in PAIR_CAMERAS:
+        if usable(pair_id):
+            choices[pair_id] = choose(pair_id)
+    if thesis:
+        return _thesis_result(rig, choices, parameters)
+    # a pair that left matches ambiguous, or took one its third camera contradicts, tries
+    # again with the other pair's certain matches as anchors (a blob the other pair
+    # matched fixes where the third camera sees it)
+    first_pass = dict(choices)
+    for pair_id, choice in first_pass.items():
+        if choice.ambiguous or bool(np.any(choice.third_costs >= MISS_COST)):
+            anchors = anchors_for(rig, pair_id, first_pass)
+            if anchors:
+                choices[pair_id] = choose(pair_id, anchors)
+    if usable(OUTER_PAIR):
+        choices[OUTER_PAIR] = choose(OUTER_PAIR)
+    return _all_camera_result(rig, tables, choices, parameters, marker_radii_mm)
+
+
+def _thesis_result(
+    rig: StereoRig, choices: dict[int, PairChoice], parameters: StereoParameters
+) -> StereoResult:
+    """The ``THESIS_PAIRS`` points: pairs 1 and 2 merged by the per-axis thresholds."""
     thresholds = parameters.merge_thresholds_mm or rig.merge_thresholds
     first, second = choices.get(1), choices.get(2)
     partner: dict[int, int] = {}
