@@ -8,6 +8,8 @@ import pytest
 from handle_app.core.hand.anatomy import FINGERS, Finger
 from handle_app.core.hand.assignment import assign_finger, choose_labelling, distance_bands
 from handle_app.core.hand.bone_lengths import BoneLengthTracker
+from handle_app.core.hand.limits import DOF_INDEX, JOINT_DOFS, dof
+from handle_app.core.hand.pose import HandPose
 from handle_app.core.hand.reconstruction import HandReconstructor
 from handle_app.core.hand.skeleton import hand_skeleton
 from handle_app.core.session.hand_dimensions import HandDimensions
@@ -196,3 +198,22 @@ def test_a_point_where_another_marker_was_ends_the_labels() -> None:
     vetoed = choose_labelling(Finger.INDEX, found, n_points=2, nodes=nodes, previous=last)
     assert vetoed.indices == ()
     assert "mcp point lies where its dip marker was" in vetoed.reason
+
+
+def test_a_curled_finger_whose_dip_and_tip_are_hidden_labels_its_pip() -> None:
+    """A hook grip (MCPs straight, PIPs flexed 100 degrees, DIPs 60): the MCP and PIP
+    markers seen, the DIP and tip hidden. "PIP missing, this point its DIP" also fits the
+    bands, but clearly worse; main 229941e took every hypothesis with a missing marker for
+    a close competitor and left every PIP unlabelled."""
+    angles = np.zeros(len(JOINT_DOFS))
+    for finger in FINGERS[1:]:
+        for joint, degrees in (("pip", 100.0), ("dip", 60.0)):
+            angles[DOF_INDEX[dof(finger, joint)]] = np.radians(degrees)
+    hidden = [(f.value, j) for f in FINGERS[1:] for j in ("dip", "tip")]
+    points, names, _ = glove_points(HandPose(angles=angles), DIMS, np.random.default_rng(3), drop=hidden)
+    config = HandReconstructor(DIMS, THRESHOLDS).reconstruct(points, frame=0)
+    labels = {(m.finger, m.name): m.position for m in config.markers}
+    for finger in FINGERS[1:]:
+        assert (finger.value, "pip") in labels, config.problems
+    for name, position in labels.items():
+        assert true_name(position, points, names) == name

@@ -442,9 +442,12 @@ def assign_finger(
     """Label the finger's markers among the (N, 3) candidate ``points`` of its colour.
 
     Hypotheses may skip one slot (a missing marker, bridged by the span band). A
-    hypothesis with a gap is never labelled beyond the gap, and one that disagrees with
-    the best always counts as a close competitor: a marker shifted into the slot of a
-    missing one is the typical wrong label, and it fits the bands as well as the truth.
+    hypothesis with a gap competes by its cost like any other: a marker shifted into
+    the slot of a missing one (a curled finger's DIP taken for its PIP) fits that slot's
+    band about as well as the truth only when it is; where it fits clearly worse (the
+    common case of a curled finger whose DIP and tip are hidden), treating every gap
+    hypothesis as a close competitor would leave its visible PIP unlabelled in every
+    frame set, with nothing in later frame sets to decide it either.
 
     Args:
         finger: the finger.
@@ -525,7 +528,7 @@ def choose_labelling(
         )
     candidates = sorted(((s, c) for s, c, count in found if count == most and s[-1] >= 0), key=lambda x: x[1])
     best, best_cost = candidates[0]
-    close = [s for s, c in candidates if c - best_cost < options.ambiguity_margin or -1 in s or -1 in best]
+    close = [s for s, c in candidates if c - best_cost < options.ambiguity_margin]
     ambiguous = any(s != best for s in close)
     followed = False
     if ambiguous and nodes is not None and previous:
