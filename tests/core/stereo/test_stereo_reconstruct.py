@@ -234,13 +234,17 @@ def test_row_tolerance_follows_the_calibration_rms() -> None:
     assert StereoParameters(row_tolerance_px=1.0).row_tolerance(0.5) == 1.0
 
 
-def _merge_blobs(detections: dict[int, CameraDetections], camera: int, first: int, second: int) -> None:
-    """Camera ``camera`` sees its yellow blobs ``first`` and ``second`` as one region (at
-    their mean, twice the area); the others keep their order before it."""
+def _merge_blobs(
+    detections: dict[int, CameraDetections], camera: int, first: int, second: int, *, seen: float = 1.0
+) -> None:
+    """Camera ``camera`` sees its yellow blobs ``first`` and ``second`` as one region, of
+    ``second`` the share ``seen`` (the rest hidden behind ``first``): centroid and area
+    weighted so; the other blobs keep their order before it."""
     blobs = detections[camera].blobs["yellow"]
     kept = [b for i, b in enumerate(blobs) if i not in (first, second)]
-    centroid = (blobs[first].centroid + blobs[second].centroid) / 2.0
-    merged = Blob(centroid, blobs[first].area + blobs[second].area, 1.0, "yellow", blobs[first].kind)
+    centroid = (blobs[first].centroid + seen * blobs[second].centroid) / (1.0 + seen)
+    area = blobs[first].area + seen * blobs[second].area
+    merged = Blob(centroid, area, 1.0, "yellow", blobs[first].kind)
     detections[camera].blobs["yellow"] = [*kept, merged]
 
 
@@ -265,3 +269,30 @@ def test_a_pair_takes_the_other_pairs_certain_matches_as_anchors(rig: StereoRig)
             near = [p for p in result.points if np.linalg.norm(p.position - marker) < 0.5]
             assert len(near) == 1, (k, [(p.position.round(1), p.blobs) for p in result.points])
             assert near[0].blobs == blobs
+
+
+def test_a_view_of_two_markers_as_one_region_is_left_out_of_the_three_view_point(rig: StereoRig) -> None:
+    """Two wrist markers 16 mm apart, camera 3 seeing them as one region, the second
+    half hidden behind the first (the region's centroid a few pixels off the first's):
+    the marker whose track takes that region is placed by cameras 1 and 2 alone, not
+    pulled towards the other marker (main 229941e: up to 6 mm off)."""
+    rng = np.random.default_rng(5)
+    errors = []
+    for _ in range(10):
+        first = np.array([rng.uniform(-40.0, 40.0), rng.uniform(0.0, 80.0), rng.uniform(560.0, 640.0)])
+        second = first + np.array([16.0, 0.0, rng.uniform(-10.0, 10.0)])
+        detections, truth = film([ScenePoint(p, "yellow", MarkerKind.WRIST) for p in (first, second)])
+        for (camera, _, index), n in truth.items():  # each blob one 15 mm sphere's image at its depth
+            view, blob = rig.view(camera), detections[camera].blobs["yellow"][index]
+            depth = view.ref2cam[2, :3] @ (first, second)[n] + view.ref2cam[2, 3]
+            radius = view.K[0, 0] * 7.5 / depth
+            detections[camera].blobs["yellow"][index] = Blob(
+                blob.centroid, np.pi * radius**2, 1.0, "yellow", blob.kind
+            )
+        _merge_blobs(detections, 3, 0, 1, seen=0.5)
+        result = reconstruct(detections, rig, marker_radii_mm=(3.0, 7.5))
+        assert len(result.points) == 2, [(p.position.round(1), p.blobs) for p in result.points]
+        for p in result.points:
+            errors.append(min(np.linalg.norm(p.position - first), np.linalg.norm(p.position - second)))
+            assert sorted(p.blobs) == [1, 2], p.blobs
+    assert max(errors) < 0.05

@@ -15,10 +15,13 @@ rectified pair, thesis 3.4-3.6), the third camera as referee. Then, by
   :mod:`~handle_app.core.stereo.correspondence`): the wrist fixture's three markers often
   lie on one image row, and where a side camera sees two of them as one region the
   pair through the other side camera cannot tell them apart by rows and third view;
-  the other pair's match of a blob says where that side camera sees its marker. The pairs' matches are joined into one
-  track per marker by the blobs they share (:mod:`handle_app.core.stereo.tracks`).
-  A marker all three cameras see is placed by the three-view least-squares
-  refinement (:mod:`handle_app.core.stereo.multiview`) where its reprojection RMS
+  the other pair's match of a blob says where that side camera sees its marker. The
+  pairs' matches are joined into one track per marker by the blobs they share
+  (:mod:`handle_app.core.stereo.tracks`). A marker all three cameras see is placed by
+  the three-view least-squares refinement (:mod:`handle_app.core.stereo.multiview`)
+  (by the other two where one camera's blob is too large for one marker at its depth
+  and beside the others': two markers seen as one region, ``MERGED_RADIUS_RATIO``)
+  where its reprojection RMS
   stays within ``three_view_tolerance_px`` (else its best pair's point is kept); a
   marker two cameras see is that pair's point. Any two cameras suffice: camera 2 is
   not needed.
@@ -34,6 +37,7 @@ costs a few dozen numpy calls rather than some per marker.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 
 import numpy as np
@@ -58,6 +62,11 @@ from handle_app.core.stereo.points import MarkerPoint, StereoResult, marker_poin
 from handle_app.core.stereo.rig import CAMERAS, OUTER_PAIR, RIG_PAIRS, StereoRig
 from handle_app.core.stereo.tracks import Track, build_tracks
 from handle_app.core.stereo.working_volume import WorkingVolume, rig_volume
+
+MERGED_RADIUS_RATIO = 1.2
+"""A three-camera marker's blob more than this many times as large in radius (1.44 times
+in area) as one marker at its depth and as the smaller of its other two cameras' blobs
+(each measured so) is taken for two markers seen as one region (two touching discs: twice the area)."""
 
 
 def check_detections(detections: Mapping[int, CameraDetections], rig: StereoRig) -> None:
@@ -373,14 +382,64 @@ def _all_camera_result(
             position, error = three
             kind = _track_kind(rig, tables, track, position, marker_radii_mm)
             pairs = frozenset(pair for pair, _ in track.members)
-            points.append(
-                marker_point(position, track.color, kind, pairs, error, dict(sorted(track.blobs.items())))
-            )
+            blobs = dict(sorted(track.blobs.items()))
+            merged = _merged_view(rig, tables, track, position, kind=kind, marker_radii_mm=marker_radii_mm)
+            if merged is not None:  # placed by the other two cameras
+                del blobs[merged]
+                position, error = _two_view_point(rig, tables, track.color, blobs, position)
+                pairs = frozenset(p for p, cameras in RIG_PAIRS.items() if merged not in cameras)
+            points.append(marker_point(position, track.color, kind, pairs, error, blobs))
             continue
         pair, k = min(track.members, key=lambda member: float(choices[member[0]].costs[member[1]]))
         points.append(result.per_pair[pair][k])
     result.points = points
     return result
+
+
+def _merged_view(
+    rig: StereoRig,
+    tables: Mapping[int, BlobTable],
+    track: Track,
+    position: np.ndarray,
+    *,
+    kind: MarkerKind,
+    marker_radii_mm: tuple[float, float] | None,
+) -> int | None:
+    """The camera of a three-camera track whose blob is too large for one marker, or None
+    (none is; sizes unknown): more than :data:`MERGED_RADIUS_RATIO` times one marker's
+    radius of ``kind`` at its depth in that camera, and more than that times the smaller
+    of the other two cameras' blobs so measured (two markers of the colour seen as one
+    region, whose centroid lies between them). Comparing the cameras with each other as well keeps a
+    segmentation that finds every blob a little larger from looking merged."""
+    if marker_radii_mm is None:
+        return None
+    marker_radius = marker_radii_mm[1] if kind is MarkerKind.WRIST else marker_radii_mm[0]
+    relative: dict[int, float] = {}
+    for camera, blob in track.blobs.items():
+        table, view = tables[camera], rig.view(camera)
+        depth = float(view.ref2cam[2, :3] @ position + view.ref2cam[2, 3])
+        expected = 0.5 * (view.K[0, 0] + view.K[1, 1]) * marker_radius / max(depth, 1e-6)
+        relative[camera] = float(table.radii[table.starts[track.color] + blob]) / expected
+    largest = max(relative, key=lambda camera: relative[camera])
+    others = min(r for camera, r in relative.items() if camera != largest)
+    ratio = relative[largest]
+    return largest if ratio > MERGED_RADIUS_RATIO and ratio > MERGED_RADIUS_RATIO * others else None
+
+
+def _two_view_point(
+    rig: StereoRig, tables: Mapping[int, BlobTable], color: str, blobs: Mapping[int, int], start: np.ndarray
+) -> tuple[np.ndarray, float]:
+    """The (3,) least-squares point of the two cameras' ``blobs`` (camera -> blob index of
+    ``color``), refined from ``start``, and its reprojection RMS (px) over them."""
+    views = [rig.view(camera) for camera in blobs]
+    observed = [
+        np.array([tables[camera].by_color[color][blob]], dtype=np.float64) for camera, blob in blobs.items()
+    ]
+    position = refine_points(
+        start.reshape(1, 3), views, [undistorted(v, o) for v, o in zip(views, observed, strict=True)]
+    )
+    squares = sum(float(np.sum((v.pixels(position) - o) ** 2)) for v, o in zip(views, observed, strict=True))
+    return position[0], math.sqrt(squares / len(views))
 
 
 def _track_kind(
