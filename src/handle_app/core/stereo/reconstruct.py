@@ -409,8 +409,8 @@ def _merged_view(
     (none is; sizes unknown): more than :data:`MERGED_RADIUS_RATIO` times one marker's
     radius of ``kind`` at its depth in that camera, and more than that times the smaller
     of the other two cameras' blobs so measured (two markers of the colour seen as one
-    region, whose centroid lies between them). Comparing the cameras with each other as well keeps a
-    segmentation that finds every blob a little larger from looking merged."""
+    region, whose centroid lies between them). Comparing the cameras with each other as
+    well keeps a segmentation that finds every blob a little larger from looking merged."""
     if marker_radii_mm is None:
         return None
     marker_radius = marker_radii_mm[1] if kind is MarkerKind.WRIST else marker_radii_mm[0]
