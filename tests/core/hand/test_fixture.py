@@ -272,3 +272,53 @@ def test_a_triangle_learned_from_wrong_frame_sets_is_learned_again(poses) -> Non
     assert result.ok, result.reason
     for name in WRIST_MARKERS:
         np.testing.assert_array_equal(result.markers[name], truth[name])
+
+
+def test_two_markers_follow_the_fixture_and_the_third_is_not_labelled(poses) -> None:
+    """Every third frame set of a wrist motion one fixture marker is not reconstructed:
+    the other two follow the last frame set's triangle, which places the third for the
+    base frame (off only by the forearm's roll about their side since that frame set);
+    the third is never labelled."""
+    rng = np.random.default_rng(26)
+    fixture = triangle("scalene", rng)
+    identifier = FixtureIdentifier(DIMS)
+    worst_deg, worst_mm, followed = 0.0, 0.0, 0
+    for index, wrist, cue, truth in _fixture_frames(poses[:24], fixture, rng):
+        if index % 3 != 2:
+            assert identifier.identify(wrist, cue, frame=index).ok
+            continue
+        hidden = WRIST_MARKERS[index % 9 // 3]
+        seen = [name for name in WRIST_MARKERS if name != hidden]
+        result = identifier.identify(np.array([truth[name] for name in seen]), cue, frame=index)
+        assert result.ok, result.reason
+        assert result.predicted == (hidden,) and result.source is LabelSource.FOLLOWED
+        assert result.indices == {name: k for k, name in enumerate(seen)}
+        assert result.base2ref is not None
+        expected = base_frame_from_fixture(truth, DIMS)
+        cosines = np.clip(np.sum(result.base2ref[:3, :3] * expected[:3, :3], axis=0), -1.0, 1.0)
+        worst_deg = max(worst_deg, float(np.degrees(np.arccos(cosines)).max()))
+        worst_mm = max(worst_mm, float(np.linalg.norm(result.base2ref[:3, 3] - expected[:3, 3])))
+        followed += 1
+    assert followed == 8
+    assert worst_deg < 5.0 and worst_mm < 3.0, (worst_deg, worst_mm)
+
+
+def test_two_markers_that_moved_too_far_or_without_history_give_no_base_frame(poses) -> None:
+    rng = np.random.default_rng(27)
+    fixture = triangle("isosceles-apex", rng)
+    identifier = FixtureIdentifier(DIMS)
+    frames = list(_fixture_frames(poses[:2], fixture, rng))
+    _, wrist, cue, truth = frames[0]
+    assert not identifier.identify(wrist[:2], cue, frame=0).ok  # nothing to follow yet
+    assert identifier.identify(wrist, cue, frame=0).ok
+    shortest = min(np.linalg.norm(truth[a] - truth[b]) for a in WRIST_MARKERS for b in WRIST_MARKERS if a < b)
+    jumped = np.array([truth["w1"], truth["w2"]]) + np.array([0.6 * shortest, 0.0, 0.0])
+    result = identifier.identify(jumped, cue, frame=1)
+    assert not result.ok and "needs all 3" in result.reason
+    config = HandReconstructor(DIMS, THRESHOLDS)
+    points, names, _ = glove_points(poses[0], DIMS, rng, fixture=fixture)
+    assert config.reconstruct(points, frame=0).base_frame is not None
+    w3 = next(p for p, (f, j) in zip(points, names, strict=True) if (f, j) == (WRIST, "w3"))
+    labelled = config.reconstruct([p for p in points if p is not w3], frame=1)
+    assert labelled.base_frame is not None
+    assert {m.name for m in labelled.markers if m.finger == WRIST} == {"w1", "w2"}

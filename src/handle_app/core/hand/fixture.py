@@ -23,6 +23,12 @@ the three choices of the apex; they are told apart by, in this order:
    spreads them, flexion keeps them in their planes); the labelling whose Y is
    nearest to that direction wins if it leads the next by ``min_hand_margin_deg``.
 
+Where only two of the three markers were reconstructed, the fixture is **followed**
+from the last frame set that had all three (at most ``max_gap`` frame sets back): each
+of the two must lie within half the shortest side of one last marker, and the third is
+placed by the last triangle moved onto them; it gives the base frame, but is not
+labelled (it was not seen).
+
 A learned triangle starts from the hand's labelling; where the hand's confident
 choice disagrees with the learned labels for ``relabel_after`` frame sets in a row,
 the learned triangle is relabelled (one ambiguous frame set never swaps labels, a
@@ -43,13 +49,13 @@ from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from enum import StrEnum
-from itertools import combinations
+from itertools import combinations, permutations
 
 import numpy as np
 
 from handle_app.core.hand.anatomy import FINGERS, WRIST_MARKERS, Finger
 from handle_app.core.hand.base_frame import base_frame_from_fixture
-from handle_app.core.hand.vec3 import Vec3, add, cross, dot, norm, scale, sub, unit
+from handle_app.core.hand.vec3 import Vec3, add, cross, dot, norm, scale, sub, unit, vec3
 from handle_app.core.session.hand_dimensions import HandDimensions, MeasuredFixture
 
 MAX_WRIST_CANDIDATES = 8
@@ -193,6 +199,8 @@ class WristFixture:
             triangle's (NaN while the triangle is being learned).
         unused: indices of candidate points that are not fixture markers.
         source: what decided the labels.
+        predicted: markers not reconstructed in this frame set, placed by the last
+            frame set's triangle (in ``markers`` for the base frame; never labelled).
     """
 
     ok: bool
@@ -204,6 +212,7 @@ class WristFixture:
     side_error: float = float("nan")
     unused: tuple[int, ...] = ()
     source: LabelSource | None = None
+    predicted: tuple[str, ...] = ()
 
     def __bool__(self) -> bool:
         return self.ok
@@ -317,6 +326,9 @@ class FixtureIdentifier:
         pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
         n = len(pts)
         if n < 3:
+            followed = self._two_followed(pts, frame) if n == 2 else None
+            if followed is not None:
+                return followed
             return WristFixture(False, f"{n} wrist marker(s) reconstructed; the base frame needs all 3")
         if n > MAX_WRIST_CANDIDATES:
             return WristFixture(
@@ -485,6 +497,49 @@ class FixtureIdentifier:
             return None
         return candidates[best[1]]
 
+    def _two_followed(self, pts: np.ndarray, frame: int) -> WristFixture | None:
+        """The fixture from two of its markers and the last frame set's (module doc),
+        or None where they do not follow it.
+
+        Each of the two (2, 3) points must lie within half the triangle's shortest side of
+        one last marker (then no other labelling is as near), and their distance match
+        those markers' within the side tolerance. The third marker is placed where the
+        last triangle, moved by the least rotation that turns its two markers' side onto
+        theirs (about their midpoint), puts it; it is not labelled (``predicted``)."""
+        track, options = self.track, self.options
+        if (
+            track.last_frame is None
+            or len(track.last_markers) != len(WRIST_MARKERS)
+            or not 0 < frame - track.last_frame <= options.max_gap
+        ):
+            return None
+        last = track.last_markers
+        shortest = min(norm(sub(last[a], last[b])) for a, b in combinations(WRIST_MARKERS, 2))
+        first, second = (vec3(p) for p in pts)
+        moved, a, b = min(
+            (max(norm(sub(first, last[a])), norm(sub(second, last[b]))), a, b)
+            for a, b in permutations(WRIST_MARKERS, 2)
+        )
+        if moved >= 0.5 * shortest:
+            return None
+        if abs(norm(sub(first, second)) - norm(sub(last[a], last[b]))) > options.side_tolerance:
+            return None
+        (missing,) = (name for name in WRIST_MARKERS if name not in (a, b))
+        rotation = _least_rotation(unit(sub(last[b], last[a])), unit(sub(second, first)))
+        centre_last, centre = scale(add(last[a], last[b]), 0.5), scale(add(first, second), 0.5)
+        offset = np.asarray(sub(last[missing], centre_last))
+        placed = np.asarray(centre) + rotation @ offset
+        markers = {a: pts[0].copy(), b: pts[1].copy(), missing: placed}
+        track.last_markers = {name: vec3(markers[name]) for name in WRIST_MARKERS}
+        return WristFixture(
+            ok=True,
+            indices={a: 0, b: 1},
+            markers=markers,
+            base2ref=base_frame_from_fixture(markers, self.dims),
+            source=LabelSource.FOLLOWED,
+            predicted=(missing,),
+        )
+
     def _update(self, labelling: _Labelling, rows: list[Vec3], frame: int, known: Sides | None) -> None:
         track, options = self.track, self.options
         track.last_markers = {name: rows[i] for name, i in zip(WRIST_MARKERS, labelling.indices, strict=True)}
@@ -496,6 +551,21 @@ class FixtureIdentifier:
             track.samples.append(labelling.sides)
             while len(track.samples) > options.window:
                 track.samples.popleft()
+
+
+def _least_rotation(u: Vec3, v: Vec3) -> np.ndarray:
+    """(3, 3) the rotation by the least angle that turns unit ``u`` onto unit ``v``
+    (Rodrigues; the identity for equal, a half turn about a normal for opposite ones)."""
+    axis, c = np.cross(u, v), float(dot(u, v))
+    s = float(np.linalg.norm(axis))
+    if s < 1e-12:
+        if c > 0.0:
+            return np.eye(3)
+        normal = np.cross(u, (1.0, 0.0, 0.0) if abs(u[0]) < 0.9 else (0.0, 1.0, 0.0))
+        normal = normal / np.linalg.norm(normal)
+        return 2.0 * np.outer(normal, normal) - np.eye(3)
+    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    return np.eye(3) + k + k @ k * ((1.0 - c) / (s * s))
 
 
 def identify_wrist_fixture(

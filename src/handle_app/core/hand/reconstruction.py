@@ -212,7 +212,11 @@ class HandReconstructor:
 
         base2ref = fixture.base2ref
         ru = fixture.ru_centre
-        markers = [LabelledPoint(WRIST, name, fixture.markers[name].copy()) for name in WRIST_MARKERS]
+        markers = [
+            LabelledPoint(WRIST, name, fixture.markers[name].copy())
+            for name in WRIST_MARKERS
+            if name not in fixture.predicted
+        ]
         unassigned.extend(wrist_points[i] for i in fixture.unused)
         joint_centres = [LabelledPoint(WRIST, WRIST_JOINT, ru.copy())]
 
