@@ -238,6 +238,10 @@ class PairChoice:
         left_centroids, right_centroids: (K, 2) the matched blobs' distorted centroids.
         costs: (K,) each match's own cost (row, size and third-view residuals).
         third_costs: (K,) the third-view part of ``costs``.
+        doubtful: (colour, left blob, right blob) of the candidates that competed in an
+            ambiguous outcome, and of the matches the third camera contradicts: where
+            another pair's anchors (:func:`anchors_for`) touch one, matching again with
+            them may decide more.
         candidates, ambiguous, exact: as in :class:`PairMatches`.
     """
 
@@ -248,6 +252,7 @@ class PairChoice:
     right_centroids: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     costs: np.ndarray = field(default_factory=lambda: np.zeros(0))
     third_costs: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    doubtful: set[tuple[str, int, int]] = field(default_factory=set)
     candidates: int = 0
     ambiguous: int = 0
     exact: bool = True
@@ -376,12 +381,15 @@ def choose_pair(
     right_uses = Counter(candidate_right.tolist())
     picked: list[tuple[int, int, int]] = []  # (group, left blob in group, candidate)
     shared: dict[int, list[int]] = {}  # group -> its candidates that share a blob
+    doubtful: list[int] = []  # candidates of an ambiguous outcome
     for n, (i, j) in enumerate(zip(candidate_left.tolist(), candidate_right.tolist(), strict=True)):
         if left_uses[i] == 1 and right_uses[j] == 1:
             _, matched, ambiguous = single_outcome(costs[n], options)
             if matched:
                 picked.append((groups[n], lefts[n], n))
-            result.ambiguous += ambiguous
+            if ambiguous:
+                result.ambiguous += 1
+                doubtful.append(n)
         else:
             shared.setdefault(groups[n], []).append(n)
     for g, members in shared.items():
@@ -395,12 +403,19 @@ def choose_pair(
         )
         assignment = solve_assignment(candidates, crossing=crossing, options=options)
         result.ambiguous += len(assignment.ambiguous)
+        if assignment.ambiguous:
+            doubtful.extend(members)
         result.exact = result.exact and assignment.exact
         picked.extend((g, match.left, index_of[(match.left, match.right)]) for match in assignment.matches)
     picked.sort()  # group by group, in each by left blob (one match per left blob)
     chosen = [n for _, _, n in picked]
     found: list[tuple[str, MarkerKind, int, int]] = []  # colour, kind, left and right blob index
     kind_list = kinds.tolist()
+    doubtful.extend(n for _, _, n in picked if third_costs[n] >= MISS_COST)
+    result.doubtful = {
+        (keys[groups[n]], left.indices[keys[groups[n]]][lefts[n]], right.indices[keys[groups[n]]][rights[n]])
+        for n in doubtful
+    }
     for g, _, n in picked:
         key = keys[g]
         found.append(
@@ -420,6 +435,15 @@ def choose_pair(
 Anchors = dict[tuple[int, str, int], tuple[float, float]]
 """(camera, colour, blob index) -> (x, y) distorted centroid of the blob another pair
 matched it with, in the camera that pair and the anchored pair do not share."""
+
+
+def touches_anchors(pair_id: int, choice: PairChoice, anchors: Anchors) -> bool:
+    """Whether a doubtful candidate of ``choice`` (pair ``pair_id``) uses an anchored blob."""
+    left_camera, right_camera = RIG_PAIRS[pair_id]
+    return any(
+        (left_camera, color, left_blob) in anchors or (right_camera, color, right_blob) in anchors
+        for color, left_blob, right_blob in choice.doubtful
+    )
 
 
 def anchors_for(rig: StereoRig, pair_id: int, choices: Mapping[int, PairChoice]) -> Anchors:

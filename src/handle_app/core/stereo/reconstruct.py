@@ -48,12 +48,12 @@ from handle_app.core.imaging.marker_sizes import kind_scores
 from handle_app.core.session.calibration_index import PAIR_CAMERAS
 from handle_app.core.stereo.blob_table import BlobTable
 from handle_app.core.stereo.correspondence import (
-    MISS_COST,
     Anchors,
     PairChoice,
     anchors_for,
     choose_pair,
     reprojection_rms_of,
+    touches_anchors,
 )
 from handle_app.core.stereo.merge import MergeSide, merge_options, partners_of
 from handle_app.core.stereo.multiview import refine_points, undistorted
@@ -221,9 +221,9 @@ def reconstruct(
     # matched fixes where the third camera sees it)
     first_pass = dict(choices)
     for pair_id, choice in first_pass.items():
-        if choice.ambiguous or bool(np.any(choice.third_costs >= MISS_COST)):
+        if choice.doubtful:
             anchors = anchors_for(rig, pair_id, first_pass)
-            if anchors:
+            if touches_anchors(pair_id, choice, anchors):
                 choices[pair_id] = choose(pair_id, anchors)
     if usable(OUTER_PAIR):
         choices[OUTER_PAIR] = choose(OUTER_PAIR)
