@@ -90,7 +90,13 @@ XFAIL: dict[tuple[str, str], str] = {
     ("1280x720", "accuracy"): "labels meet the goals; the 3D accuracy goal is missed (not yet diagnosed)",
     ("textured-wall", "accuracy"): WALL + ": w3 about 6 mm off, 3D median about 0.7 mm (0.28 on black)",
     ("warm-grey-wall", "accuracy"): WALL,
-    ("random-3", "labels"): "accuracy meets the goals; too few markers labelled (not yet diagnosed)",
+    ("random-3", "labels"): (
+        "accuracy meets the goals; 17 % labelled: the fixture sits at the images' bottom edge and w3 is "
+        "seen cleanly by no camera (cut by camera 2's border, one region with w2 in camera 1 and with w1 "
+        "in camera 3), so its point is 5.4 mm off, the measured triangle does not match and 5 of 6 frame "
+        "sets have no base frame (segmentation: a region cut by the border, or of two markers, is taken "
+        "for one marker's centroid; h-labels, session 4)"
+    ),
 }
 """(case, goal) pairs today's processing misses, and why (main at the end of the third session;
 every other case must meet its goals)."""
