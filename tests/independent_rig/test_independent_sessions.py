@@ -45,8 +45,8 @@ def test_session_passes_check(flat_session: Path) -> None:
     assert proc.returncode == 0, proc.stdout + proc.stderr
 
 
-def _assert_goals(name: str, out: Path) -> None:
-    scenario = dataclasses.replace(SCENARIOS[name], frame_sets=4)
+def _assert_goals(name: str, out: Path, frame_sets: int = 4) -> None:
+    scenario = dataclasses.replace(SCENARIOS[name], frame_sets=frame_sets)
     s = process_and_score(write_session(out, scenario), HANDLE_APP)
     assert s.exit_code in (0, 1), s.stderr_tail
     assert s.eligible > 0
@@ -72,3 +72,11 @@ def test_flat_hand_meets_the_goals(tmp_path: Path) -> None:
 def test_tilted_hand_meets_the_goals(tmp_path: Path) -> None:
     """The hand pronated 35 degrees and turned 15 (the same fixture)."""
     _assert_goals("vga-600-tilted-scalene", tmp_path)
+
+
+def test_fist_meets_the_goals(tmp_path: Path) -> None:
+    """A fist (isosceles fixture): its three wrist markers on one image row, camera 1 seeing w2
+    behind w3, camera 3 w1 behind w3; the fingers curled, DIPs and tips hidden. Main 229941e:
+    39 % labelled, base frame in 5 of 10 frame sets (pair (2, 3) could not match w2; every PIP
+    left unlabelled as "2 labellings fit about equally well"); h-labels: 97 %, 10 of 10."""
+    _assert_goals("vga-600-fist-isosceles", tmp_path, frame_sets=10)
