@@ -39,7 +39,7 @@ point projects elsewhere there is refused.
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -242,6 +242,9 @@ class PairChoice:
             ambiguous outcome, and of the matches the third camera contradicts: where
             another pair's anchors (:func:`anchors_for`) touch one, matching again with
             them may decide more.
+        rematch: the matching again with another pair's anchors (:func:`choose_pair`),
+            None where it cannot change (no candidates; a matching made so already);
+            it returns None where no candidate contradicts the anchors.
         candidates, ambiguous, exact: as in :class:`PairMatches`.
     """
 
@@ -253,6 +256,7 @@ class PairChoice:
     costs: np.ndarray = field(default_factory=lambda: np.zeros(0))
     third_costs: np.ndarray = field(default_factory=lambda: np.zeros(0))
     doubtful: set[tuple[str, int, int]] = field(default_factory=set)
+    rematch: Callable[[Anchors], PairChoice | None] | None = field(default=None, repr=False)
     candidates: int = 0
     ambiguous: int = 0
     exact: bool = True
@@ -280,15 +284,15 @@ def choose_pair(
     parameters: StereoParameters,
     depth_range: tuple[float, float],
     marker_radii_mm: tuple[float, float] | None = None,
-    anchors: Anchors | None = None,
 ) -> PairChoice:
     """The matching of :func:`match_pair`, its points' reprojection errors left to the
     caller (who can project all pairs' and merged points camera by camera at once).
 
-    ``anchors`` (:func:`anchors_for`): blobs of this pair's cameras that another pair
-    matched with certainty, with their partner's centroid in this pair's third camera;
-    a candidate using such a blob whose point does not project within the third-view
-    tolerance of that centroid is refused (it contradicts the other pair)."""
+    Its ``rematch`` matches again with another pair's anchors (:func:`anchors_for`):
+    blobs of this pair's cameras that pair matched with certainty, with their partner's
+    centroid in this pair's third camera; a candidate using such a blob whose point does
+    not project within the third-view tolerance of that centroid is refused (it
+    contradicts the other pair). The candidates and their costs are not computed again."""
     geometry = rig.pair(pair_id)
     row_tolerance = parameters.row_tolerance(geometry.calibration.rms)
     d_min, d_max = geometry.disparity_bounds(depth_range)
@@ -354,13 +358,89 @@ def choose_pair(
         parameters=parameters,
     )
     # an undecided kind (no marker sizes known) is never matched: it could be either
-    refused = kinds == _UNDECIDED
-    if anchors:
-        refused |= _contradicts_anchors(
+    undecided = kinds == _UNDECIDED
+    own_costs = row * row + size_costs + third_costs
+    groups = candidate_group.tolist()
+    lefts = (candidate_left - left_start[candidate_group]).tolist()
+    rights = (candidate_right - right_start[candidate_group]).tolist()
+    candidate_count = result.candidates
+    options = parameters.assignment
+    left_uses = Counter(candidate_left.tolist())
+    right_uses = Counter(candidate_right.tolist())
+    kind_list = kinds.tolist()
+
+    def solve(refused: np.ndarray) -> PairChoice:
+        """The matching with the ``refused`` candidates left out."""
+        result = PairChoice(pair=pair_id, candidates=candidate_count)
+        cost_array = np.where(refused, np.inf, own_costs)
+        costs = cost_array.tolist()
+        # A candidate whose two blobs have no other candidate is a component of its own,
+        # solved in closed form (the usual case); the others, group by group, by the search.
+        picked: list[tuple[int, int, int]] = []  # (group, left blob in group, candidate)
+        shared: dict[int, list[int]] = {}  # group -> its candidates that share a blob
+        doubtful: list[int] = []  # candidates of an ambiguous outcome
+        for n, (i, j) in enumerate(zip(candidate_left.tolist(), candidate_right.tolist(), strict=True)):
+            if left_uses[i] == 1 and right_uses[j] == 1:
+                _, matched, ambiguous = single_outcome(costs[n], options)
+                if matched:
+                    picked.append((groups[n], lefts[n], n))
+                if ambiguous:
+                    result.ambiguous += 1
+                    doubtful.append(n)
+            else:
+                shared.setdefault(groups[n], []).append(n)
+        for g, members in shared.items():
+            candidates = [Candidate(lefts[n], rights[n], costs[n]) for n in members]
+            index_of = {(c.left, c.right): n for n, c in zip(members, candidates, strict=True)}
+            crossing = _crossings(
+                candidates,
+                all_left[left_start[g] : left_start[g + 1]],
+                all_right[right_start[g] : right_start[g + 1]],
+                row_tolerance,
+            )
+            assignment = solve_assignment(candidates, crossing=crossing, options=options)
+            result.ambiguous += len(assignment.ambiguous)
+            if assignment.ambiguous:
+                doubtful.extend(members)
+            result.exact = result.exact and assignment.exact
+            picked.extend(
+                (g, match.left, index_of[(match.left, match.right)]) for match in assignment.matches
+            )
+        picked.sort()  # group by group, in each by left blob (one match per left blob)
+        chosen = [n for _, _, n in picked]
+        found: list[tuple[str, MarkerKind, int, int]] = []  # colour, kind, left and right blob index
+        doubtful.extend(n for _, _, n in picked if third_costs[n] >= MISS_COST)
+        result.doubtful = {
+            (
+                keys[groups[n]],
+                left.indices[keys[groups[n]]][lefts[n]],
+                right.indices[keys[groups[n]]][rights[n]],
+            )
+            for n in doubtful
+        }
+        for g, _, n in picked:
+            key = keys[g]
+            found.append(
+                (key, CODE_KINDS[kind_list[n]], left.indices[key][lefts[n]], right.indices[key][rights[n]])
+            )
+        if not chosen:
+            return result
+        result.positions = triangulation.points_ref.take(chosen, axis=0)
+        result.found = found
+        result.left_centroids = raw_left.take(candidate_left.take(chosen), axis=0)
+        result.right_centroids = raw_right.take(candidate_right.take(chosen), axis=0)
+        result.costs = cost_array.take(chosen)
+        result.third_costs = third_costs.take(chosen)
+        return result
+
+    def rematch(anchors: Anchors) -> PairChoice | None:
+        """The matching with the candidates that contradict ``anchors`` refused too; None
+        where none does (the matching would not change)."""
+        contradicted = _contradicts_anchors(
             rig,
             pair_id,
             triangulation.points_ref,
-            [keys[g] for g in candidate_group.tolist()],
+            [keys[g] for g in groups],
             (
                 np.array([i for k in keys for i in left.indices[k]], dtype=np.int64)[candidate_left],
                 np.array([i for k in keys for i in right.indices[k]], dtype=np.int64)[candidate_right],
@@ -368,68 +448,15 @@ def choose_pair(
             anchors=anchors,
             tolerance=parameters.third_view_tolerance_px,
         )
-    cost_array = np.where(refused, np.inf, row * row + size_costs + third_costs)
-    costs = cost_array.tolist()
-    groups = candidate_group.tolist()
-    lefts = (candidate_left - left_start[candidate_group]).tolist()
-    rights = (candidate_right - right_start[candidate_group]).tolist()
+        if not np.any(contradicted & ~undecided):
+            return None
+        again = solve(undecided | contradicted)
+        again.rematch = None
+        return again
 
-    # A candidate whose two blobs have no other candidate is a component of its own,
-    # solved in closed form (the usual case); the others, group by group, by the search.
-    options = parameters.assignment
-    left_uses = Counter(candidate_left.tolist())
-    right_uses = Counter(candidate_right.tolist())
-    picked: list[tuple[int, int, int]] = []  # (group, left blob in group, candidate)
-    shared: dict[int, list[int]] = {}  # group -> its candidates that share a blob
-    doubtful: list[int] = []  # candidates of an ambiguous outcome
-    for n, (i, j) in enumerate(zip(candidate_left.tolist(), candidate_right.tolist(), strict=True)):
-        if left_uses[i] == 1 and right_uses[j] == 1:
-            _, matched, ambiguous = single_outcome(costs[n], options)
-            if matched:
-                picked.append((groups[n], lefts[n], n))
-            if ambiguous:
-                result.ambiguous += 1
-                doubtful.append(n)
-        else:
-            shared.setdefault(groups[n], []).append(n)
-    for g, members in shared.items():
-        candidates = [Candidate(lefts[n], rights[n], costs[n]) for n in members]
-        index_of = {(c.left, c.right): n for n, c in zip(members, candidates, strict=True)}
-        crossing = _crossings(
-            candidates,
-            all_left[left_start[g] : left_start[g + 1]],
-            all_right[right_start[g] : right_start[g + 1]],
-            row_tolerance,
-        )
-        assignment = solve_assignment(candidates, crossing=crossing, options=options)
-        result.ambiguous += len(assignment.ambiguous)
-        if assignment.ambiguous:
-            doubtful.extend(members)
-        result.exact = result.exact and assignment.exact
-        picked.extend((g, match.left, index_of[(match.left, match.right)]) for match in assignment.matches)
-    picked.sort()  # group by group, in each by left blob (one match per left blob)
-    chosen = [n for _, _, n in picked]
-    found: list[tuple[str, MarkerKind, int, int]] = []  # colour, kind, left and right blob index
-    kind_list = kinds.tolist()
-    doubtful.extend(n for _, _, n in picked if third_costs[n] >= MISS_COST)
-    result.doubtful = {
-        (keys[groups[n]], left.indices[keys[groups[n]]][lefts[n]], right.indices[keys[groups[n]]][rights[n]])
-        for n in doubtful
-    }
-    for g, _, n in picked:
-        key = keys[g]
-        found.append(
-            (key, CODE_KINDS[kind_list[n]], left.indices[key][lefts[n]], right.indices[key][rights[n]])
-        )
-    if not chosen:
-        return result
-    result.positions = triangulation.points_ref.take(chosen, axis=0)
-    result.found = found
-    result.left_centroids = raw_left.take(candidate_left.take(chosen), axis=0)
-    result.right_centroids = raw_right.take(candidate_right.take(chosen), axis=0)
-    result.costs = cost_array.take(chosen)
-    result.third_costs = third_costs.take(chosen)
-    return result
+    chosen_pair = solve(undecided)
+    chosen_pair.rematch = rematch
+    return chosen_pair
 
 
 Anchors = dict[tuple[int, str, int], tuple[float, float]]

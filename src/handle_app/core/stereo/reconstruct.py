@@ -48,7 +48,6 @@ from handle_app.core.imaging.marker_sizes import kind_scores
 from handle_app.core.session.calibration_index import PAIR_CAMERAS
 from handle_app.core.stereo.blob_table import BlobTable
 from handle_app.core.stereo.correspondence import (
-    Anchors,
     PairChoice,
     anchors_for,
     choose_pair,
@@ -189,7 +188,7 @@ def reconstruct(
     thesis = parameters.scheme is PairScheme.THESIS_PAIRS
     choices: dict[int, PairChoice] = {}
 
-    def choose(pair_id: int, anchors: Anchors | None = None) -> PairChoice:
+    def choose(pair_id: int) -> PairChoice:
         left, right = RIG_PAIRS[pair_id]
         left_table, right_table = tables[left], tables[right]
         if pair_id == OUTER_PAIR:  # only what pairs 1 and 2 left unexplained
@@ -204,7 +203,6 @@ def reconstruct(
             parameters=parameters,
             depth_range=volume.pair_depths[pair_id],
             marker_radii_mm=marker_radii_mm,
-            anchors=anchors,
         )
 
     def usable(pair_id: int) -> bool:
@@ -221,10 +219,12 @@ def reconstruct(
     # matched fixes where the third camera sees it)
     first_pass = dict(choices)
     for pair_id, choice in first_pass.items():
-        if choice.doubtful:
+        if choice.doubtful and choice.rematch is not None:
             anchors = anchors_for(rig, pair_id, first_pass)
             if touches_anchors(pair_id, choice, anchors):
-                choices[pair_id] = choose(pair_id, anchors)
+                again = choice.rematch(anchors)
+                if again is not None:
+                    choices[pair_id] = again
     if usable(OUTER_PAIR):
         choices[OUTER_PAIR] = choose(OUTER_PAIR)
     return _all_camera_result(rig, tables, choices, parameters, marker_radii_mm)
@@ -359,6 +359,7 @@ def _all_camera_result(
     tracks = build_tracks(choices)
     seen_by_all = [t for t in tracks if len(t.blobs) == len(CAMERAS)]
     refined: dict[int, tuple[np.ndarray, float]] = {}  # id(track) -> (position, reprojection RMS)
+    maybe_merged: set[int] = set()  # id(track) of those whose blobs' sizes differ (_merged_view)
     if seen_by_all:
         # started from a pair's point of each (the refinement converges from there)
         start = np.array([choices[t.members[0][0]].positions[t.members[0][1]] for t in seen_by_all])
@@ -375,6 +376,19 @@ def _all_camera_result(
         )
         rms = np.sqrt(np.asarray(squares) / len(CAMERAS)).tolist()
         refined = {id(t): (positions[n], rms[n]) for n, t in enumerate(seen_by_all)}
+        if marker_radii_mm is not None:
+            # blob radius times depth over focal length, per camera: one marker's the same in
+            # each; only tracks whose largest exceeds the smallest by the ratio may be merged
+            sizes = np.column_stack(
+                [
+                    np.array([tables[c].radii[tables[c].starts[t.color] + t.blobs[c]] for t in seen_by_all])
+                    * (positions @ v.ref2cam[2, :3] + v.ref2cam[2, 3])
+                    / (0.5 * (v.K[0, 0] + v.K[1, 1]))
+                    for c, v in zip(CAMERAS, views, strict=True)
+                ]
+            )  # (N, 3)
+            spread = sizes.max(axis=1) > MERGED_RADIUS_RATIO * sizes.min(axis=1)
+            maybe_merged = {id(seen_by_all[n]) for n in np.nonzero(spread)[0].tolist()}
     points: list[MarkerPoint] = []
     for track in tracks:
         three = refined.get(id(track))
@@ -383,7 +397,11 @@ def _all_camera_result(
             kind = _track_kind(rig, tables, track, position, marker_radii_mm)
             pairs = frozenset(pair for pair, _ in track.members)
             blobs = dict(sorted(track.blobs.items()))
-            merged = _merged_view(rig, tables, track, position, kind=kind, marker_radii_mm=marker_radii_mm)
+            merged = None
+            if id(track) in maybe_merged:
+                merged = _merged_view(
+                    rig, tables, track, position, kind=kind, marker_radii_mm=marker_radii_mm
+                )
             if merged is not None:  # placed by the other two cameras
                 del blobs[merged]
                 position, error = _two_view_point(rig, tables, track.color, blobs, position)
