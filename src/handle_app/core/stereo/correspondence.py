@@ -29,12 +29,17 @@ one row that break the ordering constraint. Fingers stand upright, so one finger
 markers share columns rather than rows; where markers of one colour do share a row,
 the third view decides, and the ordering constraint where the third camera cannot
 tell. Matches that stay ambiguous are left out, not guessed.
+
+Another pair's certain matches can be given as *anchors* (:func:`anchors_for`): a blob
+that pair matched, unambiguously and not contradicted by its own third camera, fixes
+where this pair's third camera sees that marker, and a candidate using the blob whose
+point projects elsewhere there is refused.
 """
 
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -46,7 +51,7 @@ from handle_app.core.stereo.blob_table import CODE_KINDS, KIND_CODES, BlobTable,
 from handle_app.core.stereo.parameters import StereoParameters
 from handle_app.core.stereo.points import MarkerPoint, marker_point
 from handle_app.core.stereo.rectification import Side
-from handle_app.core.stereo.rig import CAMERAS, StereoRig
+from handle_app.core.stereo.rig import CAMERAS, RIG_PAIRS, StereoRig
 
 MISS_COST = 1.0
 """Third-view cost of a candidate the third camera should see but sees no blob near."""
@@ -232,6 +237,14 @@ class PairChoice:
         found: per match, its colour, kind and left and right blob index.
         left_centroids, right_centroids: (K, 2) the matched blobs' distorted centroids.
         costs: (K,) each match's own cost (row, size and third-view residuals).
+        third_costs: (K,) the third-view part of ``costs``.
+        doubtful: (colour, left blob, right blob) of the candidates that competed in an
+            ambiguous outcome, and of the matches the third camera contradicts: where
+            another pair's anchors (:func:`anchors_for`) touch one, matching again with
+            them may decide more.
+        rematch: the matching again with another pair's anchors (:func:`choose_pair`),
+            None where it cannot change (no candidates; a matching made so already);
+            it returns None where no candidate contradicts the anchors.
         candidates, ambiguous, exact: as in :class:`PairMatches`.
     """
 
@@ -241,6 +254,9 @@ class PairChoice:
     left_centroids: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     right_centroids: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     costs: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    third_costs: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    doubtful: set[tuple[str, int, int]] = field(default_factory=set)
+    rematch: Callable[[Anchors], PairChoice | None] | None = field(default=None, repr=False)
     candidates: int = 0
     ambiguous: int = 0
     exact: bool = True
@@ -270,7 +286,13 @@ def choose_pair(
     marker_radii_mm: tuple[float, float] | None = None,
 ) -> PairChoice:
     """The matching of :func:`match_pair`, its points' reprojection errors left to the
-    caller (who can project all pairs' and merged points camera by camera at once)."""
+    caller (who can project all pairs' and merged points camera by camera at once).
+
+    Its ``rematch`` matches again with another pair's anchors (:func:`anchors_for`):
+    blobs of this pair's cameras that pair matched with certainty, with their partner's
+    centroid in this pair's third camera; a candidate using such a blob whose point does
+    not project within the third-view tolerance of that centroid is refused (it
+    contradicts the other pair). The candidates and their costs are not computed again."""
     geometry = rig.pair(pair_id)
     row_tolerance = parameters.row_tolerance(geometry.calibration.rms)
     d_min, d_max = geometry.disparity_bounds(depth_range)
@@ -336,57 +358,194 @@ def choose_pair(
         parameters=parameters,
     )
     # an undecided kind (no marker sizes known) is never matched: it could be either
-    cost_array = np.where(kinds == _UNDECIDED, np.inf, row * row + size_costs + third_costs)
-    costs = cost_array.tolist()
+    undecided = kinds == _UNDECIDED
+    own_costs = row * row + size_costs + third_costs
     groups = candidate_group.tolist()
     lefts = (candidate_left - left_start[candidate_group]).tolist()
     rights = (candidate_right - right_start[candidate_group]).tolist()
-
-    # A candidate whose two blobs have no other candidate is a component of its own,
-    # solved in closed form (the usual case); the others, group by group, by the search.
+    candidate_count = result.candidates
     options = parameters.assignment
     left_uses = Counter(candidate_left.tolist())
     right_uses = Counter(candidate_right.tolist())
-    picked: list[tuple[int, int, int]] = []  # (group, left blob in group, candidate)
-    shared: dict[int, list[int]] = {}  # group -> its candidates that share a blob
-    for n, (i, j) in enumerate(zip(candidate_left.tolist(), candidate_right.tolist(), strict=True)):
-        if left_uses[i] == 1 and right_uses[j] == 1:
-            _, matched, ambiguous = single_outcome(costs[n], options)
-            if matched:
-                picked.append((groups[n], lefts[n], n))
-            result.ambiguous += ambiguous
-        else:
-            shared.setdefault(groups[n], []).append(n)
-    for g, members in shared.items():
-        candidates = [Candidate(lefts[n], rights[n], costs[n]) for n in members]
-        index_of = {(c.left, c.right): n for n, c in zip(members, candidates, strict=True)}
-        crossing = _crossings(
-            candidates,
-            all_left[left_start[g] : left_start[g + 1]],
-            all_right[right_start[g] : right_start[g + 1]],
-            row_tolerance,
-        )
-        assignment = solve_assignment(candidates, crossing=crossing, options=options)
-        result.ambiguous += len(assignment.ambiguous)
-        result.exact = result.exact and assignment.exact
-        picked.extend((g, match.left, index_of[(match.left, match.right)]) for match in assignment.matches)
-    picked.sort()  # group by group, in each by left blob (one match per left blob)
-    chosen = [n for _, _, n in picked]
-    found: list[tuple[str, MarkerKind, int, int]] = []  # colour, kind, left and right blob index
     kind_list = kinds.tolist()
-    for g, _, n in picked:
-        key = keys[g]
-        found.append(
-            (key, CODE_KINDS[kind_list[n]], left.indices[key][lefts[n]], right.indices[key][rights[n]])
-        )
-    if not chosen:
+
+    def solve(refused: np.ndarray) -> PairChoice:
+        """The matching with the ``refused`` candidates left out."""
+        result = PairChoice(pair=pair_id, candidates=candidate_count)
+        cost_array = np.where(refused, np.inf, own_costs)
+        costs = cost_array.tolist()
+        # A candidate whose two blobs have no other candidate is a component of its own,
+        # solved in closed form (the usual case); the others, group by group, by the search.
+        picked: list[tuple[int, int, int]] = []  # (group, left blob in group, candidate)
+        shared: dict[int, list[int]] = {}  # group -> its candidates that share a blob
+        doubtful: list[int] = []  # candidates of an ambiguous outcome
+        for n, (i, j) in enumerate(zip(candidate_left.tolist(), candidate_right.tolist(), strict=True)):
+            if left_uses[i] == 1 and right_uses[j] == 1:
+                _, matched, ambiguous = single_outcome(costs[n], options)
+                if matched:
+                    picked.append((groups[n], lefts[n], n))
+                if ambiguous:
+                    result.ambiguous += 1
+                    doubtful.append(n)
+            else:
+                shared.setdefault(groups[n], []).append(n)
+        for g, members in shared.items():
+            candidates = [Candidate(lefts[n], rights[n], costs[n]) for n in members]
+            index_of = {(c.left, c.right): n for n, c in zip(members, candidates, strict=True)}
+            crossing = _crossings(
+                candidates,
+                all_left[left_start[g] : left_start[g + 1]],
+                all_right[right_start[g] : right_start[g + 1]],
+                row_tolerance,
+            )
+            assignment = solve_assignment(candidates, crossing=crossing, options=options)
+            result.ambiguous += len(assignment.ambiguous)
+            if assignment.ambiguous:
+                doubtful.extend(members)
+            result.exact = result.exact and assignment.exact
+            picked.extend(
+                (g, match.left, index_of[(match.left, match.right)]) for match in assignment.matches
+            )
+        picked.sort()  # group by group, in each by left blob (one match per left blob)
+        chosen = [n for _, _, n in picked]
+        found: list[tuple[str, MarkerKind, int, int]] = []  # colour, kind, left and right blob index
+        doubtful.extend(n for _, _, n in picked if third_costs[n] >= MISS_COST)
+        result.doubtful = {
+            (
+                keys[groups[n]],
+                left.indices[keys[groups[n]]][lefts[n]],
+                right.indices[keys[groups[n]]][rights[n]],
+            )
+            for n in doubtful
+        }
+        for g, _, n in picked:
+            key = keys[g]
+            found.append(
+                (key, CODE_KINDS[kind_list[n]], left.indices[key][lefts[n]], right.indices[key][rights[n]])
+            )
+        if not chosen:
+            return result
+        result.positions = triangulation.points_ref.take(chosen, axis=0)
+        result.found = found
+        result.left_centroids = raw_left.take(candidate_left.take(chosen), axis=0)
+        result.right_centroids = raw_right.take(candidate_right.take(chosen), axis=0)
+        result.costs = cost_array.take(chosen)
+        result.third_costs = third_costs.take(chosen)
         return result
-    result.positions = triangulation.points_ref.take(chosen, axis=0)
-    result.found = found
-    result.left_centroids = raw_left.take(candidate_left.take(chosen), axis=0)
-    result.right_centroids = raw_right.take(candidate_right.take(chosen), axis=0)
-    result.costs = cost_array.take(chosen)
-    return result
+
+    def rematch(anchors: Anchors) -> PairChoice | None:
+        """The matching with the candidates that contradict ``anchors`` refused too; None
+        where none does (the matching would not change)."""
+        contradicted = _contradicts_anchors(
+            rig,
+            pair_id,
+            triangulation.points_ref,
+            [keys[g] for g in groups],
+            (
+                np.array([i for k in keys for i in left.indices[k]], dtype=np.int64)[candidate_left],
+                np.array([i for k in keys for i in right.indices[k]], dtype=np.int64)[candidate_right],
+            ),
+            anchors=anchors,
+            tolerance=parameters.third_view_tolerance_px,
+        )
+        if not np.any(contradicted & ~undecided):
+            return None
+        again = solve(undecided | contradicted)
+        again.rematch = None
+        return again
+
+    chosen_pair = solve(undecided)
+    chosen_pair.rematch = rematch
+    return chosen_pair
+
+
+Anchors = dict[tuple[int, str, int], tuple[float, float]]
+"""(camera, colour, blob index) -> (x, y) distorted centroid of the blob another pair
+matched it with, in the camera that pair and the anchored pair do not share."""
+
+
+def touches_anchors(pair_id: int, choice: PairChoice, anchors: Anchors) -> bool:
+    """Whether a doubtful candidate of ``choice`` (pair ``pair_id``) uses an anchored blob."""
+    left_camera, right_camera = RIG_PAIRS[pair_id]
+    return any(
+        (left_camera, color, left_blob) in anchors or (right_camera, color, right_blob) in anchors
+        for color, left_blob, right_blob in choice.doubtful
+    )
+
+
+def anchors_for(rig: StereoRig, pair_id: int, choices: Mapping[int, PairChoice]) -> Anchors:
+    """The certain matches of the other pairs in ``choices`` as anchors of pair ``pair_id``.
+
+    A match is certain where its pair left it unambiguous and its third camera did not
+    contradict it (:data:`MISS_COST`). A match of pair Q between blob ``b`` of a camera
+    it shares with pair ``pair_id`` and blob ``b'`` of ``pair_id``'s third camera anchors
+    ``b`` at ``b'``'s centroid: a candidate of ``pair_id`` that uses ``b`` must be seen
+    there by its third camera.
+
+    Args:
+        rig: the rig.
+        pair_id: the pair to anchor.
+        choices: the other pairs' matchings (``pair_id``'s own is ignored).
+    """
+    third = rig.third_camera(pair_id)
+    own = set(RIG_PAIRS[pair_id])
+    anchors: Anchors = {}
+    for other, choice in choices.items():
+        if other == pair_id:
+            continue
+        left_camera, right_camera = RIG_PAIRS[other]
+        if third not in (left_camera, right_camera):
+            continue
+        shared = right_camera if left_camera == third else left_camera
+        if shared not in own:
+            continue
+        certain = (choice.third_costs < MISS_COST).tolist()
+        third_centroids = choice.left_centroids if left_camera == third else choice.right_centroids
+        for k, (color, _, left_blob, right_blob) in enumerate(choice.found):
+            if certain[k]:
+                blob = right_blob if left_camera == third else left_blob
+                x, y = third_centroids[k].tolist()
+                anchors[(shared, color, blob)] = (x, y)
+    return anchors
+
+
+def _contradicts_anchors(
+    rig: StereoRig,
+    pair_id: int,
+    points_ref: np.ndarray,
+    colors: list[str],
+    blobs: tuple[np.ndarray, np.ndarray],
+    *,
+    anchors: Anchors,
+    tolerance: float,
+) -> np.ndarray:
+    """(N,) whether each candidate uses an anchored blob (:func:`anchors_for`) and its
+    (N, 3) point projects farther than ``tolerance`` px from the anchor's centroid.
+
+    Args:
+        colors: (N,) each candidate's colour.
+        blobs: (N,) its left and right blob indices (in ``blobs[color]``).
+    """
+    left_camera, right_camera = RIG_PAIRS[pair_id]
+    targets = np.full((len(points_ref), 2), np.nan)
+    for camera, indices in zip((left_camera, right_camera), blobs, strict=True):
+        for n, (color, blob) in enumerate(zip(colors, indices.tolist(), strict=True)):
+            anchor = anchors.get((camera, color, blob))
+            if anchor is not None:
+                if not np.isnan(targets[n, 0]) and np.hypot(*(targets[n] - anchor)) > tolerance:
+                    targets[n] = np.inf  # its two blobs are anchored at different places
+                else:
+                    targets[n] = anchor
+    anchored = ~np.isnan(targets[:, 0])
+    out = np.zeros(len(points_ref), dtype=bool)
+    if not np.any(anchored):
+        return out
+    rows = np.nonzero(anchored)[0]
+    pixels = rig.view(rig.third_camera(pair_id)).pixels(points_ref[rows])
+    with np.errstate(invalid="ignore"):
+        distance = np.hypot(*(pixels - targets[rows]).T)
+    out[rows] = ~(distance <= tolerance)
+    return out
 
 
 def _group_rows(table: BlobTable, keys: list[GroupKey]) -> slice | np.ndarray:

@@ -9,10 +9,19 @@ rectified pair, thesis 3.4-3.6), the third camera as referee. Then, by
 - ``ALL_CAMERAS`` (the default): pairs (1, 2), (2, 3) and the composed outer pair
   (1, 3), the last on the blobs of cameras 1 and 3 the first two pairs left
   unmatched (markers camera 2 does not see; the others have all three cameras
-  already, and this keeps the stage's cost). The pairs' matches are joined into one
-  track per marker by the blobs they share (:mod:`handle_app.core.stereo.tracks`).
-  A marker all three cameras see is placed by the three-view least-squares
-  refinement (:mod:`handle_app.core.stereo.multiview`) where its reprojection RMS
+  already, and this keeps the stage's cost). Pair (1, 2) or (2, 3), where it left a
+  match ambiguous or took one its third camera contradicts, is matched again with the
+  other's certain matches as anchors (``anchors_for`` in
+  :mod:`~handle_app.core.stereo.correspondence`): the wrist fixture's three markers often
+  lie on one image row, and where a side camera sees two of them as one region the
+  pair through the other side camera cannot tell them apart by rows and third view;
+  the other pair's match of a blob says where that side camera sees its marker. The
+  pairs' matches are joined into one track per marker by the blobs they share
+  (:mod:`handle_app.core.stereo.tracks`). A marker all three cameras see is placed by
+  the three-view least-squares refinement (:mod:`handle_app.core.stereo.multiview`)
+  (by the other two where one camera's blob is too large for one marker at its depth
+  and beside the others': two markers seen as one region, ``MERGED_RADIUS_RATIO``)
+  where its reprojection RMS
   stays within ``three_view_tolerance_px`` (else its best pair's point is kept); a
   marker two cameras see is that pair's point. Any two cameras suffice: camera 2 is
   not needed.
@@ -28,6 +37,7 @@ costs a few dozen numpy calls rather than some per marker.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 
 import numpy as np
@@ -37,7 +47,13 @@ from handle_app.core.imaging.blobs import CameraDetections, MarkerKind
 from handle_app.core.imaging.marker_sizes import kind_scores
 from handle_app.core.session.calibration_index import PAIR_CAMERAS
 from handle_app.core.stereo.blob_table import BlobTable
-from handle_app.core.stereo.correspondence import PairChoice, choose_pair, reprojection_rms_of
+from handle_app.core.stereo.correspondence import (
+    PairChoice,
+    anchors_for,
+    choose_pair,
+    reprojection_rms_of,
+    touches_anchors,
+)
 from handle_app.core.stereo.merge import MergeSide, merge_options, partners_of
 from handle_app.core.stereo.multiview import refine_points, undistorted
 from handle_app.core.stereo.parameters import PairScheme, StereoParameters
@@ -45,6 +61,11 @@ from handle_app.core.stereo.points import MarkerPoint, StereoResult, marker_poin
 from handle_app.core.stereo.rig import CAMERAS, OUTER_PAIR, RIG_PAIRS, StereoRig
 from handle_app.core.stereo.tracks import Track, build_tracks
 from handle_app.core.stereo.working_volume import WorkingVolume, rig_volume
+
+MERGED_RADIUS_RATIO = 1.2
+"""A three-camera marker's blob more than this many times as large in radius (1.44 times
+in area) as one marker at its depth and as the smaller of its other two cameras' blobs
+(each measured so) is taken for two markers seen as one region (two touching discs: twice the area)."""
 
 
 def check_detections(detections: Mapping[int, CameraDetections], rig: StereoRig) -> None:
@@ -166,25 +187,53 @@ def reconstruct(
             volume = rig_volume(rig, marker_radii_mm[0] if marker_radii_mm else None)
     thesis = parameters.scheme is PairScheme.THESIS_PAIRS
     choices: dict[int, PairChoice] = {}
-    for pair_id in PAIR_CAMERAS if thesis else RIG_PAIRS:
+
+    def choose(pair_id: int) -> PairChoice:
         left, right = RIG_PAIRS[pair_id]
-        if left in tables and right in tables and pair_id in rig.pairs:
-            left_table, right_table = tables[left], tables[right]
-            if pair_id == OUTER_PAIR:  # only what pairs 1 and 2 left unexplained
-                left_table = left_table.without(_used(choices.get(1), left=True))
-                right_table = right_table.without(_used(choices.get(2), left=False))
-            choices[pair_id] = choose_pair(
-                rig,
-                pair_id,
-                left_table,
-                right_table,
-                tables.get(rig.third_camera(pair_id)),
-                parameters=parameters,
-                depth_range=volume.pair_depths[pair_id],
-                marker_radii_mm=marker_radii_mm,
-            )
-    if not thesis:
-        return _all_camera_result(rig, tables, choices, parameters, marker_radii_mm)
+        left_table, right_table = tables[left], tables[right]
+        if pair_id == OUTER_PAIR:  # only what pairs 1 and 2 left unexplained
+            left_table = left_table.without(_used(choices.get(1), left=True))
+            right_table = right_table.without(_used(choices.get(2), left=False))
+        return choose_pair(
+            rig,
+            pair_id,
+            left_table,
+            right_table,
+            tables.get(rig.third_camera(pair_id)),
+            parameters=parameters,
+            depth_range=volume.pair_depths[pair_id],
+            marker_radii_mm=marker_radii_mm,
+        )
+
+    def usable(pair_id: int) -> bool:
+        left, right = RIG_PAIRS[pair_id]
+        return left in tables and right in tables and pair_id in rig.pairs
+
+    for pair_id in PAIR_CAMERAS:
+        if usable(pair_id):
+            choices[pair_id] = choose(pair_id)
+    if thesis:
+        return _thesis_result(rig, choices, parameters)
+    # a pair that left matches ambiguous, or took one its third camera contradicts, tries
+    # again with the other pair's certain matches as anchors (a blob the other pair
+    # matched fixes where the third camera sees it)
+    first_pass = dict(choices)
+    for pair_id, choice in first_pass.items():
+        if choice.doubtful and choice.rematch is not None:
+            anchors = anchors_for(rig, pair_id, first_pass)
+            if touches_anchors(pair_id, choice, anchors):
+                again = choice.rematch(anchors)
+                if again is not None:
+                    choices[pair_id] = again
+    if usable(OUTER_PAIR):
+        choices[OUTER_PAIR] = choose(OUTER_PAIR)
+    return _all_camera_result(rig, tables, choices, parameters, marker_radii_mm)
+
+
+def _thesis_result(
+    rig: StereoRig, choices: dict[int, PairChoice], parameters: StereoParameters
+) -> StereoResult:
+    """The ``THESIS_PAIRS`` points: pairs 1 and 2 merged by the per-axis thresholds."""
     thresholds = parameters.merge_thresholds_mm or rig.merge_thresholds
     first, second = choices.get(1), choices.get(2)
     partner: dict[int, int] = {}
@@ -310,6 +359,7 @@ def _all_camera_result(
     tracks = build_tracks(choices)
     seen_by_all = [t for t in tracks if len(t.blobs) == len(CAMERAS)]
     refined: dict[int, tuple[np.ndarray, float]] = {}  # id(track) -> (position, reprojection RMS)
+    maybe_merged: set[int] = set()  # id(track) of those whose blobs' sizes differ (_merged_view)
     if seen_by_all:
         # started from a pair's point of each (the refinement converges from there)
         start = np.array([choices[t.members[0][0]].positions[t.members[0][1]] for t in seen_by_all])
@@ -326,6 +376,19 @@ def _all_camera_result(
         )
         rms = np.sqrt(np.asarray(squares) / len(CAMERAS)).tolist()
         refined = {id(t): (positions[n], rms[n]) for n, t in enumerate(seen_by_all)}
+        if marker_radii_mm is not None:
+            # blob radius times depth over focal length, per camera: one marker's the same in
+            # each; only tracks whose largest exceeds the smallest by the ratio may be merged
+            sizes = np.column_stack(
+                [
+                    np.array([tables[c].radii[tables[c].starts[t.color] + t.blobs[c]] for t in seen_by_all])
+                    * (positions @ v.ref2cam[2, :3] + v.ref2cam[2, 3])
+                    / (0.5 * (v.K[0, 0] + v.K[1, 1]))
+                    for c, v in zip(CAMERAS, views, strict=True)
+                ]
+            )  # (N, 3)
+            spread = sizes.max(axis=1) > MERGED_RADIUS_RATIO * sizes.min(axis=1)
+            maybe_merged = {id(seen_by_all[n]) for n in np.nonzero(spread)[0].tolist()}
     points: list[MarkerPoint] = []
     for track in tracks:
         three = refined.get(id(track))
@@ -333,14 +396,68 @@ def _all_camera_result(
             position, error = three
             kind = _track_kind(rig, tables, track, position, marker_radii_mm)
             pairs = frozenset(pair for pair, _ in track.members)
-            points.append(
-                marker_point(position, track.color, kind, pairs, error, dict(sorted(track.blobs.items())))
-            )
+            blobs = dict(sorted(track.blobs.items()))
+            merged = None
+            if id(track) in maybe_merged:
+                merged = _merged_view(
+                    rig, tables, track, position, kind=kind, marker_radii_mm=marker_radii_mm
+                )
+            if merged is not None:  # placed by the other two cameras
+                del blobs[merged]
+                position, error = _two_view_point(rig, tables, track.color, blobs, position)
+                pairs = frozenset(p for p, cameras in RIG_PAIRS.items() if merged not in cameras)
+            points.append(marker_point(position, track.color, kind, pairs, error, blobs))
             continue
         pair, k = min(track.members, key=lambda member: float(choices[member[0]].costs[member[1]]))
         points.append(result.per_pair[pair][k])
     result.points = points
     return result
+
+
+def _merged_view(
+    rig: StereoRig,
+    tables: Mapping[int, BlobTable],
+    track: Track,
+    position: np.ndarray,
+    *,
+    kind: MarkerKind,
+    marker_radii_mm: tuple[float, float] | None,
+) -> int | None:
+    """The camera of a three-camera track whose blob is too large for one marker, or None
+    (none is; sizes unknown): more than :data:`MERGED_RADIUS_RATIO` times one marker's
+    radius of ``kind`` at its depth in that camera, and more than that times the smaller
+    of the other two cameras' blobs so measured (two markers of the colour seen as one
+    region, whose centroid lies between them). Comparing the cameras with each other as
+    well keeps a segmentation that finds every blob a little larger from looking merged."""
+    if marker_radii_mm is None:
+        return None
+    marker_radius = marker_radii_mm[1] if kind is MarkerKind.WRIST else marker_radii_mm[0]
+    relative: dict[int, float] = {}
+    for camera, blob in track.blobs.items():
+        table, view = tables[camera], rig.view(camera)
+        depth = float(view.ref2cam[2, :3] @ position + view.ref2cam[2, 3])
+        expected = 0.5 * (view.K[0, 0] + view.K[1, 1]) * marker_radius / max(depth, 1e-6)
+        relative[camera] = float(table.radii[table.starts[track.color] + blob]) / expected
+    largest = max(relative, key=lambda camera: relative[camera])
+    others = min(r for camera, r in relative.items() if camera != largest)
+    ratio = relative[largest]
+    return largest if ratio > MERGED_RADIUS_RATIO and ratio > MERGED_RADIUS_RATIO * others else None
+
+
+def _two_view_point(
+    rig: StereoRig, tables: Mapping[int, BlobTable], color: str, blobs: Mapping[int, int], start: np.ndarray
+) -> tuple[np.ndarray, float]:
+    """The (3,) least-squares point of the two cameras' ``blobs`` (camera -> blob index of
+    ``color``), refined from ``start``, and its reprojection RMS (px) over them."""
+    views = [rig.view(camera) for camera in blobs]
+    observed = [
+        np.array([tables[camera].by_color[color][blob]], dtype=np.float64) for camera, blob in blobs.items()
+    ]
+    position = refine_points(
+        start.reshape(1, 3), views, [undistorted(v, o) for v, o in zip(views, observed, strict=True)]
+    )
+    squares = sum(float(np.sum((v.pixels(position) - o) ** 2)) for v, o in zip(views, observed, strict=True))
+    return position[0], math.sqrt(squares / len(views))
 
 
 def _track_kind(
