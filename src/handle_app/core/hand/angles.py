@@ -42,8 +42,8 @@ import numpy as np
 
 from handle_app.core.hand.anatomy import FINGERS, WRIST, WRIST_JOINT, Finger
 from handle_app.core.hand.joint_centres import neutral_thumb_axis_base
-from handle_app.core.hand.kinematics import chain_poses, frame1_to_ref, joint_centres_from_dh
-from handle_app.core.hand.limits import DofKind, dof
+from handle_app.core.hand.kinematics import HandKinematics, hand_kinematics
+from handle_app.core.hand.limits import JOINT_DOFS, DofKind
 from handle_app.core.session.output import HandConfiguration
 
 MIN_BEND = math.radians(10.0)
@@ -51,11 +51,29 @@ MIN_BEND = math.radians(10.0)
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
-    return v / np.linalg.norm(v)
+    return v / math.sqrt(v.dot(v))  # np.linalg.norm's own sum, without its dispatch
+
+
+def _norm(v: np.ndarray) -> float:
+    return math.sqrt(v.dot(v))
+
+
+def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``np.cross`` of two (3,) vectors, the same products and differences (the same
+    bits), without its axis handling (most of its time on 3-vectors)."""
+    u0, u1, u2 = u.tolist()
+    v0, v1, v2 = v.tolist()
+    return np.array((u1 * v2 - u2 * v1, u2 * v0 - u0 * v2, u0 * v1 - u1 * v0))
+
+
+_LABELS: dict[tuple[Finger | None, str, DofKind], str] = {
+    (d.finger, d.joint, d.kind): d.label for d in JOINT_DOFS
+}
+"""(finger, joint, kind) -> :attr:`Dof.label` of every DOF of the model."""
 
 
 def _hinge(u_in: np.ndarray, u_out: np.ndarray, axis: np.ndarray) -> float:
-    return math.degrees(math.atan2(float(np.dot(np.cross(u_in, u_out), axis)), float(np.dot(u_in, u_out))))
+    return math.degrees(math.atan2(float(np.dot(_cross(u_in, u_out), axis)), float(np.dot(u_in, u_out))))
 
 
 def _two_dof(
@@ -68,18 +86,25 @@ def _two_dof(
     """
     if z_ref is not None:
         z_m = _unit(z_ref - float(np.dot(z_ref, x_m)) * x_m)
-        y_m = np.cross(z_m, x_m)
+        y_m = _cross(z_m, x_m)
         a = axis - float(np.dot(axis, z_m)) * z_m
-        w = _unit(np.cross(_unit(a), z_m))
+        w = _unit(_cross(_unit(a), z_m))
     else:
         s = float(np.clip(-np.dot(axis, x_m), -1.0, 1.0))
         c = math.sqrt(max(1.0 - s * s, 1e-12))
         y_m = (axis + s * x_m) / c
-        z_m = np.cross(x_m, y_m)
+        z_m = _cross(x_m, y_m)
         w = c * x_m + s * y_m
     abduction = math.degrees(math.atan2(float(np.dot(w, y_m)), float(np.dot(w, x_m))))
     flexion = math.degrees(math.atan2(-float(np.dot(u1, z_m)), float(np.dot(u1, w))))
     return flexion, abduction
+
+
+def _kinematics(config: HandConfiguration) -> HandKinematics | None:
+    """The configuration's forward kinematics; None without a base frame or wrist chain."""
+    if config.base_frame is None or not config.wrist_chain:
+        return None
+    return hand_kinematics(config.base_frame, config.wrist_chain, config.chains)
 
 
 def joint_angles(
@@ -94,18 +119,29 @@ def joint_angles(
     pose); ``thumb_prior_base`` is the (3,) prior thumb axis in the base frame for a
     nearly straight thumb (default :data:`~handle_app.core.hand.joint_centres.DEFAULT_THUMB_AXIS_BASE`).
     """
+    kinematics = _kinematics(config)
+    if kinematics is None:
+        return {}
+    return _joint_angles(config, kinematics, neutral=neutral, thumb_prior_base=thumb_prior_base)
+
+
+def _joint_angles(
+    config: HandConfiguration,
+    kinematics: HandKinematics,
+    *,
+    neutral: Mapping[str, float] | None = None,
+    thumb_prior_base: np.ndarray | None = None,
+) -> dict[str, float]:
+    assert config.base_frame is not None and kinematics.frame1 is not None  # by _kinematics
     prior_base = neutral_thumb_axis_base() if thumb_prior_base is None else np.asarray(thumb_prior_base)
     out: dict[str, float] = {}
-    if config.base_frame is None or not config.wrist_chain:
-        return out
-    centres = joint_centres_from_dh(config.base_frame, config.wrist_chain, config.chains)
-    frame1 = frame1_to_ref(config.base_frame, config.wrist_chain)
+    centres = kinematics.centres
     ru = centres[(WRIST, WRIST_JOINT)]
     F, A = DofKind.FLEXION, DofKind.ABDUCTION
-    out[dof(None, WRIST_JOINT, A).label] = math.degrees(config.wrist_chain[0].theta)
+    out[_LABELS[(None, WRIST_JOINT, A)]] = math.degrees(config.wrist_chain[0].theta)
     middle = config.chains.get(Finger.MIDDLE, [])
     if middle:
-        out[dof(None, WRIST_JOINT, F).label] = -math.degrees(middle[0].theta)
+        out[_LABELS[(None, WRIST_JOINT, F)]] = -math.degrees(middle[0].theta)
 
     for finger in FINGERS:
         chain = config.chains.get(finger, [])
@@ -117,10 +153,10 @@ def joint_angles(
                 continue
             meta, prox = bones[1], bones[2]
             axis: np.ndarray | None = None
-            if len(bones) == 4 and np.linalg.norm(np.cross(prox, bones[3])) > math.sin(MIN_BEND):
-                axis = _unit(np.cross(prox, bones[3]))
-            elif np.linalg.norm(np.cross(meta, prox)) > math.sin(MIN_BEND):
-                c = np.cross(meta, prox)
+            if len(bones) == 4 and _norm(_cross(prox, bones[3])) > math.sin(MIN_BEND):
+                axis = _unit(_cross(prox, bones[3]))
+            elif _norm(_cross(meta, prox)) > math.sin(MIN_BEND):
+                c = _cross(meta, prox)
                 axis = _unit(c - float(np.dot(c, prox)) * prox)
             if axis is None:
                 # too straight for its plane: the prior thumb axis, made
@@ -128,21 +164,21 @@ def joint_angles(
                 prior = config.base_frame.base2ref[:3, :3] @ prior_base
                 axis = _unit(prior - float(np.dot(prior, prox)) * prox)
             flexion, abduction = _two_dof(meta, axis, None, prox)
-            out[dof(finger, "mcp", F).label] = flexion
-            out[dof(finger, "mcp", A).label] = abduction
+            out[_LABELS[(finger, "mcp", F)]] = flexion
+            out[_LABELS[(finger, "mcp", A)]] = abduction
             if len(bones) == 4:
-                out[dof(finger, "ip", F).label] = _hinge(prox, bones[3], axis)
+                out[_LABELS[(finger, "ip", F)]] = _hinge(prox, bones[3], axis)
             continue
         if len(chain) < 3:
             continue
-        poses = chain_poses(finger, frame1, chain)
+        poses = kinematics.poses[finger]
         axis = -poses[1][:3, 2]
         flexion, abduction = _two_dof(bones[0], axis, poses[0][:3, 2], bones[1])
-        out[dof(finger, "mcp", F).label] = flexion
-        out[dof(finger, "mcp", A).label] = abduction
+        out[_LABELS[(finger, "mcp", F)]] = flexion
+        out[_LABELS[(finger, "mcp", A)]] = abduction
         for k, joint in ((2, "pip"), (3, "dip")):
             if len(bones) > k:
-                out[dof(finger, joint, F).label] = _hinge(bones[k - 1], bones[k], axis)
+                out[_LABELS[(finger, joint, F)]] = _hinge(bones[k - 1], bones[k], axis)
     if neutral:
         out = {label: value - float(neutral.get(label, 0.0)) for label, value in out.items()}
     return out
@@ -153,9 +189,12 @@ def fingertip_distances(config: HandConfiguration) -> dict[str, float]:
 
     Only pairs whose chains reach both tips are given.
     """
-    if config.base_frame is None or not config.wrist_chain:
-        return {}
-    centres = joint_centres_from_dh(config.base_frame, config.wrist_chain, config.chains)
+    kinematics = _kinematics(config)
+    return {} if kinematics is None else _fingertip_distances(kinematics)
+
+
+def _fingertip_distances(kinematics: HandKinematics) -> dict[str, float]:
+    centres = kinematics.centres
     thumb = centres.get((Finger.THUMB.value, "tip"))
     if thumb is None:
         return {}
@@ -167,4 +206,13 @@ def fingertip_distances(config: HandConfiguration) -> dict[str, float]:
     return out
 
 
-__all__ = ["fingertip_distances", "joint_angles"]
+def angles_and_distances(config: HandConfiguration) -> tuple[dict[str, float], dict[str, float]]:
+    """:func:`joint_angles` and :func:`fingertip_distances` of ``config`` (default
+    arguments), its forward kinematics computed once (a results index row)."""
+    kinematics = _kinematics(config)
+    if kinematics is None:
+        return {}, {}
+    return _joint_angles(config, kinematics), _fingertip_distances(kinematics)
+
+
+__all__ = ["angles_and_distances", "fingertip_distances", "joint_angles"]

@@ -9,6 +9,8 @@ the previous one.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from handle_app.core.errors import ProcessingError
@@ -55,6 +57,50 @@ def chain_poses(finger: Finger, frame1: np.ndarray, chain: list[DHFrame]) -> lis
     return poses
 
 
+@dataclass(frozen=True, eq=False)
+class HandKinematics:
+    """The forward kinematics of one configuration, each pose computed once.
+
+    Attributes:
+        frame1: (4, 4) pose of the wrist's ``frame_1`` in the reference frame; None
+            without a wrist chain (then ``poses`` is empty).
+        poses: finger -> the (4, 4) reference-frame pose of every frame of its chain
+            (:func:`chain_poses`), for each finger with a non-empty chain.
+        centres: (finger, joint) -> (3,) mm, ref frame (:func:`joint_centres_from_dh`).
+    """
+
+    frame1: np.ndarray | None
+    poses: dict[Finger, list[np.ndarray]]
+    centres: dict[JointName, np.ndarray]
+
+
+def hand_kinematics(
+    base_frame: BaseFrame | np.ndarray,
+    wrist_chain: list[DHFrame],
+    chains: dict[Finger, list[DHFrame]],
+) -> HandKinematics:
+    """Every chain's poses and the joint centres they reach (:func:`joint_centres_from_dh`).
+
+    Raises:
+        ProcessingError: a chain that does not follow tables 4.9-4.11.
+    """
+    base2ref = _base2ref(base_frame)
+    centres: dict[JointName, np.ndarray] = {(WRIST, WRIST_JOINT): base2ref[:3, 3].copy()}
+    if not wrist_chain:
+        return HandKinematics(None, {}, centres)
+    frame1 = frame1_to_ref(base2ref, wrist_chain)
+    all_poses: dict[Finger, list[np.ndarray]] = {}
+    for finger, chain in chains.items():
+        if not chain:
+            continue
+        poses = all_poses[finger] = chain_poses(finger, frame1, chain)
+        joints = finger.marker_joints
+        for spec, pose in zip(frame_specs(finger), poses, strict=False):
+            if spec.kind is FrameKind.REACH:
+                centres[(finger.value, joints[spec.target])] = pose[:3, 3].copy()
+    return HandKinematics(frame1, all_poses, centres)
+
+
 def joint_centres_from_dh(
     base_frame: BaseFrame | np.ndarray,
     wrist_chain: list[DHFrame],
@@ -68,20 +114,14 @@ def joint_centres_from_dh(
     Raises:
         ProcessingError: a chain that does not follow tables 4.9-4.11.
     """
-    base2ref = _base2ref(base_frame)
-    out: dict[JointName, np.ndarray] = {(WRIST, WRIST_JOINT): base2ref[:3, 3].copy()}
-    if not wrist_chain:
-        return out
-    frame1 = frame1_to_ref(base2ref, wrist_chain)
-    for finger, chain in chains.items():
-        if not chain:
-            continue
-        poses = chain_poses(finger, frame1, chain)
-        joints = finger.marker_joints
-        for spec, pose in zip(frame_specs(finger), poses, strict=False):
-            if spec.kind is FrameKind.REACH:
-                out[(finger.value, joints[spec.target])] = pose[:3, 3].copy()
-    return out
+    return hand_kinematics(base_frame, wrist_chain, chains).centres
 
 
-__all__ = ["JointName", "chain_poses", "frame1_to_ref", "joint_centres_from_dh"]
+__all__ = [
+    "HandKinematics",
+    "JointName",
+    "chain_poses",
+    "frame1_to_ref",
+    "hand_kinematics",
+    "joint_centres_from_dh",
+]

@@ -21,14 +21,14 @@ import os
 import tempfile
 import zipfile
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from handle_app.core.errors import HandleError
 from handle_app.core.hand.anatomy import FINGERS
-from handle_app.core.hand.angles import fingertip_distances, joint_angles
+from handle_app.core.hand.angles import angles_and_distances
 from handle_app.core.hand.limits import JOINT_DOFS
 from handle_app.core.pipeline.runner import FrameOutcome, outcome_of
 from handle_app.core.session import HandConfiguration, Session
@@ -209,7 +209,7 @@ class ResultsIndex:
         distances: dict[str, float] = {}
         if config.base_frame is not None:
             with contextlib.suppress(HandleError):  # chains the kinematics cannot follow
-                angles, distances = joint_angles(config), fingertip_distances(config)
+                angles, distances = angles_and_distances(config)
         self.angles[row] = [angles.get(label, np.nan) for label in ANGLE_LABELS]
         self.distances[row] = [distances.get(label, np.nan) for label in DISTANCE_LABELS]
         self.problem_counts[row] = len(config.problems)
@@ -349,7 +349,9 @@ class ResultsIndexBuilder:
             for name in _COLUMNS:
                 getattr(grown, name)[: self._count] = getattr(self._index, name)
             self._index = grown
-        self._index.set_row(self._count, config.frame, FileStamp.of(written), as_read_back(config))
+        # a row holds no markers: they are left out of the read-back (half its time)
+        indexed = replace(config, markers=[], unassigned=[])
+        self._index.set_row(self._count, config.frame, FileStamp.of(written), as_read_back(indexed))
         self._count += 1
 
     def build(self) -> ResultsIndex:
