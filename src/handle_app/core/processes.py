@@ -24,9 +24,19 @@ PR_SET_PDEATHSIG = 1
 PARENT_POLL_SECONDS = 1.0
 
 
+FORKSERVER_PRELOAD: tuple[str, ...] = ("handle_app.core.pipeline.image_stage",)
+"""Modules the forkserver imports once, before it forks the first worker: every worker
+starts with them imported (numpy, OpenCV, the image and stereo stages) instead of
+importing them itself, about 0.4 s of CPU per worker on the project's machines, paid
+by each pool's start (a run's first results wait for it)."""
+
+
 def process_context() -> BaseContext:
-    """The multiprocessing context every core pool uses."""
-    return multiprocessing.get_context(START_METHOD)
+    """The multiprocessing context every core pool uses (its forkserver preloads
+    :data:`FORKSERVER_PRELOAD`)."""
+    context = multiprocessing.get_context(START_METHOD)
+    context.set_forkserver_preload(list(FORKSERVER_PRELOAD))  # used when the server starts
+    return context
 
 
 def process_pool(
