@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -162,7 +163,10 @@ def run_process(args: argparse.Namespace) -> int:
         ProcessingOptions,
         process_session,
     )
+    from handle_app.core.processes import start_worker_server  # noqa: PLC0415
 
+    if (args.workers if args.workers is not None else os.cpu_count() or 1) > 1:
+        start_worker_server()  # the workers' imports overlap opening the session
     session, _has_findings, _censuses = open_and_report(args.session)
     options = ProcessingOptions(
         workers=args.workers,

@@ -16,6 +16,7 @@ import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import forkserver
 from multiprocessing.context import BaseContext
 from typing import Any
 
@@ -37,6 +38,15 @@ def process_context() -> BaseContext:
     context = multiprocessing.get_context(START_METHOD)
     context.set_forkserver_preload(list(FORKSERVER_PRELOAD))  # used when the server starts
     return context
+
+
+def start_worker_server() -> None:
+    """Start the forkserver now, if it is not running: it imports
+    :data:`FORKSERVER_PRELOAD` in the background while this process does other work
+    (a command opening and checking its session), so the first pool's workers start
+    without waiting for those imports. Returns at once."""
+    process_context()
+    forkserver.ensure_running()
 
 
 def process_pool(
