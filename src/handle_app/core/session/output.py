@@ -339,6 +339,15 @@ def _xyz_as_read(xyz: np.ndarray, written: float = 1.0, read: float = 1.0) -> np
     return np.array(values) / read
 
 
+def _rows_as_read(positions: list[np.ndarray], written: float, read: float) -> list[np.ndarray]:
+    """:func:`_xyz_as_read` of each (3,) position, all in one pass (the same numbers: each
+    product and quotient is the same float operation, on the whole (N, 3) array)."""
+    if not positions:
+        return []
+    flat = (np.array(positions, dtype=np.float64).reshape(-1) * written).tolist()
+    return list(np.array([float(f"{v:.6f}") for v in flat]).reshape(-1, 3) / read)
+
+
 def _angle_as_read(radians: float) -> float:
     return math.radians(float(f"{math.degrees(radians):.6f}"))
 
@@ -375,9 +384,8 @@ def as_read_back(config: HandConfiguration) -> HandConfiguration:
         )
 
     def points(items: list[LabelledPoint]) -> list[LabelledPoint]:
-        return [
-            LabelledPoint(p.finger, p.name, _xyz_as_read(p.position, written, read), p.extras) for p in items
-        ]
+        rows = _rows_as_read([p.position for p in items], written, read)
+        return [LabelledPoint(p.finger, p.name, row, p.extras) for p, row in zip(items, rows, strict=True)]
 
     dh = config.has_dh_parameters
     return HandConfiguration(
@@ -389,7 +397,7 @@ def as_read_back(config: HandConfiguration) -> HandConfiguration:
         wrist_chain=_chain_as_read(config.wrist_chain, written, read) if dh else [],
         chains={f: _chain_as_read(c, written, read) for f, c in config.chains.items()} if dh else {},
         markers=points(config.markers),
-        unassigned=[_xyz_as_read(u, written, read) for u in config.unassigned],
+        unassigned=_rows_as_read(config.unassigned, written, read),
         joint_centres=points(config.joint_centres),
         problems=list(config.problems),
         has_dh_parameters=dh,
