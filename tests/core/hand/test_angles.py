@@ -30,6 +30,7 @@ def test_together_equals_each_alone_and_the_kinematics_equal_the_chains() -> Non
     for k, frame in enumerate(frames):
         # every other hand with a chain cut short: fewer angles, no ring tip distance
         drop = [("ring", "tip")] if k % 2 else []
+        assert frame.pose is not None
         points, _, _ = glove_points(frame.pose, DIMS, rng, drop=drop)
         config = reconstructor.reconstruct(points, frame=frame.index)
         assert config.base_frame is not None

@@ -46,11 +46,11 @@ def configurations() -> list[HandConfiguration]:
     out = []
     for index, frame in enumerate(motion_frames(Motion.FIST, 12, seed=2)):
         assert frame.pose is not None
-        points, _names, _ = glove_points(frame.pose, DIMS, rng)
+        points, names, _ = glove_points(frame.pose, DIMS, rng)
         if index % 3 == 1:
             points = [p for k, p in enumerate(points) if k % 5]  # some markers missing
-        if index % 3 == 2 and index % 2:
-            points = points[3:]  # no wrist fixture
+        if index % 3 == 2 and index % 2:  # no wrist fixture
+            points = [p for p, (finger, _joint) in zip(points, names, strict=True) if finger != "wrist"]
         out.append(reconstructor.reconstruct(points, frame=index, timestamp=1765620000.0 + index / 60))
     return out
 
