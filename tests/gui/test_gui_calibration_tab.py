@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import shutil
+from dataclasses import replace
 from pathlib import Path
 
 import cv2
@@ -10,8 +11,12 @@ import numpy as np
 import pytest
 from PySide6.QtWidgets import QMessageBox
 
+from handle_app.core.calibration.checkerboard import BoardSpec
+from handle_app.core.calibration.rig import RigCalibrationResult
+from handle_app.core.calibration.stereo_pair import PairCalibrationResult
 from handle_app.core.capture.synthetic import SyntheticLoop
 from handle_app.core.session import CalibrationSet, Session
+from handle_app.core.session.calibration_index import StereoPairReference
 from handle_app.core.synth.motions import Motion
 from handle_app.core.synth.sensor import bgr_to_yuyv
 from handle_app.gui.calibration.calibration_tab import CalibrationTab
@@ -244,3 +249,68 @@ def test_the_calibrate_button_cancels_a_calibration_that_runs(qtbot, setup, tmp_
     tab.calibrate_button.click()  # cancels
     qtbot.waitUntil(lambda: tab.calibrating is None, timeout=60000)
     assert "cancelled" in tab.report.toPlainText() and tab.result is None and not shown
+
+
+@pytest.fixture
+def renamed_pairs_tab(qtbot, tmp_path: Path):
+    """A tab on a session whose calibration.xml names ``left_pair.xml`` and
+    ``right_pair.xml`` instead of p1/p2_stereo.xml."""
+    calibration = CalibrationSet.load(ROOT / "calibration_data" / "thesis_rig")
+    calibration.index.stereo_pairs = [
+        StereoPairReference(1, 1, 2, "left_pair.xml"),
+        StereoPairReference(2, 2, 3, "right_pair.xml"),
+    ]
+    session = Session.create(tmp_path / "s", calibration)
+    model = SessionModel()
+    model.set_session(session)
+    pool = WorkerPool(ErrorSink())
+    tab = CalibrationTab(
+        model,
+        pool,
+        loop_provider=lambda _s, _c: board_loop(),
+        spec=SyntheticSpec(Motion.CHECKERBOARD, 3, 4.0),
+    )
+    qtbot.addWidget(tab)
+    yield tab, model
+    tab.shutdown()
+    pool.wait()
+
+
+def _moved(session: Session, pair: int, dx: float) -> PairCalibrationResult:
+    """A passing result: the session's pair ``pair`` moved ``dx`` mm along x."""
+    stereo = session.calibration.stereo[pair]
+    moved = replace(stereo, T=stereo.T + np.array([dx, 0.0, 0.0]))
+    return PairCalibrationResult(
+        f"pair {pair}", BoardSpec.parse("9x6", 25.0), stereo.image_size, calibration=moved
+    )
+
+
+def test_a_pair_is_saved_into_the_file_the_session_names(renamed_pairs_tab) -> None:
+    tab, model = renamed_pairs_tab
+    session = model.session
+    before = {p: session.calibration.stereo[p].T.copy() for p in (1, 2)}
+    tab.result, tab.result_pairs = _moved(session, 1, 5.0), (1,)
+    assert tab.save()
+    assert not (session.path / "p1_stereo.xml").exists()
+    reopened = Session.open(session.path).calibration.stereo
+    np.testing.assert_allclose(reopened[1].T, before[1] + [5.0, 0.0, 0.0])
+    np.testing.assert_allclose(reopened[2].T, before[2])
+    assert "saved left_pair.xml" in tab.capture_label.text()
+
+
+def test_a_rig_is_saved_into_the_files_the_session_names(renamed_pairs_tab) -> None:
+    tab, model = renamed_pairs_tab
+    session = model.session
+    pairs = {p: _moved(session, p, 3.0 * p) for p in (1, 2)}
+    before = {p: session.calibration.stereo[p].T.copy() for p in (1, 2)}
+    result = RigCalibrationResult(
+        pairs=pairs, final={p: r.calibration for p, r in pairs.items() if r.calibration}
+    )
+    assert result.ok
+    tab.result = result
+    assert tab.save()
+    assert not (session.path / "p1_stereo.xml").exists() and not (session.path / "p2_stereo.xml").exists()
+    reopened = Session.open(session.path).calibration.stereo
+    for p in (1, 2):
+        np.testing.assert_allclose(reopened[p].T, before[p] + [3.0 * p, 0.0, 0.0])
+    assert "saved left_pair.xml and right_pair.xml" in tab.capture_label.text()

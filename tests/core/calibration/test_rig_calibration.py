@@ -68,6 +68,16 @@ def test_rig_passes_and_the_middle_camera_agrees(pairwise: RigCalibrationResult,
     assert "camera 2 between the pairs" in report and "passed every check" in report
 
 
+def test_rig_calibration_is_written_into_the_files_named(
+    pairwise: RigCalibrationResult, tmp_path: Path
+) -> None:
+    p1, p2 = write_rig_calibration(tmp_path, pairwise, files={1: "rig/left_pair.xml", 2: "right_pair.xml"})
+    assert (p1, p2) == (tmp_path / "rig" / "left_pair.xml", tmp_path / "right_pair.xml")
+    assert read_stereo(p1).baseline == pytest.approx(pairwise.final[1].baseline)
+    assert read_stereo(p2).baseline == pytest.approx(pairwise.final[2].baseline)
+    assert not (tmp_path / "p1_stereo.xml").exists() and not (tmp_path / "p2_stereo.xml").exists()
+
+
 def test_multiview_refinement(multiview: RigCalibrationResult) -> None:
     assert multiview.ok
     assert multiview.multiview is not None

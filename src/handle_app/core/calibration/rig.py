@@ -18,6 +18,7 @@ when it succeeds and passes the same checks.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -231,8 +232,14 @@ def _calibrate_rig(
     return result
 
 
-def write_rig_calibration(directory: Path, result: RigCalibrationResult) -> tuple[Path, Path]:
-    """Write ``p1_stereo.xml`` and ``p2_stereo.xml`` of a passing result into ``directory``.
+def write_rig_calibration(
+    directory: Path, result: RigCalibrationResult, *, files: Mapping[int, str] | None = None
+) -> tuple[Path, Path]:
+    """Write both pairs of a passing result into ``directory``.
+
+    ``files`` maps pair id (1, 2) to the file name relative to ``directory`` (a
+    session's calibration.xml names them); without it ``p1_stereo.xml`` and
+    ``p2_stereo.xml``.
 
     Raises:
         CalibrationError: the result did not pass (neither file is written).
@@ -243,8 +250,10 @@ def write_rig_calibration(directory: Path, result: RigCalibrationResult) -> tupl
         raise CalibrationError(result.failure())
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
-    paths = (directory / STEREO_FILES[1], directory / STEREO_FILES[2])
+    names = STEREO_FILES if files is None else files
+    paths = (directory / names[1], directory / names[2])
     for path in paths:  # both first: neither is written where one is refused
+        path.parent.mkdir(parents=True, exist_ok=True)
         check_write_target(path)
     for pair, path in zip((1, 2), paths, strict=True):
         write_stereo(path, result.final[pair])

@@ -4,7 +4,7 @@ Live views of a stereo pair (or all three cameras) with the detected checkerboar
 drawn over them; a capture stores one simultaneous frame set (the recorder's
 snapshot) in the rig layout ``DIR/pair_N/cam_M/NNNNNN.jpg``; the calibration runs in
 a worker and its report (RMS, per-view errors, dropped views, baseline) is shown;
-only a passing result can be saved to the session (p1/p2_stereo.xml).
+only a passing result can be saved to the session (into the stereo files its calibration.xml names).
 
 Each capture says which cameras found the board. The captured views are listed in a strip
 (:class:`ViewStrip`: thumbnail, board marks, per-view RMS after calibrating; delete,
@@ -59,7 +59,6 @@ from handle_app.core.calibration.checkerboard import BoardSpec, detect_board
 from handle_app.core.calibration.report import pair_report, rig_report
 from handle_app.core.calibration.rig import (
     PAIR_CAMERAS,
-    STEREO_FILES,
     RigCalibrationResult,
     calibrate_rig,
     pair_folders,
@@ -71,7 +70,7 @@ from handle_app.core.calibration.stereo_pair import (
     write_pair_calibration,
 )
 from handle_app.core.calibration.view_capture import pair_view_counts, store_pair_views
-from handle_app.core.errors import CalibrationError, HandleError
+from handle_app.core.errors import HandleError
 from handle_app.core.imaging.decode import read_image
 from handle_app.core.progress import Steps
 from handle_app.core.synth.motions import Motion
@@ -511,13 +510,14 @@ class CalibrationTab(LiveTab):
         return self.workers.start(worker, on_success=done, on_finished=finished, on_cancelled=cancelled)
 
     def save(self, *, confirm: bool = False) -> bool:
-        """Write the passing result's p1/p2_stereo.xml into the open session and reload it (with
-        ``confirm``, ask first); the tab then says what was written."""
+        """Write the passing result into the stereo files the open session's calibration.xml
+        names and reload it (with ``confirm``, ask first); the tab then says what was written."""
         session, result = self.model.session, self.result
         if session is None or result is None or not confirm_session_write(self, session, "the calibration"):
             return False
         pairs = (1, 2) if isinstance(result, RigCalibrationResult) else self.result_pairs or self.pairs
-        files = [STEREO_FILES[p] for p in pairs]
+        targets = {p: session.calibration.index.pair(p).file for p in pairs}  # what calibration.xml names
+        files = list(targets.values())
         if confirm:
             answer = QMessageBox.question(
                 self,
@@ -529,11 +529,9 @@ class CalibrationTab(LiveTab):
                 return False
         try:
             if isinstance(result, RigCalibrationResult):
-                write_rig_calibration(session.path, result)
+                write_rig_calibration(session.path, result, files=targets)
             else:
-                if not result.ok:
-                    raise CalibrationError(result.failure())
-                write_pair_calibration(session.path / STEREO_FILES[pairs[0]], result)
+                write_pair_calibration(session.path / targets[pairs[0]], result)
             self.model.open(session.path)
         except HandleError as error:
             self.errors.report(error, title="Cannot save the calibration")
