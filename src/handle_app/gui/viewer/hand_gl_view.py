@@ -452,7 +452,9 @@ class HandGLView(QWidget):
         if len(palm) < 3:
             return
         GL.glEnable(GL.GL_BLEND)
-        GL.glBlendFunc(GL.GL_SRC_ALPHA, GL.GL_ONE_MINUS_SRC_ALPHA)
+        # colour blended, alpha kept at 1: the picture stays opaque (a translucent pixel whose colour
+        # exceeds its alpha is no valid premultiplied colour, and Qt's painting wrapped it to cyan)
+        GL.glBlendFuncSeparate(GL.GL_SRC_ALPHA, GL.GL_ONE_MINUS_SRC_ALPHA, GL.GL_ZERO, GL.GL_ONE)
         GL.glColor4f(*PALM_RGBA)
         GL.glBegin(GL.GL_TRIANGLE_FAN)
         for point in palm:
