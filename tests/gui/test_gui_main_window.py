@@ -151,17 +151,6 @@ def test_process_button_runs_the_core_in_a_worker(
     assert window.viewer.process_button.isEnabled()
 
 
-def test_export_without_the_core_function_says_so(
-    window: MainWindow, *, qtbot, processed: Path, dialogs, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    monkeypatch.setattr(session_actions, "EXPORT_MODULE", "handle_app.core.pipeline.no_such_export")
-    assert window.open_session(processed)
-    window.export_results(session_actions.ExportKind.CSV, tmp_path / "angles.csv")
-    qtbot.waitUntil(lambda: bool(dialogs), timeout=5000)
-    assert dialogs[0][1].startswith("CSV export is not in this build yet")
-    assert not (tmp_path / "angles.csv").exists()
-
-
 def test_screenshot_command_writes_a_png(tmp_path: Path, processed: Path) -> None:
     if not os.environ.get("DISPLAY"):
         pytest.skip("no X display (pytest-xvfb provides one)")

@@ -27,6 +27,7 @@ from PySide6.QtWidgets import (
 )
 
 from handle_app.core.errors import HandleError
+from handle_app.core.pipeline.runner import ProcessingSummary
 from handle_app.core.progress_eta import EtaEstimator, format_duration
 from handle_app.core.session import CalibrationSet, Session
 from handle_app.gui import session_actions
@@ -41,6 +42,7 @@ from handle_app.gui.viewer.viewer_tab import ViewerTab
 from handle_app.gui.workers import ErrorSink, WorkContext, Worker, WorkerPool
 
 if TYPE_CHECKING:
+    from handle_app.core.export import ExportReport
     from handle_app.gui.viewer import export_dialog
 
 MESSAGE_MS = 10_000
@@ -337,18 +339,18 @@ class MainWindow(QMainWindow):
                 return None
             overwrite = True
 
-        def work(context: WorkContext) -> Any:
+        def work(context: WorkContext) -> ProcessingSummary:
             return session_actions.process(
                 session, overwrite=overwrite, progress=context.progress, stop_requested=context.stop_requested
             )
 
-        def done(summary: Any) -> None:
+        def done(summary: ProcessingSummary) -> None:
             self.model.reload_outputs()
-            if getattr(summary, "kept_previous", False):
+            if summary.kept_previous:
                 self.show_message("processing cancelled; the earlier results were kept")
-            elif getattr(summary, "cancelled", False):
+            elif summary.cancelled:
                 self.show_message("processing cancelled; the frame sets done so far were kept")
-            elif summary is not None:
+            else:
                 self.show_message(f"processed {session.description.name}")
 
         return self._run(f"Processing {session.description.name}", work, done)
@@ -369,7 +371,7 @@ class MainWindow(QMainWindow):
                 return None
         target = Path(destination)
 
-        def work(context: WorkContext) -> Any:
+        def work(context: WorkContext) -> ExportReport | int:
             return session_actions.export(
                 session, target, kind, progress=context.progress, stop_requested=context.stop_requested
             )
@@ -406,7 +408,7 @@ class MainWindow(QMainWindow):
             return None
         from handle_app.gui.viewer.export_dialog import report_text  # noqa: PLC0415 (scipy, ezc3d: not at start-up)
 
-        def work(context: WorkContext) -> Any:
+        def work(context: WorkContext) -> ExportReport:
             return session_actions.export_session(
                 session,
                 request.fmt,
@@ -416,7 +418,7 @@ class MainWindow(QMainWindow):
                 stop_requested=context.stop_requested,
             )
 
-        def done(report: Any) -> None:
+        def done(report: ExportReport) -> None:
             if self.export_dialog is not None:
                 self.export_dialog.accept()  # the export is done: the report replaces the dialog
                 self.export_dialog = None

@@ -1,24 +1,23 @@
 """The core calls the GUI's long actions run in workers: processing and export.
 
-Plain Python (no Qt): each function takes the core's callbacks. Where the core
-function is not in this build yet, a :class:`HandleError` says so (the error sink
-shows it), so the button never pretends to work.
+Plain Python (no Qt): each function takes the core's callbacks and calls the core
+function directly. The export's modules are imported when an export runs (they load
+scipy and ezc3d, which the GUI does not need at start-up).
 """
 
 from __future__ import annotations
 
-import importlib
-from collections.abc import Callable
 from enum import StrEnum
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
-from handle_app.core.errors import HandleError
+from handle_app.core.pipeline.runner import ProcessingOptions, ProcessingSummary, process_session
+from handle_app.core.progress import ProgressCallback, StopRequested
 from handle_app.core.session import Session
-from handle_app.core.session.output_folder import is_result_name
+from handle_app.core.session.output_folder import result_count
 
-RUNNER_MODULE = "handle_app.core.pipeline.runner"
-EXPORT_MODULE = "handle_app.core.export"
+if TYPE_CHECKING:
+    from handle_app.core.export import ExportFormat, ExportOptions, ExportReport
 
 
 class ExportKind(StrEnum):
@@ -26,20 +25,6 @@ class ExportKind(StrEnum):
 
     CSV = "csv"  # joint angles per frame set
     XML = "xml"  # the per-frame output/NNNNNN.xml files
-
-
-EXPORT_FUNCTIONS = {ExportKind.CSV: "export_csv", ExportKind.XML: "export_configurations"}
-
-
-def _core_function(module_name: str, function_name: str, what: str) -> Callable[..., Any]:
-    try:
-        module = importlib.import_module(module_name)
-    except ImportError as exc:
-        raise HandleError(f"{what} is not in this build yet ({module_name}: {exc})") from None
-    function = getattr(module, function_name, None)
-    if function is None:
-        raise HandleError(f"{what} is not in this build yet ({module_name} has no {function_name}())")
-    return function
 
 
 def write_warning(session: Session, what: str) -> str | None:
@@ -51,8 +36,7 @@ def write_warning(session: Session, what: str) -> str | None:
             f"{session.description.name} is a sample session that comes with handle-app; saving "
             "changes it for the demo and the tests."
         )
-    output = session.output_folder
-    processed = sum(is_result_name(p.name) for p in output.iterdir()) if output.is_dir() else 0
+    processed = result_count(session.output_folder)
     if processed:
         reasons.append(
             f"Its {processed} results were made with the current files; they will show as stale "
@@ -67,17 +51,17 @@ def process(
     session: Session,
     *,
     overwrite: bool,
-    progress: Callable[[int, int], None],
-    stop_requested: Callable[[], bool],
-) -> Any:
+    progress: ProgressCallback,
+    stop_requested: StopRequested,
+) -> ProcessingSummary:
     """Process every frame set of ``session`` with the core pipeline; return its summary.
 
     Raises:
-        HandleError: the pipeline is not in this build, or the core's error.
+        HandleError: the core's error.
     """
-    run = _core_function(RUNNER_MODULE, "process_session", "the processing pipeline")
-    options_type = _core_function(RUNNER_MODULE, "ProcessingOptions", "the processing pipeline")
-    return run(session, options_type(overwrite=overwrite), progress=progress, stop_requested=stop_requested)
+    return process_session(
+        session, ProcessingOptions(overwrite=overwrite), progress=progress, stop_requested=stop_requested
+    )
 
 
 def export(
@@ -85,35 +69,39 @@ def export(
     destination: Path,
     kind: ExportKind,
     *,
-    progress: Callable[[int, int], None] | None = None,
-    stop_requested: Callable[[], bool] | None = None,
-) -> Any:
+    progress: ProgressCallback | None = None,
+    stop_requested: StopRequested | None = None,
+) -> ExportReport | int:
     """Export ``session``'s results to ``destination`` with the core's export function (it
-    reports its progress and, asked to stop, leaves no file of it behind).
+    reports its progress and, asked to stop, leaves no file of it behind): the CSV's
+    :class:`ExportReport`, or how many configuration files were copied.
 
     Raises:
-        HandleError: the export is not in this build, or the core's error.
+        HandleError: the core's error.
         CancelledError: the export was asked to stop.
     """
-    function = _core_function(EXPORT_MODULE, EXPORT_FUNCTIONS[kind], f"{kind.value.upper()} export")
-    return function(session, destination, progress=progress, stop_requested=stop_requested)
+    from handle_app.core.export import export_configurations, export_csv  # noqa: PLC0415 (scipy: not at start-up)
+
+    if kind is ExportKind.CSV:
+        return export_csv(session, destination, progress=progress, stop_requested=stop_requested)
+    return export_configurations(session, destination, progress=progress, stop_requested=stop_requested)
 
 
 def export_session(
     session: Session,
-    fmt: Any,
+    fmt: ExportFormat,
     destination: Path,
-    options: Any,
+    options: ExportOptions,
     *,
-    progress: Callable[[int, int], None],
-    stop_requested: Callable[[], bool],
-) -> Any:
-    """Export ``session`` as ``fmt`` (:class:`handle_app.core.export.ExportFormat`) with
-    ``options`` to ``destination``; the core's :class:`ExportReport`.
+    progress: ProgressCallback,
+    stop_requested: StopRequested,
+) -> ExportReport:
+    """Export ``session`` as ``fmt`` with ``options`` to ``destination``; the core's report.
 
     Raises:
-        HandleError: the export is not in this build, or the core's error.
+        HandleError: the core's error.
         CancelledError: ``stop_requested()`` said so before anything was written.
     """
-    function = _core_function(EXPORT_MODULE, "export_session", f"{str(fmt).upper()} export")
-    return function(session, fmt, destination, options, progress=progress, stop_requested=stop_requested)
+    from handle_app.core.export import export_session as export_format  # noqa: PLC0415 (scipy, ezc3d: not at start-up)
+
+    return export_format(session, fmt, destination, options, progress=progress, stop_requested=stop_requested)

@@ -8,7 +8,7 @@ from handle_app.core.errors import CancelledError, OutputTargetError, Processing
 from handle_app.core.progress import ProgressCallback, StopRequested
 from handle_app.core.session import Session
 from handle_app.core.session.output import OUTPUT_FOLDER
-from handle_app.core.session.output_folder import is_result_name
+from handle_app.core.session.output_folder import result_files
 from handle_app.core.session.xmlio import MAX_XML_BYTES, read_regular_file, write_bytes_atomic
 
 
@@ -35,7 +35,7 @@ def export_configurations(
             folder, ...) or not a folder.
     """
     output = session.output_folder
-    sources = sorted(p for p in output.iterdir() if is_result_name(p.name)) if output.is_dir() else []
+    sources = result_files(output)
     if not sources:
         raise ProcessingError(
             f"{session.path.name}: no output/ results to export; run `handle-app process` first"

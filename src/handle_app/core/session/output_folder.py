@@ -49,6 +49,20 @@ def is_result_name(name: str) -> bool:
     return bool(_RESULT_NAME.fullmatch(name))
 
 
+def result_files(output: Path) -> list[Path]:
+    """The results (files ``NNNNNN.xml``) in the ``output/`` folder ``output``, sorted; none
+    where there is no such folder."""
+    output = Path(output)
+    if not output.is_dir():
+        return []
+    return sorted(p for p in output.iterdir() if is_result_name(p.name) and p.is_file())
+
+
+def result_count(output: Path) -> int:
+    """How many results the ``output/`` folder ``output`` holds (0 where there is none)."""
+    return len(result_files(output))
+
+
 def is_tool_file(name: str) -> bool:
     """A file handle-app writes into ``output/``: a result, the manifest, the results
     index's cache or its temporary file (:mod:`handle_app.core.pipeline.results_index`)."""
