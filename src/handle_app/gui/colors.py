@@ -1,8 +1,8 @@
 """The one palette of the application: a colour per finger and per joint, used by every view.
 
 A finger's colour is the hue of its markers' colour in the session's
-``color_thresholds.xml`` (the middle of its hue ranges, on a circle: red's ranges
-wrap around 0), at a saturation and value that read well on screen; the joints of a
+``color_thresholds.xml`` (core's :meth:`MarkerColor.display_hue`, which the thresholds
+tab's swatches show too), at a saturation and value that read well on screen; the joints of a
 finger keep near its hue and get lighter and paler from the hand outwards
 (the first joint darkest, ``tip`` palest), so a joint has one colour in the plots, the camera overlays and
 the 3D view. The wrist (``ru`` and the fixture markers) is the wrist colour's hue,
@@ -13,7 +13,6 @@ finger stands in.
 from __future__ import annotations
 
 import colorsys
-import math
 from dataclasses import dataclass, field
 
 from handle_app.core.hand.anatomy import FINGERS, WRIST, WRIST_JOINT, Finger
@@ -44,18 +43,14 @@ HUE_SPREAD = 40.0
 """Degrees the hue turns from a finger's first joint to its last (joints stay apart in plots)."""
 
 
-def _mean_hue(thresholds: ColorThresholds, finger: Finger | None) -> float | None:
-    """Degrees: the circular mean of the middles of the colour's hue ranges, or None."""
+def _display_hue(thresholds: ColorThresholds, finger: Finger | None) -> float | None:
+    """Degrees: the colour's display hue (core's, on 0-180) of ``finger`` (None: the wrist's), or None."""
     try:
         color = thresholds.wrist_color if finger is None else thresholds.for_finger(finger)
     except KeyError:
         return None
-    if not color.ranges:
-        return None
-    angles = [math.radians((r.lower.hue + r.upper.hue) / 2.0 * 360.0 / HUE_MAX) for r in color.ranges]
-    x = sum(math.cos(a) for a in angles)
-    y = sum(math.sin(a) for a in angles)
-    return math.degrees(math.atan2(y, x)) % 360.0
+    hue = color.display_hue()
+    return None if hue is None else hue * 360.0 / HUE_MAX
 
 
 def _rgb(hue_deg: float, saturation: float, value: float) -> RGB:
@@ -75,10 +70,10 @@ class Palette:
         hues = dict(FALLBACK_HUES)
         if thresholds is not None:
             for finger in FINGERS:
-                hue = _mean_hue(thresholds, finger)
+                hue = _display_hue(thresholds, finger)
                 if hue is not None:
                     hues[finger.value] = hue
-            wrist = _mean_hue(thresholds, None)
+            wrist = _display_hue(thresholds, None)
             if wrist is not None:
                 hues[WRIST] = wrist
         return cls(hues)

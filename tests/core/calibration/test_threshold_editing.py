@@ -110,7 +110,24 @@ def test_a_swatch_has_its_colour_s_hue(thresholds: ColorThresholds) -> None:
     for color in thresholds.colors:
         b, g, r = swatch_bgr(color)
         hue = colorsys.rgb_to_hsv(r / 255, g / 255, b / 255)[0] * 180.0
-        assert any(hue_distance(hue, (x.lower.hue + x.upper.hue) / 2) < 2.0 for x in color.ranges), color.name
+        display = color.display_hue()
+        assert display is not None and hue_distance(hue, display) < 1.5, color.name
+
+
+def test_a_swatch_shows_the_hue_every_view_shows() -> None:
+    """Red's two ranges of unequal width: the swatch is red (not the middle of the wider range)."""
+    red = MarkerColor(
+        "red",
+        None,
+        [
+            HsvRange(HsvBound(0, 80, 80), HsvBound(6, 256, 256)),
+            HsvRange(HsvBound(160, 80, 80), HsvBound(180, 256, 256)),
+        ],
+    )
+    b, g, r = swatch_bgr(red)
+    hue = colorsys.rgb_to_hsv(r / 255, g / 255, b / 255)[0] * 180.0
+    display = red.display_hue()
+    assert display is not None and hue_distance(hue, display) < 1.5 and hue_distance(hue, 170.0) > 3.0
 
 
 def test_undo_redo_and_one_step_per_slider_drag() -> None:

@@ -201,11 +201,11 @@ def segment_colors(hsv: np.ndarray, thresholds: ColorThresholds) -> ColorSegment
 
 
 def swatch_bgr(color: MarkerColor) -> tuple[int, int, int]:
-    """A colour's display swatch: the hue in the middle of its widest range, bright and saturated."""
-    if not color.ranges:
+    """A colour's display swatch: its :meth:`~MarkerColor.display_hue`, bright and saturated (grey
+    without ranges)."""
+    hue = color.display_hue()
+    if hue is None:
         return (128, 128, 128)
-    widest = max(color.ranges, key=lambda r: r.upper.hue - r.lower.hue)
-    hue = (widest.lower.hue + min(widest.upper.hue, HUE_MAX)) / 2.0
     pixel = np.array([[[round(hue) % 180, 230, 240]]], dtype=np.uint8)
     b, g, r = cv2.cvtColor(pixel, cv2.COLOR_HSV2BGR)[0, 0]
     return (int(b), int(g), int(r))

@@ -7,6 +7,7 @@ bound inclusive and the upper bound exclusive.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -83,6 +84,16 @@ class MarkerColor:
     wrist: bool = False
     extras: XmlExtras = NO_EXTRAS
     thresholds_extras: XmlExtras = NO_EXTRAS
+
+    def display_hue(self) -> float | None:
+        """The hue (0-180) the colour is shown in, by every view: the circular mean of the
+        middles of its hue ranges (red's ranges either side of 0 give red); None without ranges."""
+        if not self.ranges:
+            return None
+        angles = [math.radians((r.lower.hue + r.upper.hue) / 2.0 * 360.0 / HUE_MAX) for r in self.ranges]
+        x, y = sum(math.cos(a) for a in angles), sum(math.sin(a) for a in angles)
+        hue = (math.degrees(math.atan2(y, x)) * HUE_MAX / 360.0) % HUE_MAX
+        return 0.0 if hue >= HUE_MAX else hue  # a hair below 0 rounds up to HUE_MAX
 
 
 @dataclass
