@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, TextIO
 from handle_app.cli.exit_codes import ExitCode
 from handle_app.cli.session_commands import stereo_parameters
 from handle_app.core.errors import BatchError
+from handle_app.core.progress import format_duration
 
 if TYPE_CHECKING:
     from handle_app.core.batch.batch import BatchProgress
@@ -79,7 +80,7 @@ class BatchProgressLine:
             return
         self._last = now
         eta = progress.eta_seconds
-        eta_text = "" if eta is None else f", ETA {int(eta // 60)}:{int(eta % 60):02d}"
+        eta_text = "" if eta is None else f", ETA {format_duration(eta)}"
         self.stream.write(
             f"\rbatch: sessions {progress.sessions_done}/{progress.sessions_total}, frame sets "
             f"{progress.frame_sets_done}/{progress.frame_sets_total}, {progress.rate:.1f}/s{eta_text}   "

@@ -1,7 +1,12 @@
 """How far a long job is and how long it has left: ``12 of 240 · about 0:34 left``.
 
-The estimate is the mean rate since the step began (done steps over elapsed time), so
-it settles as the step goes on; before the first step is done there is none.
+The one estimate of the time left (:class:`EtaEstimator`, used by processing,
+calibration, export, batch and the CLI) is the mean rate since the clock started,
+projected to the end, so it settles as the job goes on; before the first unit is done
+there is none. The clock starts when the estimator is made with ``started``, else at
+the first report (a job's start-up, such as starting worker processes, is then not
+counted against the rate); a report of fewer done than the first begins a new estimate.
+:func:`format_duration` writes durations as a clock reading.
 
 A job made of unequal steps (a calibration: detect the board in every image, then
 calibrate each pair, then check) counts them with :class:`Steps`: each step is worth
@@ -36,24 +41,45 @@ def format_duration(seconds: float) -> str:
     return f"{hours}:{minutes:02d}:{secs:02d}" if hours else f"{minutes}:{secs:02d}"
 
 
+def seconds_left(done: int, total: int, elapsed: float) -> float | None:
+    """Seconds left of ``total`` units after ``done`` took ``elapsed`` seconds, at that mean rate;
+    None before anything is done (or without a total)."""
+    if done <= 0 or total <= 0 or elapsed <= 0:
+        return None
+    return max(total - done, 0) * elapsed / done
+
+
 @dataclass
-class ProgressEstimate:
-    """The progress of one step started at ``started`` (``time.monotonic``)."""
+class EtaEstimator:
+    """Feed it (done, total) reports; it answers the seconds left.
 
-    started: float = field(default_factory=time.monotonic)
+    Attributes:
+        started: ``time.monotonic()`` when the job began with nothing done; None: the
+            first report starts the clock.
+    """
 
-    def remaining(self, done: int, total: int, *, now: float | None = None) -> float | None:
-        """Seconds left at the mean rate so far, or None before anything is done (or without a total)."""
-        if done <= 0 or total <= 0:
+    started: float | None = None
+    _start: tuple[float, int] | None = field(default=None, init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.started is not None:
+            self._start = (self.started, 0)
+
+    def update(self, done: int, total: int, now: float | None = None) -> float | None:
+        """Seconds left after ``done`` of ``total`` at ``now`` (default: the monotonic clock);
+        None until the rate is known."""
+        now = time.monotonic() if now is None else now
+        if self._start is None or done < self._start[1]:
+            self._start = (now, done)
             return None
-        elapsed = (time.monotonic() if now is None else now) - self.started
-        return max(0.0, elapsed / done * (total - done))
+        started, first = self._start
+        return seconds_left(done - first, total - first, now - started)
 
     def describe(self, done: int, total: int, *, now: float | None = None) -> str:
         """``12 of 240 · about 0:34 left`` (``12 of 240`` before an estimate exists)."""
         if total <= 0:
             return f"{done}"
-        left = self.remaining(done, total, now=now)
+        left = self.update(done, total, now=now)
         text = f"{done} of {total}"
         return text if left is None or done >= total else f"{text} · about {format_duration(left)} left"
 

@@ -28,7 +28,7 @@ from PySide6.QtWidgets import (
 
 from handle_app.core.errors import HandleError
 from handle_app.core.pipeline.runner import ProcessingSummary
-from handle_app.core.progress_eta import EtaEstimator, format_duration
+from handle_app.core.progress import EtaEstimator, format_duration
 from handle_app.core.session import CalibrationSet, Session
 from handle_app.gui import session_actions
 from handle_app.gui.calibration.calibration_tab import CalibrationTab

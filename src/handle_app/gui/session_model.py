@@ -29,7 +29,7 @@ from PySide6.QtCore import QObject, Signal
 from handle_app.core.errors import CalibrationError, HandleError, ImageError
 from handle_app.core.imaging.decode import read_image
 from handle_app.core.pipeline.results_index import ResultsIndex, refresh_results_index, session_trajectories
-from handle_app.core.progress_eta import EtaEstimator
+from handle_app.core.progress import EtaEstimator
 from handle_app.core.session import FrameSet, HandConfiguration, Session, SessionIssue, Severity
 from handle_app.core.session.session import StaleResults
 from handle_app.core.session.trajectories import SessionTrajectories, frame_set_times, session_frame_rate

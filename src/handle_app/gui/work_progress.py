@@ -3,7 +3,7 @@ left and Cancel.
 
 :class:`WorkProgress` follows one :class:`~handle_app.gui.workers.Worker` at a time: the
 worker's ``progress(done, total)`` fill the bar, its ``step`` names what runs, the time left
-is the core's estimate (:class:`~handle_app.core.progress_eta.EtaEstimator`); Cancel asks the
+is the core's estimate (:class:`~handle_app.core.progress.EtaEstimator`); Cancel asks the
 worker to stop at its next step boundary. It hides when the worker ends.
 """
 
@@ -14,7 +14,7 @@ import time
 from PySide6.QtCore import QTimer
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QProgressBar, QPushButton, QWidget
 
-from handle_app.core.progress_eta import EtaEstimator, format_duration
+from handle_app.core.progress import EtaEstimator, format_duration
 from handle_app.gui.workers import Worker
 
 TICK_MS = 500

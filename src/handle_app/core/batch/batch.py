@@ -35,6 +35,7 @@ from handle_app.core.batch.plan import PlannedSession, PlanStep, plan_session
 from handle_app.core.batch.report import BatchReport, SessionRow
 from handle_app.core.errors import BatchError, HandleError
 from handle_app.core.pipeline.runner import LOOKAHEAD_PER_WORKER, ProcessingOptions, process_session
+from handle_app.core.progress import seconds_left
 from handle_app.core.session import Session
 
 KEPT_FRAME_SETS = 200_000
@@ -98,9 +99,8 @@ class BatchProgress:
     @property
     def eta_seconds(self) -> float | None:
         """Seconds left at the rate so far (None before the first frame set)."""
-        if self.frame_sets_done <= 0:
-            return None
-        return max(self.frame_sets_total - self.frame_sets_done, 0) / self.rate
+        elapsed = max(time.perf_counter() - self.started, 1e-9)
+        return seconds_left(self.frame_sets_done, self.frame_sets_total, elapsed)
 
 
 ProgressCallback = Callable[[BatchProgress], None]

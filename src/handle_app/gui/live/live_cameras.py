@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from enum import StrEnum
@@ -37,7 +38,7 @@ from handle_app.core.capture.replay import replay_cameras
 from handle_app.core.capture.source import FrameSource
 from handle_app.core.errors import CaptureError, HandleError
 from handle_app.core.imaging.decode import yuyv_to_bgr
-from handle_app.core.progress import ProgressEstimate
+from handle_app.core.progress import EtaEstimator
 from handle_app.core.session import Session
 from handle_app.core.synth.motions import Motion
 from handle_app.gui.workers import WorkContext, Worker, WorkerPool
@@ -264,7 +265,7 @@ class LiveCameras(QObject):
             f"preparing the {choice.label}: rendering {first}" if rendering else f"opening the {choice.label}"
         )
         self._set_status(f"{title}…")
-        estimate = ProgressEstimate()
+        estimate = EtaEstimator(started=time.monotonic())
 
         def build(context: WorkContext) -> Any:
             try:
@@ -307,7 +308,7 @@ class LiveCameras(QObject):
 
     def _refine(self) -> None:
         """Render the whole loop while the preview plays, then switch to it."""
-        spec, estimate = self.spec, ProgressEstimate()
+        spec, estimate = self.spec, EtaEstimator(started=time.monotonic())
 
         def render(context: WorkContext) -> SyntheticLoop | None:
             try:
