@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 from pathlib import Path
@@ -12,6 +13,7 @@ from handle_app.cli.main import main
 from handle_app.core.capture.calibration import DEFAULT_CALIBRATION
 from handle_app.core.capture.camera_mapping import read_camera_mapping
 from handle_app.core.session import CalibrationSet, Session
+from handle_app.core.session.lock import session_lock
 
 
 @pytest.fixture(scope="module")
@@ -204,3 +206,19 @@ def test_repair_cuts_a_torn_frame_list_back(
     listed = len(Session.open(session).frames[2].frames)
     assert listed == len(Session.open(recorded).frames[2].frames) - 1
     assert f"{data}: {listed} frames listed" in capsys.readouterr().out
+
+
+def test_repair_waits_for_a_run_writing_the_session(
+    recorded: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    session = tmp_path / "torn"
+    shutil.copytree(recorded, session)
+    data = session / "cam_2" / "data.xml"
+    torn = data.read_bytes()[:-30]
+    data.write_bytes(torn)
+    with session_lock(session, doing="processed"):  # a `process` of it runs
+        assert main(["record", "--repair", str(session)]) == 2
+    error = capsys.readouterr().err
+    assert f"being processed by pid {os.getpid()} on host " in error and "try again when it ends" in error
+    assert data.read_bytes() == torn  # nothing was changed
+    assert main(["record", "--repair", str(session)]) == 0

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 from dataclasses import replace
 from pathlib import Path
@@ -17,6 +18,7 @@ from handle_app.core.calibration.stereo_pair import PairCalibrationResult
 from handle_app.core.capture.synthetic import SyntheticLoop
 from handle_app.core.session import CalibrationSet, Session
 from handle_app.core.session.calibration_index import StereoPairReference
+from handle_app.core.session.lock import session_lock
 from handle_app.core.synth.motions import Motion
 from handle_app.core.synth.sensor import bgr_to_yuyv
 from handle_app.gui.calibration.calibration_tab import CalibrationTab
@@ -314,3 +316,24 @@ def test_a_rig_is_saved_into_the_files_the_session_names(renamed_pairs_tab) -> N
     for p in (1, 2):
         np.testing.assert_allclose(reopened[p].T, before[p] + [3.0 * p, 0.0, 0.0])
     assert "saved left_pair.xml and right_pair.xml" in tab.capture_label.text()
+
+
+def test_a_save_while_the_session_is_processed_says_so_and_writes_nothing(
+    renamed_pairs_tab, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    tab, model = renamed_pairs_tab
+    session = model.session
+    shown: list[tuple[str, str]] = []
+    monkeypatch.setattr(
+        QMessageBox, "critical", staticmethod(lambda _p, title, text, *a: shown.append((title, text)))
+    )
+    before = (session.path / "left_pair.xml").read_bytes()
+    tab.result, tab.result_pairs = _moved(session, 1, 5.0), (1,)
+    with session_lock(session.path, doing="processed"):  # a `process` of the session runs
+        assert not tab.save()
+    assert len(shown) == 1 and shown[0][0] == "Cannot save the calibration"
+    assert f"being processed by pid {os.getpid()} on host " in shown[0][1]
+    assert "try again when it ends" in shown[0][1]
+    assert (session.path / "left_pair.xml").read_bytes() == before
+    assert tab.save()  # it ended
+    assert (session.path / "left_pair.xml").read_bytes() != before

@@ -130,13 +130,15 @@ def run_repair(path: Path) -> int:
     from handle_app.core.capture.frame_index import repair_frame_list  # noqa: PLC0415
     from handle_app.core.errors import SessionError  # noqa: PLC0415
     from handle_app.core.session import Session  # noqa: PLC0415
+    from handle_app.core.session.lock import session_lock  # noqa: PLC0415
     from handle_app.core.session.root import read_session_description  # noqa: PLC0415
 
     if not (path / "root.xml").is_file():
         raise SessionError(f"{path}: no root.xml; not a session folder")
-    for camera in read_session_description(path / "root.xml").cameras:
-        kept = repair_frame_list(path / camera.data)
-        print(f"{path / camera.data}: {kept} frames listed")
+    with session_lock(path, doing="repaired"):  # processing reads the frame lists
+        for camera in read_session_description(path / "root.xml").cameras:
+            kept = repair_frame_list(path / camera.data)
+            print(f"{path / camera.data}: {kept} frames listed")
     Session.open(path)
     return ExitCode.OK
 

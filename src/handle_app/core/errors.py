@@ -49,7 +49,20 @@ class SessionExistsError(SessionError):
 
 
 class SessionBusyError(SessionError):
-    """Another process is writing the session (it holds the session's lock)."""
+    """Another process is writing the session (it holds the session's lock).
+
+    Attributes:
+        pid, host: the holder's, where its lock file says (None where not).
+        doing: what it does ("processed", "written (the calibration)").
+    """
+
+    def __init__(
+        self, message: str, *, pid: int | None = None, host: str | None = None, doing: str = "written"
+    ) -> None:
+        super().__init__(message)
+        self.pid = pid
+        self.host = host
+        self.doing = doing
 
 
 class OutputTargetError(HandleError):

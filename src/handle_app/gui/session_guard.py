@@ -1,11 +1,25 @@
-"""Ask before a tab writes into the open session where that deserves a question."""
+"""Ask before a tab writes into the open session where that deserves a question, and hold the
+session's writer lock while it does (a ``process`` or ``batch`` of it may be running)."""
 
 from __future__ import annotations
+
+from contextlib import AbstractContextManager
 
 from PySide6.QtWidgets import QMessageBox, QWidget
 
 from handle_app.core.session import Session
+from handle_app.core.session.lock import session_lock
 from handle_app.gui import session_actions
+
+
+def session_writing(session: Session, what: str) -> AbstractContextManager[None]:
+    """The session's writer lock while ``what`` ("the calibration") is saved into it.
+
+    Raises:
+        SessionBusyError: another run holds it ("being processed by pid N on host H; try again
+            when it ends"); the tab shows it and writes nothing.
+    """
+    return session_lock(session.path, doing=f"written ({what})")
 
 
 def confirm_session_write(parent: QWidget, session: Session, what: str) -> bool:

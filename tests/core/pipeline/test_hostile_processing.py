@@ -162,7 +162,7 @@ def test_output_must_be_a_folder_of_the_session(kind: str, make_session, tmp_pat
 
 def test_one_writer_per_session(processed: Session) -> None:
     before = _results(processed)
-    busy = rf"process {os.getpid()} on .* is writing this session"
+    busy = rf"being written by pid {os.getpid()} on host .*; try again when it ends"
     with session_lock(processed.path), pytest.raises(SessionBusyError, match=busy):
         process_session(processed, ProcessingOptions(workers=1, overwrite=True))
     assert _results(processed) == before
@@ -182,7 +182,7 @@ def test_a_killed_writer_leaves_no_live_lock(processed: Session) -> None:
     process = subprocess.Popen([sys.executable, "-c", holder], stdout=subprocess.PIPE, text=True)
     try:
         assert process.stdout is not None and process.stdout.readline().strip() == "locked"
-        with pytest.raises(SessionBusyError, match=f"process {process.pid} "):
+        with pytest.raises(SessionBusyError, match=f"pid {process.pid} "):
             process_session(processed, ProcessingOptions(workers=1, overwrite=True))
     finally:
         process.send_signal(signal.SIGKILL)

@@ -32,6 +32,7 @@ from handle_app.core.imaging.segmentation import ImagingParameters
 from handle_app.core.pipeline.image_stage import FrameStage, ImageTask
 from handle_app.core.session import HandConfiguration, Session
 from handle_app.core.session.hand_dimensions import write_hand_dimensions
+from handle_app.core.session.lock import session_lock
 
 ProgressCallback = Callable[[int, int], None]
 
@@ -118,12 +119,14 @@ def write_measured_fixture(session: Session, measurement: FixtureMeasurement) ->
 
     Raises:
         ProcessingError: the measurement did not pass its checks.
+        SessionBusyError: a ``process`` or ``batch`` is writing the session (nothing written).
     """
     if not measurement.ok or measurement.fixture is None:
         raise ProcessingError(f"the fixture measurement failed and is not written: {measurement.reason}")
     calibration = session.calibration
     dims = dataclasses.replace(calibration.hand_dimensions, fixture=measurement.fixture)
-    write_hand_dimensions(session.path / calibration.index.hand_dimensions_file, dims)
+    with session_lock(session.path, doing="written (the measured fixture)"):
+        write_hand_dimensions(session.path / calibration.index.hand_dimensions_file, dims)
     calibration.hand_dimensions = dims
 
 

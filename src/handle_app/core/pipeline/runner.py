@@ -383,7 +383,7 @@ def process_session(
         raise ProcessingError(
             f"{session.path.name}: no frame sets to process{which} (the cameras' data.xml list no frames)"
         )
-    with session_lock(session.path, what="process it"):
+    with session_lock(session.path, doing="processed"):
         clean_leftovers(session.path)
         plan = _prepare_output(session, options, [fs.index for fs in frame_sets])
         index = ResultsIndexBuilder()

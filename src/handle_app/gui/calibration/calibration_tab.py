@@ -78,7 +78,7 @@ from handle_app.gui.calibration.view_strip import ViewStrip
 from handle_app.gui.live.live_cameras import CAMERAS, LoopProvider, SyntheticSpec, prerendered_loop
 from handle_app.gui.live.live_tab import LiveTab
 from handle_app.gui.live.live_view import LiveImageView
-from handle_app.gui.session_guard import confirm_session_write
+from handle_app.gui.session_guard import confirm_session_write, session_writing
 from handle_app.gui.session_model import SessionModel
 from handle_app.gui.work_progress import WorkProgress
 from handle_app.gui.workers import WorkContext, Worker, WorkerPool
@@ -528,10 +528,11 @@ class CalibrationTab(LiveTab):
             if answer != QMessageBox.StandardButton.Yes:
                 return False
         try:
-            if isinstance(result, RigCalibrationResult):
-                write_rig_calibration(session.path, result, files=targets)
-            else:
-                write_pair_calibration(session.path / targets[pairs[0]], result)
+            with session_writing(session, "the calibration"):
+                if isinstance(result, RigCalibrationResult):
+                    write_rig_calibration(session.path, result, files=targets)
+                else:
+                    write_pair_calibration(session.path / targets[pairs[0]], result)
             self.model.open(session.path)
         except HandleError as error:
             self.errors.report(error, title="Cannot save the calibration")

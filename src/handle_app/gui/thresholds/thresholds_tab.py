@@ -15,6 +15,7 @@ overlaps white; the list shows each colour's swatch and its samples taken.
 
 from __future__ import annotations
 
+from contextlib import nullcontext
 from pathlib import Path
 
 from PySide6.QtCore import QRect, Qt
@@ -41,7 +42,7 @@ from handle_app.core.synth.motions import Motion
 from handle_app.gui.live.live_cameras import CAMERAS, LoopProvider, SyntheticSpec, prerendered_loop
 from handle_app.gui.live.live_tab import LiveTab
 from handle_app.gui.live.live_view import LiveImageView
-from handle_app.gui.session_guard import confirm_session_write
+from handle_app.gui.session_guard import confirm_session_write, session_writing
 from handle_app.gui.session_model import SessionModel
 from handle_app.gui.thresholds.range_editor import RangeEditor
 from handle_app.gui.thresholds.threshold_model import ThresholdModel
@@ -277,15 +278,17 @@ class ThresholdsTab(LiveTab):
 
     def save(self, path: Path | None = None) -> bool:
         """Write the thresholds to ``path`` (default: the open session's file)."""
+        into = None  # the session saved into, whose writer lock the save holds
         if path is None:
-            session = self.model.session
-            if session is None:
+            into = self.model.session
+            if into is None:
                 return False
-            path = session.path / session.calibration.index.color_thresholds_file
-            if not confirm_session_write(self, session, "the thresholds"):
+            path = into.path / into.calibration.index.color_thresholds_file
+            if not confirm_session_write(self, into, "the thresholds"):
                 return False
         try:
-            self.thresholds.save(path)
+            with session_writing(into, "the thresholds") if into is not None else nullcontext():
+                self.thresholds.save(path)
         except HandleError as error:
             self.errors.report(error, title="Cannot save the thresholds")
             return False
