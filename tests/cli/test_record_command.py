@@ -194,14 +194,20 @@ def test_the_camera_mapping_is_saved_with_the_calibration(
     assert f"camera 1 ({devices[0]}), camera 2" in capsys.readouterr().err
 
 
+def _torn_copy(recorded: Path, folder: Path) -> tuple[Path, Path]:
+    """``recorded`` copied to ``folder/torn`` with camera 2's data.xml cut short (the last write
+    torn); the session and that file."""
+    session = folder / "torn"
+    shutil.copytree(recorded, session)
+    data = session / "cam_2" / "data.xml"
+    data.write_bytes(data.read_bytes()[:-30])
+    return session, data
+
+
 def test_repair_cuts_a_torn_frame_list_back(
     recorded: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    session = tmp_path / "torn"
-    shutil.copytree(recorded, session)
-    data = session / "cam_2" / "data.xml"
-    whole = data.read_bytes()
-    data.write_bytes(whole[: len(whole) - 30])  # the last write cut short
+    session, data = _torn_copy(recorded, tmp_path)
     assert main(["record", "--repair", str(session)]) == 0
     listed = len(Session.open(session).frames[2].frames)
     assert listed == len(Session.open(recorded).frames[2].frames) - 1
@@ -211,11 +217,8 @@ def test_repair_cuts_a_torn_frame_list_back(
 def test_repair_waits_for_a_run_writing_the_session(
     recorded: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    session = tmp_path / "torn"
-    shutil.copytree(recorded, session)
-    data = session / "cam_2" / "data.xml"
-    torn = data.read_bytes()[:-30]
-    data.write_bytes(torn)
+    session, data = _torn_copy(recorded, tmp_path)
+    torn = data.read_bytes()
     with session_lock(session, doing="processed"):  # a `process` of it runs
         assert main(["record", "--repair", str(session)]) == 2
     error = capsys.readouterr().err

@@ -54,11 +54,8 @@ def board_loop(n: int = 3, *, blank_camera: int | None = None) -> SyntheticLoop:
     return SyntheticLoop(np.stack(frames), "board")
 
 
-@pytest.fixture
-def setup(qtbot, monkeypatch: pytest.MonkeyPatch, tmp_path: Path):
-    shown: list[str] = []
-    monkeypatch.setattr(QMessageBox, "critical", staticmethod(lambda _p, _t, text, *a: shown.append(text)))
-    session = Session.create(tmp_path / "s", CalibrationSet.load(ROOT / "calibration_data" / "thesis_rig"))
+def _tab_on(session: Session) -> tuple[CalibrationTab, WorkerPool]:
+    """A calibration tab on ``session`` with the board loop as its cameras, and its workers."""
     model = SessionModel()
     model.set_session(session)
     pool = WorkerPool(ErrorSink())
@@ -68,6 +65,15 @@ def setup(qtbot, monkeypatch: pytest.MonkeyPatch, tmp_path: Path):
         loop_provider=lambda _s, _c: board_loop(),
         spec=SyntheticSpec(Motion.CHECKERBOARD, 3, 4.0),
     )
+    return tab, pool
+
+
+@pytest.fixture
+def setup(qtbot, monkeypatch: pytest.MonkeyPatch, tmp_path: Path):
+    shown: list[str] = []
+    monkeypatch.setattr(QMessageBox, "critical", staticmethod(lambda _p, _t, text, *a: shown.append(text)))
+    session = Session.create(tmp_path / "s", CalibrationSet.load(ROOT / "calibration_data" / "thesis_rig"))
+    tab, pool = _tab_on(session)
     tab.folder_edit.setText(str(tmp_path / "views"))
     tab.mode.setCurrentIndex(0)  # pair 1
     qtbot.addWidget(tab)
@@ -262,18 +268,9 @@ def renamed_pairs_tab(qtbot, tmp_path: Path):
         StereoPairReference(1, 1, 2, "left_pair.xml"),
         StereoPairReference(2, 2, 3, "right_pair.xml"),
     ]
-    session = Session.create(tmp_path / "s", calibration)
-    model = SessionModel()
-    model.set_session(session)
-    pool = WorkerPool(ErrorSink())
-    tab = CalibrationTab(
-        model,
-        pool,
-        loop_provider=lambda _s, _c: board_loop(),
-        spec=SyntheticSpec(Motion.CHECKERBOARD, 3, 4.0),
-    )
+    tab, pool = _tab_on(Session.create(tmp_path / "s", calibration))
     qtbot.addWidget(tab)
-    yield tab, model
+    yield tab, tab.model
     tab.shutdown()
     pool.wait()
 
