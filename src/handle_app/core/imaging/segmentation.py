@@ -19,9 +19,13 @@ A region of touching same-colour markers is split into its discs
 The image's own finger markers (the median area of those found, at least
 :data:`MIN_REFERENCE_MARKERS`) give the size one marker has in this image: where it is
 less than the filters reach, the image is segmented again with lighter filters
-(``scale_filters``); an elongated region of two such markers' area whose moments fit two
-touching discs is split into them; a solid elongated region of a third to one marker's
-area is a partly hidden or shaded marker (a crescent) and is used, unless it lies inside
+(``scale_filters``); where they are so small that a median pass wears some of them away
+(:data:`SMALLEST_FILTERED_RADIUS`; or where too few are found to tell and the camera's depth
+range allows such markers), it is segmented without the medians, and that is used where its
+markers are that small (the noise floor ``min_area`` still refuses specks); an elongated
+region of two such markers' area whose moments fit two touching discs is split into them;
+a solid elongated region of a third to one marker's area is a partly hidden or shaded
+marker (a crescent; of the wrist colour, a thumb marker) and is used, unless it lies inside
 a marker of another colour (a sliver on its rim).
 
 All of this runs only inside regions of interest (:mod:`~handle_app.core.imaging.roi`),
@@ -101,6 +105,14 @@ def _kernel(element: ClosingElement) -> np.ndarray:
 MIN_REFERENCE_MARKERS = 3
 """The least number of finger markers found in an image for their median area to tell
 two touching markers (a region of twice that area) from one partly hidden marker."""
+SMALLEST_FILTERED_RADIUS = 2.0
+"""The least radius of the image's finger markers, in median half-widths, that a median pass
+leaves whole: a pass keeps a pixel where most of its aperture is marker, so a marker of less
+than two half-widths in radius (at 640x480 and 880-1000 mm: 3-10 px) can be worn down to a
+speck the noise floor refuses (thumb and finger tips at 640x480 and 880 mm). Where the
+image's markers are smaller and some region was refused, the image is segmented without the
+medians; the noise floor then keeps specks out (on the independent rig at 880 mm this also
+gave the better centroids: 3D median 0.72 against 0.75 mm merging both)."""
 MARKER_SIZE_SPREAD = 1.33
 """How much larger or smaller than the image's median one finger marker may be (its depth
 differs from the others')."""
@@ -452,10 +464,11 @@ def _is_pair_of(area: float, reference: float | None) -> bool:
 def _is_partly_hidden(
     region: _Region, reference: float | None, whole: list[_Region], parameters: ImagingParameters
 ) -> bool:
-    """Whether an elongated finger-colour region is a marker partly hidden or shaded (a
-    crescent): solid (a ring around a marker is hollow), at least ``min_visible_share`` of
-    one of the image's finger markers (``reference`` pixels, their median) and not larger
-    than one, and its centroid outside every whole marker of another colour found (a
+    """Whether an elongated region is a marker partly hidden or shaded (a crescent; of the
+    wrist colour, a thumb marker: no larger than a finger marker, its kind then follows from
+    its size, :func:`_classify`): solid (a ring around a marker is hollow), at least
+    ``min_visible_share`` of one of the image's finger markers (``reference`` pixels, their
+    median) and not larger than one, and its centroid outside every whole marker of another colour found (a
     sliver of another colour on a marker's rim, thesis 5.2.6, lies inside that marker's
     disc; the visible part of a marker hidden behind another lies outside it)."""
     if reference is None or region.solidity < parameters.min_solidity:
@@ -502,7 +515,7 @@ def _classify(
                     region.pair, corner=(0.0, 0.0), color=region.color, solidity=region.solidity
                 )
             )
-        elif region.color != wrist_name and _is_partly_hidden(region, reference, whole, parameters):
+        elif _is_partly_hidden(region, reference, whole, parameters):
             by_color[region.color].append(region)
         else:
             detections.rejected.append(_rejected(region, RejectionReason.TOO_ECCENTRIC))
@@ -575,36 +588,76 @@ def detect_markers(
     detections = _detect(
         array, thresholds, camera=camera, parameters=parameters, sizes=sizes, roi=regions_of_interest_only
     )
-    scaled = _filters_for_markers(detections, thresholds, parameters) if parameters.scale_filters else None
+    if not parameters.scale_filters:
+        return detections
+    radius = _finger_marker_radius(detections, thresholds)
+    scaled = _filters_for_markers(radius, parameters)
     if scaled is not None:
         detections = _detect(
             array, thresholds, camera=camera, parameters=scaled, sizes=sizes, roi=regions_of_interest_only
         )
+    if _may_be_worn_away(radius, detections, scaled or parameters, sizes):
+        unfiltered = replace(parameters, median_passes=0, closing=_smallest_closing(), scale_filters=False)
+        retry = _detect(
+            array, thresholds, camera=camera, parameters=unfiltered, sizes=sizes, roi=regions_of_interest_only
+        )
+        small = SMALLEST_FILTERED_RADIUS * (parameters.median_size // 2)
+        retry_radius = _finger_marker_radius(retry, thresholds)
+        if retry_radius is not None and retry_radius < small:
+            return retry
     return detections
 
 
-def _filters_for_markers(
-    detections: CameraDetections, thresholds: ColorThresholds, parameters: ImagingParameters
-) -> ImagingParameters | None:
-    """Lighter filters where the image's finger markers are smaller than the filters reach,
-    None where they are not.
+def _smallest_closing() -> ClosingElement:
+    return min(ClosingElement, key=lambda element: element.radius)
 
-    Each median pass rounds a region's outline by its aperture's half width, the closing
-    by its element's radius; a marker whose radius is less than that is worn away or fused
-    with its neighbour. The markers' radius here is the median of the finger blobs found
-    (at least :data:`MIN_REFERENCE_MARKERS`); the medians keep as many passes, the closing
-    the element, as reach no farther than it.
-    """
+
+def _finger_marker_radius(detections: CameraDetections, thresholds: ColorThresholds) -> float | None:
+    """The radius (px) of the disc of the median area of the finger-colour blobs found, None where
+    fewer than :data:`MIN_REFERENCE_MARKERS` were found."""
     wrist = {c.name for c in thresholds.colors if c.wrist}
     areas = [b.area for name, blobs in detections.blobs.items() if name not in wrist for b in blobs]
     if len(areas) < MIN_REFERENCE_MARKERS:
         return None
-    radius = math.sqrt(float(np.median(areas)) / math.pi)
+    return math.sqrt(float(np.median(areas)) / math.pi)
+
+
+def _may_be_worn_away(
+    radius: float | None, detections: CameraDetections, used: ImagingParameters, sizes: MarkerSizes | None
+) -> bool:
+    """Whether the medians of ``used`` may have worn away markers of this image (found
+    ``detections``, their finger markers' ``radius`` px): they are smaller than
+    :data:`SMALLEST_FILTERED_RADIUS` half-widths and some region was refused, or too few were
+    found to tell and the camera's finger markers can be that small at the far end of its
+    depth range (:class:`~handle_app.core.imaging.marker_sizes.MarkerSizes`; unknown sizes:
+    they can)."""
+    if used.median_passes == 0:
+        return False
+    least = SMALLEST_FILTERED_RADIUS * (used.median_size // 2)
+    if radius is not None:
+        return radius < least and bool(detections.rejected)
+    if sizes is None:
+        return True
+    return bool(sizes.radius_px(MarkerKind.FINGER, sizes.depth_range_mm[1]) < least)
+
+
+def _filters_for_markers(radius: float | None, parameters: ImagingParameters) -> ImagingParameters | None:
+    """Lighter filters where the image's finger markers (``radius``: px, from
+    :func:`_finger_marker_radius`) are smaller than the filters reach, None where they are not
+    (or their size is not known).
+
+    Each median pass rounds a region's outline by its aperture's half width, the closing
+    by its element's radius; a marker whose radius is less than that is worn away or fused
+    with its neighbour. The medians keep as many passes, the closing the element, as reach
+    no farther than the markers' radius.
+    """
+    if radius is None:
+        return None
     step = parameters.median_size // 2
     passes = min(parameters.median_passes, int(radius // step))
     closing = parameters.closing
     if closing.radius > radius:
-        closing = min(ClosingElement, key=lambda element: element.radius)
+        closing = _smallest_closing()
     if passes == parameters.median_passes and closing is parameters.closing:
         return None
     return replace(parameters, median_passes=passes, closing=closing, scale_filters=False)
