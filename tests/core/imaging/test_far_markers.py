@@ -14,6 +14,7 @@ import cv2
 import numpy as np
 import pytest
 
+from handle_app.core.errors import HandleError
 from handle_app.core.hand.anatomy import Finger
 from handle_app.core.imaging.blobs import CameraDetections, MarkerKind
 from handle_app.core.imaging.marker_sizes import MarkerSizes
@@ -108,11 +109,11 @@ def test_far_markers_are_kept(depth_mm: float, with_sizes: bool) -> None:
 
 
 def test_specks_of_a_marker_colour_are_refused() -> None:
-    """Specks of 1-3 px of pure marker colour beside far markers stay noise: without the
-    medians they reach the regions, and the noise floor refuses them."""
+    """Specks of 1-2 px (a point, a segment) of pure marker colour beside far markers stay
+    noise: without the medians they reach the regions, and the noise floor refuses them."""
     discs = _grid(1.8, 3)
     image = _draw(discs, 3)
-    specks = [(26, 28, 1), (50, 58, 2), (74, 28, 3), (98, 58, 1), (122, 28, 2), (146, 58, 3)]
+    specks = [(26, 28, 1), (50, 58, 2), (74, 28, 1), (98, 58, 2), (122, 28, 1), (146, 58, 2)]
     for x, y, pixels in specks:  # between the markers' rows and columns
         for k in range(pixels):
             image[y + k // 2, x + k % 2] = (40, 200, 40) if x % 48 == 26 else (30, 210, 220)
@@ -120,6 +121,11 @@ def test_specks_of_a_marker_colour_are_refused() -> None:
     for x, y, _ in specks:
         assert not any(np.hypot(*(b.centroid - (x, y))) < 3.0 for bs in det.blobs.values() for b in bs)
     assert det.count() == len(discs)
+
+
+def test_unfiltered_floor_is_checked() -> None:
+    with pytest.raises(HandleError, match="min area unfiltered"):
+        ImagingParameters(min_area=4.0, min_area_unfiltered=5.0)
 
 
 def test_near_markers_keep_the_thesis_filters() -> None:

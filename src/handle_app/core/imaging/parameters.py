@@ -6,7 +6,10 @@ the camera's K, the marker diameters of hand_dimensions.xml and the rig's workin
 volume), never from a fixed focal length or depth range.
 
 - ``min_area`` (4 px) is the noise floor: after two 3 x 3 medians a region of fewer
-  pixels is noise or an unusable sliver, whatever the camera.
+  pixels is noise or an unusable sliver, whatever the camera. Where the image's markers are
+  so small that the medians wear them away and it is segmented without them
+  (:data:`~handle_app.core.imaging.segmentation.SMALLEST_FILTERED_RADIUS`), the floor is
+  ``min_area_unfiltered`` (3 px).
 - A marker may show as little as ``min_visible_share`` (a third) of its area at the
   far end of the depth range (partly hidden, its dark edge below the value threshold)
   and as much as ``area_tolerance`` (1.5) times its area at the near end (blur and
@@ -59,6 +62,12 @@ class ImagingParameters:
             below it the region is a ring, such as red pixels around an orange marker's
             perimeter (thesis 5.2.6), and is rejected as hollow.
         min_area: the noise floor: smaller regions are rejected as too small, pixels.
+        min_area_unfiltered: the noise floor without medians (``median_passes`` 0, as where
+            markers so small that the medians wear them away are segmented without them,
+            ``scale_filters``; a disc split off a merged region keeps ``min_area``): three pixels is the
+            least region with an extent in both axes (one or two are a point or a segment,
+            what noise and JPEG ringing leave); at 640x480 and 1000 mm a marker's core above
+            the thresholds is often just that.
         min_visible_share, area_tolerance: the least share of a marker's far area that
             is still a marker, and the most as a multiple of its near area.
         split_merged: split regions of touching same-colour markers into their discs.
@@ -77,6 +86,7 @@ class ImagingParameters:
     max_eccentricity: float = 3.0
     min_solidity: float = 0.8
     min_area: float = 4.0
+    min_area_unfiltered: float = 3.0
     min_visible_share: float = 1.0 / 3.0
     area_tolerance: float = 1.5
     split_merged: bool = True
@@ -99,6 +109,11 @@ class ImagingParameters:
             raise HandleError(f"imaging: min solidity must be within 0-1, is {self.min_solidity}")
         if not self.min_area >= 0:
             raise HandleError(f"imaging: min area must not be negative, is {self.min_area}")
+        if not 0 <= self.min_area_unfiltered <= self.min_area:
+            raise HandleError(
+                f"imaging: min area unfiltered must be within 0 and min area ({self.min_area}), "
+                f"is {self.min_area_unfiltered}"
+            )
         if not 0.0 < self.min_visible_share <= 1.0:
             raise HandleError(f"imaging: min visible share must be within 0-1, is {self.min_visible_share}")
         if not self.area_tolerance >= 1.0:

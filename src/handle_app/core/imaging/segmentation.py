@@ -22,8 +22,8 @@ less than the filters reach, the image is segmented again with lighter filters
 (``scale_filters``); where they are so small that a median pass wears some of them away
 (:data:`SMALLEST_FILTERED_RADIUS`; or where too few are found to tell and the camera's depth
 range allows such markers), it is segmented without the medians, and that is used where its
-markers are that small (the noise floor ``min_area`` still refuses specks); an elongated
-region of two such markers' area whose moments fit two touching discs is split into them;
+markers are that small (the noise floor ``min_area_unfiltered`` still refuses specks); an
+elongated region of two such markers' area whose moments fit two touching discs is split into them;
 a solid elongated region of a third to one marker's area is a partly hidden or shaded
 marker (a crescent; of the wrist colour, a thumb marker) and is used, unless it lies inside
 a marker of another colour (a sliver on its rim).
@@ -111,8 +111,9 @@ leaves whole: a pass keeps a pixel where most of its aperture is marker, so a ma
 than two half-widths in radius (at 640x480 and 880-1000 mm: 3-10 px) can be worn down to a
 speck the noise floor refuses (thumb and finger tips at 640x480 and 880 mm). Where the
 image's markers are smaller and some region was refused, the image is segmented without the
-medians; the noise floor then keeps specks out (on the independent rig at 880 mm this also
-gave the better centroids: 3D median 0.72 against 0.75 mm merging both)."""
+medians; the noise floor ``min_area_unfiltered`` then keeps specks out (on the independent
+rig at 880 mm this also gave better centroids than adding its markers to the filtered
+image's: 3D median 0.72 against 0.75 mm)."""
 MARKER_SIZE_SPREAD = 1.33
 """How much larger or smaller than the image's median one finger marker may be (its depth
 differs from the others')."""
@@ -496,9 +497,11 @@ def _classify(
     wrist_name = next((c.name for c in thresholds.colors if c.wrist), None)
     by_color: dict[str, list[_Region]] = {c.name: [] for c in thresholds.colors}
     elongated: list[_Region] = []
+    # the noise floor (a disc split off a merged region keeps ``min_area``, _split_limits)
+    floor = parameters.min_area if parameters.median_passes else parameters.min_area_unfiltered
     for region in regions:
         m = region.moments
-        if m.area < parameters.min_area:
+        if m.area < floor:
             detections.rejected.append(_rejected(region, RejectionReason.TOO_SMALL))
         elif m.eccentricity > parameters.max_eccentricity:
             elongated.append(region)  # two touching markers, one partly hidden, or a sliver
