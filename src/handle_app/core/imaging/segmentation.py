@@ -594,12 +594,9 @@ def detect_markers(
     if not parameters.scale_filters:
         return detections
     radius = _finger_marker_radius(detections, thresholds)
-    scaled = _filters_for_markers(radius, parameters)
-    if scaled is not None:
-        detections = _detect(
-            array, thresholds, camera=camera, parameters=scaled, sizes=sizes, roi=regions_of_interest_only
-        )
-    if _may_be_worn_away(radius, detections, scaled or parameters, sizes):
+    # first without the medians where they may have worn markers away: where the markers are
+    # that small, the lighter filters would too
+    if _may_be_worn_away(radius, detections, parameters, sizes):
         unfiltered = replace(parameters, median_passes=0, closing=_smallest_closing(), scale_filters=False)
         retry = _detect(
             array, thresholds, camera=camera, parameters=unfiltered, sizes=sizes, roi=regions_of_interest_only
@@ -608,6 +605,11 @@ def detect_markers(
         retry_radius = _finger_marker_radius(retry, thresholds)
         if retry_radius is not None and retry_radius < small:
             return retry
+    scaled = _filters_for_markers(radius, parameters)
+    if scaled is not None:
+        detections = _detect(
+            array, thresholds, camera=camera, parameters=scaled, sizes=sizes, roi=regions_of_interest_only
+        )
     return detections
 
 
