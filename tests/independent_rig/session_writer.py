@@ -60,6 +60,7 @@ SCENARIOS = {
         Scenario("vga-600-inclined-isosceles", Sensor.VGA, 600.0, "pinch", "isosceles", roll_deg=30.0),
         Scenario("vga-430-flat-isosceles", Sensor.VGA, 430.0, "spread", "isosceles"),
         Scenario("vga-880-flat-scalene", Sensor.VGA, 880.0, "flat", "scalene"),
+        Scenario("vga-1000-flat-scalene", Sensor.VGA, 1000.0, "flat", "scalene"),  # the far end
         Scenario("vga-600-flat-format-triangle", Sensor.VGA, 600.0, "flat", "format-example"),
         Scenario("vga-600-flat-scalene-measured", Sensor.VGA, 600.0, "flat", "scalene", write_fixture=True),
         Scenario("vga-600-flat-scalene-left", Sensor.VGA, 600.0, "flat", "scalene", left=True),

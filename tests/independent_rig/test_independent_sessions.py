@@ -100,3 +100,10 @@ def test_fist_meets_the_goals(tmp_path: Path) -> None:
     39 % labelled, base frame in 5 of 10 frame sets (pair (2, 3) could not match w2; every PIP
     left unlabelled as "2 labellings fit about equally well"); h-labels: 97 %, 10 of 10."""
     _assert_goals("vga-600-fist-isosceles", tmp_path, frame_sets=10)
+
+
+def test_far_hand_meets_the_goals(tmp_path: Path) -> None:
+    """The hand at 880 mm on 640x480 cameras: finger and thumb tips are 3-10 px regions. Main
+    e4a21a4: 92 % labelled, tips refused as too small after the two medians (1-3 px left of
+    them); h-far: 100 %, segmented without the medians where they wear markers away."""
+    _assert_goals("vga-880-flat-scalene", tmp_path, frame_sets=10)
