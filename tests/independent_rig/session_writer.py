@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import sys
+import zlib
 from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
@@ -45,7 +46,7 @@ class Scenario:
     frame_sets: int = 10
     write_fixture: bool = False
     left: bool = False  # a left hand: the right one's mirror image (hand.left_hand)
-    seed: int | None = None  # of the sensor noise; None: from the name (per process, str hashes vary)
+    seed: int | None = None  # of the sensor noise; None: from the name (CRC-32: the same in every run)
 
 
 SCENARIOS = {
@@ -318,7 +319,7 @@ def write_session(out: Path, sc: Scenario, log: bool = False) -> Path:
     write_hand_dimensions(folder / "hand_dimensions.xml", fixture if sc.write_fixture else None)
     rays = rig_rays(sc.sensor, 2)  # 4 samples per pixel
     write_color_thresholds(folder / "color_thresholds.xml", calibrate_thresholds(rig, rays[1]))
-    rng = np.random.default_rng(sc.seed if sc.seed is not None else abs(hash(sc.name)) % (2**32))
+    rng = np.random.default_rng(sc.seed if sc.seed is not None else zlib.crc32(sc.name.encode()))
     t0 = 1765620000.0
     data_roots = [etree.Element("data", camera=str(cam.number)) for cam in rig.cameras]
     truth_frames = []

@@ -64,7 +64,9 @@ def _draw(discs: list[tuple[float, float, float, tuple[float, float, float]]], s
         ".jpg", np.clip(np.round(image), 0, 255).astype(np.uint8), [cv2.IMWRITE_JPEG_QUALITY, 90]
     )
     assert ok
-    return cv2.imdecode(data, cv2.IMREAD_COLOR)
+    decoded = cv2.imdecode(data, cv2.IMREAD_COLOR)
+    assert decoded is not None
+    return decoded
 
 
 def _grid(radius: float, seed: int) -> list[tuple[float, float, float, tuple[float, float, float]]]:
