@@ -296,3 +296,50 @@ def test_a_view_of_two_markers_as_one_region_is_left_out_of_the_three_view_point
             errors.append(min(np.linalg.norm(p.position - first), np.linalg.norm(p.position - second)))
             assert sorted(p.blobs) == [1, 2], p.blobs
     assert max(errors) < 0.05
+
+
+def _union_region(rig: StereoRig, camera: int, centres: list[np.ndarray], radius_mm: float) -> Blob:
+    """The one region camera ``camera`` sees of spheres of ``radius_mm`` at ``centres``
+    (mm, reference frame) whose images overlap: the union of their discs, rasterised
+    (its centroid and area; the oracle, independent of processing's closed form)."""
+    view = rig.view(camera)
+    pixels = view.pixels(np.array(centres))
+    radii = [view.K[0, 0] * radius_mm / (view.ref2cam[2, :3] @ c + view.ref2cam[2, 3]) for c in centres]
+    step = 0.05
+    low, high = pixels.min(axis=0) - max(radii), pixels.max(axis=0) + max(radii)
+    xs, ys = np.meshgrid(np.arange(low[0], high[0], step), np.arange(low[1], high[1], step))
+    grid = np.column_stack([xs.ravel(), ys.ravel()]) + step / 2
+    inside = np.any([np.hypot(*(grid - p).T) < r for p, r in zip(pixels, radii, strict=True)], axis=0)
+    return Blob(grid[inside].mean(axis=0), inside.sum() * step**2, 1.0, "yellow", MarkerKind.WRIST)
+
+
+def test_a_marker_placed_from_regions_it_shares_lies_where_its_own_discs_are(rig: StereoRig) -> None:
+    """The fist's wrist fixture again, every blob one 7.5 mm sphere's image at its depth:
+    camera 1 sees w2 and w3 as one region, camera 3 w1 and w3, so pair (1, 3) places w3
+    from two regions whose centroids lie pixels towards the other markers. Each region is
+    the union of two discs; with w1 and w2 placed by their clean pairs, w3's own disc in
+    each is solved back, and w3 lies within 0.5 mm (main aff9046: 3-4 mm off in every
+    frame set, as in the independent rig's vga-600-fist-isosceles)."""
+    rng = np.random.default_rng(7)
+    for k in range(10):
+        centre = np.array([-15.0 + 3.0 * k, 90.0 - k, 565.0 + k])
+        offsets = np.array([[-24.0, 0.0, 8.0], [24.0, 0.0, 8.0 + 0.5 * k], [0.0, 0.0, -22.0]])
+        w1, w2, w3 = centre + offsets
+        detections, truth = film([ScenePoint(p, "yellow", MarkerKind.WRIST) for p in (w1, w2, w3)], rng=rng)
+        for (camera, _, index), n in truth.items():
+            blob = detections[camera].blobs["yellow"][index]
+            size = _union_region(rig, camera, [(w1, w2, w3)[n]], 7.5)
+            detections[camera].blobs["yellow"][index] = Blob(
+                blob.centroid, size.area, 1.0, "yellow", blob.kind
+            )
+        for camera, first, second, pair in ((1, 1, 2, (w2, w3)), (3, 0, 2, (w1, w3))):
+            blobs = detections[camera].blobs["yellow"]
+            kept = [b for i, b in enumerate(blobs) if i not in (first, second)]
+            detections[camera].blobs["yellow"] = [*kept, _union_region(rig, camera, list(pair), 7.5)]
+        result = reconstruct(detections, rig, marker_radii_mm=(3.0, 7.5))
+        errors = [min(np.linalg.norm(p.position - m) for p in result.points) for m in (w1, w2, w3)]
+        assert max(errors) < 0.5, (
+            k,
+            np.round(errors, 2),
+            [(p.position.round(1), p.blobs) for p in result.points],
+        )

@@ -24,7 +24,11 @@ rectified pair, thesis 3.4-3.6), the third camera as referee. Then, by
   where its reprojection RMS
   stays within ``three_view_tolerance_px`` (else its best pair's point is kept); a
   marker two cameras see is that pair's point. Any two cameras suffice: camera 2 is
-  not needed.
+  not needed. Last, a point whose blob in a camera is larger than one marker at its
+  depth, with another point of its colour projecting inside it (two markers seen as one
+  region, e.g. the outer pair's view of the fist's wrist fixture), is placed again from
+  the centre of its own disc in that region
+  (:mod:`handle_app.core.stereo.overlapping_discs`).
 - ``THESIS_PAIRS``: pairs (1, 2) and (2, 3) only, merged by the per-axis thresholds
   (:mod:`handle_app.core.stereo.merge`, thesis 3.6): without camera 2 a frame set
   yields no points.
@@ -56,9 +60,10 @@ from handle_app.core.stereo.correspondence import (
 )
 from handle_app.core.stereo.merge import MergeSide, merge_options, partners_of
 from handle_app.core.stereo.multiview import refine_points, undistorted
+from handle_app.core.stereo.overlapping_discs import target_centre
 from handle_app.core.stereo.parameters import PairScheme, StereoParameters
 from handle_app.core.stereo.points import MarkerPoint, StereoResult, marker_point
-from handle_app.core.stereo.rig import CAMERAS, OUTER_PAIR, RIG_PAIRS, StereoRig
+from handle_app.core.stereo.rig import CAMERAS, OUTER_PAIR, RIG_PAIRS, CameraView, StereoRig
 from handle_app.core.stereo.tracks import Track, build_tracks
 from handle_app.core.stereo.working_volume import WorkingVolume, rig_volume
 
@@ -66,6 +71,12 @@ MERGED_RADIUS_RATIO = 1.2
 """A three-camera marker's blob more than this many times as large in radius (1.44 times
 in area) as one marker at its depth and as the smaller of its other two cameras' blobs
 (each measured so) is taken for two markers seen as one region (two touching discs: twice the area)."""
+
+SHARED_RADIUS_RATIO = 1.1
+"""A point's blob more than this many times as large in radius (1.21 times in area) as
+one marker at the point's depth, with another point of its colour projecting inside it,
+is taken for a region the two share (``_separated``): two discs overlapping by up to
+about half a radius make a region so much larger than one."""
 
 
 def check_detections(detections: Mapping[int, CameraDetections], rig: StereoRig) -> None:
@@ -410,8 +421,95 @@ def _all_camera_result(
             continue
         pair, k = min(track.members, key=lambda member: float(choices[member[0]].costs[member[1]]))
         points.append(result.per_pair[pair][k])
-    result.points = points
+    result.points = _separated(rig, tables, points, marker_radii_mm)
     return result
+
+
+def _separated(
+    rig: StereoRig,
+    tables: Mapping[int, BlobTable],
+    points: list[MarkerPoint],
+    marker_radii_mm: tuple[float, float] | None,
+) -> list[MarkerPoint]:
+    """``points``, each whose blob in a camera holds another marker as well placed again
+    from where its own disc lies in that region (:func:`target_centre`).
+
+    A point's blob is taken for a region it shares with another point of its colour
+    where the blob's radius exceeds :data:`SHARED_RADIUS_RATIO` times one marker's at
+    the point's depth and the other point (seen by other cameras, or matched to the same
+    blob) projects inside the blob's equivalent disc: its centroid lies between the two
+    markers, and that camera's observation of the point becomes the centre of its own
+    disc in the union of both (their radii from the calibration and the marker sizes).
+    """
+    if marker_radii_mm is None or len(points) < 2:
+        return points
+    out = list(points)
+    for n, point in enumerate(points):
+        if len(point.blobs) < 2:
+            continue
+        corrected: dict[int, np.ndarray] = {}
+        for camera, blob in point.blobs.items():
+            table, view = tables[camera], rig.view(camera)
+            focal = 0.5 * (view.K[0, 0] + view.K[1, 1])
+            radius = float(table.radii[table.starts[point.color] + blob])
+            own = (
+                focal * _sphere_radius(point.kind, marker_radii_mm) / max(_depth(view, point.position), 1e-6)
+            )
+            if radius <= SHARED_RADIUS_RATIO * own:
+                continue
+            centroid = np.asarray(table.by_color[point.color][blob], dtype=np.float64)
+            others = [
+                q
+                for m, q in enumerate(points)
+                if m != n and q.color == point.color and q.blobs.get(camera, blob) == blob
+            ]
+            if not others:
+                continue
+            projected = view.pixels(np.array([q.position for q in others]))
+            gaps = np.hypot(*(projected - centroid).T)
+            nearest = int(np.argmin(gaps))
+            if gaps[nearest] >= radius:
+                continue
+            other = others[nearest]
+            other_radius = (
+                focal * _sphere_radius(other.kind, marker_radii_mm) / max(_depth(view, other.position), 1e-6)
+            )
+            corrected[camera] = target_centre(centroid, own, projected[nearest], other_radius)
+        if corrected:
+            out[n] = _placed_again(rig, tables, point, corrected)
+    return out
+
+
+def _sphere_radius(kind: MarkerKind, marker_radii_mm: tuple[float, float]) -> float:
+    """The sphere radius (mm) of a marker of ``kind``: (finger, wrist) radii."""
+    return marker_radii_mm[1] if kind is MarkerKind.WRIST else marker_radii_mm[0]
+
+
+def _depth(view: CameraView, position: np.ndarray) -> float:
+    """The depth (mm) of a reference-frame point (3,) in ``view``'s camera frame."""
+    return float(view.ref2cam[2, :3] @ position + view.ref2cam[2, 3])
+
+
+def _placed_again(
+    rig: StereoRig, tables: Mapping[int, BlobTable], point: MarkerPoint, corrected: Mapping[int, np.ndarray]
+) -> MarkerPoint:
+    """``point`` refined over its cameras, with ``corrected`` (camera -> (2,) px) in place
+    of those cameras' blob centroids; its reprojection RMS over the same observations."""
+    cameras = sorted(point.blobs)
+    views = [rig.view(camera) for camera in cameras]
+    observed = [
+        np.asarray(
+            corrected.get(camera, tables[camera].by_color[point.color][point.blobs[camera]]), dtype=np.float64
+        ).reshape(1, 2)
+        for camera in cameras
+    ]
+    position = refine_points(
+        point.position.reshape(1, 3), views, [undistorted(v, o) for v, o in zip(views, observed, strict=True)]
+    )
+    squares = sum(float(np.sum((v.pixels(position) - o) ** 2)) for v, o in zip(views, observed, strict=True))
+    return marker_point(
+        position[0], point.color, point.kind, point.pairs, math.sqrt(squares / len(views)), point.blobs
+    )
 
 
 def _merged_view(
