@@ -78,6 +78,12 @@ one marker at the point's depth, with another point of its colour projecting ins
 is taken for a region the two share (``_separated``): two discs overlapping by up to
 about half a radius make a region so much larger than one."""
 
+SHARED_MIN_RADIUS_PX = 4.0
+"""No marker imaged smaller than this radius (px) is taken for sharing a region
+(``_separated``): the segmentation's edge, uncertain by about half a pixel, changes a
+disc's area by about one over its radius, as much as a second marker's part would at a
+few pixels, and the two-disc model no longer says where the marker's centre is."""
+
 
 def check_detections(detections: Mapping[int, CameraDetections], rig: StereoRig) -> None:
     """Refuse detections the rig cannot use, naming the camera and blob.
@@ -436,8 +442,9 @@ def _separated(
 
     A point's blob is taken for a region it shares with another point of its colour
     where the blob's radius exceeds :data:`SHARED_RADIUS_RATIO` times one marker's at
-    the point's depth and the other point (seen by other cameras, or matched to the same
-    blob) projects inside the blob's equivalent disc: its centroid lies between the two
+    the point's depth (one at least :data:`SHARED_MIN_RADIUS_PX`) and the other point
+    (seen by other cameras, or matched to the same blob) projects inside the blob's
+    equivalent disc: its centroid lies between the two
     markers, and that camera's observation of the point becomes the centre of its own
     disc in the union of both (their radii from the calibration and the marker sizes).
     """
@@ -455,7 +462,7 @@ def _separated(
             own = (
                 focal * _sphere_radius(point.kind, marker_radii_mm) / max(_depth(view, point.position), 1e-6)
             )
-            if radius <= SHARED_RADIUS_RATIO * own:
+            if own < SHARED_MIN_RADIUS_PX or radius <= SHARED_RADIUS_RATIO * own:
                 continue
             centroid = np.asarray(table.by_color[point.color][blob], dtype=np.float64)
             others = [
