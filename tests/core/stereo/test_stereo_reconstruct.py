@@ -318,8 +318,9 @@ def test_a_marker_placed_from_regions_it_shares_lies_where_its_own_discs_are(rig
     camera 1 sees w2 and w3 as one region, camera 3 w1 and w3, so pair (1, 3) places w3
     from two regions whose centroids lie pixels towards the other markers. Each region is
     the union of two discs; with w1 and w2 placed by their clean pairs, w3's own disc in
-    each is solved back, and w3 lies within 0.5 mm (main aff9046: 3-4 mm off in every
-    frame set, as in the independent rig's vga-600-fist-isosceles)."""
+    each is solved back, camera 2's blob of w3 joins, and w3 lies within 0.5 mm (main
+    aff9046: 3-4 mm off in every frame set, as in the independent rig's
+    vga-600-fist-isosceles)."""
     rng = np.random.default_rng(7)
     for k in range(10):
         centre = np.array([-15.0 + 3.0 * k, 90.0 - k, 565.0 + k])
@@ -338,6 +339,8 @@ def test_a_marker_placed_from_regions_it_shares_lies_where_its_own_discs_are(rig
             detections[camera].blobs["yellow"] = [*kept, _union_region(rig, camera, list(pair), 7.5)]
         result = reconstruct(detections, rig, marker_radii_mm=(3.0, 7.5))
         errors = [min(np.linalg.norm(p.position - m) for p in result.points) for m in (w1, w2, w3)]
+        third = min(result.points, key=lambda p: float(np.linalg.norm(p.position - w3)))
+        assert sorted(third.blobs) == [1, 2, 3]  # camera 2's own blob of w3, which no pair took, joins
         assert max(errors) < 0.5, (
             k,
             np.round(errors, 2),

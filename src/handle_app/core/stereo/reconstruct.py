@@ -421,7 +421,7 @@ def _all_camera_result(
                 )
             if merged is not None:  # placed by the other two cameras
                 del blobs[merged]
-                position, error = _two_view_point(rig, tables, track.color, blobs, position)
+                position, error = _point_of_blobs(rig, tables, track.color, blobs, position)
                 pairs = frozenset(p for p, cameras in RIG_PAIRS.items() if merged not in cameras)
             points.append(marker_point(position, track.color, kind, pairs, error, blobs))
             continue
@@ -444,9 +444,11 @@ def _separated(
     where the blob's radius exceeds :data:`SHARED_RADIUS_RATIO` times one marker's at
     the point's depth (one at least :data:`SHARED_MIN_RADIUS_PX`) and the other point
     (seen by other cameras, or matched to the same blob) projects inside the blob's
-    equivalent disc: its centroid lies between the two
-    markers, and that camera's observation of the point becomes the centre of its own
-    disc in the union of both (their radii from the calibration and the marker sizes).
+    equivalent disc: its centroid lies between the two markers, and that camera's
+    observation of the point becomes the centre of its own disc in the union of both
+    (their radii from the calibration and the marker sizes). A point so placed takes a
+    blob of its colour no point took in a camera it lacks, where one lies within half a
+    marker's radius of its projection (:func:`_unused_blob_at`).
     """
     if marker_radii_mm is None or len(points) < 2:
         return points
@@ -483,8 +485,39 @@ def _separated(
             )
             corrected[camera] = target_centre(centroid, own, projected[nearest], other_radius)
         if corrected:
-            out[n] = _placed_again(rig, tables, point, corrected)
+            placed = _placed_again(rig, tables, point, corrected, point.blobs)
+            # a camera the point lacks may hold its own blob, which no pair took while the
+            # shared regions pulled the point off it
+            third = _unused_blob_at(rig, tables, out, placed, marker_radii_mm)
+            if third is not None:
+                blobs = dict(sorted({**point.blobs, third[0]: third[1]}.items()))
+                placed = _placed_again(rig, tables, placed, corrected, blobs)
+            out[n] = placed
     return out
+
+
+def _unused_blob_at(
+    rig: StereoRig,
+    tables: Mapping[int, BlobTable],
+    points: list[MarkerPoint],
+    point: MarkerPoint,
+    marker_radii_mm: tuple[float, float],
+) -> tuple[int, int] | None:
+    """(camera, blob index) of a blob of ``point``'s colour that no point took, in a camera
+    ``point`` lacks, within half a marker's radius of its projection there; None if none."""
+    for camera in CAMERAS:
+        if camera in point.blobs or camera not in tables or not tables[camera].by_color.get(point.color):
+            continue
+        view = rig.view(camera)
+        taken = {q.blobs[camera] for q in points if q.color == point.color and camera in q.blobs}
+        centroids = np.asarray(tables[camera].by_color[point.color], dtype=np.float64)
+        gaps = np.hypot(*(centroids - view.pixels(point.position.reshape(1, 3))[0]).T)
+        gaps[list(taken)] = np.inf
+        nearest = int(np.argmin(gaps))
+        own = 0.5 * (view.K[0, 0] + view.K[1, 1]) * _sphere_radius(point.kind, marker_radii_mm)
+        if gaps[nearest] <= 0.5 * own / max(_depth(view, point.position), 1e-6):
+            return camera, nearest
+    return None
 
 
 def _sphere_radius(kind: MarkerKind, marker_radii_mm: tuple[float, float]) -> float:
@@ -498,25 +531,17 @@ def _depth(view: CameraView, position: np.ndarray) -> float:
 
 
 def _placed_again(
-    rig: StereoRig, tables: Mapping[int, BlobTable], point: MarkerPoint, corrected: Mapping[int, np.ndarray]
+    rig: StereoRig,
+    tables: Mapping[int, BlobTable],
+    point: MarkerPoint,
+    corrected: Mapping[int, np.ndarray],
+    blobs: Mapping[int, int],
 ) -> MarkerPoint:
-    """``point`` refined over its cameras, with ``corrected`` (camera -> (2,) px) in place
-    of those cameras' blob centroids; its reprojection RMS over the same observations."""
-    cameras = sorted(point.blobs)
-    views = [rig.view(camera) for camera in cameras]
-    observed = [
-        np.asarray(
-            corrected.get(camera, tables[camera].by_color[point.color][point.blobs[camera]]), dtype=np.float64
-        ).reshape(1, 2)
-        for camera in cameras
-    ]
-    position = refine_points(
-        point.position.reshape(1, 3), views, [undistorted(v, o) for v, o in zip(views, observed, strict=True)]
-    )
-    squares = sum(float(np.sum((v.pixels(position) - o) ** 2)) for v, o in zip(views, observed, strict=True))
-    return marker_point(
-        position[0], point.color, point.kind, point.pairs, math.sqrt(squares / len(views)), point.blobs
-    )
+    """``point`` refined from its position over the cameras of ``blobs`` (camera -> blob
+    index of its colour), with ``corrected`` (camera -> (2,) px) in place of those
+    cameras' blob centroids (:func:`_point_of_blobs`)."""
+    position, error = _point_of_blobs(rig, tables, point.color, blobs, point.position, corrected=corrected)
+    return marker_point(position, point.color, point.kind, point.pairs, error, dict(blobs))
 
 
 def _merged_view(
@@ -549,14 +574,25 @@ def _merged_view(
     return largest if ratio > MERGED_RADIUS_RATIO and ratio > MERGED_RADIUS_RATIO * others else None
 
 
-def _two_view_point(
-    rig: StereoRig, tables: Mapping[int, BlobTable], color: str, blobs: Mapping[int, int], start: np.ndarray
+def _point_of_blobs(
+    rig: StereoRig,
+    tables: Mapping[int, BlobTable],
+    color: str,
+    blobs: Mapping[int, int],
+    start: np.ndarray,
+    *,
+    corrected: Mapping[int, np.ndarray] | None = None,
 ) -> tuple[np.ndarray, float]:
-    """The (3,) least-squares point of the two cameras' ``blobs`` (camera -> blob index of
-    ``color``), refined from ``start``, and its reprojection RMS (px) over them."""
+    """The (3,) least-squares point of the cameras' ``blobs`` (camera -> blob index of
+    ``color``; two, or more), refined from ``start``, and its reprojection RMS (px) over
+    them; ``corrected`` (camera -> (2,) px) replaces those cameras' blob centroids."""
+    corrected = corrected or {}
     views = [rig.view(camera) for camera in blobs]
     observed = [
-        np.array([tables[camera].by_color[color][blob]], dtype=np.float64) for camera, blob in blobs.items()
+        np.asarray(corrected.get(camera, tables[camera].by_color[color][blob]), dtype=np.float64).reshape(
+            1, 2
+        )
+        for camera, blob in blobs.items()
     ]
     position = refine_points(
         start.reshape(1, 3), views, [undistorted(v, o) for v, o in zip(views, observed, strict=True)]
