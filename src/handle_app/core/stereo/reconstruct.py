@@ -24,7 +24,11 @@ rectified pair, thesis 3.4-3.6), the third camera as referee. Then, by
   where its reprojection RMS
   stays within ``three_view_tolerance_px`` (else its best pair's point is kept); a
   marker two cameras see is that pair's point. Any two cameras suffice: camera 2 is
-  not needed.
+  not needed. Last, a point whose blob in a camera is larger than one marker at its
+  depth, with another point of its colour projecting inside it (two markers seen as one
+  region, e.g. the outer pair's view of the fist's wrist fixture), is placed again from
+  the centre of its own disc in that region
+  (:mod:`handle_app.core.stereo.overlapping_discs`).
 - ``THESIS_PAIRS``: pairs (1, 2) and (2, 3) only, merged by the per-axis thresholds
   (:mod:`handle_app.core.stereo.merge`, thesis 3.6): without camera 2 a frame set
   yields no points.
@@ -56,9 +60,10 @@ from handle_app.core.stereo.correspondence import (
 )
 from handle_app.core.stereo.merge import MergeSide, merge_options, partners_of
 from handle_app.core.stereo.multiview import refine_points, undistorted
+from handle_app.core.stereo.overlapping_discs import target_centre
 from handle_app.core.stereo.parameters import PairScheme, StereoParameters
 from handle_app.core.stereo.points import MarkerPoint, StereoResult, marker_point
-from handle_app.core.stereo.rig import CAMERAS, OUTER_PAIR, RIG_PAIRS, StereoRig
+from handle_app.core.stereo.rig import CAMERAS, OUTER_PAIR, RIG_PAIRS, CameraView, StereoRig
 from handle_app.core.stereo.tracks import Track, build_tracks
 from handle_app.core.stereo.working_volume import WorkingVolume, rig_volume
 
@@ -66,6 +71,18 @@ MERGED_RADIUS_RATIO = 1.2
 """A three-camera marker's blob more than this many times as large in radius (1.44 times
 in area) as one marker at its depth and as the smaller of its other two cameras' blobs
 (each measured so) is taken for two markers seen as one region (two touching discs: twice the area)."""
+
+SHARED_RADIUS_RATIO = 1.1
+"""A point's blob more than this many times as large in radius (1.21 times in area) as
+one marker at the point's depth, with another point of its colour projecting inside it,
+is taken for a region the two share (``_separated``): two discs overlapping by up to
+about half a radius make a region so much larger than one."""
+
+SHARED_MIN_RADIUS_PX = 4.0
+"""No marker imaged smaller than this radius (px) is taken for sharing a region
+(``_separated``): the segmentation's edge, uncertain by about half a pixel, changes a
+disc's area by about one over its radius, as much as a second marker's part would at a
+few pixels, and the two-disc model no longer says where the marker's centre is."""
 
 
 def check_detections(detections: Mapping[int, CameraDetections], rig: StereoRig) -> None:
@@ -404,14 +421,127 @@ def _all_camera_result(
                 )
             if merged is not None:  # placed by the other two cameras
                 del blobs[merged]
-                position, error = _two_view_point(rig, tables, track.color, blobs, position)
+                position, error = _point_of_blobs(rig, tables, track.color, blobs, position)
                 pairs = frozenset(p for p, cameras in RIG_PAIRS.items() if merged not in cameras)
             points.append(marker_point(position, track.color, kind, pairs, error, blobs))
             continue
         pair, k = min(track.members, key=lambda member: float(choices[member[0]].costs[member[1]]))
         points.append(result.per_pair[pair][k])
-    result.points = points
+    result.points = _separated(rig, tables, points, marker_radii_mm)
     return result
+
+
+def _separated(
+    rig: StereoRig,
+    tables: Mapping[int, BlobTable],
+    points: list[MarkerPoint],
+    marker_radii_mm: tuple[float, float] | None,
+) -> list[MarkerPoint]:
+    """``points``, each whose blob in a camera holds another marker as well placed again
+    from where its own disc lies in that region (:func:`target_centre`).
+
+    A point's blob is taken for a region it shares with another point of its colour
+    where the blob's radius exceeds :data:`SHARED_RADIUS_RATIO` times one marker's at
+    the point's depth (one at least :data:`SHARED_MIN_RADIUS_PX`) and the other point
+    (seen by other cameras, or matched to the same blob) projects inside the blob's
+    equivalent disc: its centroid lies between the two markers, and that camera's
+    observation of the point becomes the centre of its own disc in the union of both
+    (their radii from the calibration and the marker sizes). A point so placed takes a
+    blob of its colour no point took in a camera it lacks, where one lies within half a
+    marker's radius of its projection (:func:`_unused_blob_at`).
+    """
+    if marker_radii_mm is None or len(points) < 2:
+        return points
+    out = list(points)
+    for n, point in enumerate(points):
+        if len(point.blobs) < 2:
+            continue
+        corrected: dict[int, np.ndarray] = {}
+        for camera, blob in point.blobs.items():
+            table, view = tables[camera], rig.view(camera)
+            focal = 0.5 * (view.K[0, 0] + view.K[1, 1])
+            radius = float(table.radii[table.starts[point.color] + blob])
+            own = (
+                focal * _sphere_radius(point.kind, marker_radii_mm) / max(_depth(view, point.position), 1e-6)
+            )
+            if own < SHARED_MIN_RADIUS_PX or radius <= SHARED_RADIUS_RATIO * own:
+                continue
+            centroid = np.asarray(table.by_color[point.color][blob], dtype=np.float64)
+            others = [
+                q
+                for m, q in enumerate(points)
+                if m != n and q.color == point.color and q.blobs.get(camera, blob) == blob
+            ]
+            if not others:
+                continue
+            projected = view.pixels(np.array([q.position for q in others]))
+            gaps = np.hypot(*(projected - centroid).T)
+            nearest = int(np.argmin(gaps))
+            if gaps[nearest] >= radius:
+                continue
+            other = others[nearest]
+            other_radius = (
+                focal * _sphere_radius(other.kind, marker_radii_mm) / max(_depth(view, other.position), 1e-6)
+            )
+            corrected[camera] = target_centre(centroid, own, projected[nearest], other_radius)
+        if corrected:
+            placed = _placed_again(rig, tables, point, corrected, point.blobs)
+            # a camera the point lacks may hold its own blob, which no pair took while the
+            # shared regions pulled the point off it
+            third = _unused_blob_at(rig, tables, out, placed, marker_radii_mm)
+            if third is not None:
+                blobs = dict(sorted({**point.blobs, third[0]: third[1]}.items()))
+                placed = _placed_again(rig, tables, placed, corrected, blobs)
+            out[n] = placed
+    return out
+
+
+def _unused_blob_at(
+    rig: StereoRig,
+    tables: Mapping[int, BlobTable],
+    points: list[MarkerPoint],
+    point: MarkerPoint,
+    marker_radii_mm: tuple[float, float],
+) -> tuple[int, int] | None:
+    """(camera, blob index) of a blob of ``point``'s colour that no point took, in a camera
+    ``point`` lacks, within half a marker's radius of its projection there; None if none."""
+    for camera in CAMERAS:
+        if camera in point.blobs or camera not in tables or not tables[camera].by_color.get(point.color):
+            continue
+        view = rig.view(camera)
+        taken = {q.blobs[camera] for q in points if q.color == point.color and camera in q.blobs}
+        centroids = np.asarray(tables[camera].by_color[point.color], dtype=np.float64)
+        gaps = np.hypot(*(centroids - view.pixels(point.position.reshape(1, 3))[0]).T)
+        gaps[list(taken)] = np.inf
+        nearest = int(np.argmin(gaps))
+        own = 0.5 * (view.K[0, 0] + view.K[1, 1]) * _sphere_radius(point.kind, marker_radii_mm)
+        if gaps[nearest] <= 0.5 * own / max(_depth(view, point.position), 1e-6):
+            return camera, nearest
+    return None
+
+
+def _sphere_radius(kind: MarkerKind, marker_radii_mm: tuple[float, float]) -> float:
+    """The sphere radius (mm) of a marker of ``kind``: (finger, wrist) radii."""
+    return marker_radii_mm[1] if kind is MarkerKind.WRIST else marker_radii_mm[0]
+
+
+def _depth(view: CameraView, position: np.ndarray) -> float:
+    """The depth (mm) of a reference-frame point (3,) in ``view``'s camera frame."""
+    return float(view.ref2cam[2, :3] @ position + view.ref2cam[2, 3])
+
+
+def _placed_again(
+    rig: StereoRig,
+    tables: Mapping[int, BlobTable],
+    point: MarkerPoint,
+    corrected: Mapping[int, np.ndarray],
+    blobs: Mapping[int, int],
+) -> MarkerPoint:
+    """``point`` refined from its position over the cameras of ``blobs`` (camera -> blob
+    index of its colour), with ``corrected`` (camera -> (2,) px) in place of those
+    cameras' blob centroids (:func:`_point_of_blobs`)."""
+    position, error = _point_of_blobs(rig, tables, point.color, blobs, point.position, corrected=corrected)
+    return marker_point(position, point.color, point.kind, point.pairs, error, dict(blobs))
 
 
 def _merged_view(
@@ -444,14 +574,25 @@ def _merged_view(
     return largest if ratio > MERGED_RADIUS_RATIO and ratio > MERGED_RADIUS_RATIO * others else None
 
 
-def _two_view_point(
-    rig: StereoRig, tables: Mapping[int, BlobTable], color: str, blobs: Mapping[int, int], start: np.ndarray
+def _point_of_blobs(
+    rig: StereoRig,
+    tables: Mapping[int, BlobTable],
+    color: str,
+    blobs: Mapping[int, int],
+    start: np.ndarray,
+    *,
+    corrected: Mapping[int, np.ndarray] | None = None,
 ) -> tuple[np.ndarray, float]:
-    """The (3,) least-squares point of the two cameras' ``blobs`` (camera -> blob index of
-    ``color``), refined from ``start``, and its reprojection RMS (px) over them."""
+    """The (3,) least-squares point of the cameras' ``blobs`` (camera -> blob index of
+    ``color``; two, or more), refined from ``start``, and its reprojection RMS (px) over
+    them; ``corrected`` (camera -> (2,) px) replaces those cameras' blob centroids."""
+    corrected = corrected or {}
     views = [rig.view(camera) for camera in blobs]
     observed = [
-        np.array([tables[camera].by_color[color][blob]], dtype=np.float64) for camera, blob in blobs.items()
+        np.asarray(corrected.get(camera, tables[camera].by_color[color][blob]), dtype=np.float64).reshape(
+            1, 2
+        )
+        for camera, blob in blobs.items()
     ]
     position = refine_points(
         start.reshape(1, 3), views, [undistorted(v, o) for v, o in zip(views, observed, strict=True)]
