@@ -82,15 +82,9 @@ def test_flat_hand_meets_the_goals(tmp_path: Path) -> None:
     _assert_goals("vga-600-flat-scalene", tmp_path)
 
 
-@pytest.mark.xfail(
-    strict=False,
-    reason="main 97f6438 (2026-12-17): 75 % labelled with 4 frame sets (100 % with 10): frame set 0 has no "
-    "base frame (only w2 reconstructed): the tilted hand puts the three wrist markers on one "
-    "image row, camera 3 sees w1 partly hidden and w3 merged, and w1 and w3, found as blobs in cameras 1 "
-    "and 2, get no 3D point (x-rig report)",
-)
 def test_tilted_hand_meets_the_goals(tmp_path: Path) -> None:
-    """The hand pronated 35 degrees and turned 15 (the same fixture)."""
+    """The hand pronated 35 degrees and turned 15 (the same fixture). Main 97f6438 failed it: frame
+    set 0 had no base frame (the wrist markers on one image row, w1 and w3 merged in camera 3)."""
     _assert_goals("vga-600-tilted-scalene", tmp_path)
 
 
