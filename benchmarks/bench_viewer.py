@@ -45,7 +45,8 @@ def _processed_copy(folder: Path, *, truth_outputs: bool) -> Path:
     from handle_app.core.session import Session  # noqa: PLC0415
 
     path = folder / "tip-to-tip"
-    shutil.copytree(SAMPLE, path)
+    # not what commands left in the sample (make demo processes it)
+    shutil.copytree(SAMPLE, path, ignore=shutil.ignore_patterns("output", ".output-*", ".handle-app.lock"))
     session = Session.open(path)
     if truth_outputs:
         sys.path.insert(0, str(ROOT / "tests"))
