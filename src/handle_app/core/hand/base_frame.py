@@ -10,13 +10,7 @@ import numpy as np
 from handle_app.core.hand.anatomy import WRIST_MARKERS
 from handle_app.core.hand.vec3 import add, cross, dot, scale, sub, unit, vec3
 from handle_app.core.session.hand_dimensions import HandDimensions
-
-
-def _rigid(R: np.ndarray, t: np.ndarray) -> np.ndarray:
-    out = np.eye(4)
-    out[:3, :3] = R
-    out[:3, 3] = t
-    return out
+from handle_app.core.transforms import rigid
 
 
 def base_frame_from_fixture(markers: dict[str, np.ndarray], dims: HandDimensions) -> np.ndarray:
@@ -38,4 +32,4 @@ def base_frame_from_fixture(markers: dict[str, np.ndarray], dims: HandDimensions
         add(foot, scale(x, dims.wrist_offset)),
         scale(z, (dims.wrist_diameter + dims.wrist_marker_diameter) / 2.0),
     )
-    return _rigid(np.array([x, y, z]).T, np.array(origin))
+    return rigid(np.array([x, y, z]).T, np.array(origin))

@@ -45,6 +45,7 @@ from handle_app.core.hand.pose import rotation_y, rotation_z
 from handle_app.core.session.hand_dimensions import HandDimensions
 from handle_app.core.synth.scene import Box, Capsule, MarkerId, Scene, Sphere
 from handle_app.core.synth.skeleton import HandSkeleton
+from handle_app.core.transforms import rigid
 
 GLOVE_ALBEDO = np.array([0.03, 0.03, 0.03])
 """Linear-RGB albedo of the black cotton glove and the fixture mount."""
@@ -194,13 +195,6 @@ FOREARM_START = -12.0
 FOREARM_RADIUS = 19.0
 
 
-def _rigid(R: np.ndarray, t: np.ndarray) -> np.ndarray:
-    out = np.eye(4)
-    out[:3, :3] = R
-    out[:3, 3] = t
-    return out
-
-
 def wrist_marker_positions(
     skeleton: HandSkeleton, fixture: Fixture = DEFAULT_FIXTURE
 ) -> dict[str, np.ndarray]:
@@ -288,7 +282,7 @@ def glove_occluders(
     z_min = float(mcps_palm[:, 2].max()) - 1.6 * mcp_radius
     centre_palm = np.array([(x_min + x_max) / 2, (y_min + y_max) / 2, (z_min + z_max) / 2])
     half = np.array([(x_max - x_min) / 2, (y_max - y_min) / 2, (z_max - z_min) / 2])
-    boxes.append(Box(_rigid(R_palm, ru + R_palm @ centre_palm), half, albedo.copy()))
+    boxes.append(Box(rigid(R_palm, ru + R_palm @ centre_palm), half, albedo.copy()))
 
     # forearm: from just proximal of the wrist joint backwards
     R_base = skeleton.base2ref[:3, :3]
@@ -316,7 +310,7 @@ def glove_occluders(
     post_half = np.array([2.5, 2.5, (post_top - post_bottom) / 2.0])
     for centre, half_extents in ((bar, bar_half), (post, post_half)):
         boxes.append(
-            Box(_rigid(R_base, skeleton.fixture_point + R_base @ centre), half_extents, albedo.copy())
+            Box(rigid(R_base, skeleton.fixture_point + R_base @ centre), half_extents, albedo.copy())
         )
     return capsules, boxes
 
