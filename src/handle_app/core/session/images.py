@@ -127,18 +127,6 @@ def check_image(header: ImageHeader, *, label: str, width: int, height: int) -> 
         raise ImageError(f"{label}: {kind} JPEG; the cameras record colour (3 components)")
 
 
-def inspect_image(path: Path, *, label: str, width: int, height: int) -> ImageHeader:
-    """Check the image file at ``path`` cheaply: a regular file, a complete colour JPEG of
-    ``width`` x ``height`` pixels.
-
-    Raises:
-        ImageError: it is missing, unreadable or not such an image; the message names ``label``.
-    """
-    header = read_image_header(path, label=label)
-    check_image(header, label=label, width=width, height=height)
-    return header
-
-
 def read_image_header(path: Path, *, label: str) -> ImageHeader:
     """The frame header of the JPEG file at ``path``, read cheaply (two small reads).
 

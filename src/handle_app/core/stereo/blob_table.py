@@ -118,12 +118,5 @@ class BlobTable:
         """How many blobs group ``key`` has (0 for a group the camera did not see)."""
         return len(self.indices.get(key, ()))
 
-    def group_centroids(self, key: GroupKey) -> np.ndarray:
-        """(n, 2) centroids of group ``key`` (a view; (0, 2) if absent)."""
-        start = self.starts.get(key)
-        if start is None:
-            return np.zeros((0, 2))
-        return self.centroids[start : start + len(self.indices[key])]
-
 
 __all__ = ["BlobTable", "GroupKey"]

@@ -95,11 +95,6 @@ class Motion(StrEnum):
             valid = ", ".join(m.value for m in cls)
             raise SynthError(f"there is no motion '{name}'; motions are {valid}") from None
 
-    @property
-    def is_hand(self) -> bool:
-        """Whether the frames carry a :class:`HandPose`."""
-        return self in HAND_MOTIONS
-
 
 HAND_MOTIONS = frozenset(
     {Motion.WRIST, Motion.TIP_TO_TIP, Motion.FINGER_FLEX, Motion.OBJECT_ROTATION, Motion.FIST}

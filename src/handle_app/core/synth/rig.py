@@ -65,12 +65,9 @@ class Intrinsics:
         return np.array([*self.radial, *self.tangential, 0.0])
 
 
-# Table 6.5: first stereo pair.
+# Table 6.5: first stereo pair (its right camera, camera 2 again, is not used: see the module docstring).
 PAIR1_LEFT = Intrinsics(
     (539.59297, 544.48877), (289.59646, 259.95388), (-0.10789, 0.15179), (-0.00109, -0.00116)
-)
-PAIR1_RIGHT = Intrinsics(
-    (542.30998, 547.22378), (317.74818, 237.10474), (-0.10705, 0.12898), (-0.00267, -0.00130)
 )
 # Table 6.6 (rotation vector in radians, see the module docstring).
 PAIR1_OM = (0.02876, 0.49873, 0.00954)

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from handle_app.core.errors import SynthError
-from handle_app.core.hand.anatomy import FINGERS, Handedness
+from handle_app.core.hand.anatomy import Handedness
 from handle_app.core.processes import process_pool
 from handle_app.core.session import (
     CalibrationSet,
@@ -351,8 +351,3 @@ def synthesize_session(
     session.save()
     write_ground_truth(path / TRUTH_FILE, truth)
     return SynthResult(session=session, truth=truth, visible_markers=visible)
-
-
-def glove_marker_count() -> int:
-    """23: four markers per finger and three on the wrist fixture."""
-    return 4 * len(FINGERS) + 3
