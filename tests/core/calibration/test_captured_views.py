@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from handle_app.core.calibration.captured_views import (
-    Severity,
     ViewDetection,
     camera_coverage,
     clear_views,
@@ -25,6 +24,7 @@ from handle_app.core.calibration.captured_views import (
 from handle_app.core.calibration.checkerboard import BoardSpec
 from handle_app.core.calibration.rig import pair_folders
 from handle_app.core.calibration.stereo_pair import calibrate_pair_folders
+from handle_app.core.severity import Severity
 
 ROOT = Path(__file__).resolve().parents[3]
 BOARD_VIEWS = ROOT / "calibration_data" / "checkerboard"
@@ -109,6 +109,6 @@ def test_errors_per_view_and_findings_of_a_calibration(views: Path) -> None:
     result.problems.append("epipolar error too large")
     result.warnings.append("the board covers 20 % of the image")
     found = findings(result)
-    assert found[0] == found[0].__class__(Severity.PROBLEM, "pair 1: epipolar error too large")
+    assert found[0] == found[0].__class__(Severity.ERROR, "pair 1: epipolar error too large")
     assert all(f.severity is Severity.WARNING for f in found[1:])
     assert "pair 1: the board covers 20 % of the image" in [f.text for f in found[1:]]

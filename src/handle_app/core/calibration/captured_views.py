@@ -18,7 +18,6 @@ from __future__ import annotations
 import shutil
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from enum import StrEnum
 from pathlib import Path
 
 import cv2
@@ -30,6 +29,7 @@ from handle_app.core.calibration.stereo_pair import PairCalibrationResult
 from handle_app.core.calibration.view_capture import view_file_name
 from handle_app.core.errors import CalibrationError
 from handle_app.core.session.calibration_index import PAIR_CAMERAS
+from handle_app.core.severity import Severity
 
 COVERAGE_CELLS = (8, 6)
 """The coverage grid: columns, rows over the image."""
@@ -265,16 +265,9 @@ def coverage_image(coverage: np.ndarray, size: tuple[int, int]) -> np.ndarray:
     return out
 
 
-class Severity(StrEnum):
-    """How much a finding matters."""
-
-    PROBLEM = "problem"
-    WARNING = "warning"
-
-
 @dataclass(frozen=True)
 class Finding:
-    """One problem or warning of a calibration."""
+    """One problem (an error: the calibration is not written) or warning of a calibration."""
 
     severity: Severity
     text: str
@@ -291,5 +284,5 @@ def findings(result: PairCalibrationResult | RigCalibrationResult) -> list[Findi
     if isinstance(result, RigCalibrationResult):
         problems += [f"rig: {p}" for p in result.problems]
         warnings += [f"rig: {w}" for w in result.warnings]
-    out = [Finding(Severity.PROBLEM, t) for t in dict.fromkeys(problems)]
+    out = [Finding(Severity.ERROR, t) for t in dict.fromkeys(problems)]
     return out + [Finding(Severity.WARNING, t) for t in dict.fromkeys(warnings)]

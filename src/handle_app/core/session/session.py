@@ -12,7 +12,6 @@ import os
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
-from enum import StrEnum
 from pathlib import Path
 
 import numpy as np
@@ -46,19 +45,13 @@ from handle_app.core.session.root import (
     write_session_description,
 )
 from handle_app.core.session.root import FILE_NAME as ROOT_FILE
+from handle_app.core.severity import Severity
 
 BUNDLED_FOLDERS = ("sessions_sample", "calibration_data")
 """Folders of a source checkout holding the bundled samples (the demo and the tests use them)."""
 PAIR_CAMERAS = {1: (1, 2), 2: (2, 3)}
 INTRINSICS_MISMATCH_PX = 5.0
 MAX_LISTED = 10
-
-
-class Severity(StrEnum):
-    """How much a finding matters."""
-
-    WARNING = "warning"
-    ERROR = "error"
 
 
 @dataclass(frozen=True)

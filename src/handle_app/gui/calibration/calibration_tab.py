@@ -43,7 +43,6 @@ from PySide6.QtWidgets import (
 
 from handle_app.core.calibration.captured_views import (
     CapturedView,
-    Severity,
     ViewDetection,
     ViewError,
     camera_coverage,
@@ -73,6 +72,7 @@ from handle_app.core.calibration.view_capture import pair_view_counts, store_pai
 from handle_app.core.errors import HandleError
 from handle_app.core.imaging.decode import read_image
 from handle_app.core.progress import Steps
+from handle_app.core.severity import Severity
 from handle_app.core.synth.motions import Motion
 from handle_app.gui.calibration.view_strip import ViewStrip
 from handle_app.gui.live.live_cameras import CAMERAS, LoopProvider, SyntheticSpec, prerendered_loop
@@ -563,7 +563,7 @@ def capture_text(number: int, detection: ViewDetection) -> str:
 
 def findings_html(result: CalibrationOutcome) -> str:
     """The result's verdict, problems (red) and warnings (orange) as HTML, most serious first."""
-    color = {Severity.PROBLEM: "#c22", Severity.WARNING: "#c60"}
+    color = {Severity.ERROR: "#c22", Severity.WARNING: "#c60"}
     lines = [
         "<b style='color:#2a2'>PASSED</b>"
         if result.ok
