@@ -69,6 +69,22 @@ def test_export_refuses(name: str, processed: Session, tmp_path: Path, capsys) -
         assert target.read_bytes() == before
 
 
+def test_process_tells_what_it_did_with_a_killed_runs_leftovers(processed: Session, capsys) -> None:
+    capsys.readouterr()
+    aside = processed.path / ".output-old-killed"
+    aside.mkdir()
+    processed.output_folder.rename(aside / "output")
+    assert main(["process", "--workers", "1", str(processed.path)]) == 2  # restored: results exist again
+    err = capsys.readouterr().err
+    assert "already holds 2 results; pass --overwrite" in err
+    assert f"handle-app: note: {aside.name}: left by a processing run that was killed; this run moved" in err
+    partial = processed.path / ".output-partial-killed"
+    partial.mkdir()
+    assert main(["process", "--workers", "1", "--overwrite", str(processed.path)]) == 1
+    told = f"{partial.name}: left by a processing run that was killed; this run removed it"
+    assert told in capsys.readouterr().out and not partial.exists()
+
+
 def test_output_that_is_a_file_is_exit_2(make_session, capsys) -> None:
     session = make_session(frames=1)
     (session.path / "output").write_text("x")

@@ -80,11 +80,13 @@ def test_a_cancelled_run_says_what_was_kept(
     def cancelled(_session, *, overwrite, progress, stop_requested):
         assert overwrite
         time.sleep(0.05)
-        return SimpleNamespace(cancelled=True, kept_previous=kept_previous)
+        return SimpleNamespace(cancelled=True, kept_previous=kept_previous, leftovers=[cleaned])
 
+    cleaned = ".output-partial-x: left by a processing run that was killed; this run removed it"
     monkeypatch.setattr(session_actions, "process", cancelled)
     window.process_session()
     qtbot.waitUntil(lambda: message in window.statusBar().currentMessage(), timeout=10000)
+    assert cleaned in window.statusBar().currentMessage()  # what the run cleaned up is told too
     assert {p.name: p.read_bytes() for p in session.output_folder.iterdir()} == before
 
 

@@ -130,6 +130,8 @@ def _run(args: argparse.Namespace) -> int:
         if args.debug:
             traceback.print_exc()
         print(f"{PROG}: error: {error}", file=sys.stderr)
+        for note in getattr(error, "__notes__", ()):  # what the command did before it stopped
+            print(f"{PROG}: note: {note}", file=sys.stderr)
         return ExitCode.ERROR
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)

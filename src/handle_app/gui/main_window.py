@@ -347,11 +347,12 @@ class MainWindow(QMainWindow):
         def done(summary: ProcessingSummary) -> None:
             self.model.reload_outputs()
             if summary.kept_previous:
-                self.show_message("processing cancelled; the earlier results were kept")
+                message = "processing cancelled; the earlier results were kept"
             elif summary.cancelled:
-                self.show_message("processing cancelled; the frame sets done so far were kept")
+                message = "processing cancelled; the frame sets done so far were kept"
             else:
-                self.show_message(f"processed {session.description.name}")
+                message = f"processed {session.description.name}"
+            self.show_message("; ".join([message, *summary.leftovers]))
 
         return self._run(f"Processing {session.description.name}", work, done)
 

@@ -35,7 +35,9 @@ class ErrorSink(QObject):
     def report(self, error: BaseException, *, title: str = "handle-app") -> None:
         """Show ``error``: its message for a :class:`HandleError`, type and message otherwise."""
         if isinstance(error, HandleError):
-            message = str(error)
+            message = "\n\n".join(
+                [str(error), *getattr(error, "__notes__", ())]
+            )  # notes: done before it stopped
         else:
             traceback.print_exception(error)
             message = (

@@ -193,14 +193,36 @@ def test_a_killed_writer_leaves_no_live_lock(processed: Session) -> None:
     process_session(processed, ProcessingOptions(workers=1, overwrite=True))
 
 
+def _told(session: Session, name: str) -> str:
+    """What ``handle-app check`` says of the leftover ``name``."""
+    (issue,) = [i for i in session.check() if i.file == name]
+    return issue.message
+
+
 def test_leftovers_of_a_killed_run_are_reported_and_removed(processed: Session) -> None:
     partial = processed.path / ".output-partial-killed"
     partial.mkdir()
     (partial / "000000.xml").write_bytes(b"half")
-    assert any(i.file == partial.name for i in processed.check())
-    process_session(processed, ProcessingOptions(workers=1, overwrite=True))
+    assert "the next run removes it" in _told(processed, partial.name)
+    summary = process_session(processed, ProcessingOptions(workers=1, overwrite=True))
     assert not partial.exists()
     assert not any(i.file.startswith(".output-") for i in processed.check())
+    assert summary.leftovers == [f"{partial.name}: left by a processing run that was killed; this run removed it"]
+    assert summary.leftovers[0] in summary.report()  # the user is told what check foretold
+
+
+def test_a_leftover_holding_the_users_files_is_kept_and_the_run_says_so(processed: Session) -> None:
+    partial = processed.path / ".output-partial-killed"
+    partial.mkdir()
+    (partial / "000000.xml").write_bytes(b"half")
+    (partial / "notes.txt").write_text("mine")
+    assert "the next run keeps the folder" in _told(processed, partial.name)
+    assert "(notes.txt)" in _told(processed, partial.name)
+    summary = process_session(processed, ProcessingOptions(workers=1, overwrite=True))
+    assert (partial / "notes.txt").read_text() == "mine"
+    (told,) = summary.leftovers
+    assert told.startswith(f"{partial.name}: ") and "this run kept the folder" in told and "notes.txt" in told
+    assert told in summary.report()
 
 
 def test_an_old_output_moved_aside_by_a_killed_run_is_restored(processed: Session) -> None:
@@ -208,9 +230,16 @@ def test_an_old_output_moved_aside_by_a_killed_run_is_restored(processed: Sessio
     aside = processed.path / ".output-old-killed"
     aside.mkdir()
     processed.output_folder.rename(aside / "output")
-    with pytest.raises(SessionExistsError):  # restored, so there are results again
+    assert "the next run moves the old output/ it held back into place and removes it" in _told(
+        processed, aside.name
+    )
+    with pytest.raises(SessionExistsError) as refused:  # restored, so there are results again
         process_session(processed, ProcessingOptions(workers=1))
     assert _results(processed) == before and not aside.exists()
+    assert refused.value.__notes__ == [  # the run stopped, and still says what it did
+        f"{aside.name}: left by a processing run that was killed; this run moved the old output/ "
+        "it held back into place and removed it"
+    ]
 
 
 def test_results_of_another_calibration_are_stale(processed: Session) -> None:

@@ -28,7 +28,7 @@ from itertools import islice
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from handle_app.core.errors import ProcessingError, SessionError, SessionExistsError
+from handle_app.core.errors import HandleError, ProcessingError, SessionError, SessionExistsError
 from handle_app.core.hand.handed_reconstruction import HandedReconstructor
 from handle_app.core.imaging.segmentation import ImagingParameters
 from handle_app.core.pipeline.image_stage import (
@@ -50,6 +50,7 @@ from handle_app.core.session.output_folder import (
     clean_leftovers,
     foreign_entries,
     is_result_name,
+    listing,
     read_manifest,
     write_manifest,
 )
@@ -140,6 +141,7 @@ class ProcessingSummary:
     cancelled: bool = False
     kept_previous: bool = False
     written: list[int] = field(default_factory=list)
+    leftovers: list[str] = field(default_factory=list)  # what the run did with a killed run's folders
 
     @property
     def finished_with_problems(self) -> bool:
@@ -172,6 +174,8 @@ class ProcessingSummary:
             "",
             self.timing.table(),
         ]
+        if self.leftovers:
+            lines += ["", "before the run:", *(f"  {told}" for told in self.leftovers)]
         if self.problem_count:
             lines += ["", f"problems ({self.problem_count}):", *(f"  {p}" for p in self.problems)]
             if self.problem_count > len(self.problems):
@@ -252,11 +256,6 @@ class OutputPlan:
     whole: bool
 
 
-def _listing(names: list[str]) -> str:
-    shown = ", ".join(names[:3])
-    return shown + (f" and {len(names) - 3} more" if len(names) > 3 else "")
-
-
 def _prepare_output(session: Session, options: ProcessingOptions, indices: list[int]) -> OutputPlan:
     """Check that the output folder may be written as asked; make a new staging folder.
 
@@ -293,7 +292,7 @@ def _prepare_output(session: Session, options: ProcessingOptions, indices: list[
         )
     if foreign:
         raise SessionExistsError(
-            f"{where}/ holds files handle-app did not write ({_listing(foreign)}); processing "
+            f"{where}/ holds files handle-app did not write ({listing(foreign)}); processing "
             "the whole session replaces that folder: move them out of it, then run again "
             "(nothing was changed)"
         )
@@ -374,8 +373,6 @@ def process_session(
         SessionBusyError: another process is writing the session.
         SessionError: ``output`` is a link or a file, or the session is not writable.
     """
-    from handle_app.core.pipeline.results_index import ResultsIndexBuilder  # noqa: PLC0415 (imports this module)
-
     options = options or ProcessingOptions()
     frame_sets = [fs for fs in session.frame_sets() if fs.index in options.frames]
     if not frame_sets:
@@ -384,30 +381,60 @@ def process_session(
             f"{session.path.name}: no frame sets to process{which} (the cameras' data.xml list no frames)"
         )
     with session_lock(session.path, doing="processed"):
-        clean_leftovers(session.path)
-        plan = _prepare_output(session, options, [fs.index for fs in frame_sets])
-        index = ResultsIndexBuilder()
+        cleaned = clean_leftovers(session.path)
         try:
-            summary = _run(
+            summary = _process_into_output(
                 session,
                 options,
                 frame_sets,
-                plan.staging,
-                index=index,
                 frame_results=frame_results or _frame_results,
                 progress=progress,
                 stop_requested=stop_requested,
             )
-            if summary.cancelled and plan.replaces:
-                summary.kept_previous = True  # only a complete run replaces results
-                shutil.rmtree(plan.staging)
-            else:
-                _stage_manifest(session, plan, summary.written)
-                _commit_output(session, plan)
-                index.commit(session)
-        except BaseException:
-            shutil.rmtree(plan.staging, ignore_errors=True)
+        except HandleError as error:
+            for told in cleaned:  # the run stopped: the user is still told what it did first
+                error.add_note(told)
             raise
+        summary.leftovers = cleaned
+    return summary
+
+
+def _process_into_output(
+    session: Session,
+    options: ProcessingOptions,
+    frame_sets: list[FrameSet],
+    *,
+    frame_results: FrameResultsSource,
+    progress: ProgressCallback | None,
+    stop_requested: StopRequested | None,
+) -> ProcessingSummary:
+    """Check ``output/``, process ``frame_sets`` into a staging folder and commit it (the
+    session locked, a killed run's leftovers cleaned up)."""
+    from handle_app.core.pipeline.results_index import ResultsIndexBuilder  # noqa: PLC0415 (imports this module)
+
+    plan = _prepare_output(session, options, [fs.index for fs in frame_sets])
+    index = ResultsIndexBuilder()
+    try:
+        summary = _run(
+            session,
+            options,
+            frame_sets,
+            plan.staging,
+            index=index,
+            frame_results=frame_results,
+            progress=progress,
+            stop_requested=stop_requested,
+        )
+        if summary.cancelled and plan.replaces:
+            summary.kept_previous = True  # only a complete run replaces results
+            shutil.rmtree(plan.staging)
+        else:
+            _stage_manifest(session, plan, summary.written)
+            _commit_output(session, plan)
+            index.commit(session)
+    except BaseException:
+        shutil.rmtree(plan.staging, ignore_errors=True)
+        raise
     return summary
 
 

@@ -87,27 +87,80 @@ def leftovers(session: Path) -> list[Path]:
     return sorted(p for p in Path(session).iterdir() if p.name.startswith((PARTIAL_PREFIX, OLD_PREFIX)))
 
 
+def listing(names: list[str]) -> str:
+    """``a, b, c and 4 more``: the first three of ``names``."""
+    shown = ", ".join(names[:3])
+    return shown + (f" and {len(names) - 3} more" if len(names) > 3 else "")
+
+
+@dataclass(frozen=True)
+class LeftoverPlan:
+    """What a run does with one folder a killed run left (:func:`clean_leftovers`).
+
+    Attributes:
+        leftover: the folder (``SESSION/.output-partial-*`` or ``.output-old-*``).
+        restores_output: it holds the old output a killed run moved aside and the session
+            has no ``output/``: the old output is moved back.
+        foreign: what in it handle-app did not write (the folder is then kept); a link or
+            a file in the leftover's place is kept too.
+    """
+
+    leftover: Path
+    restores_output: bool
+    foreign: list[str]
+
+    @classmethod
+    def of(cls, leftover: Path) -> LeftoverPlan:
+        """The plan for ``leftover`` as the session is now."""
+        if leftover.is_symlink() or not leftover.is_dir():
+            return cls(leftover, restores_output=False, foreign=[leftover.name])
+        moved_aside = leftover / OUTPUT_FOLDER
+        if not moved_aside.is_dir() or moved_aside.is_symlink():
+            return cls(leftover, restores_output=False, foreign=foreign_entries(leftover))
+        restores = leftover.name.startswith(OLD_PREFIX) and not (leftover.parent / OUTPUT_FOLDER).exists()
+        beside = sorted(p.name + ("/" if p.is_dir() else "") for p in leftover.iterdir() if p != moved_aside)
+        return cls(
+            leftover,
+            restores_output=restores,
+            foreign=beside if restores else foreign_entries(moved_aside) + beside,
+        )
+
+    def foretold(self) -> str:
+        """What the next run will do with the leftover (``handle-app check``)."""
+        return self._told("the next run", "moves", "keeps", "removes it (or delete it yourself)")
+
+    def done(self) -> str:
+        """What the run did with the leftover (its report)."""
+        return f"{self.leftover.name}: " + self._told("this run", "moved", "kept", "removed it")
+
+    def _told(self, who: str, move: str, keep: str, removed: str) -> str:
+        actions = [f"{move} the old {OUTPUT_FOLDER}/ it held back into place"] if self.restores_output else []
+        if self.foreign:
+            actions.append(
+                f"{keep} the folder: it holds files handle-app did not write ({listing(self.foreign)}); "
+                "move them out, then delete it"
+            )
+        else:
+            actions.append(removed)
+        return f"left by a processing run that was killed; {who} " + " and ".join(actions)
+
+
 def clean_leftovers(session: Path) -> list[str]:
     """Remove what a killed run left; an old output that was moved aside and not replaced
     is moved back. Only folders holding nothing but handle-app's files are removed.
 
     Returns:
-        Messages for the leftovers that were kept (holding files handle-app did not write).
+        What was done with each leftover (:meth:`LeftoverPlan.done`), for the run's report.
     """
-    kept: list[str] = []
-    output = Path(session) / OUTPUT_FOLDER
+    done: list[str] = []
     for leftover in leftovers(session):
-        moved_aside = leftover / OUTPUT_FOLDER
-        if leftover.name.startswith(OLD_PREFIX) and moved_aside.is_dir() and not output.exists():
-            moved_aside.rename(output)
-        content = moved_aside if moved_aside.is_dir() else leftover
-        foreign = foreign_entries(content)
-        extra = [p.name for p in leftover.iterdir() if p.name != OUTPUT_FOLDER] if content != leftover else []
-        if foreign or extra or leftover.is_symlink():
-            kept.append(f"{leftover.name}: kept, it holds files handle-app did not write")
-            continue
-        shutil.rmtree(leftover)
-    return kept
+        plan = LeftoverPlan.of(leftover)
+        if plan.restores_output:
+            (leftover / OUTPUT_FOLDER).rename(Path(session) / OUTPUT_FOLDER)
+        if not plan.foreign:
+            shutil.rmtree(leftover)
+        done.append(plan.done())
+    return done
 
 
 # the manifest -------------------------------------------------------------------------

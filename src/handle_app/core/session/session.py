@@ -31,6 +31,7 @@ from handle_app.core.session.output import (
 from handle_app.core.session.output_folder import (
     OLD_PREFIX,
     PARTIAL_PREFIX,
+    LeftoverPlan,
     input_digests,
     leftovers,
     read_manifest,
@@ -485,12 +486,5 @@ class Session:
                     )
                 )
         for leftover in leftovers(self.path):
-            issues.append(
-                SessionIssue(
-                    Severity.WARNING,
-                    leftover.name,
-                    "left by a processing run that was killed; the next run removes it "
-                    "(or delete it yourself)",
-                )
-            )
+            issues.append(SessionIssue(Severity.WARNING, leftover.name, LeftoverPlan.of(leftover).foretold()))
         return issues
