@@ -360,7 +360,8 @@ def process_session(
 
     A frame set whose images cannot be read is written with the problem named and
     counted as failed; every other frame set is still processed. The session is locked
-    for the run (one writer at a time); what a killed run left is cleaned up first.
+    for the run (one writer at a time); what a killed run left is cleaned up first, and
+    what was done with it told (``summary.leftovers``; notes on the error where the run stops).
     A cancelled run that would replace results keeps the old ones and discards its
     own (``summary.kept_previous``); one that replaces nothing keeps what it made.
     ``frame_results`` replaces the run's own worker pool (a batch shares one pool or a
