@@ -16,6 +16,7 @@ import numpy as np
 
 from handle_app.core.imaging.blobs import Blob, CameraDetections, MarkerKind
 from handle_app.core.session import StereoCalibration
+from handle_app.core.session.calibration_index import THESIS_MERGE_THRESHOLDS
 from handle_app.core.stereo.rig import StereoRig
 from handle_app.core.transforms import invert_rigid
 
@@ -82,7 +83,10 @@ def random_rig(rng: np.random.Generator, image_size: tuple[int, int]) -> tuple[S
             image_size, left.K, left.D, right.K, right.D, left2right[:3, :3], left2right[:3, 3], rms=0.1
         )
 
-    rig = StereoRig.from_pairs({1: pair(cameras[0], cameras[1]), 2: pair(cameras[1], cameras[2])})
+    rig = StereoRig.from_pairs(
+        {1: pair(cameras[0], cameras[1]), 2: pair(cameras[1], cameras[2])},
+        merge_thresholds=THESIS_MERGE_THRESHOLDS,
+    )
     return rig, cameras
 
 

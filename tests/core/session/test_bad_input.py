@@ -153,7 +153,7 @@ def test_stereo_image_size_differs_from_camera(make_session) -> None:
     _edit(session.path / "p1_stereo.xml", lambda root: setattr(root.find("image_width"), "text", "320"))
     error = _open_error(session.path)
     assert error.file == "p1_stereo.xml"
-    assert "320x480" in str(error)
+    assert "calibrated for 320x480 images but camera 1 records 640x480; recalibrate the pair" in str(error)
 
 
 def test_negative_diameter(make_session) -> None:

@@ -9,6 +9,7 @@ from conftest import SessionFactory
 from handle_app.core.errors import CalibrationError, ProcessingError
 from handle_app.core.imaging.blobs import Blob, CameraDetections, MarkerKind
 from handle_app.core.session import CalibrationSet, StereoCalibration
+from handle_app.core.session.calibration_index import THESIS_MERGE_THRESHOLDS
 from handle_app.core.stereo.parameters import PairScheme, StereoParameters
 from handle_app.core.stereo.reconstruct import reconstruct
 from handle_app.core.stereo.rig import StereoRig
@@ -148,12 +149,6 @@ def test_matching_survives_the_thesis_calibrations_disagreement() -> None:
             assert error < (1e-6 if pair == 2 else 15.0)
 
 
-def test_calibration_for_another_image_size_is_refused() -> None:
-    calibration = thesis_calibration()
-    with pytest.raises(CalibrationError, match=r"p1_stereo\.xml.*640x480.*camera 1 records 320x240"):
-        StereoRig.from_calibration(calibration, image_sizes={1: (320, 240), 2: (640, 480), 3: (640, 480)})
-
-
 def test_rig_of_a_session(make_session: SessionFactory) -> None:
     session = make_session()
     rig = StereoRig.from_session(session)
@@ -178,7 +173,7 @@ def small_calibration_rig() -> StereoRig:
         pairs[pair_id] = StereoCalibration(
             (320, 240), half @ c.K_left, c.D_left, half @ c.K_right, c.D_right, c.R, c.T
         )
-    return StereoRig.from_pairs(pairs)
+    return StereoRig.from_pairs(pairs, merge_thresholds=THESIS_MERGE_THRESHOLDS)
 
 
 def test_blobs_outside_the_calibrated_image_are_refused() -> None:

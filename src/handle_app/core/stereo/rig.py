@@ -22,7 +22,7 @@ import cv2
 import numpy as np
 
 from handle_app.core.errors import CalibrationError
-from handle_app.core.session.calibration_index import PAIR_CAMERAS, THESIS_MERGE_THRESHOLDS
+from handle_app.core.session.calibration_index import PAIR_CAMERAS
 from handle_app.core.session.calibration_set import CalibrationSet
 from handle_app.core.session.session import Session
 from handle_app.core.session.stereo import StereoCalibration
@@ -41,8 +41,8 @@ def outer_pair(first: StereoCalibration, second: StereoCalibration) -> StereoCal
     two transforms composed (``X_3 = R_2 (R_1 X_1 + T_1) + T_2``).
 
     Its RMS, where both pairs have one, is the two added in quadrature (the errors of
-    both calibrations enter it). The image size is pair 1's (the rig checks that the
-    cameras record the size their pairs were calibrated for).
+    both calibrations enter it). The image size is pair 1's (a session checks that its
+    cameras record the size their pairs were calibrated for: ``Session.open``).
     """
     rms = None
     if first.rms is not None and second.rms is not None:
@@ -160,7 +160,7 @@ class StereoRig:
     """
 
     pairs: dict[int, PairGeometry]
-    merge_thresholds: tuple[float, float, float] = THESIS_MERGE_THRESHOLDS
+    merge_thresholds: tuple[float, float, float]
     _views: dict[tuple[int, int], CameraView] = field(default_factory=dict, init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -182,64 +182,39 @@ class StereoRig:
             )
 
     @classmethod
-    def from_calibration(
-        cls,
-        calibration: CalibrationSet,
-        *,
-        image_sizes: dict[int, tuple[int, int]] | None = None,
-    ) -> StereoRig:
-        """Rectify both pairs of a session's calibration.
+    def from_calibration(cls, calibration: CalibrationSet) -> StereoRig:
+        """Rectify both pairs of a session's calibration (a session's own calibration is
+        checked against its cameras' image sizes when it is opened: :meth:`Session.open`).
 
         Args:
             calibration: the calibration set (``p1_stereo.xml``, ``p2_stereo.xml`` and
                 calibration.xml's merge thresholds).
-            image_sizes: camera -> (width, height) of the images to be processed
-                (root.xml's cameras); every pair must be calibrated for its cameras'
-                size.
 
         Raises:
-            CalibrationError: a pair is missing, cannot be rectified, or was
-                calibrated for another image size than its cameras record.
+            CalibrationError: a pair is missing or cannot be rectified.
         """
         pairs: dict[int, StereoCalibration] = {}
         for pair_id in PAIR_CAMERAS:
             if pair_id not in calibration.stereo:
                 raise CalibrationError(f"the calibration has no stereo pair {pair_id}; calibrate it first")
             pairs[pair_id] = calibration.stereo[pair_id]
-        files = {p.id: p.file for p in calibration.index.stereo_pairs}
-        return cls.from_pairs(
-            pairs,
-            merge_thresholds=calibration.index.merge_thresholds,
-            image_sizes=image_sizes,
-            files=files,
-        )
+        return cls.from_pairs(pairs, merge_thresholds=calibration.index.merge_thresholds)
 
     @classmethod
     def from_session(cls, session: Session) -> StereoRig:
-        """The rig of an opened session, checked against its cameras' image sizes."""
-        sizes = {camera.id: (camera.width, camera.height) for camera in session.description.cameras}
-        return cls.from_calibration(session.calibration, image_sizes=sizes)
+        """The rig of an opened session (whose pairs were calibrated for its cameras' size)."""
+        return cls.from_calibration(session.calibration)
 
     @classmethod
     def from_pairs(
-        cls,
-        pairs: dict[int, StereoCalibration],
-        *,
-        merge_thresholds: tuple[float, float, float] = THESIS_MERGE_THRESHOLDS,
-        image_sizes: dict[int, tuple[int, int]] | None = None,
-        files: dict[int, str] | None = None,
+        cls, pairs: dict[int, StereoCalibration], *, merge_thresholds: tuple[float, float, float]
     ) -> StereoRig:
-        """Rectify the two pairs' calibrations (see :meth:`from_calibration`)."""
-        files = files or {1: "p1_stereo.xml", 2: "p2_stereo.xml"}
-        for pair_id, stereo in pairs.items():
-            for camera in PAIR_CAMERAS.get(pair_id, ()):
-                size = (image_sizes or {}).get(camera)
-                if size is not None and tuple(size) != stereo.image_size:
-                    raise CalibrationError(
-                        f"{files.get(pair_id, f'pair {pair_id}')}: stereo pair {pair_id} was calibrated for "
-                        f"{stereo.image_size[0]}x{stereo.image_size[1]} images but camera {camera} records "
-                        f"{size[0]}x{size[1]}; recalibrate the pair at the recording size"
-                    )
+        """Rectify the two pairs' calibrations; pair 3 is composed from them (:func:`outer_pair`).
+
+        Args:
+            pairs: pair id (1, 2) -> its calibration.
+            merge_thresholds: (x, y, z) mm (calibration.xml's, thesis 3.6).
+        """
         geometries = {
             pair_id: PairGeometry.from_calibration(pair_id, stereo) for pair_id, stereo in pairs.items()
         }
