@@ -207,7 +207,9 @@ def test_leftovers_of_a_killed_run_are_reported_and_removed(processed: Session) 
     summary = process_session(processed, ProcessingOptions(workers=1, overwrite=True))
     assert not partial.exists()
     assert not any(i.file.startswith(".output-") for i in processed.check())
-    assert summary.leftovers == [f"{partial.name}: left by a processing run that was killed; this run removed it"]
+    assert summary.leftovers == [
+        f"{partial.name}: left by a processing run that was killed; this run removed it"
+    ]
     assert summary.leftovers[0] in summary.report()  # the user is told what check foretold
 
 
