@@ -94,3 +94,22 @@ def processed_copy(processed_path: Path, tmp_path: Path) -> Session:
     target = tmp_path / "tip"
     shutil.copytree(processed_path, target)
     return Session.open(target)
+
+
+@pytest.fixture(scope="session")
+def partly_processed_path(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The finger-flex sample with frame sets 0-7 of its 60 processed (once per run; for the
+    readers and exports of a partly processed session). Tests must not change it."""
+    from handle_app.core.pipeline.runner import FrameRange, ProcessingOptions, process_session
+
+    path = copy_sample("finger-flex", tmp_path_factory.mktemp("partly-processed") / "flex")
+    process_session(Session.open(path), ProcessingOptions(workers=1, frames=FrameRange(0, 7)))
+    return path
+
+
+@pytest.fixture
+def partly_processed_copy(partly_processed_path: Path, tmp_path: Path) -> Path:
+    """A copy of the partly processed sample the test may change (modification times kept)."""
+    target = tmp_path / "flex"
+    shutil.copytree(partly_processed_path, target)
+    return target

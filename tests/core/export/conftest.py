@@ -2,19 +2,9 @@
 
 from __future__ import annotations
 
-import shutil
 from collections.abc import Iterable
-from pathlib import Path
 
 from handle_app.core.session import LabelledPoint, Session
-
-SAMPLE = Path(__file__).parents[3] / "sessions_sample" / "tip-to-tip"
-
-
-def copy_sample(target: Path) -> Path:
-    """The sample session (with its ground truth, without outputs) copied to ``target``."""
-    shutil.copytree(SAMPLE, target, ignore=shutil.ignore_patterns("output", ".output-*"))
-    return target
 
 
 def hide(

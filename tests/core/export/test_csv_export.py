@@ -12,8 +12,9 @@ from handle_app.core.export import ExportOptions, export_csv
 from handle_app.core.export.csv_export import HEADER
 from handle_app.core.hand.angles import joint_angles
 from handle_app.core.session import Session
+from helpers.samples import copy_sample
 
-from .conftest import copy_sample, hide
+from .conftest import hide
 
 
 def _rows(path: Path) -> list[dict[str, str]]:
@@ -61,7 +62,7 @@ def test_cli_export(processed: Session, tmp_path: Path, capsys: pytest.CaptureFi
 def test_unprocessed_session_exports_empty_rows_and_says_so(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    target = copy_sample(tmp_path / "raw")
+    target = copy_sample("tip-to-tip", tmp_path / "raw")
     out = tmp_path / "x.csv"
     assert main(["export", str(target), "--output", str(out)]) == 1
     assert "no frame set is processed; run `handle-app process` first" in capsys.readouterr().err

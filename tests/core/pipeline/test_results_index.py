@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -20,22 +19,10 @@ from handle_app.core.pipeline.runner import FrameOutcome, FrameRange, Processing
 from handle_app.core.session import HandConfiguration, Session
 from handle_app.core.session.trajectories import load_trajectories
 
-SAMPLE = Path(__file__).parents[3] / "sessions_sample" / "finger-flex"
-
-
-@pytest.fixture(scope="module")
-def processed_master(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    target = tmp_path_factory.mktemp("index") / "flex"
-    shutil.copytree(SAMPLE, target, ignore=shutil.ignore_patterns("output", ".output-*"))
-    process_session(Session.open(target), ProcessingOptions(workers=1, frames=FrameRange(0, 7)))
-    return target
-
 
 @pytest.fixture
-def processed(processed_master: Path, tmp_path: Path) -> Session:
-    target = tmp_path / "flex"
-    shutil.copytree(processed_master, target)  # keeps the files' modification times
-    return Session.open(target)
+def processed(partly_processed_copy: Path) -> Session:
+    return Session.open(partly_processed_copy)
 
 
 def _reads(monkeypatch: pytest.MonkeyPatch) -> list[Path]:
