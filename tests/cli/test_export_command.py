@@ -2,25 +2,11 @@
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 import pytest
 
 from handle_app.cli.main import main
-from handle_app.core.pipeline.runner import FrameRange, ProcessingOptions, process_session
-from handle_app.core.session import Session
-
-SAMPLE = Path(__file__).parents[2] / "sessions_sample" / "finger-flex"
-
-
-@pytest.fixture(scope="module")
-def partly_processed(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The finger-flex sample with its first 8 frame sets processed."""
-    target = tmp_path_factory.mktemp("cli-export") / "flex"
-    shutil.copytree(SAMPLE, target, ignore=shutil.ignore_patterns("output", ".output-*"))
-    process_session(Session.open(target), ProcessingOptions(workers=1, frames=FrameRange(0, 7)))
-    return target
 
 
 @pytest.mark.parametrize(
@@ -34,10 +20,9 @@ def partly_processed(tmp_path_factory: pytest.TempPathFactory) -> Path:
     ],
 )
 def test_every_format_exports_what_exists_and_lists_what_is_missing(
-    partly_processed: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str], fmt: str, names: list[str]
+    partly_processed_copy: Path, capsys: pytest.CaptureFixture[str], fmt: str, names: list[str]
 ) -> None:
-    session = tmp_path / "flex"
-    shutil.copytree(partly_processed, session)
+    session = partly_processed_copy
     assert main(["export", str(session), "--format", fmt, "--fill-gaps", "3"]) == 1
     captured = capsys.readouterr()
     for name in names:
@@ -46,22 +31,33 @@ def test_every_format_exports_what_exists_and_lists_what_is_missing(
     assert "frame sets 8-59 (52 of 60) are not processed: run `handle-app process`" in captured.err
 
 
-def test_bad_options_are_usage_errors(partly_processed: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["export", str(partly_processed), "--fill-gaps", "-1"]) == 2
-    assert "--fill-gaps -1: must be 0 or more" in capsys.readouterr().err
-    assert main(["export", str(partly_processed), "--lowpass", "0"]) == 2
-    assert "--lowpass 0: must be a positive frequency" in capsys.readouterr().err
-    out = partly_processed / "nyquist.trc"
-    arguments = ["export", str(partly_processed), "--format", "trc", "--lowpass", "40", "--output", str(out)]
+def test_bad_options_are_usage_errors(
+    partly_processed_path: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["export", str(partly_processed_path), "--fill-gaps", "-1"]) == 2
+    assert "fill gaps -1: give the longest gap to fill as a whole number" in capsys.readouterr().err
+    assert main(["export", str(partly_processed_path), "--lowpass", "0"]) == 2
+    assert "low-pass 0.0: give the cut-off as a positive frequency in Hz" in capsys.readouterr().err
+    out = tmp_path / "nyquist.trc"
+    arguments = [
+        "export",
+        str(partly_processed_path),
+        "--format",
+        "trc",
+        "--lowpass",
+        "40",
+        "--output",
+        str(out),
+    ]
     assert main(arguments) == 2
     assert "must lie between 0 and 29.9" in capsys.readouterr().err  # half the rate
     assert not out.exists()
 
 
 def test_an_unwritable_target_is_named(
-    partly_processed: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    partly_processed_path: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     folder = tmp_path / "taken.c3d"
     folder.mkdir()
-    assert main(["export", str(partly_processed), "--format", "c3d", "--output", str(folder)]) == 2
+    assert main(["export", str(partly_processed_path), "--format", "c3d", "--output", str(folder)]) == 2
     assert f"{folder}: is a folder; handle-app writes only regular files" in capsys.readouterr().err

@@ -48,7 +48,7 @@ def _linked_export_folder(session: Path, tmp: Path) -> Path:
 EXPORT_TARGETS: dict[str, tuple[Callable[[Path, Path], Path], str]] = {
     # name: the --output to give (from session and tmp folder), what the error says
     "a-folder": (lambda _s, t: t, "is a folder; handle-app writes only regular files"),
-    "a-parent-that-is-a-file": (_under_a_file, "cannot write the export"),
+    "a-parent-that-is-a-file": (_under_a_file, "plain is a file, not a folder"),
     "a-device": (lambda _s, _t: Path("/dev/null"), "is a device"),
     "root-xml": (lambda s, _t: s / "root.xml", "is one of the session's own files"),
     "an-output-file": (lambda s, _t: s / "output" / "000000.xml", "is one of the session's own files"),

@@ -85,15 +85,10 @@ def add_export(subparsers: argparse._SubParsersAction) -> None:
 
 def run_export(args: argparse.Namespace) -> int:
     """Run ``export``."""
-    from handle_app.core.errors import ProcessingError  # noqa: PLC0415
     from handle_app.core.export import ExportFormat, ExportOptions, export_session  # noqa: PLC0415
 
-    if args.fill_gaps < 0:
-        raise ProcessingError(f"--fill-gaps {args.fill_gaps}: must be 0 or more frames")
-    if args.lowpass is not None and not args.lowpass > 0:
-        raise ProcessingError(f"--lowpass {args.lowpass:g}: must be a positive frequency in Hz")
+    options = ExportOptions(fill_gaps=args.fill_gaps, lowpass_hz=args.lowpass)  # checked before opening
     session = Session.open(args.session)
-    options = ExportOptions(fill_gaps=args.fill_gaps, lowpass_hz=args.lowpass)
     report = export_session(session, ExportFormat(args.format), args.output, options)
     for path in report.files:
         print(f"wrote {path}")

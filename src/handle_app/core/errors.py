@@ -70,6 +70,11 @@ class OutputTargetError(HandleError):
     file, a missing folder, no permission); nothing was written."""
 
 
+class OptionError(HandleError):
+    """An option of a job is out of its range or of the wrong kind (the message names the
+    option and says what it takes); nothing was read or written."""
+
+
 class CancelledError(HandleError):
     """The user stopped a long job; it stopped at a step boundary and wrote nothing."""
 

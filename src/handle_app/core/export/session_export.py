@@ -7,7 +7,9 @@ atomic writer and returns what it wrote, what it filled and what is missing. A p
 processed or unprocessed session is exported as far as it exists; everything missing
 is listed in :attr:`ExportReport.problems`.
 
-It reports ``progress(done, total)`` over the frame sets read and stops where
+The options and every file it will write are checked before anything is read, so a
+bad target or cut-off fails at once however long the session. It reports
+``progress(done, total)`` over the frame sets read and stops where
 ``stop_requested()`` says so, between chunks of frame sets and before it writes
 (:class:`~handle_app.core.errors.CancelledError`); once it writes, it writes every file,
 each atomically, so a cancelled export leaves no file, old or partial, changed.
@@ -15,6 +17,8 @@ each atomically, so a cancelled export leaves no file, old or partial, changed.
 
 from __future__ import annotations
 
+import math
+import numbers
 import os
 from dataclasses import dataclass, field
 from enum import StrEnum
@@ -22,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from handle_app.core.errors import OutputTargetError, ProcessingError
+from handle_app.core.errors import OptionError, OutputTargetError, ProcessingError
 from handle_app.core.export.bvh_export import BVH_JOINTS, bvh_export
 from handle_app.core.export.c3d_export import c3d_bytes
 from handle_app.core.export.csv_export import csv_bytes
@@ -42,7 +46,8 @@ from handle_app.core.export.trc_export import trc_bytes, trc_frame_numbers
 from handle_app.core.progress import ProgressCallback, Steps, StopRequested
 from handle_app.core.session import Session
 from handle_app.core.session.paths import is_inside
-from handle_app.core.session.xmlio import write_bytes_atomic
+from handle_app.core.session.trajectories import session_frame_rate
+from handle_app.core.session.xmlio import check_write_target, write_bytes_atomic
 
 
 class ExportFormat(StrEnum):
@@ -86,6 +91,42 @@ class ExportOptions:
     fill_gaps: int = 0
     lowpass_hz: float | None = None
 
+    def __post_init__(self) -> None:
+        """Refuse options no export can use.
+
+        Raises:
+            OptionError: ``fill_gaps`` is not a whole number of 0 or more samples, or
+                ``lowpass_hz`` not a positive finite frequency (or None).
+        """
+        gaps = self.fill_gaps
+        if isinstance(gaps, bool) or not isinstance(gaps, numbers.Integral) or gaps < 0:
+            raise OptionError(
+                f"fill gaps {gaps!r}: give the longest gap to fill as a whole number of samples, "
+                "0 (fill nothing) or more"
+            )
+        cutoff = self.lowpass_hz
+        if cutoff is not None and (
+            isinstance(cutoff, bool)
+            or not isinstance(cutoff, numbers.Real)
+            or not math.isfinite(cutoff)
+            or not cutoff > 0
+        ):
+            raise OptionError(
+                f"low-pass {cutoff!r}: give the cut-off as a positive frequency in Hz (or no low-pass)"
+            )
+
+    def check_rate(self, rate: float) -> None:
+        """Refuse a low-pass cut-off a session of ``rate`` frames per second cannot take.
+
+        Raises:
+            OptionError: the cut-off is not below half the rate (the Nyquist frequency).
+        """
+        if self.lowpass_hz is not None and not self.lowpass_hz < rate / 2.0:
+            raise OptionError(
+                f"low-pass {self.lowpass_hz:g} Hz: the cut-off must lie between 0 and {rate / 2.0:g} Hz "
+                f"(half the session's {rate:g} frames per second); give a lower one"
+            )
+
 
 @dataclass
 class ExportReport:
@@ -127,8 +168,9 @@ def prepare(results: SessionResults, options: ExportOptions) -> list[str]:
     """Fill gaps and low-pass ``results`` in place as ``options`` ask; notes on what was done.
 
     Raises:
-        ProcessingError: the low-pass cut-off is not below half the frame rate.
+        OptionError: the low-pass cut-off is not below half the frame rate.
     """
+    options.check_rate(results.rate)
     notes: list[str] = []
     if options.fill_gaps > 0:
         n = options.fill_gaps
@@ -151,16 +193,13 @@ def prepare(results: SessionResults, options: ExportOptions) -> list[str]:
             + (f", {counts['angles']} angles" if "angles" in counts else "")
         )
     if options.lowpass_hz is not None:
-        try:
-            short = 0
-            for name in ("markers", "joints", "angles"):
-                values = getattr(results, name)
-                if values is not None and (name != "markers" or results.has_markers):
-                    filtered = lowpass(values, results.rate, options.lowpass_hz)
-                    setattr(results, name, filtered.values)
-                    short += filtered.short_stretches
-        except ValueError as error:
-            raise ProcessingError(f"--lowpass {options.lowpass_hz:g}: {error}") from None
+        short = 0
+        for name in ("markers", "joints", "angles"):
+            values = getattr(results, name)
+            if values is not None and (name != "markers" or results.has_markers):
+                filtered = lowpass(values, results.rate, options.lowpass_hz)
+                setattr(results, name, filtered.values)
+                short += filtered.short_stretches
         notes.append(
             f"low-pass: zero-phase Butterworth, order 4, {options.lowpass_hz:g} Hz"
             + (f"; {short} stretches too short to filter were left as they are" if short else "")
@@ -168,7 +207,21 @@ def prepare(results: SessionResults, options: ExportOptions) -> list[str]:
     return notes
 
 
-def _bvh_files(results: SessionResults, session: Session, path: Path) -> tuple[dict[Path, bytes], list[str]]:
+def export_targets(fmt: ExportFormat, path: Path, options: ExportOptions) -> list[Path]:
+    """Every file an export as ``fmt`` to ``path`` writes, the main one first: BVH adds its
+    filled table, TRC too where gaps are filled; Shadow writes the JSON and a CSV beside it."""
+    if fmt is ExportFormat.SHADOW:
+        json_path = path.with_suffix(".json") if path.suffix.lower() == ".csv" else path
+        return [json_path, json_path.with_suffix(".csv")]
+    if fmt is ExportFormat.BVH or (fmt is ExportFormat.TRC and options.fill_gaps > 0):
+        return [path, path.with_name(path.name + FILLED_TABLE_SUFFIX)]
+    return [path]
+
+
+def _bvh_files(
+    results: SessionResults, session: Session, targets: list[Path]
+) -> tuple[dict[Path, bytes], list[str]]:
+    path, table = targets
     bvh = bvh_export(results, session.calibration.hand_dimensions)
     held = int((bvh.marks == -1).any(axis=1).sum())
     notes = []
@@ -180,18 +233,17 @@ def _bvh_files(results: SessionResults, session: Session, path: Path) -> tuple[d
     if held:
         notes.append(
             f"BVH: {held} of {results.samples} samples lack some joint and hold its last rotation "
-            f"(marked -1 in {path.name}{FILLED_TABLE_SUFFIX})"
+            f"(marked -1 in {table.name})"
         )
     files = {
         path: bvh.text.encode("utf-8"),
-        path.with_name(path.name + FILLED_TABLE_SUFFIX): filled_table_bytes(
-            trc_frame_numbers(results), results.times, BVH_JOINTS, bvh.marks
-        ),
+        table: filled_table_bytes(trc_frame_numbers(results), results.times, BVH_JOINTS, bvh.marks),
     }
     return files, notes
 
 
-def _shadow_files(results: SessionResults, path: Path) -> tuple[dict[Path, bytes], list[str]]:
+def _shadow_files(results: SessionResults, targets: list[Path]) -> tuple[dict[Path, bytes], list[str]]:
+    json_path, csv_path = targets
     assert results.angles is not None
     angles = shadow_angles(results.angles, results.filled_mask("angles", results.angles.shape[1]))
     frames, times = trc_frame_numbers(results), results.times
@@ -206,22 +258,22 @@ def _shadow_files(results: SessionResults, path: Path) -> tuple[dict[Path, bytes
             f"Shadow hand: {incomplete} of {results.samples} samples lack an angle and are left "
             "out of the JSON trajectory"
         )
-    json_path = path.with_suffix(".json") if path.suffix.lower() == ".csv" else path
     files = {
         json_path: shadow_json_bytes(angles, frames, times),
-        json_path.with_suffix(".csv"): shadow_csv_bytes(angles, frames, times),
+        csv_path: shadow_csv_bytes(angles, frames, times),
     }
     return files, notes
 
 
 def check_export_target(session: Session, path: Path) -> None:
-    """Refuse to export onto one of the session's own files or folders, or into the
-    session through a link out of it.
+    """Refuse to export onto one of the session's own files or folders, into the session
+    through a link out of it, or where no file can be written.
 
     Raises:
         OutputTargetError: ``path`` is root.xml, a calibration file, an image, a
-            data.xml, in output/ and the like, or its folder inside the session is a
-            link out of it; nothing is written.
+            data.xml, in output/ and the like; its folder inside the session is a link
+            out of it; a folder, device, FIFO or link is in its place, or a file in its
+            folder's; nothing is written.
     """
     if session.is_own_file(path):
         raise OutputTargetError(
@@ -233,6 +285,14 @@ def check_export_target(session: Session, path: Path) -> None:
         raise OutputTargetError(
             f"{path}: its folder is a link out of the session; name the place outside the session "
             "itself (nothing was written)"
+        )
+    if path.parent.is_dir():
+        check_write_target(path)  # a folder, device, FIFO or link in the file's place
+        return
+    made = next(p for p in path.parents if p.exists() or p == p.parent)  # the export makes the rest
+    if made.exists() and not made.is_dir():
+        raise OutputTargetError(
+            f"{path}: {made} is a file, not a folder; name a place in a folder (nothing was written)"
         )
 
 
@@ -252,13 +312,21 @@ def export_session(
         stop_requested: polled between chunks of frame sets and before writing.
 
     Raises:
-        ProcessingError: the session has no timestamps to give a rate, bad options, or a
-            file cannot be written (a folder in its place, no permission).
-        OutputTargetError: a file would replace one of the session's own, a device, a
-            FIFO or a link, or go through a link out of the session.
+        OptionError: the low-pass cut-off is not below half the session's frame rate.
+        ProcessingError: the session has no timestamps to give a rate, or a file cannot
+            be written (no permission, a full disk).
+        OutputTargetError: a file would replace one of the session's own, a folder, a
+            device, a FIFO or a link, or go through a link out of the session (checked
+            before anything is read).
         CancelledError: ``stop_requested()`` said so before anything was written.
     """
     path = Path(path) if path is not None else default_export_path(session, fmt)
+    targets = export_targets(fmt, path, options)
+    for target in targets:  # before anything is read: a bad target fails at once
+        check_export_target(session, target)
+    rate = session_frame_rate(session)
+    if rate is not None:  # without one, load_results says why
+        options.check_rate(rate)
     steps = Steps("the export", stop_requested=stop_requested)
 
     def read(done: int, total: int) -> None:
@@ -281,20 +349,19 @@ def export_session(
         files = {path: c3d_bytes(results)}
     elif fmt is ExportFormat.TRC:
         files = {path: trc_bytes(results, path.name)}
-        if options.fill_gaps > 0:
-            files[path.with_name(path.name + FILLED_TABLE_SUFFIX)] = filled_table_bytes(
+        for table in targets[1:]:  # gaps filled: which values are filled
+            files[table] = filled_table_bytes(
                 trc_frame_numbers(results), results.times, POINT_LABELS, point_arrays(results)[1]
             )
     elif fmt is ExportFormat.BVH:
-        files, more = _bvh_files(results, session, path)
+        files, more = _bvh_files(results, session, targets)
         notes += more
     elif fmt is ExportFormat.SHADOW:
-        files, more = _shadow_files(results, path)
+        files, more = _shadow_files(results, targets)
         notes += more
     else:
         files = {path: csv_bytes(results)}
-    for target in files:  # every target first: nothing is written where one is refused
-        check_export_target(session, target)
+    assert list(files) == targets, (list(files), targets)  # what was checked is what is written
     steps.stop_point()  # the last point to stop: from here every file is written
     for target, data in files.items():
         try:
