@@ -73,7 +73,7 @@ class SessionRow:
             failed=outcomes[FrameOutcome.FAILED],
             problems=summary.problem_count,
             seconds=summary.seconds,
-            message="; ".join(summary.problems[:3]),
+            message="; ".join([*summary.leftovers, *summary.problems[:3]]),  # a killed run's folders first
         )
 
     @classmethod
@@ -84,7 +84,8 @@ class SessionRow:
     @classmethod
     def of_error(cls, planned: PlannedSession, error: BaseException) -> SessionRow:
         """The row of a session whose run stopped with ``error`` (its old results are kept)."""
-        return cls(str(planned.path), SessionStatus.FAILED, frame_sets=planned.frame_sets, message=str(error))
+        told = "; ".join([str(error), *getattr(error, "__notes__", ())])  # notes: what the run did first
+        return cls(str(planned.path), SessionStatus.FAILED, frame_sets=planned.frame_sets, message=told)
 
 
 @dataclass
