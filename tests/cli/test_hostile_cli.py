@@ -48,7 +48,7 @@ def _linked_export_folder(session: Path, tmp: Path) -> Path:
 EXPORT_TARGETS: dict[str, tuple[Callable[[Path, Path], Path], str]] = {
     # name: the --output to give (from session and tmp folder), what the error says
     "a-folder": (lambda _s, t: t, "is a folder; handle-app writes only regular files"),
-    "a-parent-that-is-a-file": (_under_a_file, "cannot write the export"),
+    "a-parent-that-is-a-file": (_under_a_file, "plain is a file, not a folder"),
     "a-device": (lambda _s, _t: Path("/dev/null"), "is a device"),
     "root-xml": (lambda s, _t: s / "root.xml", "is one of the session's own files"),
     "an-output-file": (lambda s, _t: s / "output" / "000000.xml", "is one of the session's own files"),
@@ -67,6 +67,22 @@ def test_export_refuses(name: str, processed: Session, tmp_path: Path, capsys) -
     assert str(target) in line and message in line, line
     if before is not None:
         assert target.read_bytes() == before
+
+
+def test_process_tells_what_it_did_with_a_killed_runs_leftovers(processed: Session, capsys) -> None:
+    capsys.readouterr()
+    aside = processed.path / ".output-old-killed"
+    aside.mkdir()
+    processed.output_folder.rename(aside / "output")
+    assert main(["process", "--workers", "1", str(processed.path)]) == 2  # restored: results exist again
+    err = capsys.readouterr().err
+    assert "already holds 2 results; pass --overwrite" in err
+    assert f"handle-app: note: {aside.name}: left by a processing run that was killed; this run moved" in err
+    partial = processed.path / ".output-partial-killed"
+    partial.mkdir()
+    assert main(["process", "--workers", "1", "--overwrite", str(processed.path)]) == 1
+    told = f"{partial.name}: left by a processing run that was killed; this run removed it"
+    assert told in capsys.readouterr().out and not partial.exists()
 
 
 def test_output_that_is_a_file_is_exit_2(make_session, capsys) -> None:

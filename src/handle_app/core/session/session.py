@@ -12,7 +12,6 @@ import os
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
-from enum import StrEnum
 from pathlib import Path
 
 import numpy as np
@@ -32,6 +31,7 @@ from handle_app.core.session.output import (
 from handle_app.core.session.output_folder import (
     OLD_PREFIX,
     PARTIAL_PREFIX,
+    LeftoverPlan,
     input_digests,
     leftovers,
     read_manifest,
@@ -46,19 +46,13 @@ from handle_app.core.session.root import (
     write_session_description,
 )
 from handle_app.core.session.root import FILE_NAME as ROOT_FILE
+from handle_app.core.severity import Severity
 
 BUNDLED_FOLDERS = ("sessions_sample", "calibration_data")
 """Folders of a source checkout holding the bundled samples (the demo and the tests use them)."""
 PAIR_CAMERAS = {1: (1, 2), 2: (2, 3)}
 INTRINSICS_MISMATCH_PX = 5.0
 MAX_LISTED = 10
-
-
-class Severity(StrEnum):
-    """How much a finding matters."""
-
-    WARNING = "warning"
-    ERROR = "error"
 
 
 @dataclass(frozen=True)
@@ -492,12 +486,5 @@ class Session:
                     )
                 )
         for leftover in leftovers(self.path):
-            issues.append(
-                SessionIssue(
-                    Severity.WARNING,
-                    leftover.name,
-                    "left by a processing run that was killed; the next run removes it "
-                    "(or delete it yourself)",
-                )
-            )
+            issues.append(SessionIssue(Severity.WARNING, leftover.name, LeftoverPlan.of(leftover).foretold()))
         return issues
