@@ -35,6 +35,7 @@ import numpy as np
 
 from handle_app.core.imaging.blobs import Blob, CameraDetections, MarkerKind
 from handle_app.core.session import HandDimensions
+from handle_app.core.session.calibration_index import THESIS_MERGE_THRESHOLDS
 from handle_app.core.stereo.parameters import PairScheme, StereoParameters
 from handle_app.core.stereo.points import StereoResult
 from handle_app.core.stereo.reconstruct import reconstruct
@@ -145,7 +146,9 @@ def main() -> None:
                 print("\n".join(variant_report(seed, args.variant_frames, Path(tmp))), flush=True)
         return
     rig = thesis_rig()
-    stereo = StereoRig.from_pairs({1: rig.stereo_pair(1), 2: rig.stereo_pair(2)})
+    stereo = StereoRig.from_pairs(
+        {1: rig.stereo_pair(1), 2: rig.stereo_pair(2)}, merge_thresholds=THESIS_MERGE_THRESHOLDS
+    )
     rng = np.random.default_rng(0)
     dims = HandDimensions.thesis()
     radii = (dims.finger_marker_diameter / 2.0, dims.wrist_marker_diameter / 2.0)
