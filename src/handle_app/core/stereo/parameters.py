@@ -39,6 +39,10 @@ class StereoParameters:
             distance of a same-colour blob in the third camera is confirmed by it.
         third_view_margin_px: the third camera is only asked when the projection
             lies this far inside its image.
+        min_visible_share: the least share of one marker's disc at a point's depth
+            that a camera's blob must show to be a view of that marker (the image
+            stage's least share of a marker, now at the depth the stereo stage knows:
+            :mod:`~handle_app.core.stereo.partial_views`).
         assignment: costs of the assignment (``handle_app.core.stereo.assignment``).
         merge_thresholds_mm: per-axis (x, y, z) merge thresholds; None takes the
             rig's (calibration.xml's ``merge_thresholds``).
@@ -50,6 +54,7 @@ class StereoParameters:
     three_view_tolerance_px: float = 4.0
     third_view_tolerance_px: float = 8.0
     third_view_margin_px: float = 2.0
+    min_visible_share: float = 1.0 / 3.0
     assignment: AssignmentOptions = field(default_factory=AssignmentOptions)
     merge_thresholds_mm: tuple[float, float, float] | None = None
 
@@ -65,6 +70,10 @@ class StereoParameters:
         if not self.third_view_tolerance_px > 0:
             raise ProcessingError(
                 f"the third-view tolerance must be positive pixels, is {self.third_view_tolerance_px}"
+            )
+        if not 0.0 <= self.min_visible_share <= 1.0:
+            raise ProcessingError(
+                f"the least visible share of a marker must lie in 0-1, is {self.min_visible_share}"
             )
         if self.merge_thresholds_mm is not None and any(not t > 0 for t in self.merge_thresholds_mm):
             raise ProcessingError(f"merge thresholds {self.merge_thresholds_mm} must be positive millimetres")

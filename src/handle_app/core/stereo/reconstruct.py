@@ -41,6 +41,7 @@ costs a few dozen numpy calls rather than some per marker.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 
@@ -62,6 +63,7 @@ from handle_app.core.stereo.merge import MergeSide, merge_options, partners_of
 from handle_app.core.stereo.multiview import refine_points, undistorted
 from handle_app.core.stereo.overlapping_discs import target_centre
 from handle_app.core.stereo.parameters import PairScheme, StereoParameters
+from handle_app.core.stereo.partial_views import without_partial_views
 from handle_app.core.stereo.points import MarkerPoint, StereoResult, marker_point
 from handle_app.core.stereo.rig import CAMERAS, OUTER_PAIR, RIG_PAIRS, CameraView, StereoRig
 from handle_app.core.stereo.tracks import Track, build_tracks
@@ -244,7 +246,7 @@ def reconstruct(
                     choices[pair_id] = again
     if usable(OUTER_PAIR):
         choices[OUTER_PAIR] = choose(OUTER_PAIR)
-    return _all_camera_result(rig, tables, choices, parameters, marker_radii_mm)
+    return _all_camera_result(rig, tables, choices, parameters, marker_radii_mm, volume=volume)
 
 
 def _thesis_result(
@@ -360,6 +362,8 @@ def _all_camera_result(
     choices: Mapping[int, PairChoice],
     parameters: StereoParameters,
     marker_radii_mm: tuple[float, float] | None,
+    *,
+    volume: WorkingVolume,
 ) -> StereoResult:
     """The ``ALL_CAMERAS`` points (module doc): one per track of the pairs' matches."""
     result = StereoResult()
@@ -428,6 +432,16 @@ def _all_camera_result(
         pair, k = min(track.members, key=lambda member: float(choices[member[0]].costs[member[1]]))
         points.append(result.per_pair[pair][k])
     result.points = _separated(rig, tables, points, marker_radii_mm)
+    if marker_radii_mm is not None:
+        result.points = without_partial_views(
+            result.points,
+            rig=rig,
+            tables=tables,
+            parameters=parameters,
+            volume=volume,
+            marker_radii_mm=marker_radii_mm,
+            place=functools.partial(_point_of_blobs, rig, tables),
+        )
     return result
 
 
