@@ -101,3 +101,12 @@ def test_far_hand_meets_the_goals(tmp_path: Path) -> None:
     e4a21a4: 92 % labelled, tips refused as too small after the two medians (1-3 px left of
     them); h-far: 100 %, segmented without the medians where they wear markers away."""
     _assert_goals("vga-880-flat-scalene", tmp_path, frame_sets=10)
+
+
+def test_near_pinch_on_sxga_cameras_meets_the_goals(tmp_path: Path) -> None:
+    """The pinch at 430 mm on 1280x960 cameras: in frame sets 3 and 4 the index DIP hides the
+    tip from camera 2 (79-80 % of it) and camera 3 sees the tip's fragment (11 % of its
+    area) or not the DIP. Main d3253f8 labelled the tip in frame set 3, which only camera 1
+    sees whole, 1.8 mm off from camera 2's blob of the DIP and the fragment, and lost the
+    DIP (99.1 % labelled, one label of a marker not visible); h-visible: 100 %, none."""
+    _assert_goals("sxga-430-pinch-isosceles", tmp_path, frame_sets=10)

@@ -55,11 +55,14 @@ Place = Callable[[str, Mapping[int, int], np.ndarray], tuple[np.ndarray, float]]
 blobs and its reprojection RMS (px)."""
 
 
-def shows_enough(radius_px: float, expected_px: float, share: float) -> bool:
-    """Whether a blob of equivalent radius ``radius_px`` shows at least ``share`` of a
-    marker's disc of radius ``expected_px`` (module doc), the blob's radius taken
-    :data:`EDGE_LOSS_PX` larger."""
-    return (radius_px + EDGE_LOSS_PX) ** 2 >= share * expected_px**2
+def shows_enough(
+    radius_px: np.ndarray | float, expected_px: np.ndarray | float, share: float
+) -> np.ndarray | bool:
+    """Whether blobs of equivalent radius ``radius_px`` show at least ``share`` of a
+    marker's disc of radius ``expected_px`` (module doc), each blob's radius taken
+    :data:`EDGE_LOSS_PX` larger (px; floats or arrays of one shape, bools alike)."""
+    enough: np.ndarray | bool = (radius_px + EDGE_LOSS_PX) ** 2 >= share * expected_px**2
+    return enough
 
 
 def expected_radius_px(
@@ -124,13 +127,17 @@ def without_partial_views(
         )
         return choice.points(left, right, errors.tolist())[0]
 
+    fragments = _fragments(points, sizes)
     whole: list[MarkerPoint] = []
-    for point in points:
-        kept = {c: b for c, b in point.blobs.items() if sizes.whole(point, c, b, point.position)}
-        if len(kept) == len(point.blobs):
+    for n, point in enumerate(points):
+        if n not in fragments:
             whole.append(point)
-        elif len(kept) >= 2:
+            continue
+        kept = {c: b for c, b in point.blobs.items() if c not in fragments[n]}
+        if len(kept) >= 2:
             whole.append(_placed(point, kept, place))
+    if all(len(p.blobs) != 2 for p in whole):
+        return whole
     taken = {(c, p.color, b) for p in whole for c, b in p.blobs.items()}
     out: list[MarkerPoint] = []
     for point in whole:
@@ -178,7 +185,7 @@ class _Sizes:
         table = self.tables[camera]
         radius = float(table.radii[table.starts[point.color] + blob])
         expected = expected_radius_px(self.rig, camera, position, point.kind, self.marker_radii_mm)
-        return shows_enough(radius, expected, self.share)
+        return bool(shows_enough(radius, expected, self.share))
 
     def apart(self, point: MarkerPoint, other: MarkerPoint, camera: int) -> bool:
         """Whether two points are two markers (their spheres apart) that ``camera`` sees
@@ -196,6 +203,29 @@ class _Sizes:
             expected_radius_px(self.rig, camera, p.position, p.kind, self.marker_radii_mm)
             for p in (point, other)
         )
+
+
+def _fragments(points: list[MarkerPoint], sizes: _Sizes) -> dict[int, set[int]]:
+    """Point index -> the cameras whose views of it do not show enough of its marker at
+    its position (:func:`shows_enough`), for the points that have such views; a camera's
+    views of all points judged at once."""
+    fragments: dict[int, set[int]] = {}
+    if not points:
+        return fragments
+    positions = np.array([p.position for p in points], dtype=np.float64)  # (N, 3)
+    finger, wrist = sizes.marker_radii_mm
+    spheres = np.array([wrist if p.kind is MarkerKind.WRIST else finger for p in points])  # (N,)
+    for camera, table in sizes.tables.items():
+        rows = [n for n, p in enumerate(points) if camera in p.blobs]
+        if not rows:
+            continue
+        view = sizes.rig.view(camera)
+        radii = table.radii[[table.starts[points[n].color] + points[n].blobs[camera] for n in rows]]
+        depths = positions[rows] @ view.ref2cam[2, :3] + view.ref2cam[2, 3]
+        expected = 0.5 * (view.K[0, 0] + view.K[1, 1]) * spheres[rows] / np.maximum(depths, 1e-6)
+        for k in np.nonzero(~np.asarray(shows_enough(radii, expected, sizes.share)))[0].tolist():
+            fragments.setdefault(rows[k], set()).add(camera)
+    return fragments
 
 
 def _placed(point: MarkerPoint, blobs: dict[int, int], place: Place) -> MarkerPoint:
