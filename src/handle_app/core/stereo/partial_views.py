@@ -16,14 +16,17 @@ diameters):
   sphere radius, ``Z`` the point's depth in that camera), its own radius taken
   :data:`EDGE_LOSS_PX` larger for the rim a whole marker loses to the segmentation's
   threshold, is not that marker's view (:func:`shows_enough`).
-- **Behind a nearer marker of its colour**: where a point's blob in camera ``b`` also
-  matches, in the stereo pair of ``b`` and another camera ``a`` of the point, a blob of
-  camera ``a`` that no point explains (a correspondence of that pair: the epipolar row,
-  the working volume, the sizes), at a depth nearer to camera ``b``, the two markers
-  lie on one line of sight of camera ``b``. The nearer hides the farther there: the blob
-  is one disc, the nearer marker's (its centroid that disc's, moved by the farther
-  one's uncovered sliver at most), and becomes that pair's point of the two blobs. Two
-  of one finger's markers line up so in the camera that looks along the finger.
+- **Behind a nearer marker of its colour**: where the blob in camera ``b`` of a point
+  that two cameras see also matches, in the stereo pair of ``b`` and the point's other
+  camera ``a``, a blob of camera ``a`` that no point explains (a correspondence of that
+  pair: the epipolar row, the working volume, the sizes) at a depth nearer to camera
+  ``b``, and the two are two markers (their spheres apart, their blobs in camera ``a``
+  farther apart than their discs' radii: not a marker and a piece of its own region),
+  the two lie on one line of sight of camera ``b``. The nearer hides the farther there:
+  the blob is one disc, the nearer marker's (its centroid moved by the farther one's
+  uncovered sliver at most), and becomes that pair's point of the two blobs. Two of one
+  finger's markers line up so in the camera that looks along the finger. A point that
+  three cameras see is left as it is: its third view says where it is.
 
 A point that loses a view is placed again from the others where two or more remain,
 joined by a whole blob of its colour that no point took in a camera it lacks within
