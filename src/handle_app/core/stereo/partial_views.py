@@ -297,8 +297,8 @@ def _whole_blob_near(
         return None
     projected = rig.view(camera).pixels(point.position.reshape(1, 3))[0]
     gaps = np.hypot(*(np.asarray(centroids, dtype=np.float64) - projected).T)
+    radius = expected_radius_px(rig, camera, point.position, point.kind, sizes.marker_radii_mm)
     for blob in np.argsort(gaps).tolist():
-        radius = expected_radius_px(rig, camera, point.position, point.kind, sizes.marker_radii_mm)
         if gaps[blob] > 0.5 * radius:
             return None
         if (camera, point.color, blob) not in taken and sizes.whole(point, camera, blob, point.position):
