@@ -23,32 +23,25 @@ from pathlib import Path
 import numpy as np
 
 from handle_app.core.errors import HandleError, ProcessingError
-from handle_app.core.hand.anatomy import FINGERS, WRIST, WRIST_MARKERS
-from handle_app.core.hand.dh import FrameKind, frame_specs
-from handle_app.core.hand.kinematics import chain_poses, frame1_to_ref
+from handle_app.core.hand.kinematics import hand_kinematics
 from handle_app.core.hand.limits import JOINT_DOFS
-from handle_app.core.pipeline.results_index import OUTCOMES, ResultsIndex, output_stamps
-from handle_app.core.pipeline.runner import outcome_of
+from handle_app.core.pipeline.outcome import outcome_of
+from handle_app.core.pipeline.results_index import (
+    BONE_KEYS,
+    MARKER_KEYS,
+    OUTCOMES,
+    ResultsIndex,
+    bone_axes_of,
+    output_stamps,
+)
 from handle_app.core.processes import process_pool
 from handle_app.core.session import HandConfiguration, Session
 from handle_app.core.session.output import OUTPUT_FOLDER, output_file_name
-from handle_app.core.session.output_reader import read_markers_quickly, read_output_quickly
+from handle_app.core.session.output_reader import read_output_quickly
 from handle_app.core.session.trajectories import JOINT_KEYS, session_frame_rate
-
-MARKER_KEYS: tuple[str, ...] = (
-    *(f"{WRIST}.{m}" for m in WRIST_MARKERS),
-    *(f"{finger.value}.{joint}" for finger in FINGERS for joint in finger.marker_joints),
-)
-"""``finger.joint`` of the glove's 23 markers: the wrist fixture's three, then each finger's."""
 
 ANGLE_LABELS: tuple[str, ...] = tuple(d.label for d in JOINT_DOFS)
 """The 23 joint angles of the model (:attr:`Dof.label`), wrist first."""
-
-BONE_KEYS: tuple[str, ...] = tuple(
-    f"{finger.value}.{joint}" for finger in FINGERS for joint in finger.marker_joints
-)
-"""One bone per finger joint centre and tip: the bone that *ends* there (``index.mcp`` is
-the index metacarpal, RU -> MCP; ``index.tip`` the distal phalanx)."""
 
 UNPROCESSED = "unprocessed"
 NO_FRAME_SET = "no frame set"
@@ -141,27 +134,15 @@ def frame_ranges(frames: list[int], *, limit: int = 8) -> str:
 
 
 def _bone_axes(config: HandConfiguration) -> np.ndarray:
-    """(20, 3) each bone's DH flexion axis (NaN where the chain does not reach the bone).
+    """(20, 3) each bone's DH flexion axis (:func:`~handle_app.core.pipeline.results_index.bone_axes_of`;
+    NaN where the chain does not reach the bone, all NaN without one wrist frame).
 
-    The axis of the bone ending at a chain's ``k``-th centre is the Z axis of the DH frame
-    before the frame that reaches it (thesis eq. 4.7: that frame turns about it).
+    Raises:
+        ProcessingError: a chain that does not follow tables 4.9-4.11.
     """
-    axes = np.full((len(BONE_KEYS), 3), np.nan)
     if config.base_frame is None or len(config.wrist_chain) != 1:
-        return axes
-    frame1 = frame1_to_ref(config.base_frame, config.wrist_chain)
-    row = 0
-    for finger in FINGERS:
-        chain = config.chains.get(finger, [])
-        poses = chain_poses(finger, frame1, chain) if chain else []
-        for i, spec in enumerate(frame_specs(finger)):
-            if spec.kind is not FrameKind.REACH:
-                continue
-            if i < len(poses):
-                before = frame1 if i == 0 else poses[i - 1]
-                axes[row + spec.target] = before[:3, 2]
-        row += len(finger.marker_joints)
-    return axes
+        return np.full((len(BONE_KEYS), 3), np.nan)
+    return bone_axes_of(hand_kinematics(config.base_frame, config.wrist_chain, config.chains))
 
 
 @dataclass(eq=False)
@@ -186,15 +167,10 @@ def read_rows(
     frame_sets: np.ndarray,
     angles: bool,
     kinematics: bool,
-    *,
-    markers_only: np.ndarray | None = None,
 ) -> _Rows:
     """Read the output files of ``frame_sets`` (m,), to go on samples ``slots`` (m,).
 
-    Of the files ``markers_only`` (m,) marks (their current results-index row gives the
-    rest), only the markers (:func:`read_markers_quickly`) and with ``kinematics`` the DH
-    description are read. Module-level (and
-    given plain arguments) so that worker processes can run it.
+    Module-level (and given plain arguments) so that worker processes can run it.
     """
     from handle_app.core.hand.angles import joint_angles  # noqa: PLC0415  (FK only when asked)
 
@@ -211,15 +187,8 @@ def read_rows(
         unprocessed=[],
         unreadable=[],
     )
-    only = markers_only.tolist() if markers_only is not None else [False] * m
     for row, index in enumerate(frame_sets.tolist()):
         path = output_folder / output_file_name(index)
-        if only[row]:
-            try:
-                _read_what_the_index_lacks(rows, row, path, kinematics)
-            except HandleError as error:  # changed since the index was made: the index row is kept
-                rows.unreadable.append(str(error))
-            continue
         try:
             config = read_output_quickly(path) if path.exists() else None
         except HandleError as error:
@@ -231,7 +200,9 @@ def read_rows(
         rows.outcomes[row] = outcome_of(config).value
         rows.complete[row] = config.model_complete
         for point in config.markers:
-            rows.markers[row, _MARKER_COLUMN[f"{point.finger}.{point.name}"]] = point.position
+            column = _MARKER_COLUMN.get(f"{point.finger}.{point.name}")
+            if column is not None:  # the glove's markers only (as the results index keeps them)
+                rows.markers[row, column] = point.position
         for point in config.joint_centres:
             rows.joints[row, _JOINT_COLUMN[f"{point.finger}.{point.name}"]] = point.position
         try:
@@ -246,55 +217,24 @@ def read_rows(
     return rows
 
 
-def _read_what_the_index_lacks(rows: _Rows, row: int, path: Path, kinematics: bool) -> None:
-    """Row ``row`` of ``rows``: the markers of the file at ``path`` and, with ``kinematics``,
-    its base frame and the bones' DH axes (the joint centres are the index's)."""
-    if not kinematics:
-        points = read_markers_quickly(path)
-    else:
-        config = read_output_quickly(path, joint_centres=False)
-        points = config.markers
-        if rows.root is not None and rows.bone_axes is not None and config.base_frame is not None:
-            try:
-                rows.root[row] = config.base_frame.base2ref[:3, :3]
-                rows.bone_axes[row] = _bone_axes(config)
-            except HandleError as error:  # as read_rows says it
-                rows.unreadable.append(f"{OUTPUT_FOLDER}/{path.name}: {error}")
-    for point in points:
-        rows.markers[row, _MARKER_COLUMN[f"{point.finger}.{point.name}"]] = point.position
-
-
 def _read_all(
     output_folder: Path,
     slots: np.ndarray,
     on_sample: np.ndarray,
     angles: bool,
     kinematics: bool,
-    *,
-    markers_only: np.ndarray,
 ) -> Iterator[_Rows]:
-    """:func:`read_rows` over every sample of ``slots`` (``markers_only``: (n,) over samples):
-    in worker processes for a long session."""
+    """:func:`read_rows` over every sample of ``slots``: in worker processes for a long session."""
     workers = min(os.cpu_count() or 1, MAX_WORKERS)
     if len(slots) == 0:
         return
     if len(slots) < PARALLEL_FROM or workers < 2:
-        yield read_rows(
-            output_folder, slots, on_sample[slots], angles, kinematics, markers_only=markers_only[slots]
-        )
+        yield read_rows(output_folder, slots, on_sample[slots], angles, kinematics)
         return
     chunks = np.array_split(slots, math.ceil(len(slots) / CHUNK))
     with process_pool(workers) as pool:
         futures = [
-            pool.submit(
-                read_rows,
-                output_folder,
-                chunk,
-                on_sample[chunk],
-                angles,
-                kinematics,
-                markers_only=markers_only[chunk],
-            )
+            pool.submit(read_rows, output_folder, chunk, on_sample[chunk], angles, kinematics)
             for chunk in chunks
         ]
         for future in futures:
@@ -302,14 +242,15 @@ def _read_all(
 
 
 def _index_rows(
-    session: Session, frame_sets: np.ndarray, angles: bool
+    session: Session, frame_sets: np.ndarray, angles: bool, kinematics: bool
 ) -> tuple[ResultsIndex | None, np.ndarray]:
     """The results index and, for each of ``frame_sets`` (m,), its current row or -1.
 
     A row is current where the file's size and modification time are the ones it was
     made from and the file was readable; with ``angles``, also where it holds an angle
     (a row without any is read from the file, which says why: no base frame, a chain
-    the kinematics cannot follow).
+    the kinematics cannot follow); with ``kinematics``, also where the DH chains could
+    be followed (else the file says why). Every other file is read.
     """
     rows = np.full(len(frame_sets), -1, dtype=np.int64)
     index = ResultsIndex.load(session.output_folder)
@@ -328,6 +269,9 @@ def _index_rows(
     )
     if angles:
         current &= np.isfinite(index.angles[found]).any(axis=1)
+    if kinematics:
+        assert index.kinematics_failed is not None  # loaded with its export columns
+        current &= ~index.kinematics_failed[found]
     rows[current] = found[current]
     return index, rows
 
@@ -343,10 +287,10 @@ def load_results(
     """Read ``session``'s output files onto the time grid (module doc).
 
     Where the results index (:mod:`handle_app.core.pipeline.results_index`) has a
-    current row of a file, its outcome, joint centres and angles are taken from it
-    (they are what the file gives) and only what it lacks is read: the markers (if
-    ``with_markers``) and, for ``kinematics``, the base frame and DH chains. Every other
-    file is read whole.
+    current row of a file (its size and modification time those the row was made
+    from), everything is taken from the row (it is what the file gives: outcome,
+    markers, joint centres, angles, base frame, bone axes) and the file is not read.
+    Every other file is read whole.
 
     Args:
         angles: compute the joint angles (:func:`handle_app.core.hand.angles.joint_angles`).
@@ -398,14 +342,10 @@ def load_results(
     unprocessed: list[int] = []
     unreadable: list[str] = []
     slots_used = np.flatnonzero(on_sample >= 0)
-    results_index, index_rows = _index_rows(session, on_sample[slots_used], angles)
-    from_index = np.zeros(n, dtype=bool)
-    from_index[slots_used[index_rows >= 0]] = True
-    to_read = slots_used if with_markers or kinematics else slots_used[~from_index[slots_used]]
+    results_index, index_rows = _index_rows(session, on_sample[slots_used], angles, kinematics)
+    to_read = slots_used[index_rows < 0]
     done = len(slots_used) - len(to_read)
-    for rows in _read_all(
-        session.output_folder, to_read, on_sample, angles, kinematics, markers_only=from_index
-    ):
+    for rows in _read_all(session.output_folder, to_read, on_sample, angles, kinematics):
         at = rows.slots
         markers[at], joints[at], complete[at] = rows.markers, rows.joints, rows.complete
         if angle_values is not None and rows.angles is not None:
@@ -421,12 +361,19 @@ def load_results(
         done += len(at)
         if progress is not None:
             progress(done, len(slots_used))
-    if results_index is not None and from_index.any():
+    if results_index is not None and np.any(index_rows >= 0):
         at, rows_at = slots_used[index_rows >= 0], index_rows[index_rows >= 0]
+        assert results_index.markers is not None and results_index.base_frames is not None
+        assert results_index.bone_axes is not None  # loaded with its export columns
         joints[at] = results_index.joint_centres[rows_at]
         complete[at] = results_index.model_complete[rows_at]
+        if with_markers:
+            markers[at] = results_index.markers[rows_at]
         if angle_values is not None:
             angle_values[at] = results_index.angles[rows_at]
+        if root is not None and bone_axes is not None:
+            root[at] = results_index.base_frames[rows_at, :3, :3]
+            bone_axes[at] = results_index.bone_axes[rows_at]
         for slot, code in zip(at.tolist(), results_index.outcomes[rows_at].tolist(), strict=True):
             outcomes[slot] = OUTCOMES[code].value
     if progress is not None and not len(to_read):

@@ -206,10 +206,14 @@ def _fingertip_distances(kinematics: HandKinematics) -> dict[str, float]:
     return out
 
 
-def angles_and_distances(config: HandConfiguration) -> tuple[dict[str, float], dict[str, float]]:
+def angles_and_distances(
+    config: HandConfiguration, kinematics: HandKinematics | None = None
+) -> tuple[dict[str, float], dict[str, float]]:
     """:func:`joint_angles` and :func:`fingertip_distances` of ``config`` (default
-    arguments), its forward kinematics computed once (a results index row)."""
-    kinematics = _kinematics(config)
+    arguments), its forward kinematics computed once (a results index row); pass
+    ``kinematics`` where the caller has computed them (:func:`hand_kinematics` of ``config``)."""
+    if kinematics is None:
+        kinematics = _kinematics(config)
     if kinematics is None:
         return {}, {}
     return _joint_angles(config, kinematics), _fingertip_distances(kinematics)

@@ -1,16 +1,19 @@
 """The results index: a processed session's outputs as columns, for opening and export.
 
 ``output/NNNNNN.xml`` stays the contract; ``output/.results-index.npz`` is a cache of
-what the viewer's plots and the CSV export need of every output file (outcome,
-timestamp, joint centres, joint angles, fingertip distances, problem counts), one
-row per file. Processing writes it as it writes the files (:class:`ResultsIndexBuilder`);
+what the viewer's plots, ``check`` and every export need of every output file
+(outcome, timestamp, joint centres, joint angles, fingertip distances, problem
+counts; for the exports also the labelled markers, the base frame and each bone's DH
+flexion axis), one row per file. Processing writes it as it writes the files (:class:`ResultsIndexBuilder`);
 every reader validates it against the files (each file's size and modification
 time, one ``scandir`` of ``output/``) and re-reads only the files that changed,
 appeared or have no row (:func:`refresh_results_index`), then writes it back. A
 missing, unreadable or older-format index is rebuilt from the files.
 
 Opening a 108,000-frame-set session's index takes a fraction of a second where
-parsing every file takes minutes (``benchmarks/bench_open.py``).
+parsing every file takes minutes (``benchmarks/bench_open.py``). The viewer and
+``check`` load only the columns they show (:data:`VIEW_COLUMNS`); an index that is up to
+date is returned as loaded, without copying.
 """
 
 from __future__ import annotations
@@ -27,20 +30,34 @@ from pathlib import Path
 import numpy as np
 
 from handle_app.core.errors import HandleError
-from handle_app.core.hand.anatomy import FINGERS
+from handle_app.core.hand.anatomy import FINGERS, WRIST, WRIST_MARKERS
 from handle_app.core.hand.angles import angles_and_distances
+from handle_app.core.hand.dh import FrameKind, frame_specs
+from handle_app.core.hand.kinematics import HandKinematics, hand_kinematics
 from handle_app.core.hand.limits import JOINT_DOFS
-from handle_app.core.pipeline.runner import FrameOutcome, outcome_of
+from handle_app.core.pipeline.outcome import FrameOutcome, outcome_of
 from handle_app.core.session import HandConfiguration, Session
 from handle_app.core.session.output import as_read_back, output_file_name
 from handle_app.core.session.output_reader import read_output_quickly
 from handle_app.core.session.trajectories import JOINT_KEYS, SessionTrajectories
 
 INDEX_FILE = ".results-index.npz"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+"""2: the export columns (markers, base frames, bone axes) added; an index of another
+version is rebuilt from the files."""
 ANGLE_LABELS: tuple[str, ...] = tuple(d.label for d in JOINT_DOFS)
 """Every joint angle of the 26-DOF model (:attr:`Dof.label`), the angle columns."""
 DISTANCE_LABELS: tuple[str, ...] = tuple(f"thumb.tip-{f.value}.tip" for f in FINGERS[1:])
+MARKER_KEYS: tuple[str, ...] = (
+    *(f"{WRIST}.{m}" for m in WRIST_MARKERS),
+    *(f"{finger.value}.{joint}" for finger in FINGERS for joint in finger.marker_joints),
+)
+"""``finger.joint`` of the glove's 23 markers: the wrist fixture's three, then each finger's."""
+BONE_KEYS: tuple[str, ...] = tuple(
+    f"{finger.value}.{joint}" for finger in FINGERS for joint in finger.marker_joints
+)
+"""One bone per finger joint centre and tip: the bone that *ends* there (``index.mcp`` is
+the index metacarpal, RU -> MCP; ``index.tip`` the distal phalanx)."""
 OUTCOMES: tuple[FrameOutcome, ...] = tuple(FrameOutcome)
 UNREADABLE = -1
 """The outcome code of a file that could not be read."""
@@ -130,7 +147,16 @@ class ResultsIndex:
         angles: (N, A) degrees, A = :data:`ANGLE_LABELS`.
         distances: (N, D) mm, D = :data:`DISTANCE_LABELS`.
         problem_counts: (N,) ``<problem>`` entries of the file.
+        markers: (N, M, 3) mm, reference frame, M = :data:`MARKER_KEYS`.
+        base_frames: (N, 4, 4) the base frame's ``base2ref`` (NaN without a base frame).
+        bone_axes: (N, B, 3) unit DH flexion axis each bone of :data:`BONE_KEYS` turns
+            about (:func:`bone_axes_of`), reference frame.
+        kinematics_failed: (N,) bool: the file's DH chains could not be followed (no
+            angles, no bone axes; a reader that needs them reads the file, which says why).
         unreadable: frame set -> the reader's message.
+
+    The last four are the *export columns*: None in an index loaded without them
+    (:meth:`load` with ``exports=False``), which then cannot be saved.
     """
 
     frames: np.ndarray
@@ -143,6 +169,10 @@ class ResultsIndex:
     angles: np.ndarray
     distances: np.ndarray
     problem_counts: np.ndarray
+    markers: np.ndarray | None = None
+    base_frames: np.ndarray | None = None
+    bone_axes: np.ndarray | None = None
+    kinematics_failed: np.ndarray | None = None
     unreadable: dict[int, str] = field(default_factory=dict)
 
     @classmethod
@@ -159,10 +189,23 @@ class ResultsIndex:
             angles=np.full((rows, len(ANGLE_LABELS)), np.nan),
             distances=np.full((rows, len(DISTANCE_LABELS)), np.nan),
             problem_counts=np.zeros(rows, dtype=np.int32),
+            markers=np.full((rows, len(MARKER_KEYS), 3), np.nan),
+            base_frames=np.full((rows, 4, 4), np.nan),
+            bone_axes=np.full((rows, len(BONE_KEYS), 3), np.nan),
+            kinematics_failed=np.zeros(rows, dtype=bool),
         )
 
     def __len__(self) -> int:
         return len(self.frames)
+
+    @property
+    def has_export_columns(self) -> bool:
+        """The export columns are loaded (class doc)."""
+        return all(getattr(self, name) is not None for name in EXPORT_COLUMNS)
+
+    def _columns(self) -> tuple[str, ...]:
+        """The names of the columns this index holds."""
+        return VIEW_COLUMNS + EXPORT_COLUMNS if self.has_export_columns else VIEW_COLUMNS
 
     @property
     def readable(self) -> np.ndarray:
@@ -196,7 +239,13 @@ class ResultsIndex:
         return {o: int(np.count_nonzero(self.outcomes == i)) for i, o in enumerate(OUTCOMES)}
 
     def set_row(self, row: int, frame: int, stamp: FileStamp, config: HandConfiguration) -> None:
-        """Fill ``row`` with frame set ``frame``'s configuration, read from a file of ``stamp``."""
+        """Fill ``row`` with frame set ``frame``'s configuration, read from a file of ``stamp``.
+
+        Raises:
+            ValueError: the index was loaded without its export columns.
+        """
+        if not self.has_export_columns:
+            raise ValueError("a results index loaded without its export columns cannot take new rows")
         self.frames[row] = frame
         self.sizes[row], self.mtimes_ns[row] = stamp.size, stamp.mtime_ns
         self.outcomes[row] = OUTCOMES.index(outcome_of(config))
@@ -207,13 +256,24 @@ class ResultsIndex:
             self.joint_centres[row, _JOINT_COLUMN[f"{joint.finger}.{joint.name}"]] = joint.position
         angles: dict[str, float] = {}
         distances: dict[str, float] = {}
-        if config.base_frame is not None:
-            with contextlib.suppress(HandleError):  # chains the kinematics cannot follow
-                angles, distances = angles_and_distances(config)
+        kinematics, failed = _kinematics_of(config)
+        if kinematics is not None:
+            with contextlib.suppress(HandleError):  # a joint the angles cannot follow
+                angles, distances = angles_and_distances(config, kinematics)
         self.angles[row] = [angles.get(label, np.nan) for label in ANGLE_LABELS]
         self.distances[row] = [distances.get(label, np.nan) for label in DISTANCE_LABELS]
         self.problem_counts[row] = len(config.problems)
         self.unreadable.pop(frame, None)
+        assert self.markers is not None and self.base_frames is not None  # has_export_columns
+        assert self.bone_axes is not None and self.kinematics_failed is not None
+        self.markers[row] = np.nan
+        for marker in config.markers:
+            column = _MARKER_COLUMN.get(f"{marker.finger}.{marker.name}")
+            if column is not None:  # the glove's markers only (what the exports write)
+                self.markers[row, column] = marker.position
+        self.base_frames[row] = np.nan if config.base_frame is None else config.base_frame.base2ref
+        self.bone_axes[row] = np.nan if kinematics is None else bone_axes_of(kinematics)
+        self.kinematics_failed[row] = failed
 
     def set_unreadable(self, row: int, frame: int, stamp: FileStamp, message: str) -> None:
         """Mark ``row`` as frame set ``frame``'s file that could not be read, and why."""
@@ -224,22 +284,22 @@ class ResultsIndex:
 
     def copy_row(self, row: int, source: ResultsIndex, source_row: int) -> None:
         """Make ``row`` a copy of ``source``'s ``source_row``."""
-        for name in _COLUMNS:
-            getattr(self, name)[row] = getattr(source, name)[source_row]
+        for name in self._columns():
+            getattr(self, name)[row] = _column(source, name)[source_row]
         frame = int(source.frames[source_row])
         if frame in source.unreadable:
             self.unreadable[frame] = source.unreadable[frame]
 
     def copy_rows(self, rows: np.ndarray, source: ResultsIndex, source_rows: np.ndarray) -> None:
         """Make ``rows`` copies of ``source``'s ``source_rows`` (arrays of row numbers)."""
-        for name in _COLUMNS:
-            getattr(self, name)[rows] = getattr(source, name)[source_rows]
+        for name in self._columns():
+            getattr(self, name)[rows] = _column(source, name)[source_rows]
         copied = set(source.frames[source_rows].tolist())
         self.unreadable.update({f: m for f, m in source.unreadable.items() if f in copied})
 
     def select(self, rows: np.ndarray) -> ResultsIndex:
         """A new index of ``rows`` (a bool mask or row numbers) of this one."""
-        picked = ResultsIndex(**{name: getattr(self, name)[rows].copy() for name in _COLUMNS})
+        picked = ResultsIndex(**{name: getattr(self, name)[rows].copy() for name in self._columns()})
         picked.unreadable = {
             int(f): self.unreadable[int(f)] for f in picked.frames if int(f) in self.unreadable
         }
@@ -247,7 +307,13 @@ class ResultsIndex:
 
     # storage -------------------------------------------------------------------------
     def save(self, folder: Path) -> Path:
-        """Write the index to ``folder/.results-index.npz`` (atomically; a cache, not fsynced)."""
+        """Write the index to ``folder/.results-index.npz`` (atomically; a cache, not fsynced).
+
+        Raises:
+            ValueError: the index was loaded without its export columns.
+        """
+        if not self.has_export_columns:
+            raise ValueError("a results index loaded without its export columns cannot be saved")
         buffer = io.BytesIO()
         unreadable = sorted(self.unreadable.items())
         np.savez(
@@ -256,10 +322,12 @@ class ResultsIndex:
             angle_labels=np.array(ANGLE_LABELS),
             distance_labels=np.array(DISTANCE_LABELS),
             joint_keys=np.array(JOINT_KEYS),
+            marker_keys=np.array(MARKER_KEYS),
+            bone_keys=np.array(BONE_KEYS),
             outcome_names=np.array([o.value for o in OUTCOMES]),
             unreadable_frames=np.array([f for f, _ in unreadable], dtype=np.int64),
             unreadable_messages=np.array([m for _, m in unreadable], dtype=np.str_),
-            **{name: getattr(self, name) for name in _COLUMNS},
+            **{name: getattr(self, name) for name in VIEW_COLUMNS + EXPORT_COLUMNS},
         )
         path = Path(folder) / INDEX_FILE
         handle, temporary = tempfile.mkstemp(prefix=".results-index-", suffix=".tmp", dir=folder)
@@ -275,9 +343,13 @@ class ResultsIndex:
         return path
 
     @classmethod
-    def load(cls, folder: Path) -> ResultsIndex | None:
-        """The index in ``folder``, or None where there is none or it is unusable (then rebuild)."""
+    def load(cls, folder: Path, *, exports: bool = True) -> ResultsIndex | None:
+        """The index in ``folder``, or None where there is none or it is unusable (then rebuild).
+
+        Without ``exports`` the export columns are not read (they are None; class doc).
+        """
         path = Path(folder) / INDEX_FILE
+        columns = VIEW_COLUMNS + EXPORT_COLUMNS if exports else VIEW_COLUMNS
         try:
             with path.open("rb") as file, np.load(file, allow_pickle=False) as data:
                 if (
@@ -285,10 +357,12 @@ class ResultsIndex:
                     or tuple(data["angle_labels"].tolist()) != ANGLE_LABELS
                     or tuple(data["distance_labels"].tolist()) != DISTANCE_LABELS
                     or tuple(data["joint_keys"].tolist()) != JOINT_KEYS
+                    or tuple(data["marker_keys"].tolist()) != MARKER_KEYS
+                    or tuple(data["bone_keys"].tolist()) != BONE_KEYS
                     or tuple(data["outcome_names"].tolist()) != tuple(o.value for o in OUTCOMES)
                 ):
                     return None
-                index = cls(**{name: data[name] for name in _COLUMNS})
+                index = cls(**{name: data[name] for name in columns})
                 messages = data["unreadable_messages"].tolist()
                 index.unreadable = dict(zip(data["unreadable_frames"].tolist(), messages, strict=True))
         except (
@@ -301,12 +375,12 @@ class ResultsIndex:
         ):  # torn, foreign: rebuild
             return None
         rows = len(index.frames)
-        if any(len(getattr(index, name)) != rows for name in _COLUMNS) or np.any(np.diff(index.frames) <= 0):
+        if any(len(getattr(index, name)) != rows for name in columns) or np.any(np.diff(index.frames) <= 0):
             return None
         return index
 
 
-_COLUMNS: tuple[str, ...] = (
+VIEW_COLUMNS: tuple[str, ...] = (
     "frames",
     "sizes",
     "mtimes_ns",
@@ -318,7 +392,50 @@ _COLUMNS: tuple[str, ...] = (
     "distances",
     "problem_counts",
 )
+"""The columns the viewer and ``check`` read (and the stamps)."""
+EXPORT_COLUMNS: tuple[str, ...] = ("markers", "base_frames", "bone_axes", "kinematics_failed")
+"""The columns only the exports read (:class:`ResultsIndex`)."""
 _JOINT_COLUMN = {key: i for i, key in enumerate(JOINT_KEYS)}
+_MARKER_COLUMN = {key: i for i, key in enumerate(MARKER_KEYS)}
+
+
+def _column(index: ResultsIndex, name: str) -> np.ndarray:
+    column = getattr(index, name)
+    if column is None:
+        raise ValueError(f"the results index was loaded without its {name!r} column")
+    return column
+
+
+def _kinematics_of(config: HandConfiguration) -> tuple[HandKinematics | None, bool]:
+    """``config``'s forward kinematics (None without a base frame or wrist chain), and
+    whether its DH chains could not be followed (then None too)."""
+    if config.base_frame is None or not config.wrist_chain:
+        return None, False
+    try:
+        return hand_kinematics(config.base_frame, config.wrist_chain, config.chains), False
+    except HandleError:
+        return None, True
+
+
+def bone_axes_of(kinematics: HandKinematics) -> np.ndarray:
+    """(B, 3) each bone's DH flexion axis, B = :data:`BONE_KEYS` (NaN where the chain
+    does not reach the bone), reference frame.
+
+    The axis of the bone ending at a chain's ``k``-th centre is the Z axis of the DH frame
+    before the frame that reaches it (thesis eq. 4.7: that frame turns about it).
+    """
+    axes = np.full((len(BONE_KEYS), 3), np.nan)
+    if kinematics.frame1 is None:
+        return axes
+    row = 0
+    for finger in FINGERS:
+        poses = kinematics.poses.get(finger, [])
+        for i, spec in enumerate(frame_specs(finger)):
+            if spec.kind is FrameKind.REACH and i < len(poses):
+                before = kinematics.frame1 if i == 0 else poses[i - 1]
+                axes[row + spec.target] = before[:3, 2]
+        row += len(finger.marker_joints)
+    return axes
 
 
 class ResultsIndexBuilder:
@@ -346,11 +463,11 @@ class ResultsIndexBuilder:
             raise ValueError("a configuration in the results index must name its frame set")
         if self._count == len(self._index):
             grown = ResultsIndex.empty(2 * len(self._index))
-            for name in _COLUMNS:
+            for name in VIEW_COLUMNS + EXPORT_COLUMNS:
                 getattr(grown, name)[: self._count] = getattr(self._index, name)
             self._index = grown
-        # a row holds no markers: they are left out of the read-back (half its time)
-        indexed = replace(config, markers=[], unassigned=[])
+        # a row holds no unassigned points: they are left out of the read-back
+        indexed = replace(config, unassigned=[])
         self._index.set_row(self._count, config.frame, FileStamp.of(written), as_read_back(indexed))
         self._count += 1
 
@@ -377,7 +494,8 @@ def refresh_results_index(
     Rows come from ``known`` (rows just made), then the index on disk, wherever the
     file's stamp still matches; every other file is read. The result is written back
     when anything changed (``write``; a folder that cannot be written keeps its old
-    index: it is a cache).
+    index: it is a cache). An index on disk whose every row is current (and no
+    ``known``) is returned as loaded, without its export columns (:meth:`ResultsIndex.load`).
 
     Args:
         progress: called every few files read with the index so far (rows not read
@@ -388,7 +506,11 @@ def refresh_results_index(
     folder = session.output_folder
     stamps = output_stamps(folder)
     frames, sizes, mtimes = stamps.frames, stamps.sizes, stamps.mtimes_ns
-    on_disk = ResultsIndex.load(folder)
+    on_disk = ResultsIndex.load(folder, exports=False)
+    if on_disk is not None and known is None and _is_current(on_disk, stamps):
+        return on_disk
+    if on_disk is not None:
+        on_disk = ResultsIndex.load(folder)  # rows are copied: all of them
     index = ResultsIndex.empty(len(frames))
     index.frames[:] = frames  # rows not read yet: unreadable without a message (pending)
     assigned = np.zeros(len(frames), dtype=bool)
@@ -413,6 +535,16 @@ def refresh_results_index(
         with contextlib.suppress(OSError):
             index.save(folder)
     return index
+
+
+def _is_current(index: ResultsIndex, stamps: OutputStamps) -> bool:
+    """Every row of ``index`` is that of the file of ``stamps`` at its place, and no file lacks one."""
+    return (
+        len(index) == len(stamps)
+        and bool(np.array_equal(index.frames, stamps.frames))
+        and bool(np.array_equal(index.sizes, stamps.sizes))
+        and bool(np.array_equal(index.mtimes_ns, stamps.mtimes_ns))
+    )
 
 
 def _read_rows(

@@ -23,7 +23,6 @@ from collections import Counter, deque
 from collections.abc import Callable, Generator, Iterable, Iterator
 from contextlib import closing
 from dataclasses import dataclass, field
-from enum import StrEnum
 from itertools import islice
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -38,9 +37,10 @@ from handle_app.core.pipeline.image_stage import (
     init_worker,
     run_chunk_in_worker,
 )
+from handle_app.core.pipeline.outcome import FrameOutcome, outcome_of
 from handle_app.core.pipeline.timing import RunningStats, Stage, TimingSummary
 from handle_app.core.processes import process_pool
-from handle_app.core.session import FrameSet, HandConfiguration, Problem, Session
+from handle_app.core.session import FrameSet, Problem, Session
 from handle_app.core.session.lock import session_lock
 from handle_app.core.session.output import OUTPUT_FOLDER, output_file_name, write_hand_configuration
 from handle_app.core.session.output_folder import (
@@ -72,14 +72,6 @@ LOOKAHEAD_PER_WORKER = 3
 TASKS_PER_CHUNK = 4
 """Frame sets per pool task."""
 MAX_LISTED_PROBLEMS = 20
-
-
-class FrameOutcome(StrEnum):
-    """How one frame set ended."""
-
-    COMPLETE = "complete"  # every chain reconstructed
-    DEGRADED = "degraded"  # a base frame, but some chains short or missing
-    FAILED = "failed"  # no hand configuration (unreadable images, no wrist fixture)
 
 
 @dataclass(frozen=True)
@@ -181,13 +173,6 @@ class ProcessingSummary:
             if self.problem_count > len(self.problems):
                 lines.append(f"  ... and {self.problem_count - len(self.problems)} more (see output/*.xml)")
         return "\n".join(lines)
-
-
-def outcome_of(config: HandConfiguration) -> FrameOutcome:
-    """Complete, degraded or failed."""
-    if config.base_frame is None:
-        return FrameOutcome.FAILED
-    return FrameOutcome.COMPLETE if config.model_complete else FrameOutcome.DEGRADED
 
 
 def image_tasks(session: Session, frame_sets: Iterable[FrameSet]) -> Iterator[ImageTask]:
