@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from handle_app.cli.main import main
+from handle_app.core.pipeline.results_index import INDEX_FILE
 
 
 def test_check_valid_session(make_session, capsys: pytest.CaptureFixture[str]) -> None:
@@ -90,3 +91,18 @@ def test_process_passes_the_pair_scheme(
     session = make_session(frames=1)
     assert main(["process", str(session.path), "--workers", "1", *flag]) in (0, 1)
     assert [str(s) for s in seen] == [scheme]
+
+
+def test_check_reads_stale_results_without_writing_the_index(
+    processed_copy, capsys: pytest.CaptureFixture[str]
+) -> None:
+    index = processed_copy.output_folder / INDEX_FILE
+    index.unlink()
+    processed_copy.output_path(4).write_text("<hand_configuration>")
+    listing = sorted(p.name for p in processed_copy.path.rglob("*"))
+    assert main(["check", str(processed_copy.path)]) == 1
+    captured = capsys.readouterr()
+    assert "results: 60 frame sets" in captured.out and "unreadable: 1" in captured.out
+    assert "output/000004.xml" in captured.err
+    assert not index.exists()  # a check is read-only
+    assert sorted(p.name for p in processed_copy.path.rglob("*")) == listing

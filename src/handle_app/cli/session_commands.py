@@ -114,10 +114,14 @@ def open_and_report(path: Path, censuses: bool = False) -> tuple[Session, bool, 
 
 
 def report_results(session: Session) -> bool:
-    """Print what ``output/`` holds (from the results index); True where a file is unreadable."""
+    """Print what ``output/`` holds (from the results index); True where a file is unreadable.
+
+    A check is read-only: output files the index lacks or holds stale are read, the index
+    is not written back (processing and the viewer write it).
+    """
     from handle_app.core.pipeline.results_index import refresh_results_index  # noqa: PLC0415
 
-    results = refresh_results_index(session)
+    results = refresh_results_index(session, write=False)
     if not len(results):
         print("not processed (no output/ results)")
         return False

@@ -7,19 +7,23 @@ import math
 import re
 from collections.abc import Iterable
 from dataclasses import dataclass, field
+from itertools import chain
 from pathlib import Path
 from typing import cast
 
 from lxml import etree
 
+from handle_app.core.errors import SessionFormatError
 from handle_app.core.session.paths import check_relative_path
 from handle_app.core.session.xmlio import (
+    MAX_XML_BYTES,
     NO_EXTRAS,
     PLAIN_FLOAT,
     PLAIN_INT,
     Node,
     XmlExtras,
-    read_root,
+    parse_xml_bytes,
+    read_regular_file,
     sub,
     write_xml_atomic,
 )
@@ -82,6 +86,49 @@ def _frame_index(record: FrameRecord) -> int:
 _FRAME_ATTRIBUTES = frozenset({"index", "file", "timestamp", "sequence"})
 _PLAIN_FILE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
 """A file name in the camera's folder that needs no path check (no ``/``, ``\\``, ``..``)."""
+
+
+_SPACE = rb"[ \t\r\n]*"
+_FRAME_TEXT = b'<frame index="" file="" timestamp=""/>'
+_SEQUENCE_TEXT = b' sequence=""'
+_PLAIN_FRAME = re.compile(
+    rb'([ \t\r\n]*)<frame index="([0-9]+)" file="([A-Za-z0-9_][A-Za-z0-9_.-]*)" '
+    rb'timestamp="([0-9]+(?:\.[0-9]+)?)"(?: sequence="([0-9]+)")?/>'
+)
+_PLAIN_DOCUMENT = re.compile(
+    rb'<\?xml version="1\.0" encoding="UTF-8"\?>' + _SPACE + rb'<data camera="([0-9]+)">(.*)</data>' + _SPACE,
+    re.DOTALL,
+)
+"""data.xml as the recorder writes it: the declaration, ``<data camera>``, plain ``<frame>``
+elements (the contract's attributes in its order, plain numbers and file names) and
+whitespace; well-formed XML by its construction, read without building a tree."""
+
+
+def _plain_document(data: bytes) -> CameraFrames | None:
+    """The frames of a data.xml written as :data:`_PLAIN_DOCUMENT` says, or None for any other."""
+    document = _PLAIN_DOCUMENT.fullmatch(data)
+    if document is None:
+        return None
+    body = document.group(2).rstrip(b" \t\r\n")
+    if b".." in body:  # "..": the path checks decide
+        return None
+    fields = _PLAIN_FRAME.findall(body)  # (space, index, file, timestamp, sequence) of each
+    sequences = [f[4] for f in fields]
+    with_sequence = len(sequences) - sequences.count(b"")
+    matched = len(b"".join(chain.from_iterable(fields)))
+    matched += len(fields) * len(_FRAME_TEXT) + with_sequence * len(_SEQUENCE_TEXT)
+    if matched != len(body):  # the matches are disjoint: they cover the body, nothing else is in it
+        return None
+    frames = list(
+        map(
+            FrameRecord,
+            map(int, [f[1] for f in fields]),
+            [f[2].decode("ascii") for f in fields],
+            map(float, [f[3] for f in fields]),
+            [int(s) if s else None for s in sequences],
+        )
+    )
+    return CameraFrames(camera=int(document.group(1)), frames=frames)
 
 
 _XPATH = {
@@ -158,15 +205,34 @@ def read_camera_frames(path: Path, label: str, *, named_by: str | None = None) -
     """Read a data.xml; frame indices strictly increasing, timestamps non-negative and never
     going back.
 
-    A file of plain ``<frame>`` elements (the contract's attributes only, plain decimal
+    A file as the recorder writes it is read without an XML tree (:data:`_PLAIN_DOCUMENT`);
+    one of plain ``<frame>`` elements (the contract's attributes only, plain decimal
     numbers) is read in bulk, any other through the checking reader, element by element:
     a 108,000-frame file reads in a fraction of the time.
     """
-    root = read_root(Path(path), label, "data", named_by=named_by)
+    data = read_regular_file(Path(path), label, limit=MAX_XML_BYTES, named_by=named_by)
+    plain_document = _plain_document(data)
+    if plain_document is not None:
+        _check_order(plain_document.frames, Node(etree.Element("data"), label))
+        return plain_document
+    element = parse_xml_bytes(data, label)
+    if element.tag != "data":
+        raise SessionFormatError(label, f"root element is <{element.tag}>, expected <data>")
+    root = Node(element, label)
     camera = root.attr_int("camera")
     elements = root.take_child_elements("frame")
     plain = _plain_records(root.element)
     frames = plain if plain is not None else [_checked_record(Node(e, root.file, "frame")) for e in elements]
+    _check_order(frames, root)
+    return CameraFrames(camera=camera, frames=frames, extras=root.extras())
+
+
+def _check_order(frames: list[FrameRecord], root: Node) -> None:
+    """Frame indices strictly increasing, timestamps non-negative and never going back.
+
+    Raises:
+        SessionFormatError: naming the first frame that is not.
+    """
     previous = -1
     previous_time = 0.0
     for record in frames:
@@ -183,7 +249,6 @@ def read_camera_frames(path: Path, label: str, *, named_by: str | None = None) -
             previous, previous_time = record.index, record.timestamp
             continue
         raise Node(root.element, root.file, f"frame[@index='{record.index}']").error(problem)
-    return CameraFrames(camera=camera, frames=frames, extras=root.extras())
 
 
 def frame_element(parent: etree._Element, frame: FrameRecord) -> etree._Element:

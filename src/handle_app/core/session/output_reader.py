@@ -10,7 +10,10 @@ processing writes directly, building the same :class:`HandConfiguration`. Anythi
 does not expect (an unknown or repeated element, an attribute, a missing or
 non-finite number, a name the format does not have) hands the file to the strict
 reader, which then either reads it (keeping the extras) or names what is wrong: the
-result is always the strict reader's.
+result is always the strict reader's. The one element beyond the format it reads is
+the ``<hand>left</hand>`` (or ``right``) a left hand's file ends with
+(:mod:`handle_app.core.hand.mirroring`), kept as the strict reader keeps it: serialised
+in the configuration's extras.
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ from pathlib import Path
 import numpy as np
 from lxml import etree
 
-from handle_app.core.hand.anatomy import FINGERS, WRIST, WRIST_JOINT, WRIST_MARKERS
+from handle_app.core.hand.anatomy import FINGERS, WRIST, WRIST_JOINT, WRIST_MARKERS, Handedness
 from handle_app.core.session.output import (
     OUTPUT_FOLDER,
     BaseFrame,
@@ -31,7 +34,7 @@ from handle_app.core.session.output import (
     Problem,
     read_hand_configuration,
 )
-from handle_app.core.session.xmlio import parse_xml_file
+from handle_app.core.session.xmlio import XmlExtras, parse_xml_file
 
 _ROOT_CHILDREN = frozenset(
     {"model_complete", "scale_factor", "base_frame", "dh_parameters", "markers", "joint_centers", "problems"}
@@ -43,6 +46,10 @@ _POINT_NAMES = {
 _XYZ = ("x", "y", "z")
 _DH = ("theta", "d", "a", "alpha")
 _PROBLEM_ATTRIBUTES = frozenset({"stage", "camera", "file"})
+_HAND = "hand"
+"""The element naming the hand (``handle_app.core.hand.mirroring.HAND_ELEMENT``, which is not
+imported here: mirroring imports the stereo package)."""
+_HANDS = frozenset(h.value for h in Handedness)
 
 
 class _UnexpectedError(Exception):
@@ -126,7 +133,8 @@ def _quick(path: Path, label: str, *, joint_centres: bool = True) -> HandConfigu
         raise _UnexpectedError
     nodes: dict[str, etree._Element] = {}
     for child in _children(root):
-        if child.tag not in _ROOT_CHILDREN or child.tag in nodes or child.attrib:
+        known = child.tag in _ROOT_CHILDREN or child.tag == _HAND
+        if not known or child.tag in nodes or child.attrib:
             raise _UnexpectedError
         nodes[str(child.tag)] = child
     complete = (nodes["model_complete"].text or "").strip()
@@ -141,6 +149,11 @@ def _quick(path: Path, label: str, *, joint_centres: bool = True) -> HandConfigu
         scale_factor=scale,
         has_dh_parameters="dh_parameters" in nodes,
     )
+    if _HAND in nodes:
+        hand = nodes[_HAND]
+        if len(hand) or (hand.text or "").strip() not in _HANDS:
+            raise _UnexpectedError
+        config.extras = XmlExtras(children=(etree.tostring(hand),))  # as the strict reader keeps it
     if config.timestamp is not None and not math.isfinite(config.timestamp):
         raise _UnexpectedError
     if "base_frame" in nodes:
