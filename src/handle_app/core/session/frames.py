@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import bisect
 import math
+import operator
 import re
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -105,7 +106,8 @@ whitespace; well-formed XML by its construction, read without building a tree.""
 
 
 def _plain_document(data: bytes) -> CameraFrames | None:
-    """The frames of a data.xml written as :data:`_PLAIN_DOCUMENT` says, or None for any other."""
+    """The frames of a data.xml written as :data:`_PLAIN_DOCUMENT` says, in order (as
+    :func:`_check_order` wants), or None for any other."""
     document = _PLAIN_DOCUMENT.fullmatch(data)
     if document is None:
         return None
@@ -119,15 +121,13 @@ def _plain_document(data: bytes) -> CameraFrames | None:
     matched += len(fields) * len(_FRAME_TEXT) + with_sequence * len(_SEQUENCE_TEXT)
     if matched != len(body):  # the matches are disjoint: they cover the body, nothing else is in it
         return None
-    frames = list(
-        map(
-            FrameRecord,
-            map(int, [f[1] for f in fields]),
-            [f[2].decode("ascii") for f in fields],
-            map(float, [f[3] for f in fields]),
-            [int(s) if s else None for s in sequences],
-        )
-    )
+    indices = list(map(int, [f[1] for f in fields]))
+    times = list(map(float, [f[3] for f in fields]))
+    ordered = all(map(operator.lt, indices, indices[1:])) and all(map(operator.le, times, times[1:]))
+    if not ordered or (times and times[0] < 0):  # the checking reader names the frame
+        return None
+    files = [f[2].decode("ascii") for f in fields]
+    frames = list(map(FrameRecord, indices, files, times, [int(s) if s else None for s in sequences]))
     return CameraFrames(camera=int(document.group(1)), frames=frames)
 
 
@@ -212,8 +212,7 @@ def read_camera_frames(path: Path, label: str, *, named_by: str | None = None) -
     """
     data = read_regular_file(Path(path), label, limit=MAX_XML_BYTES, named_by=named_by)
     plain_document = _plain_document(data)
-    if plain_document is not None:
-        _check_order(plain_document.frames, Node(etree.Element("data"), label))
+    if plain_document is not None:  # in order (else it is None)
         return plain_document
     element = parse_xml_bytes(data, label)
     if element.tag != "data":
