@@ -41,6 +41,10 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from handle_app.core.session import Session
 
 os.environ.setdefault("QT_QPA_PLATFORM", "xcb")
 ROOT = Path(__file__).resolve().parents[1]
@@ -70,9 +74,7 @@ def _source(workdir: Path) -> Path:
 
 def _long(workdir: Path, source_path: Path, frame_sets: int) -> Path:
     """A processed session of ``frame_sets`` frame sets with the index processing writes."""
-    import numpy as np  # noqa: PLC0415
-
-    from handle_app.core.pipeline.results_index import ResultsIndex, output_stamps  # noqa: PLC0415
+    from handle_app.core.pipeline.results_index import ResultsIndex  # noqa: PLC0415
     from handle_app.core.session import Session  # noqa: PLC0415
 
     sys.path.insert(0, str(ROOT / "benchmarks"))
@@ -80,14 +82,34 @@ def _long(workdir: Path, source_path: Path, frame_sets: int) -> Path:
 
     path = workdir / f"long-{frame_sets}"
     if (path / READY).exists():
+        if ResultsIndex.load(path / "output") is None:  # made by an older version: its index anew
+            _write_long_index(Session.open(source_path), Session.open(path), frame_sets)
         return path
     shutil.rmtree(path, ignore_errors=True)
     started = time.perf_counter()
     source = Session.open(source_path)
     target = long_session(source_path, path, frame_sets)
     replicate_outputs(source, target)
-    # the index processing writes, its rows repeated as the outputs are
+    _write_long_index(source, target, frame_sets)
+    (path / READY).touch()
+    print(f"  made {path.name} in {time.perf_counter() - started:.0f} s", flush=True)
+    return path
+
+
+def _write_long_index(source: Session, target: Session, frame_sets: int) -> None:
+    """The index processing writes for ``target``: the source's rows repeated as its outputs are."""
+    import numpy as np  # noqa: PLC0415
+
+    from handle_app.core.pipeline.results_index import (  # noqa: PLC0415
+        ResultsIndex,
+        output_stamps,
+        refresh_results_index,
+    )
+
     original = ResultsIndex.load(source.output_folder)
+    if original is None:  # an index of an older version: read the source's files again
+        refresh_results_index(source)
+        original = ResultsIndex.load(source.output_folder)
     assert original is not None, "processing wrote no results index"
     rows = np.arange(frame_sets) % len(original)
     index = original.select(rows)
@@ -96,10 +118,7 @@ def _long(workdir: Path, source_path: Path, frame_sets: int) -> Path:
     stamps = output_stamps(target.output_folder)
     assert stamps.frames.tolist() == list(range(frame_sets))
     index.sizes[:], index.mtimes_ns[:] = stamps.sizes, stamps.mtimes_ns
-    index.save(target.output_folder)
-    (path / READY).touch()
-    print(f"  made {path.name} in {time.perf_counter() - started:.0f} s", flush=True)
-    return path
+    index.save(target.output_folder)  # a new file: a hard-linked copy's original stays as it is
 
 
 def _child(path: Path) -> None:
