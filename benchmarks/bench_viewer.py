@@ -19,12 +19,17 @@ with a fresh model and viewer (cold caches):
   window paints), "again" (the cache now warm), "jumps" (random order: prefetch
   cannot help, most frames are decoded on demand).
 
-It prints mean, median, 95th percentile and max per pass and tab, and the load.
+It prints mean, median, 95th percentile and max per pass and tab, and the load;
+and the CPU time per change (the GUI thread's, and the whole process's: the
+workers' decoding and prefetching too), less noisy than wall-clock figures on a
+busy machine. ``--profile FILE`` writes a cProfile of the GUI thread's CPU time
+(``time.thread_time``) over the timed passes.
 """
 
 from __future__ import annotations
 
 import argparse
+import cProfile
 import os
 import random
 import shutil
@@ -80,7 +85,9 @@ def main() -> None:
     parser.add_argument(
         "--tab", choices=["cameras", "pairs", "both"], default="both", help="image tab(s) to measure"
     )
+    parser.add_argument("--profile", type=Path, help="write a cProfile of the GUI thread's CPU time here")
     args = parser.parse_args()
+    profiler = cProfile.Profile(time.thread_time) if args.profile else None
 
     from PySide6.QtCore import QEventLoop, QTimer  # noqa: PLC0415
 
@@ -106,14 +113,28 @@ def main() -> None:
             watchdog = QTimer()  # wakes the waiting loop; a real event wakes it sooner
             watchdog.start(10)
 
-            def change_to(position: int, tab: ViewerTab = tab, model: SessionModel = model) -> float:
+            cpu: list[tuple[float, float]] = []  # (GUI thread, process) ms per change
+
+            def change_to(
+                position: int,
+                tab: ViewerTab = tab,
+                model: SessionModel = model,
+                cpu: list[tuple[float, float]] = cpu,
+            ) -> float:
                 frame = model.frames[position]
                 start = time.perf_counter()
+                thread_start, process_start = time.thread_time(), time.process_time()
                 model.set_position(position)
                 while not tab.shows(frame):
                     app.processEvents(QEventLoop.ProcessEventsFlag.WaitForMoreEvents)
                     if time.perf_counter() - start > TIMEOUT_S:
                         raise SystemExit(f"frame set {frame} was not shown within {TIMEOUT_S} s")
+                cpu.append(
+                    (
+                        (time.thread_time() - thread_start) * 1000.0,
+                        (time.process_time() - process_start) * 1000.0,
+                    )
+                )
                 return (time.perf_counter() - start) * 1000.0
 
             views = tab.camera_views.views()
@@ -136,19 +157,30 @@ def main() -> None:
             ):
                 if label == "jumps":
                     tab.camera_views.loader.cache.clear()
+                cpu.clear()
+                if profiler is not None:
+                    profiler.enable()
                 times = [change_to(p) for p in order]
+                if profiler is not None:
+                    profiler.disable()
                 mean, median = statistics.mean(times), statistics.median(times)
                 slowest = model.frames[order[times.index(max(times))]]
+                gui_cpu, process_cpu = ([c[i] for c in cpu] for i in (0, 1))
                 print(
                     f"  {label:15s} mean {mean:5.1f}  median {median:5.1f}  "
                     f"p95 {_percentile(times, 0.95):5.1f}  max {max(times):5.1f} ms "
-                    f"(frame set {slowest})  (n={len(times)})"
+                    f"(frame set {slowest})  (n={len(times)})\n"
+                    f"  {'':15s} CPU per change: GUI thread mean {statistics.mean(gui_cpu):5.1f} "
+                    f"p95 {_percentile(gui_cpu, 0.95):5.1f} ms, process mean "
+                    f"{statistics.mean(process_cpu):5.1f} p95 {_percentile(process_cpu, 0.95):5.1f} ms"
                 )
             print(f"  3D pictures rendered: {tab.gl_view.renders - renders} for {3 * len(positions)} changes")
             watchdog.stop()
             tab.close()
             tab.camera_views.loader.shutdown()
     print("\n" + _load())
+    if profiler is not None:
+        profiler.dump_stats(args.profile)
 
 
 if __name__ == "__main__":

@@ -17,6 +17,7 @@ from PySide6.QtWidgets import QApplication
 
 import handle_app
 from handle_app.core.errors import HandleError
+from handle_app.core.processes import reuse_freed_memory
 from handle_app.gui.main_window import MainWindow
 from handle_app.gui.placeholders import TabName
 
@@ -28,10 +29,18 @@ the synthetic loop)."""
 
 
 def application(argv: Sequence[str] | None = None) -> QApplication:
-    """The one ``QApplication`` (made if there is none yet)."""
+    """The one ``QApplication`` (made if there is none yet).
+
+    Making it also makes glibc reuse freed image-sized blocks
+    (:func:`~handle_app.core.processes.reuse_freed_memory`): a viewer frame change allocates
+    and frees a few MB of arrays and pictures (decoded and rectified images, the 3D view's
+    vertex batches and picture), a recording its frames; from fresh pages each time, their
+    page faults cost more than the work (a frame set's vertex batch: 1.3 ms, 0.4 ms reused).
+    """
     app = QApplication.instance()
     if isinstance(app, QApplication):
         return app
+    reuse_freed_memory()
     app = QApplication(list(argv) if argv is not None else [sys.argv[0]])
     app.setApplicationName("handle-app")
     app.setOrganizationName("handle-app")

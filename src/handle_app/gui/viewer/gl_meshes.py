@@ -8,6 +8,7 @@ through PyOpenGL cost more than the drawing itself.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -25,6 +26,11 @@ class Mesh:
     def count(self) -> int:
         """Vertices (3 per triangle)."""
         return len(self.vertices)
+
+    @functools.cached_property
+    def homogeneous(self) -> np.ndarray:
+        """(V, 4) float32: the vertices with a 1 appended (placed by one product with a (4, 3))."""
+        return np.hstack([self.vertices, np.ones((self.count, 1), np.float32)])
 
 
 def unit_sphere(*, slices: int = 20, stacks: int = 12) -> Mesh:
@@ -143,11 +149,26 @@ def place_instances(mesh: Mesh, transforms: np.ndarray, colors: np.ndarray) -> M
     n = len(transforms)
     if n == 0:
         return MeshBatch.empty()
+    # (V, 4) homogeneous @ (N, 4, 3) -> (N, V, 3): one batched product that also translates
+    # (adding the (N, 1, 3) translations afterwards cost five times the product: NumPy's
+    # loops over an inner axis of 3)
+    vertices = mesh.homogeneous @ transforms[:, :3, :].transpose(0, 2, 1)
     linear = transforms[:, :3, :3]  # (N, 3, 3)
-    # (V, 3) @ (N, 3, 3)^T -> (N, V, 3): batched products (einsum is ten times slower)
-    vertices = mesh.vertices @ linear.transpose(0, 2, 1) + transforms[:, None, :3, 3]
     a, b, c = linear[:, :, 0], linear[:, :, 1], linear[:, :, 2]  # columns (N, 3)
-    cofactor = np.stack([np.cross(b, c), np.cross(c, a), np.cross(a, b)], axis=-1)  # (N, 3, 3)
+    cofactor = np.stack([_cross_rows(b, c), _cross_rows(c, a), _cross_rows(a, b)], axis=-1)  # (N, 3, 3)
     normals = mesh.normals @ cofactor.transpose(0, 2, 1)
     vertex_colors = np.repeat(np.asarray(colors, dtype=np.float32), mesh.count, axis=0)
     return MeshBatch(vertices.reshape(-1, 3), normals.reshape(-1, 3), vertex_colors)
+
+
+def _cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(N, 3) row-wise cross products of (N, 3) ``a`` and ``b`` (``np.cross``'s axis handling
+    costs more than the products at this size)."""
+    return np.stack(
+        [
+            a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
+            a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+            a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0],
+        ],
+        axis=-1,
+    )

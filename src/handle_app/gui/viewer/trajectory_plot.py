@@ -63,6 +63,10 @@ class _CurrentLine(pg.InfiniteLine):
         super().__init__(angle=90, movable=False, pen=pg.mkPen(CURRENT_COLOR, width=1.5))
         self._plot = plot
 
+    def informViewBoundsChanged(self) -> None:
+        """Nothing: the line is added with ``ignoreBounds``, so its moves never change the auto
+        range (pyqtgraph would recompute the range of every curve on each frame change)."""
+
     def paint(self, painter: QPainter, *args: object) -> None:
         super().paint(painter, *args)
         self._plot.painted_current = self._plot.current
@@ -98,6 +102,11 @@ class TrajectoryPlot(QWidget):
         self.item.setClipToView(True)
         self.item.setMenuEnabled(False)
         self.legend = self.item.addLegend(offset=(6, 2), labelTextSize="8pt", colCount=4)
+        # the axes (with their grid over the whole plot) and the legend kept as pictures too:
+        # a frame change repaints the strips the current-frame line leaves and enters, and
+        # replaying the axes' ticks and labels there cost more than the rest of the plot's paint
+        for part in (self.item.getAxis("left"), self.item.getAxis("bottom"), self.legend):
+            part.setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
         self.current_line = _CurrentLine(self)
         self.current_line.setVisible(False)
         self.crosshair_x = pg.InfiniteLine(angle=90, movable=False, pen=pg.mkPen(CROSSHAIR_COLOR, width=1))
