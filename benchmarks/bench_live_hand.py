@@ -144,8 +144,15 @@ def gui_benchmark(seconds: float, loop_frames: int, motion: str, *, live_hand: b
         while not tab.recording and time.monotonic() < deadline:
             wait(time.monotonic() + 0.1)
         renders0, shown0, started = tab.live_hand.view.renders, tab.live_hand.results_shown, time.monotonic()
-        wait(started + seconds)
+        cpu0 = _cpu_seconds()
+        work: list[tuple[float, float]] = []  # the worker's (seconds, CPU seconds) per result, sampled
+        while time.monotonic() - started < seconds:
+            wait(min(time.monotonic() + 1.0, started + seconds))
+            live = tab.live_hand.live
+            if live is not None and (stats := live.stats()).work > 0:
+                work.append((stats.work, stats.cpu))
         wall = time.monotonic() - started
+        cpu = _cpu_seconds() - cpu0
         renders = tab.live_hand.view.renders - renders0
         shown = tab.live_hand.results_shown - shown0
         status = tab.live_hand.status.text()
@@ -160,6 +167,16 @@ def gui_benchmark(seconds: float, loop_frames: int, motion: str, *, live_hand: b
     print(
         f"3D view: {renders / wall:.1f} pictures per s, {shown / wall:.1f} new hands per s "
         f"over {wall:.1f} s; last status: {status}"
+    )
+    if work:
+        seconds_per, cpu_per = (statistics.mean(w[k] for w in work) * 1e3 for k in (0, 1))
+        print(
+            f"live hand worker: {seconds_per:.1f} ms per hand, of them {cpu_per:.1f} ms CPU "
+            f"(bound: {1e3 / seconds_per:.0f} hands per s as it ran, {1e3 / cpu_per:.0f} on a free core)"
+        )
+    print(
+        f"CPU: {cpu / wall:.2f} cores in the application's process (recording, views, 3D), "
+        f"{cpu / max(renders, 1) * 1e3:.1f} ms per 3D picture all told"
     )
     if report is not None:
         _print_report(report)

@@ -42,7 +42,9 @@ def test_placed_copies_match_the_copy_by_copy_oracle() -> None:
 
 def test_a_zero_length_bone_is_flat_and_unlit() -> None:
     point = np.array([1.0, 2.0, 3.0])
-    batch = place_instances(unit_cylinder(slices=6), segment_transform(point, point, 2.0)[None], [(1, 0, 0)])
+    batch = place_instances(
+        unit_cylinder(slices=6), segment_transform(point, point, 2.0)[None], np.array([(1.0, 0.0, 0.0)])
+    )
     np.testing.assert_allclose(batch.vertices[:, 2], 3.0, atol=1e-6)  # no length along z
     assert np.all(batch.normals == 0.0)
 

@@ -120,6 +120,21 @@ def test_newer_frame_sets_win_over_older_ones(
     assert stats.processed + stats.skipped + stats.failed >= slots[-1] - slots[0]
 
 
+def test_each_result_is_handed_on_as_it_arrives_with_the_workers_time(
+    sample: Session, yuyv_sets: list[dict[int, np.ndarray]]
+) -> None:
+    source = ListSource(yuyv_sets, interval=0.2)
+    arrived: list[LiveHandResult] = []
+    with LiveHand(sample.calibration, source, on_result=arrived.append) as live:
+        results = _results_until(live, lambda r: bool(r) and r[-1].slot == len(yuyv_sets) - 1)
+        stats = live.stats()
+    assert stats.error is None and results
+    assert [r.slot for r in arrived] == sorted({r.slot for r in arrived})  # each once, in order
+    assert {r.slot for r in results} <= {r.slot for r in arrived}  # every result polled was handed on
+    assert all(0.0 < r.cpu_seconds <= r.seconds + 0.05 for r in arrived)  # CPU within the wall time
+    assert stats.work > 0.0 and 0.0 < stats.cpu <= stats.work + 0.05
+
+
 def test_a_recording_loses_no_frame_to_the_live_hand(sample: Session, tmp_path: Path) -> None:
     loop = SyntheticLoop.solid(4)
     with Recorder(synthetic_cameras(loop), options=RecorderOptions()) as recorder:

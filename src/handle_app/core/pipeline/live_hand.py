@@ -15,7 +15,9 @@ recorder (:meth:`LiveHand.for_recorder`) while frames wait for the JPEG encoders
 encoders (and the window's drawing of the hand) get the cores back before a frame could be
 discarded.
 
-No Qt here: the GUI polls :meth:`LiveHand.latest` and :meth:`LiveHand.stats` on its timer.
+No Qt here: the GUI polls :meth:`LiveHand.latest` and :meth:`LiveHand.stats` on its timer, and
+may be told of each result as it arrives (``on_result``, called on the feeder thread), so that it
+draws the hand at the rate the hands come rather than at its timer's.
 """
 
 from __future__ import annotations
@@ -68,8 +70,8 @@ FrameSetSource = Callable[[int, float], "tuple[int, Mapping[int, Frame]] | None"
 (slot, camera -> frame), waiting up to ``timeout`` s; None if none came."""
 
 
-_Answer = tuple[int, HandConfiguration, dict[int, int], float]
-"""The worker's answer: slot, configuration, markers per camera, seconds."""
+_Answer = tuple[int, HandConfiguration, dict[int, int], float, float]
+"""The worker's answer: slot, configuration, markers per camera, seconds, CPU seconds."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -83,6 +85,8 @@ class LiveHandResult:
         markers_per_camera: blobs found per camera.
         seconds: the worker's time for it.
         latency: seconds from capture to the result's arrival.
+        cpu_seconds: the worker's CPU time for it (``seconds`` less the time it waited for a
+            core: ``seconds`` far above it means the worker was short of CPU, not slow).
     """
 
     slot: int
@@ -91,6 +95,7 @@ class LiveHandResult:
     markers_per_camera: dict[int, int]
     seconds: float
     latency: float
+    cpu_seconds: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -105,6 +110,9 @@ class LiveHandStats:
         rate: results per second over the last couple of seconds.
         latency: mean seconds from capture to result over the same window.
         error: why the live hand stopped, else None.
+        work, cpu: the worker's mean seconds and CPU seconds per result over the same window
+            (the rate is bound by the worker where ``1 / work`` is near it; ``work`` far above
+            ``cpu``: the worker waits for a core).
     """
 
     running: bool
@@ -116,6 +124,8 @@ class LiveHandStats:
     problem: str | None = None
     error: str | None = None
     held: int = 0
+    work: float = 0.0
+    cpu: float = 0.0
 
 
 @dataclass
@@ -125,7 +135,8 @@ class _Counters:
     failed: int = 0
     problem: str | None = None
     held: int = 0
-    arrivals: deque[tuple[float, float]] = field(default_factory=deque)  # (monotonic, latency)
+    arrivals: deque[tuple[float, float, float, float]] = field(default_factory=deque)
+    """(monotonic, latency, worker seconds, worker CPU seconds) of each result in the window."""
 
 
 def _worker(connection: Connection, calibration: CalibrationSet, parameters: ImagingParameters) -> None:
@@ -150,7 +161,7 @@ def _worker(connection: Connection, calibration: CalibrationSet, parameters: Ima
                 if memory is not None:
                     memory.close()
                 memory = SharedMemory(memory_name)
-            started = time.perf_counter()
+            started, cpu_started = time.perf_counter(), time.process_time()
             try:
                 images = _shared_images(memory, shapes)
                 result = stage.run_images(slot, images)
@@ -158,8 +169,8 @@ def _worker(connection: Connection, calibration: CalibrationSet, parameters: Ima
             except HandleError as error:
                 connection.send(("error", f"frame set {slot}: {error}"))
                 continue
-            seconds = time.perf_counter() - started
-            connection.send(("result", (slot, config, result.markers_per_camera, seconds)))
+            seconds, cpu = time.perf_counter() - started, time.process_time() - cpu_started
+            connection.send(("result", (slot, config, result.markers_per_camera, seconds, cpu)))
     except (EOFError, OSError):
         pass  # the driver went away
     finally:
@@ -187,6 +198,8 @@ class LiveHand:
         max_frame_bytes: the largest frame set taken (three YUYV frames; 1920 x 1080 by
             default); the shared memory is made as big as the frame sets that come.
         parameters: the image stage's parameters.
+        on_result: called with each result as it arrives, on the feeder thread (keep it short:
+            the next frame set is sent after it returns).
     """
 
     def __init__(
@@ -197,10 +210,12 @@ class LiveHand:
         hold: Callable[[], bool] | None = None,
         max_frame_bytes: int = 3 * 1080 * 1920 * 2,
         parameters: ImagingParameters = DEFAULT_PARAMETERS,
+        on_result: Callable[[LiveHandResult], None] | None = None,
     ) -> None:
         self.calibration = calibration
         self.source = source
         self.hold = hold
+        self.on_result = on_result
         self.parameters = parameters
         self.max_frame_bytes = max_frame_bytes
         self._memory: SharedMemory | None = None
@@ -222,10 +237,11 @@ class LiveHand:
         *,
         max_encode_backlog: float = MAX_ENCODE_BACKLOG,
         max_write_backlog: float = MAX_WRITE_BACKLOG,
+        on_result: Callable[[LiveHandResult], None] | None = None,
     ) -> LiveHand:
         """The live hand of ``recorder``'s frame sets, holding while a session records and more
         than ``max_encode_backlog`` of its encode queue or ``max_write_backlog`` of its write queue
-        waits (the encoders or the disk fall behind)."""
+        waits (the encoders or the disk fall behind); ``on_result`` as for :class:`LiveHand`."""
 
         def source(after: int, timeout: float) -> tuple[int, Mapping[int, Frame]] | None:
             return recorder.latest_frame_set(after=after, timeout=timeout)
@@ -240,7 +256,7 @@ class LiveHand:
                 )
             )
 
-        return cls(calibration, source, hold=hold)
+        return cls(calibration, source, hold=hold, on_result=on_result)
 
     # lifecycle ------------------------------------------------------------------------
     def start(self) -> None:
@@ -312,9 +328,13 @@ class LiveHand:
         if len(arrivals) >= 2:
             span = max(now - arrivals[0][0], arrivals[-1][0] - arrivals[0][0])
             rate = (len(arrivals) - 1) / span if span > 0 else 0.0
-        latency = float(np.mean([a[1] for a in arrivals])) if arrivals else 0.0
+        latency, work, cpu = (
+            (float(np.mean([a[k] for a in arrivals])) for k in (1, 2, 3)) if arrivals else (0.0, 0.0, 0.0)
+        )
         running = self._ready and self._thread is not None and self._error is None
-        return LiveHandStats(running, processed, skipped, rate, latency, failed, problem, self._error, held)
+        return LiveHandStats(
+            running, processed, skipped, rate, latency, failed, problem, self._error, held, work, cpu
+        )
 
     # the feeder thread -------------------------------------------------------------------------
     def _answer(self) -> tuple[str, object] | None:
@@ -371,15 +391,25 @@ class LiveHand:
                     self._counters.failed += 1
                     self._counters.problem = str(payload)
                 continue
-            result_slot, config, markers, seconds = cast(_Answer, payload)
+            result_slot, config, markers, seconds, cpu = cast(_Answer, payload)
             timestamp = frames[CAMERAS[0]].timestamp
             result = LiveHandResult(
-                result_slot, timestamp, config, dict(markers), float(seconds), time.time() - timestamp
+                result_slot,
+                timestamp,
+                config,
+                dict(markers),
+                float(seconds),
+                time.time() - timestamp,
+                float(cpu),
             )
             self._latest = result
             with self._lock:
                 self._counters.processed += 1
-                self._counters.arrivals.append((time.monotonic(), result.latency))
+                self._counters.arrivals.append(
+                    (time.monotonic(), result.latency, result.seconds, result.cpu_seconds)
+                )
+            if self.on_result is not None:
+                self.on_result(result)
 
     def _send(self, slot: int, frames: Mapping[int, Frame]) -> bool:
         """Copy the frame set into the shared memory and tell the worker; False if it cannot be."""

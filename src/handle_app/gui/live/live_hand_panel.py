@@ -4,14 +4,19 @@ offline).
 Wraps a core :class:`~handle_app.core.pipeline.live_hand.LiveHand` (the pipeline in a worker
 process on the newest frame set, latest-wins) and shows its newest result in a
 :class:`~handle_app.gui.viewer.hand_gl_view.HandGLView`. The view gets a session model of its
-own that never opens a session, so only this panel feeds it. ``refresh`` is called on the
-tab's repaint timer; it draws a result once and updates the rate line a few times a second.
+own that never opens a session, so only this panel feeds it. Each result is drawn as it
+arrives (the live hand's ``on_result`` wakes the GUI thread; at most one wake-up is pending):
+tied to the tab's repaint timer (30 Hz while recording) the hand could never be drawn at the
+30 fps or more it is reconstructed at. ``refresh`` is called on the tab's timer; it draws a
+result not drawn yet and updates the rate line a few times a second.
 """
 
 from __future__ import annotations
 
+import threading
 import time
 
+from PySide6.QtCore import Qt, Signal
 from PySide6.QtWidgets import QCheckBox, QLabel, QVBoxLayout, QWidget
 
 from handle_app.core.pipeline.live_hand import LiveHand, LiveHandResult
@@ -26,8 +31,13 @@ STATS_INTERVAL_S = 0.5
 class LiveHandPanel(QWidget):
     """A 3D view of the live hand, an on/off box and a line of its rate and latency."""
 
+    _arrived = Signal()
+    """A result came (emitted on the live hand's feeder thread, delivered on the GUI thread)."""
+
     def __init__(self, parent: QWidget | None = None) -> None:
         super().__init__(parent)
+        self._wake_pending = threading.Event()
+        self._arrived.connect(self._on_arrived, Qt.ConnectionType.QueuedConnection)
         self.view = HandGLView(SessionModel(self))
         self.view.setMinimumSize(300, 240)
         self.enabled = QCheckBox("Reconstruct the hand live")
@@ -65,6 +75,7 @@ class LiveHandPanel(QWidget):
         # each joint in the colour it has everywhere: its finger's marker hue in the recording's thresholds
         self.view.joint_palette = Palette.of_thresholds(live.calibration.color_thresholds)
         self.live = live
+        live.on_result = self._wake
         self.live.start()
         self.status.setText("live hand: starting…")
 
@@ -77,11 +88,21 @@ class LiveHandPanel(QWidget):
         self.view.show_configuration(None, None, frame=None, message=message)
         self.status.setText(message)
 
-    def refresh(self) -> None:
-        """Draw the newest result (once) and, now and then, the rate line."""
+    def _wake(self, _result: LiveHandResult) -> None:
+        """On the feeder thread: have the GUI thread draw the newest result (one wake-up at a time)."""
+        if not self._wake_pending.is_set():
+            self._wake_pending.set()
+            self._arrived.emit()
+
+    def _on_arrived(self) -> None:
+        self._wake_pending.clear()
+        self.show_latest()
+
+    def show_latest(self) -> LiveHandResult | None:
+        """Draw the newest result if it is not drawn yet; the newest result (None before the first)."""
         live = self.live
         if live is None or self.calibration is None:
-            return
+            return None
         latest = live.latest()
         if latest is not None and latest is not self.shown:
             self.shown = latest
@@ -89,6 +110,14 @@ class LiveHandPanel(QWidget):
             self.view.show_configuration(
                 latest.configuration, self.calibration.hand_dimensions, frame=latest.slot
             )
+        return latest
+
+    def refresh(self) -> None:
+        """Draw the newest result (once) and, now and then, the rate line."""
+        live = self.live
+        if live is None:
+            return
+        latest = self.show_latest()
         now = time.monotonic()
         if now - self._stats_at < STATS_INTERVAL_S:
             return
