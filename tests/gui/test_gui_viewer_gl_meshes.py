@@ -7,8 +7,8 @@ import numpy as np
 from handle_app.gui.viewer.gl_meshes import (
     MeshBatch,
     place_instances,
-    segment_transform,
-    sphere_transform,
+    segment_transforms,
+    sphere_transforms,
     unit_cylinder,
     unit_sphere,
 )
@@ -24,8 +24,8 @@ def _oracle(mesh_vertices: np.ndarray, mesh_normals: np.ndarray, transform: np.n
 def test_placed_copies_match_the_copy_by_copy_oracle() -> None:
     rng = np.random.default_rng(4)
     sphere, cylinder = unit_sphere(slices=8, stacks=5), unit_cylinder(slices=6)
-    transforms = [sphere_transform(rng.normal(size=3) * 50, r) for r in (3.0, 7.5)]
-    transforms += [segment_transform(rng.normal(size=3) * 50, rng.normal(size=3) * 50, 4.0)]
+    transforms = list(sphere_transforms(rng.normal(size=(2, 3)) * 50, np.array([3.0, 7.5])))
+    transforms += list(segment_transforms(rng.normal(size=(1, 3)) * 50, rng.normal(size=(1, 3)) * 50, [4.0]))
     colors = rng.uniform(size=(3, 3))
     for mesh in (sphere, cylinder):
         batch = place_instances(mesh, np.stack(transforms), colors)
@@ -43,10 +43,30 @@ def test_placed_copies_match_the_copy_by_copy_oracle() -> None:
 def test_a_zero_length_bone_is_flat_and_unlit() -> None:
     point = np.array([1.0, 2.0, 3.0])
     batch = place_instances(
-        unit_cylinder(slices=6), segment_transform(point, point, 2.0)[None], np.array([(1.0, 0.0, 0.0)])
+        unit_cylinder(slices=6),
+        segment_transforms(point[None], point[None], [2.0]),
+        np.array([(1.0, 0.0, 0.0)]),
     )
     np.testing.assert_allclose(batch.vertices[:, 2], 3.0, atol=1e-6)  # no length along z
     assert np.all(batch.normals == 0.0)
+
+
+def test_a_cylinder_runs_from_start_to_end_with_its_radius() -> None:
+    rng = np.random.default_rng(8)
+    starts, ends = rng.normal(size=(5, 3)) * 40, rng.normal(size=(5, 3)) * 40
+    ends[0] = starts[0] + (0.0, 25.0, 0.0)  # along y, and an axis near x (the other helper)
+    ends[1] = starts[1] + (-30.0, 0.5, 0.0)
+    radii = rng.uniform(1.0, 6.0, 5)
+    for transform, start, end, radius in zip(
+        segment_transforms(starts, ends, radii), starts, ends, radii, strict=True
+    ):
+        np.testing.assert_allclose(transform @ (0, 0, 0, 1), (*start, 1), atol=1e-9)
+        np.testing.assert_allclose(transform @ (0, 0, 1, 1), (*end, 1), atol=1e-9)
+        x, y, z = transform[:3, 0], transform[:3, 1], transform[:3, 2]
+        np.testing.assert_allclose([np.linalg.norm(x), np.linalg.norm(y)], [radius, radius], rtol=1e-9)
+        np.testing.assert_allclose(
+            [x @ y, x @ z, y @ z], 0.0, atol=1e-9
+        )  # the rim is round, square to the axis
 
 
 def test_no_copies_make_an_empty_batch() -> None:

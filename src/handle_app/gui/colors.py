@@ -63,6 +63,8 @@ class Palette:
     """Hue per finger name and ``wrist`` (degrees); colours as (r, g, b) in [0, 1]."""
 
     hues: dict[str, float] = field(default_factory=lambda: dict(FALLBACK_HUES))
+    _colors: dict[tuple[str, str | None], RGB] = field(default_factory=dict, compare=False, repr=False)
+    """Colours given so far ((finger, None) for a finger's): every frame change asks for the same."""
 
     @classmethod
     def of_thresholds(cls, thresholds: ColorThresholds | None) -> Palette:
@@ -85,14 +87,26 @@ class Palette:
 
     def finger(self, finger: str) -> RGB:
         """The colour of ``finger`` (a finger name or ``wrist``; anything else: grey)."""
+        key = (finger, None)
+        if key not in self._colors:
+            self._colors[key] = self._finger(finger)
+        return self._colors[key]
+
+    def joint(self, finger: str, name: str) -> RGB:
+        """The colour of joint (or marker) ``name`` of ``finger``: the finger's hue, lighter outwards."""
+        key = (finger, name)
+        if key not in self._colors:
+            self._colors[key] = self._joint(finger, name)
+        return self._colors[key]
+
+    def _finger(self, finger: str) -> RGB:
         if finger == WRIST:
             return _rgb(self.hues[WRIST], WRIST_SATURATION, VALUE)
         if finger not in self.hues:
             return UNASSIGNED_RGB
         return _rgb(self.hues[finger], SATURATION, VALUE)
 
-    def joint(self, finger: str, name: str) -> RGB:
-        """The colour of joint (or marker) ``name`` of ``finger``: the finger's hue, lighter outwards."""
+    def _joint(self, finger: str, name: str) -> RGB:
         if finger == WRIST or finger not in self.hues:
             return self.finger(finger)
         names = Finger(finger).marker_joints

@@ -105,6 +105,19 @@ _LABELS = _LabelTexts()
 _PENS: dict[tuple[float, float, float], QPen] = {}
 
 
+_FONTS: dict[str, QFont] = {}
+
+
+def _label_font(base: QFont) -> QFont:
+    """``base`` at the labels' size (made once per base font)."""
+    key = base.key()
+    font = _FONTS.get(key)
+    if font is None:
+        font = _FONTS[key] = QFont(base)
+        font.setPointSizeF(LABEL_POINT_SIZE)
+    return font
+
+
 def _pen(rgb: tuple[float, float, float]) -> QPen:
     pen = _PENS.get(rgb)
     if pen is None:
@@ -289,7 +302,7 @@ class ImageView(QWidget):
         painter = QPainter(self)
         painter.fillRect(self.rect(), QColor(24, 24, 24))
         painter.setPen(QColor(220, 220, 220))
-        painter.drawText(QRectF(4, 0, self.width() - 8, TITLE_HEIGHT), Qt.AlignmentFlag.AlignLeft, self.title)
+        painter.drawStaticText(QPointF(4, 0), _LABELS.get(self.title))  # laid out once, not per paint
         if self.loading:
             painter.setPen(QColor(150, 150, 150))
             painter.drawText(
@@ -343,21 +356,20 @@ class ImageView(QWidget):
                 & (centres[:, 1] >= target.top())
                 & (centres[:, 1] <= target.bottom())
             )
-        font = QFont(painter.font())
-        font.setPointSizeF(LABEL_POINT_SIZE)
-        painter.setFont(font)
         radius = MARKER_RADIUS_PX * scale + 2
-        ascent = painter.fontMetrics().ascent()
         drawn = np.flatnonzero(shown)
-        for index in drawn:
-            painter.setPen(_pen(overlay.colors[index]))
-            painter.drawEllipse(QPointF(float(centres[index, 0]), float(centres[index, 1])), radius, radius)
+        colors, points = overlay.colors, centres.tolist()
+        for k in drawn.tolist():
+            painter.setPen(_pen(colors[k]))
+            painter.drawEllipse(QPointF(*points[k]), radius, radius)
         if self.label_mode is LabelMode.ON:
             labelled = drawn
         elif self.label_mode is LabelMode.HOVER and self.hovered is not None and shown[self.hovered]:
             labelled = np.array([self.hovered])
         else:
-            labelled = np.zeros(0, dtype=np.int64)
+            return
+        painter.setFont(_label_font(painter.font()))
+        ascent = painter.fontMetrics().ascent()
         for index in labelled:  # over every circle, so none hides a label
             label = overlay.labels[index]
             if not label:

@@ -9,10 +9,10 @@ through PyOpenGL cost more than the drawing itself.
 from __future__ import annotations
 
 import functools
-import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 
 @dataclass(frozen=True, eq=False)
@@ -64,41 +64,38 @@ def unit_cylinder(*, slices: int = 16) -> Mesh:
     return Mesh(triangles.astype(np.float32), normals.astype(np.float32))
 
 
-def _cross(a: tuple[float, float, float], b: tuple[float, float, float]) -> tuple[float, float, float]:
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+def segment_transforms(starts: ArrayLike, ends: ArrayLike, radii: ArrayLike) -> np.ndarray:
+    """(M, 4, 4) placing :func:`unit_cylinder` from each of (M, 3) ``starts`` to (M, 3) ``ends``
+    with (M,) ``radii``; a zero-length segment is a flat disc (no length along its z)."""
+    starts = np.asarray(starts, dtype=np.float64).reshape(-1, 3)
+    axes = np.asarray(ends, dtype=np.float64).reshape(-1, 3) - starts  # (M, 3) z columns, unscaled
+    radii = np.asarray(radii, dtype=np.float64).reshape(-1)
+    lengths = np.linalg.norm(axes, axis=1)
+    flat = lengths < 1e-9
+    z = np.where(flat[:, None], (0.0, 0.0, 1.0), axes / np.where(flat, 1.0, lengths)[:, None])
+    helpers = np.where((np.abs(z[:, 0]) < 0.9)[:, None], (1.0, 0.0, 0.0), (0.0, 1.0, 0.0))
+    x = _cross_rows(helpers, z)
+    x /= np.linalg.norm(x, axis=1)[:, None]
+    y = _cross_rows(z, x)
+    transforms = np.zeros((len(starts), 4, 4))
+    transforms[:, :3, 0] = x * radii[:, None]
+    transforms[:, :3, 1] = y * radii[:, None]
+    transforms[:, :3, 2] = np.where(flat[:, None], 0.0, axes)
+    transforms[:, :3, 3] = starts
+    transforms[:, 3, 3] = 1.0
+    return transforms
 
 
-def segment_transform(start: np.ndarray, end: np.ndarray, radius: float) -> np.ndarray:
-    """(4, 4) placing :func:`unit_cylinder` from (3,) ``start`` to (3,) ``end`` with ``radius``.
-
-    Plain floats: called for every bone on every frame change (``np.cross`` on (3,)
-    vectors costs more than the whole frame's drawing).
-    """
-    sx, sy, sz = (float(v) for v in start)
-    ax, ay, az = float(end[0]) - sx, float(end[1]) - sy, float(end[2]) - sz
-    length = math.sqrt(ax * ax + ay * ay + az * az)
-    transform = np.eye(4)
-    transform[:3, 3] = (sx, sy, sz)
-    if length < 1e-9:
-        transform[:3, :3] = np.diag([radius, radius, 0.0])
-        return transform
-    z = (ax / length, ay / length, az / length)
-    helper = (1.0, 0.0, 0.0) if abs(z[0]) < 0.9 else (0.0, 1.0, 0.0)
-    x = _cross(helper, z)
-    norm = math.sqrt(x[0] ** 2 + x[1] ** 2 + x[2] ** 2)
-    x = (x[0] / norm, x[1] / norm, x[2] / norm)
-    y = _cross(z, x)
-    transform[:3, 0] = (x[0] * radius, x[1] * radius, x[2] * radius)
-    transform[:3, 1] = (y[0] * radius, y[1] * radius, y[2] * radius)
-    transform[:3, 2] = (ax, ay, az)
-    return transform
-
-
-def sphere_transform(centre: np.ndarray, radius: float) -> np.ndarray:
-    """(4, 4) placing :func:`unit_sphere` at (3,) ``centre`` with ``radius``."""
-    transform = np.diag([radius, radius, radius, 1.0])
-    transform[:3, 3] = centre
-    return transform
+def sphere_transforms(centres: ArrayLike, radii: ArrayLike) -> np.ndarray:
+    """(N, 4, 4) placing :func:`unit_sphere` at each of (N, 3) ``centres`` with (N,) ``radii``."""
+    centres = np.asarray(centres, dtype=np.float64).reshape(-1, 3)
+    radii = np.asarray(radii, dtype=np.float64).reshape(-1)
+    transforms = np.zeros((len(centres), 4, 4))
+    for axis in range(3):
+        transforms[:, axis, axis] = radii
+    transforms[:, :3, 3] = centres
+    transforms[:, 3, 3] = 1.0
+    return transforms
 
 
 @dataclass(frozen=True, eq=False)

@@ -22,15 +22,17 @@ from dataclasses import dataclass, field
 import numpy as np
 from OpenGL import GL
 from OpenGL.error import Error as GLError
-from PySide6.QtCore import QPoint, QPointF, QRect, QRectF, QSize, Qt
+from PySide6.QtCore import QPoint, QPointF, QSize, Qt
 from PySide6.QtGui import (
     QColor,
+    QFont,
     QImage,
     QMouseEvent,
     QPainter,
     QPaintEvent,
     QPen,
     QResizeEvent,
+    QStaticText,
     QWheelEvent,
 )
 from PySide6.QtWidgets import QLabel, QWidget
@@ -43,8 +45,8 @@ from handle_app.gui.viewer.gl_meshes import (
     Mesh,
     MeshBatch,
     place_instances,
-    segment_transform,
-    sphere_transform,
+    segment_transforms,
+    sphere_transforms,
     unit_cylinder,
     unit_sphere,
 )
@@ -97,26 +99,21 @@ def scene_of(
     """The instances of frame set ``frame``'s ``figure``: joints, bones, markers (sized by the marker
     diameters), coloured by ``palette``."""
     palette = palette or Palette()
+    joints = sphere_transforms(figure.joints, figure.joint_radii)
     spheres = tuple(
-        Instance(sphere_transform(p, r), palette.joint(f, n))
-        for p, r, f, n in zip(
-            figure.joints, figure.joint_radii, figure.joint_fingers, figure.joint_names, strict=True
-        )
+        Instance(t, palette.joint(f, n))
+        for t, f, n in zip(joints, figure.joint_fingers, figure.joint_names, strict=True)
     )
-    cylinders = tuple(
-        Instance(segment_transform(figure.joints[a], figure.joints[b], r), BONE_RGB)
-        for (a, b), r in zip(figure.bones, figure.bone_radii, strict=True)
+    bones = figure.bones.reshape(-1, 2)
+    segments = segment_transforms(figure.joints[bones[:, 0]], figure.joints[bones[:, 1]], figure.bone_radii)
+    cylinders = tuple(Instance(t, BONE_RGB) for t in segments)
+    wrist_radius, marker_radius = wrist_marker_diameter / 2.0, marker_diameter / 2.0
+    labelled = sphere_transforms(
+        figure.markers, [wrist_radius if f == "wrist" else marker_radius for f in figure.marker_fingers]
     )
-    markers = [
-        Instance(
-            sphere_transform(p, (wrist_marker_diameter if f == "wrist" else marker_diameter) / 2.0),
-            palette.finger(f),
-        )
-        for p, f in zip(figure.markers, figure.marker_fingers, strict=True)
-    ]
-    markers += [
-        Instance(sphere_transform(p, marker_diameter / 2.0), UNASSIGNED_RGB) for p in figure.unassigned
-    ]
+    markers = [Instance(t, palette.finger(f)) for t, f in zip(labelled, figure.marker_fingers, strict=True)]
+    unassigned = sphere_transforms(figure.unassigned, np.full(len(figure.unassigned), marker_radius))
+    markers += [Instance(t, UNASSIGNED_RGB) for t in unassigned]
     return HandScene(spheres, cylinders, tuple(markers), figure.base2ref, frame, figure.palm)
 
 
@@ -224,6 +221,7 @@ class HandGLView(QWidget):
         self._picture_key: tuple[object, ...] | None = None
         self._drag: tuple[QPoint, Qt.MouseButton] | None = None
         self._view_set = False
+        self._legend: tuple[tuple[int, str], QStaticText] | None = None
         self.setMinimumSize(240, 200)
         self.setAttribute(Qt.WidgetAttribute.WA_OpaquePaintEvent)
         self.setFocusPolicy(Qt.FocusPolicy.ClickFocus)  # unhandled keys reach the viewer tab
@@ -375,10 +373,8 @@ class HandGLView(QWidget):
         """The reference frame's axes as the view turns them, and what the colours mean."""
         rotation = self.camera.ref2view()[:3, :3]  # (3, 3) ref axes in view coordinates (y up)
         width = max(self.width() - 16, 1)
-        flags = int(Qt.TextFlag.TextWordWrap)
-        text_height = (
-            painter.fontMetrics().boundingRect(QRect(0, 0, width, 1000), flags, LEGEND_TEXT).height()
-        )
+        legend = self._legend_text(width, painter.font())
+        text_height = legend.size().height()
         text_top = self.hint_label.y() - 2 - text_height  # wrapped above the hint, never over it
         origin = QPointF(16.0 + LEGEND_LENGTH_PX, text_top - 8.0 - LEGEND_LENGTH_PX)
         painter.setRenderHint(QPainter.RenderHint.Antialiasing)
@@ -391,7 +387,17 @@ class HandGLView(QWidget):
             painter.drawLine(origin, tip)
             painter.drawText(QPointF(tip.x() + 3 * x - 3, tip.y() - 3 * y + 4), "xyz"[axis])
         painter.setPen(QColor(170, 170, 170))
-        painter.drawText(QRectF(8, text_top, width, text_height), flags, LEGEND_TEXT)
+        painter.drawStaticText(QPointF(8, text_top), legend)
+
+    def _legend_text(self, width: int, font: QFont) -> QStaticText:
+        """:data:`LEGEND_TEXT` wrapped to ``width`` (laid out once per width, not on every paint)."""
+        if self._legend is None or self._legend[0] != (width, font.key()):
+            text = QStaticText(LEGEND_TEXT)
+            text.setTextFormat(Qt.TextFormat.PlainText)
+            text.setTextWidth(width)
+            text.prepare(font=font)
+            self._legend = ((width, font.key()), text)
+        return self._legend[1]
 
     def _draw(self, size: QSize) -> None:
         hand, markers = self._hand, self._markers
