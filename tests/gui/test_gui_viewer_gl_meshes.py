@@ -69,6 +69,45 @@ def test_a_cylinder_runs_from_start_to_end_with_its_radius() -> None:
         )  # the rim is round, square to the axis
 
 
+def test_the_indexed_sphere_has_the_triangles_of_its_parametric_grid() -> None:
+    slices, stacks = 8, 5
+    mesh = unit_sphere(slices=slices, stacks=stacks)
+    theta, phi = np.linspace(0, np.pi, stacks + 1), np.linspace(0, 2 * np.pi, slices + 1)
+
+    def point(i: int, j: int) -> tuple[float, float, float]:
+        return (np.sin(theta[i]) * np.cos(phi[j]), np.sin(theta[i]) * np.sin(phi[j]), np.cos(theta[i]))
+
+    expected = set()
+    for i in range(stacks):
+        for j in range(slices):
+            a, b, c, d = point(i, j), point(i + 1, j), point(i + 1, j + 1), point(i, j + 1)
+            expected |= {(a, b, c), (a, c, d)}
+    drawn = {tuple(tuple(float(v) for v in mesh.vertices[k]) for k in tri) for tri in mesh.triangles}
+    rounded = {tuple(tuple(round(v, 5) for v in p) for p in tri) for tri in expected}
+    assert {tuple(tuple(round(v, 5) for v in p) for p in tri) for tri in drawn} == rounded
+    np.testing.assert_allclose(np.linalg.norm(mesh.normals, axis=1), 1.0, rtol=1e-6)
+
+
+def test_each_copy_indexes_its_own_vertices() -> None:
+    mesh = unit_cylinder(slices=6)
+    transforms = segment_transforms(np.zeros((3, 3)), np.eye(3) * 10, [1.0, 2.0, 3.0])
+    batch = MeshBatch.concatenate(
+        [
+            place_instances(mesh, transforms[:1], np.ones((1, 3))),
+            place_instances(mesh, transforms[1:], np.ones((2, 3))),
+        ]
+    )
+    triangles = batch.indices.reshape(3, len(mesh.triangles), 3)
+    for k in range(3):
+        np.testing.assert_array_equal(triangles[k], mesh.triangles + k * mesh.count)
+        corners = batch.vertices[triangles[k]]  # (T, 3, 3): the copy's triangles, placed
+        np.testing.assert_allclose(
+            corners,
+            (np.c_[mesh.vertices, np.ones(mesh.count)] @ transforms[k].T)[:, :3][mesh.triangles],
+            atol=1e-4,
+        )
+
+
 def test_no_copies_make_an_empty_batch() -> None:
     batch = place_instances(unit_sphere(), np.zeros((0, 4, 4)), np.zeros((0, 3)))
     assert batch.count == 0 and MeshBatch.concatenate([batch, batch]).count == 0

@@ -1,6 +1,6 @@
 """Meshes of the 3D view: a unit sphere and cylinder, and batches of their placed copies.
 
-All are triangle lists with per-vertex normals; (V, 3) float32 arrays. A frame
+All are indexed triangle lists with per-vertex normals; (V, 3) float32 arrays. A frame
 set's hand is one :class:`MeshBatch` (every joint and bone placed on the CPU with
 NumPy), uploaded once per frame change and drawn with one call: per-copy GL calls
 through PyOpenGL cost more than the drawing itself.
@@ -17,20 +17,31 @@ from numpy.typing import ArrayLike
 
 @dataclass(frozen=True, eq=False)
 class Mesh:
-    """A triangle list: vertices (V, 3) and normals (V, 3), float32, V a multiple of 3."""
+    """Indexed triangles: vertices (V, 3) and normals (V, 3) float32, triangles (T, 3) uint32
+    indices into them (a vertex shared by its triangles is lit once: with a software
+    renderer the vertex work is most of a frame's drawing)."""
 
     vertices: np.ndarray
     normals: np.ndarray
+    triangles: np.ndarray
 
     @property
     def count(self) -> int:
-        """Vertices (3 per triangle)."""
+        """Vertices."""
         return len(self.vertices)
 
     @functools.cached_property
     def homogeneous(self) -> np.ndarray:
         """(V, 4) float32: the vertices with a 1 appended (placed by one product with a (4, 3))."""
         return np.hstack([self.vertices, np.ones((self.count, 1), np.float32)])
+
+
+def _grid_triangles(rows: int, columns: int) -> np.ndarray:
+    """(2 (rows - 1) (columns - 1), 3) the triangles of a row-major grid of vertices, two per cell."""
+    index = np.arange(rows * columns, dtype=np.uint32).reshape(rows, columns)
+    a, b = index[:-1, :-1], index[1:, :-1]
+    c, d = index[1:, 1:], index[:-1, 1:]
+    return np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3), np.stack([a, c, d], -1).reshape(-1, 3)])
 
 
 def unit_sphere(*, slices: int = 20, stacks: int = 12) -> Mesh:
@@ -45,11 +56,8 @@ def unit_sphere(*, slices: int = 20, stacks: int = 12) -> Mesh:
         ],
         axis=-1,
     )  # (stacks + 1, slices + 1, 3)
-    a, b = grid[:-1, :-1], grid[1:, :-1]
-    c, d = grid[1:, 1:], grid[:-1, 1:]
-    triangles = np.concatenate([np.stack([a, b, c], -2), np.stack([a, c, d], -2)]).reshape(-1, 3)
-    vertices = triangles.astype(np.float32)
-    return Mesh(vertices, vertices.copy())
+    vertices = grid.reshape(-1, 3).astype(np.float32)
+    return Mesh(vertices, vertices.copy(), _grid_triangles(stacks + 1, slices + 1))
 
 
 def unit_cylinder(*, slices: int = 16) -> Mesh:
@@ -57,11 +65,9 @@ def unit_cylinder(*, slices: int = 16) -> Mesh:
     phi = np.linspace(0.0, 2.0 * np.pi, slices + 1)
     ring = np.stack([np.cos(phi), np.sin(phi), np.zeros_like(phi)], axis=-1)  # (slices + 1, 3)
     top = ring + np.array([0.0, 0.0, 1.0])
-    a, b, c, d = ring[:-1], ring[1:], top[1:], top[:-1]
-    triangles = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)]).reshape(-1, 3)
-    normals = triangles.copy()
-    normals[:, 2] = 0.0
-    return Mesh(triangles.astype(np.float32), normals.astype(np.float32))
+    vertices = np.stack([ring, top], axis=1).reshape(-1, 3).astype(np.float32)  # a (slices + 1, 2) grid
+    normals = np.stack([ring, ring], axis=1).reshape(-1, 3).astype(np.float32)
+    return Mesh(vertices, normals, _grid_triangles(slices + 1, 2))
 
 
 def segment_transforms(starts: ArrayLike, ends: ArrayLike, radii: ArrayLike) -> np.ndarray:
@@ -100,37 +106,41 @@ def sphere_transforms(centres: ArrayLike, radii: ArrayLike) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class MeshBatch:
-    """Many placed, coloured copies of meshes in one triangle list, drawn with one call.
+    """Many placed, coloured copies of meshes in one indexed triangle list, drawn with one call.
 
     Attributes:
         vertices, normals, colors: (V, 3) float32 (``r g b`` in [0, 1]; normals not
             necessarily unit length).
+        indices: (3 T,) uint32, three vertices per triangle.
     """
 
     vertices: np.ndarray
     normals: np.ndarray
     colors: np.ndarray
+    indices: np.ndarray
 
     @property
     def count(self) -> int:
-        """Vertices (3 per triangle)."""
+        """Vertices."""
         return len(self.vertices)
 
     @classmethod
     def empty(cls) -> MeshBatch:
         """No triangles."""
         none = np.zeros((0, 3), np.float32)
-        return cls(none, none, none)
+        return cls(none, none, none, np.zeros(0, np.uint32))
 
     @classmethod
     def concatenate(cls, batches: list[MeshBatch]) -> MeshBatch:
         """One batch drawing all of ``batches``."""
         if not batches:
             return cls.empty()
+        offsets = np.cumsum([0] + [b.count for b in batches[:-1]])
         return cls(
             np.concatenate([b.vertices for b in batches]),
             np.concatenate([b.normals for b in batches]),
             np.concatenate([b.colors for b in batches]),
+            np.concatenate([b.indices + np.uint32(o) for b, o in zip(batches, offsets, strict=True)]),
         )
 
 
@@ -155,7 +165,9 @@ def place_instances(mesh: Mesh, transforms: np.ndarray, colors: np.ndarray) -> M
     cofactor = np.stack([_cross_rows(b, c), _cross_rows(c, a), _cross_rows(a, b)], axis=-1)  # (N, 3, 3)
     normals = mesh.normals @ cofactor.transpose(0, 2, 1)
     vertex_colors = np.repeat(np.asarray(colors, dtype=np.float32), mesh.count, axis=0)
-    return MeshBatch(vertices.reshape(-1, 3), normals.reshape(-1, 3), vertex_colors)
+    first = np.arange(n, dtype=np.uint32)[:, None, None] * np.uint32(mesh.count)  # each copy's first vertex
+    indices = (mesh.triangles[None] + first).reshape(-1)
+    return MeshBatch(vertices.reshape(-1, 3), normals.reshape(-1, 3), vertex_colors, indices)
 
 
 def _cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -150,28 +150,30 @@ def _unit_meshes() -> tuple[Mesh, Mesh]:
 
 
 class _GpuBatch:
-    """A :class:`MeshBatch` in three vertex buffers (positions, normals, colours)."""
+    """A :class:`MeshBatch` in three vertex buffers (positions, normals, colours) and an index buffer."""
 
     def __init__(self) -> None:
         self.count = 0
-        self.buffers = tuple(int(b) for b in GL.glGenBuffers(3))
+        self.buffers = tuple(int(b) for b in GL.glGenBuffers(4))
 
     def upload(self, batch: MeshBatch) -> None:
-        self.count = batch.count
-        for buffer, data in zip(self.buffers, (batch.vertices, batch.normals, batch.colors), strict=True):
-            GL.glBindBuffer(GL.GL_ARRAY_BUFFER, buffer)
+        self.count = len(batch.indices)
+        targets = (GL.GL_ARRAY_BUFFER,) * 3 + (GL.GL_ELEMENT_ARRAY_BUFFER,)
+        arrays = (batch.vertices, batch.normals, batch.colors, batch.indices)
+        for buffer, target, data in zip(self.buffers, targets, arrays, strict=True):
+            GL.glBindBuffer(target, buffer)
             GL.glBufferData(
-                GL.GL_ARRAY_BUFFER,
+                target,
                 max(data.nbytes, 12),
                 np.ascontiguousarray(data) if data.size else None,
                 GL.GL_DYNAMIC_DRAW,
             )
-        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, 0)
+            GL.glBindBuffer(target, 0)
 
     def draw(self) -> None:
         if self.count == 0:
             return
-        vertex, normal, color = self.buffers
+        vertex, normal, color, index = self.buffers
         GL.glBindBuffer(GL.GL_ARRAY_BUFFER, vertex)
         GL.glVertexPointer(3, GL.GL_FLOAT, 0, None)
         GL.glBindBuffer(GL.GL_ARRAY_BUFFER, normal)
@@ -179,7 +181,9 @@ class _GpuBatch:
         GL.glBindBuffer(GL.GL_ARRAY_BUFFER, color)
         GL.glColorPointer(3, GL.GL_FLOAT, 0, None)
         GL.glBindBuffer(GL.GL_ARRAY_BUFFER, 0)
-        GL.glDrawArrays(GL.GL_TRIANGLES, 0, self.count)
+        GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, index)
+        GL.glDrawElements(GL.GL_TRIANGLES, self.count, GL.GL_UNSIGNED_INT, None)
+        GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, 0)
 
 
 LEGEND_TEXT = "axes: camera 2 (reference) · thick lines: base frame (x red, y green, z blue)"
