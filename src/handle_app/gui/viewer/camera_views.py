@@ -17,6 +17,7 @@ or shown for the marker under the cursor only (:class:`LabelMode`).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from enum import Enum
 
@@ -30,6 +31,7 @@ from PySide6.QtGui import (
     QPainter,
     QPaintEvent,
     QPen,
+    QPixmap,
     QResizeEvent,
     QStaticText,
     QWheelEvent,
@@ -116,6 +118,37 @@ def _label_font(base: QFont) -> QFont:
         font = _FONTS[key] = QFont(base)
         font.setPointSizeF(LABEL_POINT_SIZE)
     return font
+
+
+_RINGS: dict[tuple[tuple[float, float, float], int, float], tuple[QPixmap, float]] = {}
+RING_STEPS_PER_PX = 4
+"""Ring radii are drawn to a quarter pixel (zooming asks for many sizes)."""
+MAX_RINGS = 4096
+
+
+def _ring(rgb: tuple[float, float, float], radius: float, ratio: float) -> tuple[QPixmap, float]:
+    """A marker's circle of ``radius`` (widget px) in ``rgb`` as a picture, and half its side:
+    antialiased circles cost far more to draw than pictures to copy."""
+    steps = round(radius * RING_STEPS_PER_PX)
+    key = (rgb, steps, ratio)
+    ring = _RINGS.get(key)
+    if ring is None:
+        if len(_RINGS) >= MAX_RINGS:
+            _RINGS.clear()
+        radius = steps / RING_STEPS_PER_PX
+        half = radius + 2.0  # the pen's width and antialiasing
+        side = math.ceil(2.0 * half * ratio)
+        pixmap = QPixmap(side, side)
+        pixmap.setDevicePixelRatio(ratio)
+        pixmap.fill(Qt.GlobalColor.transparent)
+        painter = QPainter(pixmap)
+        painter.setRenderHint(QPainter.RenderHint.Antialiasing)
+        painter.setPen(_pen(rgb))
+        centre = side / ratio / 2.0
+        painter.drawEllipse(QPointF(centre, centre), radius, radius)
+        painter.end()
+        ring = _RINGS[key] = (pixmap, centre)
+    return ring
 
 
 def _pen(rgb: tuple[float, float, float]) -> QPen:
@@ -332,12 +365,17 @@ class ImageView(QWidget):
         overlay = self.overlay
         painter.setRenderHint(QPainter.RenderHint.Antialiasing)
         if overlay.rows:
+            painter.setRenderHint(QPainter.RenderHint.Antialiasing, False)  # rows: crisp and cheaper
             painter.setPen(QPen(EPIPOLAR_COLOR, 1.0))
             ys = target.top() + (np.asarray(overlay.rows) + 0.5) * scale
             left, right = target.left(), target.right()
             painter.drawLines(
-                [QLineF(left, y, right, y) for y in ys[(ys >= target.top()) & (ys <= target.bottom())]]
+                [
+                    QLineF(left, y, right, y)
+                    for y in ys[(ys >= target.top()) & (ys <= target.bottom())].tolist()
+                ]
             )
+            painter.setRenderHint(QPainter.RenderHint.Antialiasing)
         if len(overlay.points) == 0:
             self._centres = np.zeros((0, 2))
             return
@@ -359,9 +397,11 @@ class ImageView(QWidget):
         radius = MARKER_RADIUS_PX * scale + 2
         drawn = np.flatnonzero(shown)
         colors, points = overlay.colors, centres.tolist()
-        for k in drawn.tolist():
-            painter.setPen(_pen(colors[k]))
-            painter.drawEllipse(QPointF(*points[k]), radius, radius)
+        ratio = self.devicePixelRatioF()
+        for k in drawn.tolist():  # each circle a picture drawn once per colour and size
+            ring, half = _ring(colors[k], radius, ratio)
+            x, y = points[k]
+            painter.drawPixmap(QPointF(x - half, y - half), ring)
         if self.label_mode is LabelMode.ON:
             labelled = drawn
         elif self.label_mode is LabelMode.HOVER and self.hovered is not None and shown[self.hovered]:
