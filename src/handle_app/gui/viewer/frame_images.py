@@ -302,6 +302,8 @@ class FrameImageLoader(QObject):
         self._relay = _Relay(self)
         self._relay.finished.connect(self._on_finished)
         self._jobs: dict[ImageRequest, tuple[Future[FrameImages | None], threading.Event]] = {}
+        self._prefetching: set[Future[FrameImages | None]] = set()
+        """Jobs on the low-priority threads."""
         self._current: ImageRequest | None = None
         self._direction = 1
         self._generation = 0
@@ -393,7 +395,9 @@ class FrameImageLoader(QObject):
         for key, (job, abandon) in list(self._jobs.items()):
             if job.cancel():
                 del self._jobs[key]
-            elif key not in keep:
+            elif key not in keep or (key == request and job in self._prefetching):
+                # the current request is never left to a low-priority thread (on a busy machine it
+                # could wait there for seconds): it stops at its next image and starts again below
                 abandon.set()
                 del self._jobs[key]
         if self._geometry is None:
@@ -416,6 +420,9 @@ class FrameImageLoader(QObject):
                 abandoned=abandon.is_set,
             )
             self._jobs[key] = (job, abandon)
+            if executor is self._prefetcher:
+                self._prefetching.add(job)
+                job.add_done_callback(self._prefetching.discard)
             job.add_done_callback(self._relay_from_worker(generation))
 
     def _relay_from_worker(self, generation: int) -> Callable[[Future[FrameImages | None]], None]:

@@ -10,6 +10,7 @@ from datetime import UTC, datetime
 from html import escape
 
 from PySide6.QtCore import Qt
+from PySide6.QtGui import QColor, QPalette
 from PySide6.QtWidgets import QLabel, QSizePolicy, QWidget
 
 from handle_app.gui.session_model import SessionModel
@@ -24,7 +25,12 @@ class FrameInfo(QLabel):
         self.setAlignment(Qt.AlignmentFlag.AlignTop | Qt.AlignmentFlag.AlignLeft)
         self.setWordWrap(True)
         self.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
-        self.setStyleSheet("QLabel { background: #f4f4f4; padding: 6px; }")
+        # a palette, not a style sheet: style-sheet painting cost about a millisecond per frame change
+        palette = self.palette()
+        palette.setColor(QPalette.ColorRole.Window, QColor("#f4f4f4"))
+        self.setPalette(palette)
+        self.setAutoFillBackground(True)
+        self.setMargin(6)
         # the text never resizes the image grid (a relayout per frame change costs time)
         self.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Ignored)
         self._image_problems: tuple[int | None, list[str]] = (None, [])
@@ -67,5 +73,11 @@ class FrameInfo(QLabel):
         """What went wrong with frame set ``frame``'s images (shown while it is current)."""
         if self._image_problems == (frame, problems):
             return
+        shown_before = self._shown_problems()
         self._image_problems = (frame, list(problems))
-        self.refresh()
+        if self._shown_problems() != shown_before:  # a new frame set's (no) problems: its text is set
+            self.refresh()
+
+    def _shown_problems(self) -> list[str]:
+        frame, problems = self._image_problems
+        return problems if frame == self.model.current_frame else []

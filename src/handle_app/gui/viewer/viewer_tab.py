@@ -139,11 +139,16 @@ class ViewerTab(QWidget):
         if state.config is not None:
             complete = "complete" if state.config.model_complete else "degraded"
             self.frame_status.setText(f"frame set {state.frame}: {complete} hand model")
-            self.frame_status.setStyleSheet("")
+            self._set_status_style("")
         else:
             hint = " — press “Process session”" if self.model.processed_count == 0 else ""
             self.frame_status.setText((state.problem or "") + hint)
-            self.frame_status.setStyleSheet("color: #b35c00;")
+            self._set_status_style("color: #b35c00;")
+
+    def _set_status_style(self, style: str) -> None:
+        """Only when it changes: setting a style sheet re-polishes the label (each frame change)."""
+        if self.frame_status.styleSheet() != style:
+            self.frame_status.setStyleSheet(style)
 
     def keyPressEvent(self, event: QKeyEvent) -> None:
         key = Qt.Key(event.key())
