@@ -3,8 +3,6 @@ the newest request winning."""
 
 from __future__ import annotations
 
-import os
-import sys
 import threading
 from pathlib import Path
 
@@ -302,37 +300,3 @@ def test_another_session_drops_the_old_sessions_jobs(
     qtbot.wait(200)
     assert emitted == [] and len(loader.cache) == 0 and loader.current is None
     loader.shutdown()
-
-
-def test_the_current_frame_set_is_never_left_to_a_prefetching_thread(
-    model: SessionModel, qtbot, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    release, stuck = threading.Event(), threading.Event()
-    niceness: dict[str, int] = {}
-    real = frame_images.prepare_frame_images
-
-    def gated(request: ImageRequest, **kwargs: object) -> FrameImages | None:
-        thread = threading.current_thread().name
-        pool = "prefetch" if "prefetch" in thread else "current"
-        if sys.platform.startswith("linux"):
-            niceness[pool] = os.getpriority(os.PRIO_PROCESS, threading.get_native_id())
-        if request.frame == 11 and pool == "prefetch":
-            stuck.set()  # a neighbour's preparation that takes long (a busy machine starves it)
-            assert release.wait(10)
-        return real(request, **kwargs)  # type: ignore[arg-type]
-
-    monkeypatch.setattr(frame_images, "prepare_frame_images", gated)
-    loader = FrameImageLoader(model, prefetch_ahead=1, prefetch_behind=0)
-    with qtbot.waitSignal(loader.ready, timeout=10000):
-        assert loader.request(ImageRequest(10, ImageSet.CAMERAS, 2)) is None
-    assert stuck.wait(10)  # frame set 11 is being prefetched ...
-    with qtbot.waitSignal(loader.ready, timeout=10000) as ready:  # ... and comes at once when asked for
-        assert loader.request(ImageRequest(11, ImageSet.CAMERAS, 2)) is None
-    assert ready.args[0].frame == 11
-    release.set()
-    _settle(loader, qtbot)
-    loader.shutdown()
-    if sys.platform.startswith("linux"):
-        assert niceness["prefetch"] == niceness["current"] + frame_images.PREFETCH_NICENESS or (
-            niceness["prefetch"] == 19  # already near the bottom (a test run under nice)
-        )

@@ -13,9 +13,7 @@ and converting it to a ``QImage`` in the format Qt paints fastest. A
 - the newest request wins: when the user has moved on, a finished job's images
   are kept in the cache but never emitted, and queued jobs no longer wanted are
   dropped;
-- each request prefetches its neighbours, mostly in the direction of scrubbing, on
-  worker threads of their own at a lower priority (:data:`PREFETCH_NICENESS`): the GUI
-  thread's painting and the current request's worker come first on a busy machine.
+- each request prefetches its neighbours, mostly in the direction of scrubbing.
 
 Overlays stay in full-size pixel coordinates: a reduced image covers the same
 extent (see :mod:`~handle_app.core.stereo.rectification_maps`).
@@ -24,8 +22,6 @@ extent (see :mod:`~handle_app.core.stereo.rectification_maps`).
 from __future__ import annotations
 
 import contextlib
-import os
-import sys
 import threading
 import traceback
 from collections.abc import Callable
@@ -54,10 +50,6 @@ PREFETCH_AHEAD = 8
 PREFETCH_BEHIND = 2
 """And behind it."""
 WORKERS = 2
-"""Threads preparing the current requests, and as many again for the prefetched frame sets."""
-PREFETCH_NICENESS = 10
-"""How much lower the prefetching threads run than the rest of the application (Linux: a
-thread's own niceness; elsewhere they run at the same priority)."""
 CAMERAS = (1, 2, 3)
 PAIRS = ((1, Side.LEFT), (1, Side.RIGHT), (2, Side.LEFT), (2, Side.RIGHT))
 DEFAULT_EXTENT = (640, 480)
@@ -251,17 +243,6 @@ def _prepare_or_explain(
     return FrameImages(request, {key: DisplayImage(None, problem) for key in request.image_set.keys})
 
 
-def _lower_priority() -> None:
-    """Run the calling thread :data:`PREFETCH_NICENESS` lower (Linux: per thread; elsewhere nothing)."""
-    if not sys.platform.startswith("linux"):  # elsewhere a thread's id is no process id to renice
-        return
-    native_id = threading.get_native_id()
-    with contextlib.suppress(OSError):  # not Linux, or not allowed: same priority
-        os.setpriority(
-            os.PRIO_PROCESS, native_id, os.getpriority(os.PRIO_PROCESS, native_id) + PREFETCH_NICENESS
-        )
-
-
 class _Relay(QObject):
     """Lives on the GUI thread; a worker's emit reaches it as a queued call."""
 
@@ -296,14 +277,9 @@ class FrameImageLoader(QObject):
             cache_mb * MB, size_of=lambda images: images.nbytes
         )
         self._executor = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="frame-images")
-        self._prefetcher = ThreadPoolExecutor(
-            max_workers=workers, thread_name_prefix="frame-images-prefetch", initializer=_lower_priority
-        )
         self._relay = _Relay(self)
         self._relay.finished.connect(self._on_finished)
         self._jobs: dict[ImageRequest, tuple[Future[FrameImages | None], threading.Event]] = {}
-        self._prefetching: set[Future[FrameImages | None]] = set()
-        """Jobs on the low-priority threads."""
         self._current: ImageRequest | None = None
         self._direction = 1
         self._generation = 0
@@ -340,7 +316,6 @@ class FrameImageLoader(QObject):
         self.clear()
         self._closed = True
         self._executor.shutdown(wait=True, cancel_futures=True)
-        self._prefetcher.shutdown(wait=True, cancel_futures=True)
 
     def cached(self, request: ImageRequest) -> FrameImages | None:
         """``request``'s images if they are prepared."""
@@ -395,9 +370,7 @@ class FrameImageLoader(QObject):
         for key, (job, abandon) in list(self._jobs.items()):
             if job.cancel():
                 del self._jobs[key]
-            elif key not in keep or (key == request and job in self._prefetching):
-                # the current request is never left to a low-priority thread (on a busy machine it
-                # could wait there for seconds): it stops at its next image and starts again below
+            elif key not in keep:
                 abandon.set()
                 del self._jobs[key]
         if self._geometry is None:
@@ -410,8 +383,7 @@ class FrameImageLoader(QObject):
             if frame_set is None:
                 continue
             abandon = threading.Event()
-            executor = self._executor if key == request else self._prefetcher
-            job = executor.submit(
+            job = self._executor.submit(
                 _prepare_or_explain,
                 key,
                 session=session,
@@ -420,9 +392,6 @@ class FrameImageLoader(QObject):
                 abandoned=abandon.is_set,
             )
             self._jobs[key] = (job, abandon)
-            if executor is self._prefetcher:
-                self._prefetching.add(job)
-                job.add_done_callback(self._prefetching.discard)
             job.add_done_callback(self._relay_from_worker(generation))
 
     def _relay_from_worker(self, generation: int) -> Callable[[Future[FrameImages | None]], None]:
