@@ -2,10 +2,17 @@
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 import pytest
 
-from handle_app.core.imaging.thresholding import ColorMatcher, color_mask, color_matchers, integer_range
+from handle_app.core.imaging.thresholding import (
+    ColorMatcher,
+    HsvPlanes,
+    color_mask,
+    color_matchers,
+    integer_range,
+)
 from handle_app.core.session.color_thresholds import HsvBound, HsvRange, MarkerColor
 from handle_app.core.synth.glove_thresholds import glove_color_thresholds
 
@@ -74,3 +81,34 @@ def test_prepared_matchers_follow_changed_thresholds() -> None:
     color.ranges[0] = moved  # as the GUI's sliders edit it in place
     changed = color_matchers(thresholds)
     assert changed[0] == ColorMatcher.of(color) != first[0]
+
+
+def test_shared_planes_give_each_colours_own_mask() -> None:
+    """Colours measured on one HsvPlanes (their channel tests shared, kept between colours)
+    get the same masks as each alone, and as the three-channel ``cv2.inRange`` of each pair;
+    hues past 179 (not from cv2.cvtColor, but an 8-bit image may hold them) stay outside."""
+    rng = np.random.default_rng(3)
+    hsv = rng.integers(0, 256, (40, 70, 3), dtype=np.uint8)
+    colors = [
+        *COLORS,
+        MarkerColor("all", None, [_pair((0, 0, 0), (180, 256, 256))]),
+        MarkerColor("value-only", None, [_pair((0, 0, 90), (180, 256, 256))]),
+        MarkerColor(
+            "same-sv", None, [_pair((173, 118, 85), (180, 256, 256)), _pair((100, 118, 85), (110, 256, 256))]
+        ),
+    ]
+    planes = HsvPlanes.of(hsv)
+    for color in colors:
+        matcher = ColorMatcher.of(color)
+        shared = matcher.mask(planes)
+        three_channel = np.zeros(hsv.shape[:2], np.uint8)
+        for r in matcher.ranges:
+            cv2.bitwise_or(three_channel, cv2.inRange(hsv, r.lower, r.upper), dst=three_channel)
+        np.testing.assert_array_equal(shared, three_channel, err_msg=color.name)
+        np.testing.assert_array_equal(shared, matcher.mask(hsv), err_msg=color.name)
+    assert not ColorMatcher.of(colors[-3]).mask(planes)[hsv[..., 0] > 179].any()
+    # the masks handed out are the caller's own: writing to one changes no other
+    for color in colors[-3:-1]:  # one channel test (kept, handed out as a copy), and two
+        first = ColorMatcher.of(color).mask(planes)
+        first[:] = 0
+        assert ColorMatcher.of(color).mask(planes).any()

@@ -100,7 +100,9 @@ def coverage_reference(signal: np.ndarray, filled: np.ndarray) -> np.ndarray:
         signal: (h, w) float32 :func:`coverage_signal`.
         filled: (h, w) uint8, 1 (or any nonzero) inside the regions.
     """
-    return cv2.dilate(np.where(filled > 0, signal, np.float32(0.0)), _RING)
+    inside = np.zeros(signal.shape, dtype=np.float32)
+    cv2.copyTo(signal, filled, inside)  # ``np.where(filled > 0, signal, 0)`` at a fifth of its cost
+    return cv2.dilate(inside, _RING)
 
 
 def coverage_ratio(signal: np.ndarray, reference: np.ndarray) -> np.ndarray:

@@ -173,10 +173,12 @@ def region_table(
     window = (slice(y0, y1), slice(x0, x1))
     shared = _windows_overlap(boxes)
     if coverage is not None:
-        signal = np.ascontiguousarray(coverage[window])
+        signal = coverage[window]
         reference = coverage_reference(signal, filled)
         owner = cv2.dilate(labels, _RING)
-        rx, ry = _points(reference)
+        # where the reference is positive (it is never negative): findNonZero on a float32
+        # array costs six times its cost on uint8
+        rx, ry = _points(np.greater(reference, 0.0).view(np.uint8))
         w = coverage_ratio(signal[ry, rx], reference[ry, rx]).astype(np.float64)
         owners = owner[ry, rx].astype(np.int64) - 1
         centroid = _weighted(

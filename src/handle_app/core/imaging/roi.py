@@ -74,12 +74,11 @@ def bright_blocks(image: np.ndarray, v_min: int) -> np.ndarray:
     """(rows, cols) bool: which ``BLOCK_PX`` blocks of the (H, W, 3) uint8 image hold a
     bright pixel (a channel >= ``v_min``), blocks past the image's edge padded dark.
 
-    The same as block means of :func:`bright_mask` being nonzero, at a quarter of the
-    cost (``cv2.inRange`` on three channels and ``cv2.resize``'s area mean dominate the
-    region-of-interest search): every byte is thresholded as one channel (a pixel is
-    bright when any of its three bytes is), and a block row's ``3 * BLOCK_PX`` bytes are
-    read as 64-bit words and OR-ed together, so a block is bright when any word is
-    nonzero.
+    The same as block means of :func:`bright_mask` being nonzero, at a fraction of the
+    cost: a pixel is bright when any of its three bytes is, so a block is bright when the
+    largest of its ``BLOCK_PX`` rows' bytes (a maximum over rows, vectorised) at some
+    byte position of the block's ``3 * BLOCK_PX`` is; those row maxima (an eighth of the
+    image) are thresholded as one channel and read as 64-bit words, OR-ed per block.
     """
     height, width = image.shape[:2]
     rows, cols = math.ceil(height / BLOCK_PX), math.ceil(width / BLOCK_PX)
@@ -99,13 +98,12 @@ def bright_blocks(image: np.ndarray, v_min: int) -> np.ndarray:
     if (3 * BLOCK_PX) % 8:  # a block row is not whole 64-bit words: block means of the mask
         means = cv2.resize(bright_mask(padded, v_min), (cols, rows), interpolation=cv2.INTER_AREA)
         return means > 0
-    _, flags = cv2.threshold(padded.reshape(rows * BLOCK_PX, -1), v_min - 1, 255, cv2.THRESH_BINARY)
-    words = flags.view(np.uint64).reshape(rows, BLOCK_PX, cols * 3 * BLOCK_PX // 8)
-    any_row = np.bitwise_or.reduce(words, axis=1)  # OR over the block's pixel rows
-    per_block = any_row.reshape(rows, cols, 3 * BLOCK_PX // 8)
+    row_max = np.maximum.reduce(padded.reshape(rows, BLOCK_PX, cols * 3 * BLOCK_PX), axis=1)
+    _, flags = cv2.threshold(row_max, v_min - 1, 255, cv2.THRESH_BINARY)
+    per_block = flags.view(np.uint64).reshape(rows, cols, 3 * BLOCK_PX // 8)
     any_word = per_block[..., 0].copy()
     for k in range(1, per_block.shape[2]):  # OR over the words of a block row (a reduce
-        np.bitwise_or(any_word, per_block[..., k], out=any_word)  # along 3 is 5x slower)
+        np.bitwise_or(any_word, per_block[..., k], out=any_word)  # along 2 is 5x slower)
     return any_word != 0
 
 

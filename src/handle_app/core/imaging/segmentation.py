@@ -68,7 +68,7 @@ from handle_app.core.imaging.parameters import (
 )
 from handle_app.core.imaging.region_table import region_table
 from handle_app.core.imaging.roi import Box, regions_of_interest
-from handle_app.core.imaging.thresholding import ColorMatcher, color_matchers
+from handle_app.core.imaging.thresholding import ColorMatcher, HsvPlanes, color_matchers
 from handle_app.core.session.color_thresholds import ColorThresholds
 
 __all__ = [
@@ -403,8 +403,8 @@ def _segment_box(
     filtered = image[rows, cols]
     for _ in range(parameters.median_passes):
         filtered = cv2.medianBlur(filtered, parameters.median_size)
-    hsv = cv2.cvtColor(filtered, cv2.COLOR_BGR2HSV)
-    value = np.ascontiguousarray(hsv[..., 2])
+    planes = HsvPlanes.of(cv2.cvtColor(filtered, cv2.COLOR_BGR2HSV))
+    value = planes.planes[2]
     coverage = None
     if parameters.centroid is CentroidMethod.COVERAGE_WEIGHTED:
         coverage = CoverageImage.of(filtered, [m.coverage_axis for m in matchers])
@@ -415,7 +415,7 @@ def _segment_box(
     height, width = value.shape
     windows: list[MaskWindow] = []
     for key, matcher in enumerate(matchers):
-        full = matcher.mask(hsv)
+        full = matcher.mask(planes)
         x, y, w, h = cv2.boundingRect(full)
         if w == 0 or h == 0:
             continue

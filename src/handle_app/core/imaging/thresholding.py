@@ -6,13 +6,19 @@ bound"). An 8-bit HSV image holds integers (hue 0-179), so a pixel value ``p`` l
 ``[lower, upper)`` exactly when ``ceil(lower) <= p <= ceil(upper) - 1``: those
 inclusive integer bounds are what ``cv2.inRange`` gets. A hue range across 0 is
 written as two pairs (red: 173-180 and 0-8); the colour's mask is the union of its pairs.
+
+A pair's mask is tested channel by channel on the image's three planes
+(:class:`HsvPlanes`): ``cv2.inRange`` on one channel, or ``cv2.threshold`` where a bound
+is the channel's end, and the tests AND-ed. That is the three-channel ``cv2.inRange``'s
+rule, at about a third of its cost (the three-channel form is not vectorised as well),
+and colours that share a saturation or value bound share its test.
 """
 
 from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
@@ -68,13 +74,74 @@ class ColorMatcher:
         """The lowest value (V) any of its ranges accepts; 256 when it accepts nothing."""
         return min((r.lower[2] for r in self.ranges), default=256)
 
-    def mask(self, hsv: np.ndarray) -> np.ndarray:
-        """(H, W) uint8 mask, 255 where the (H, W, 3) uint8 HSV pixel is of this colour."""
+    def mask(self, hsv: np.ndarray | HsvPlanes) -> np.ndarray:
+        """(H, W) uint8 mask, 255 where the (H, W, 3) uint8 HSV pixel is of this colour
+        (``hsv`` the image or its :class:`HsvPlanes`, which several colours can share)."""
+        planes = hsv if isinstance(hsv, HsvPlanes) else HsvPlanes.of(hsv)
         if not self.ranges:
-            return np.zeros(hsv.shape[:2], dtype=np.uint8)
-        out = cv2.inRange(hsv, self.ranges[0].lower, self.ranges[0].upper)
+            return np.zeros(planes.shape, dtype=np.uint8)
+        out = planes.within(self.ranges[0])
         for r in self.ranges[1:]:
-            cv2.bitwise_or(out, cv2.inRange(hsv, r.lower, r.upper), dst=out)
+            cv2.bitwise_or(out, planes.within(r), dst=out)
+        return out
+
+
+@dataclass(eq=False)
+class HsvPlanes:
+    """The planes of one (H, W, 3) uint8 HSV image and the channel tests made on them
+    (several colours' ranges share a bound: each test is made once).
+
+    Attributes:
+        planes: (hue, saturation, value), each (H, W) uint8.
+    """
+
+    planes: tuple[np.ndarray, np.ndarray, np.ndarray]
+    _tests: dict[tuple[int, int, int], np.ndarray | None] = field(default_factory=dict, repr=False)
+
+    @classmethod
+    def of(cls, hsv: np.ndarray) -> HsvPlanes:
+        """The planes of the (H, W, 3) uint8 HSV image ``hsv``."""
+        hue, saturation, value = cv2.split(hsv)
+        return cls((hue, saturation, value))
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(H, W) of the image."""
+        height, width = self.planes[0].shape[:2]
+        return height, width
+
+    def channel_test(self, channel: int, lower: int, upper: int) -> np.ndarray | None:
+        """(H, W) uint8, 255 where ``lower <= plane <= upper`` on ``channel`` (0 hue, 1
+        saturation, 2 value); None where every 8-bit value passes (saturation or value
+        0-255). The array is kept for other ranges: do not write to it."""
+        key = (channel, lower, upper)
+        if key not in self._tests:
+            plane = self.planes[channel]
+            test: np.ndarray | None
+            if channel > 0 and lower <= 0 and upper >= 255:
+                test = None
+            elif channel > 0 and upper >= 255:  # ``plane > lower - 1``: cheaper than inRange
+                test = cv2.threshold(plane, lower - 1, 255, cv2.THRESH_BINARY)[1]
+            else:  # the hue always: an image may hold hues past 179
+                test = cv2.inRange(plane, lower, upper)
+            self._tests[key] = test
+        return self._tests[key]
+
+    def within(self, bounds: IntegerRange) -> np.ndarray:
+        """(H, W) uint8, 255 where the pixel lies in ``bounds`` on all three channels (a new
+        array: the caller may write to it)."""
+        tests = [
+            test
+            for channel in range(3)
+            if (test := self.channel_test(channel, bounds.lower[channel], bounds.upper[channel])) is not None
+        ]
+        if not tests:
+            return np.full(self.shape, 255, dtype=np.uint8)
+        if len(tests) == 1:
+            return tests[0].copy()
+        out = cv2.bitwise_and(tests[0], tests[1])
+        for test in tests[2:]:
+            cv2.bitwise_and(out, test, dst=out)
         return out
 
 
