@@ -21,6 +21,7 @@ calibration's K, hand_dimensions.xml's ``<markers>``) and the image stage's tole
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -90,15 +91,25 @@ class MarkerSizes:
 
     def area_range(self, kind: MarkerKind) -> tuple[float, float]:
         """(least, most) area in pixels of a ``kind`` marker (module doc)."""
+        return self._area_ranges[MarkerKind.WRIST if kind is MarkerKind.WRIST else MarkerKind.FINGER]
+
+    @functools.cached_property
+    def _area_ranges(self) -> dict[MarkerKind, tuple[float, float]]:
+        """:meth:`area_range` of a finger and a wrist marker (the image stage asks for every region)."""
         near, far = self.depth_range_mm
-        r_far = self.focal_px * self.radius_mm(kind) / far
-        r_near = self.focal_px * self.radius_mm(kind) / near
-        return (self.min_visible_share * math.pi * r_far**2, self.area_tolerance * math.pi * r_near**2)
+        ranges = {}
+        for kind in (MarkerKind.FINGER, MarkerKind.WRIST):
+            r_far = self.focal_px * self.radius_mm(kind) / far
+            r_near = self.focal_px * self.radius_mm(kind) / near
+            least = self.min_visible_share * math.pi * r_far**2
+            ranges[kind] = (least, self.area_tolerance * math.pi * r_near**2)
+        return ranges
 
     def kinds_of_area(self, area: float, *, wrist_color: bool) -> list[MarkerKind]:
         """The kinds a region of ``area`` pixels can be (none: too small or too big)."""
-        kinds = [MarkerKind.FINGER, MarkerKind.WRIST] if wrist_color else [MarkerKind.FINGER]
-        return [k for k in kinds if self.area_range(k)[0] <= area <= self.area_range(k)[1]]
+        ranges = self._area_ranges
+        kinds = (MarkerKind.FINGER, MarkerKind.WRIST) if wrist_color else (MarkerKind.FINGER,)
+        return [k for k in kinds if ranges[k][0] <= area <= ranges[k][1]]
 
 
 def kind_scores(

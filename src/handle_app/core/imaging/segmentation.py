@@ -48,6 +48,7 @@ three).
 from __future__ import annotations
 
 import math
+import statistics
 from dataclasses import dataclass, replace
 from enum import StrEnum
 
@@ -450,7 +451,7 @@ def _finger_marker_area(by_color: dict[str, list[_Region]], wrist_name: str | No
     """The median area of the accepted regions of the finger colours in this image (one
     finger marker's size here), None where fewer than :data:`MIN_REFERENCE_MARKERS`."""
     areas = [r.moments.area for name, rs in by_color.items() if name != wrist_name for r in rs]
-    return float(np.median(areas)) if len(areas) >= MIN_REFERENCE_MARKERS else None
+    return statistics.median(areas) if len(areas) >= MIN_REFERENCE_MARKERS else None
 
 
 def _is_pair_of(area: float, reference: float | None) -> bool:
@@ -624,7 +625,7 @@ def _finger_marker_radius(detections: CameraDetections, thresholds: ColorThresho
     areas = [b.area for name, blobs in detections.blobs.items() if name not in wrist for b in blobs]
     if len(areas) < MIN_REFERENCE_MARKERS:
         return None
-    return math.sqrt(float(np.median(areas)) / math.pi)
+    return math.sqrt(statistics.median(areas) / math.pi)
 
 
 def _may_be_worn_away(
