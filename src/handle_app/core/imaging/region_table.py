@@ -14,6 +14,13 @@ being the largest of a region pixel in its 3 x 3 neighbourhood. Measured togethe
 a pixel whose neighbourhood touches two regions would mix them; regions whose
 bounding boxes grown by one pixel overlap are flagged (:attr:`RegionTable.shared`)
 and the caller measures them alone.
+
+The regions cover a few percent of the mask, so they are measured in a canvas of
+their own (:attr:`RegionTable.labels`): each region's bounding box grown by its ring,
+side by side with an empty column between two, where every per-pixel step (the
+labels, the coverage reference, the ring's owners) runs on a tenth of the pixels. A
+region's pixels keep their raster order there, so every per-region sum adds the same
+numbers in the same order as over the whole mask.
 """
 
 from __future__ import annotations
@@ -38,9 +45,9 @@ class RegionTable:
     Coordinates are the mask's pixels (x right, y down, pixel centres at integers).
 
     Attributes:
-        labels: (h', w') uint16 over a window of the mask starting at ``origin``: 0
-            outside, ``k + 1`` inside region ``k``.
-        origin: (x, y) of ``labels[0, 0]`` in the mask.
+        labels: (h', w') uint16 canvas of the regions (module doc): 0 outside, ``k + 1``
+            inside region ``k``, whose bounding box starts at ``corner[k]`` there.
+        corner: (n, 2) int (x, y) of each region's bounding-box corner in ``labels``.
         area: (n,) float64 pixel counts of the filled regions.
         centroid: (n, 2) float64 (x, y) centroids of the binary filled regions, or of
             the weights where :func:`region_table` was given weights, relative to the
@@ -55,7 +62,7 @@ class RegionTable:
     """
 
     labels: np.ndarray
-    origin: tuple[int, int]
+    corner: np.ndarray
     area: np.ndarray
     centroid: np.ndarray
     mu20: np.ndarray
@@ -67,6 +74,12 @@ class RegionTable:
 
     def __len__(self) -> int:
         return int(self.area.shape[0])
+
+    def region(self, k: int) -> np.ndarray:
+        """(h, w) bool, region ``k`` (holes filled) over its bounding box ``bbox[k]``."""
+        x, y = (int(v) for v in self.corner[k])
+        w, h = (int(v) for v in self.bbox[k, 2:])
+        return self.labels[y : y + h, x : x + w] == k + 1
 
 
 def _points(image: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -132,7 +145,7 @@ def region_table(
         none = np.zeros(0, dtype=np.float64)
         return RegionTable(
             labels=np.zeros((0, 0), dtype=np.uint16),
-            origin=(0, 0),
+            corner=np.zeros((0, 2), dtype=np.int64),
             area=none,
             centroid=np.zeros((0, 2)),
             mu20=none,
@@ -145,22 +158,33 @@ def region_table(
     height, width = mask.shape[:2]
     boxes = [cv2.boundingRect(c) for c in contours]
     rects = np.array(boxes, dtype=np.int64).reshape(n, 4)
-    # the window holding every region and its one-pixel ring
-    x0 = max(0, min(b[0] for b in boxes) - 1)
-    y0 = max(0, min(b[1] for b in boxes) - 1)
-    x1 = min(width, max(b[0] + b[2] for b in boxes) + 1)
-    y1 = min(height, max(b[1] + b[3] for b in boxes) + 1)
-    labels = np.zeros((y1 - y0, x1 - x0), dtype=np.uint16)
-    # fillPoly per contour: drawContours(..., k, ...) converts the whole list on every call
-    for k, contour in enumerate(contours):
-        cv2.fillPoly(labels, [contour], k + 1, offset=(-x0, -y0))
+    # each region's box grown by its ring, clipped to the mask: the canvas's boxes side by
+    # side, one empty column after each (no ring and no 3 x 3 neighbourhood of one reaches
+    # another), ``mask = canvas + shift``
+    grown_x0 = np.maximum(rects[:, 0] - 1, 0)
+    grown_y0 = np.maximum(rects[:, 1] - 1, 0)
+    grown_w = np.minimum(rects[:, 0] + rects[:, 2] + 1, width) - grown_x0
+    grown_h = np.minimum(rects[:, 1] + rects[:, 3] + 1, height) - grown_y0
+    ends = np.cumsum(grown_w + 1)
+    canvas_x = ends - grown_w - 1
+    shift_x, shift_y = grown_x0 - canvas_x, grown_y0
+    labels = np.zeros((int(grown_h.max()), int(ends[-1]) - 1), dtype=np.uint16)
+    signal = None if coverage is None else np.zeros(labels.shape, dtype=np.float32)
+    placed = zip(
+        shift_x.tolist(), shift_y.tolist(), canvas_x.tolist(), grown_w.tolist(), grown_h.tolist(), strict=True
+    )
+    for k, (contour, (sx, sy, cx, gw, gh)) in enumerate(zip(contours, placed, strict=True)):
+        # fillPoly per contour: drawContours(..., k, ...) converts the whole list on every call
+        cv2.fillPoly(labels, [contour], k + 1, offset=(-sx, -sy))
+        if signal is not None and coverage is not None:
+            signal[:gh, cx : cx + gw] = coverage[sy : sy + gh, cx + sx : cx + sx + gw]
     filled = np.greater(labels, 0).view(np.uint8)  # 0 or 1
-    xs, ys = _points(filled)
+    xs, ys = _points(filled)  # canvas coordinates, each region's pixels in raster order
     index = labels[ys, xs].astype(np.int64) - 1
-    xs, ys = xs + x0, ys + y0  # mask coordinates
     # moments about each region's bounding-box corner: small numbers, no cancellation
-    lx = (xs - rects[index, 0]).astype(np.float64)
-    ly = (ys - rects[index, 1]).astype(np.float64)
+    to_corner_x, to_corner_y = shift_x - rects[:, 0], shift_y - rects[:, 1]
+    lx = (xs + to_corner_x[index]).astype(np.float64)
+    ly = (ys + to_corner_y[index]).astype(np.float64)
     area = _sums(index, n)
     safe_area = np.where(area > 0, area, 1.0)
     mx = _sums(index, n, lx) / safe_area
@@ -169,11 +193,10 @@ def region_table(
     mu02 = _sums(index, n, ly * ly) - area * my * my + PIXEL_SPREAD * area
     mu11 = _sums(index, n, lx * ly) - area * mx * my
     centroid = np.stack([mx, my], axis=1)
-    inside = _sums(index, n, unclosed[ys, xs] > 0)
-    window = (slice(y0, y1), slice(x0, x1))
+    in_mask_x, in_mask_y = xs + shift_x[index], ys + shift_y[index]
+    inside = _sums(index, n, unclosed[in_mask_y, in_mask_x] > 0)
     shared = _windows_overlap(boxes)
-    if coverage is not None:
-        signal = coverage[window]
+    if signal is not None:
         reference = coverage_reference(signal, filled)
         owner = cv2.dilate(labels, _RING)
         # where the reference is positive (it is never negative): findNonZero on a float32
@@ -182,14 +205,14 @@ def region_table(
         w = coverage_ratio(signal[ry, rx], reference[ry, rx]).astype(np.float64)
         owners = owner[ry, rx].astype(np.int64) - 1
         centroid = _weighted(
-            owners, n, w, xs=rx + x0 - rects[owners, 0], ys=ry + y0 - rects[owners, 1], fallback=centroid
+            owners, n, w, xs=rx + to_corner_x[owners], ys=ry + to_corner_y[owners], fallback=centroid
         )
     elif value_weights is not None:
-        w = value_weights[ys, xs].astype(np.float64)
+        w = value_weights[in_mask_y, in_mask_x].astype(np.float64)
         centroid = _weighted(index, n, w, xs=lx, ys=ly, fallback=centroid)
     return RegionTable(
         labels=labels,
-        origin=(x0, y0),
+        corner=np.stack([canvas_x + rects[:, 0] - grown_x0, rects[:, 1] - grown_y0], axis=1),
         area=area,
         centroid=centroid,
         mu20=mu20,

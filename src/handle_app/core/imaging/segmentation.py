@@ -351,15 +351,13 @@ def _measured_regions(
         if shared or merged or (closed and eccentricity(mu20, mu02, mu11) > parameters.max_eccentricity):
             # alone, in a crop of the window around it (its bounding box grown by one)
             window = by_key[tile.key]
-            ox, oy = table.origin
             bx, by = (int(v) for v in tile.to_mask(x, y))
             wh, ww = window.closed.shape[:2]
             x0, y0 = max(0, bx - window.x0 - 1), max(0, by - window.y0 - 1)
             x1, y1 = min(ww, bx - window.x0 + w + 1), min(wh, by - window.y0 + h + 1)
             mx, my = bx - window.x0 - x0, by - window.y0 - y0
             alone = np.zeros((y1 - y0, x1 - x0), dtype=np.uint8)
-            own = table.labels[y - oy : y - oy + h, x - ox : x - ox + w] == k + 1
-            alone[my : my + h, mx : mx + w][own] = 255
+            alone[my : my + h, mx : mx + w][table.region(k)] = 255
             vx, vy = window.x0 + x0, window.y0 + y0  # the crop's corner in the region of interest
             regions.extend(
                 _regions_in_mask(
