@@ -54,6 +54,7 @@ def regions_alone(mask: np.ndarray, unclosed: np.ndarray, signal: np.ndarray) ->
                 "mu": (moments.mu20, moments.mu02, moments.mu11),
                 "coverage": None if coverage is None else (x - 1 + coverage[0], y - 1 + coverage[1]),
                 "inside": cv2.countNonZero(cv2.bitwise_and(window, window, mask=local)),
+                "filled": local > 0,
             }
         )
     return found
@@ -76,6 +77,7 @@ def test_table_equals_regions_measured_alone(seed: int) -> None:
             (table.mu20[k], table.mu02[k], table.mu11[k]), alone["mu"], rtol=1e-9, atol=1e-9
         )
         assert table.inside[k] == alone["inside"]
+        np.testing.assert_array_equal(table.region(k), alone["filled"])
         if not table.shared[k] and alone["coverage"] is not None:
             np.testing.assert_allclose(table.centroid[k] + (x, y), alone["coverage"], atol=1e-9)
             checked_coverage += 1
