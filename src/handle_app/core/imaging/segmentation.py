@@ -48,6 +48,7 @@ three).
 from __future__ import annotations
 
 import math
+import statistics
 from dataclasses import dataclass, replace
 from enum import StrEnum
 
@@ -68,7 +69,7 @@ from handle_app.core.imaging.parameters import (
 )
 from handle_app.core.imaging.region_table import region_table
 from handle_app.core.imaging.roi import Box, regions_of_interest
-from handle_app.core.imaging.thresholding import ColorMatcher, color_matchers
+from handle_app.core.imaging.thresholding import ColorMatcher, HsvPlanes, color_matchers
 from handle_app.core.session.color_thresholds import ColorThresholds
 
 __all__ = [
@@ -350,15 +351,13 @@ def _measured_regions(
         if shared or merged or (closed and eccentricity(mu20, mu02, mu11) > parameters.max_eccentricity):
             # alone, in a crop of the window around it (its bounding box grown by one)
             window = by_key[tile.key]
-            ox, oy = table.origin
             bx, by = (int(v) for v in tile.to_mask(x, y))
             wh, ww = window.closed.shape[:2]
             x0, y0 = max(0, bx - window.x0 - 1), max(0, by - window.y0 - 1)
             x1, y1 = min(ww, bx - window.x0 + w + 1), min(wh, by - window.y0 + h + 1)
             mx, my = bx - window.x0 - x0, by - window.y0 - y0
             alone = np.zeros((y1 - y0, x1 - x0), dtype=np.uint8)
-            own = table.labels[y - oy : y - oy + h, x - ox : x - ox + w] == k + 1
-            alone[my : my + h, mx : mx + w][own] = 255
+            alone[my : my + h, mx : mx + w][table.region(k)] = 255
             vx, vy = window.x0 + x0, window.y0 + y0  # the crop's corner in the region of interest
             regions.extend(
                 _regions_in_mask(
@@ -403,8 +402,8 @@ def _segment_box(
     filtered = image[rows, cols]
     for _ in range(parameters.median_passes):
         filtered = cv2.medianBlur(filtered, parameters.median_size)
-    hsv = cv2.cvtColor(filtered, cv2.COLOR_BGR2HSV)
-    value = np.ascontiguousarray(hsv[..., 2])
+    planes = HsvPlanes.of(cv2.cvtColor(filtered, cv2.COLOR_BGR2HSV))
+    value = planes.planes[2]
     coverage = None
     if parameters.centroid is CentroidMethod.COVERAGE_WEIGHTED:
         coverage = CoverageImage.of(filtered, [m.coverage_axis for m in matchers])
@@ -415,7 +414,7 @@ def _segment_box(
     height, width = value.shape
     windows: list[MaskWindow] = []
     for key, matcher in enumerate(matchers):
-        full = matcher.mask(hsv)
+        full = matcher.mask(planes)
         x, y, w, h = cv2.boundingRect(full)
         if w == 0 or h == 0:
             continue
@@ -450,7 +449,7 @@ def _finger_marker_area(by_color: dict[str, list[_Region]], wrist_name: str | No
     """The median area of the accepted regions of the finger colours in this image (one
     finger marker's size here), None where fewer than :data:`MIN_REFERENCE_MARKERS`."""
     areas = [r.moments.area for name, rs in by_color.items() if name != wrist_name for r in rs]
-    return float(np.median(areas)) if len(areas) >= MIN_REFERENCE_MARKERS else None
+    return statistics.median(areas) if len(areas) >= MIN_REFERENCE_MARKERS else None
 
 
 def _is_pair_of(area: float, reference: float | None) -> bool:
@@ -624,7 +623,7 @@ def _finger_marker_radius(detections: CameraDetections, thresholds: ColorThresho
     areas = [b.area for name, blobs in detections.blobs.items() if name not in wrist for b in blobs]
     if len(areas) < MIN_REFERENCE_MARKERS:
         return None
-    return math.sqrt(float(np.median(areas)) / math.pi)
+    return math.sqrt(statistics.median(areas) / math.pi)
 
 
 def _may_be_worn_away(
