@@ -139,6 +139,7 @@ class FrameStage:
             parameters=self.stereo,
             volume=self.volume,
             marker_radii_mm=self.marker_radii_mm,
+            pair_points=self.keep_detections,  # run_images drops them otherwise
         )
 
     def image_size(self, camera: int) -> tuple[int, int]:

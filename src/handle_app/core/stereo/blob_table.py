@@ -38,6 +38,8 @@ class BlobTable:
         by_color: colour -> its blobs' centroids as ``[x, y]`` lists, in list order
             (for looking blobs up by index).
         radii: (N,) equivalent radii ``sqrt(area / pi)``, in ``centroids`` order.
+        radius_list: ``radii`` as plain floats (for looking single blobs up: a numpy
+            scalar read costs a call).
         kinds: (N,) int :data:`KIND_CODES` of the image stage's kinds, in that order.
     """
 
@@ -49,6 +51,7 @@ class BlobTable:
     by_color: dict[str, list[list[float]]]
     radii: np.ndarray
     kinds: np.ndarray
+    radius_list: list[float]
 
     @classmethod
     def from_detections(cls, detections: CameraDetections, centroids: np.ndarray | None = None) -> BlobTable:
@@ -83,6 +86,7 @@ class BlobTable:
             by_color,
             radii,
             kinds,
+            radii.tolist(),
         )
 
     def without(self, used: set[tuple[str, int]]) -> BlobTable:
@@ -112,11 +116,17 @@ class BlobTable:
             self.by_color,
             self.radii[rows],
             self.kinds[rows],
+            [self.radius_list[row] for row in rows],
         )
 
     def size(self, key: GroupKey) -> int:
         """How many blobs group ``key`` has (0 for a group the camera did not see)."""
         return len(self.indices.get(key, ()))
+
+    def radius(self, key: GroupKey, index: int) -> float:
+        """The equivalent radius (px) of blob ``index`` of group ``key`` (its position in
+        the group: the index in ``blobs[color]`` where the table is a camera's whole)."""
+        return self.radius_list[self.starts[key] + index]
 
 
 __all__ = ["BlobTable", "GroupKey"]

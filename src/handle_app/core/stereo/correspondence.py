@@ -261,6 +261,21 @@ class PairChoice:
     ambiguous: int = 0
     exact: bool = True
 
+    def subset(self, matches: Sequence[int]) -> PairChoice:
+        """The matches ``matches`` (indices into ``found``) alone, in that order; no rematch."""
+        return PairChoice(
+            pair=self.pair,
+            positions=self.positions.take(matches, axis=0),
+            found=[self.found[k] for k in matches],
+            left_centroids=self.left_centroids.take(matches, axis=0),
+            right_centroids=self.right_centroids.take(matches, axis=0),
+            costs=self.costs.take(matches),
+            third_costs=self.third_costs.take(matches),
+            candidates=self.candidates,
+            ambiguous=self.ambiguous,
+            exact=self.exact,
+        )
+
     def points(self, left_camera: int, right_camera: int, errors: Sequence[float]) -> list[MarkerPoint]:
         """The matches as marker points, with their (K,) reprojection errors."""
         pair_set = frozenset({self.pair})
@@ -368,6 +383,7 @@ def choose_pair(
     left_uses = Counter(candidate_left.tolist())
     right_uses = Counter(candidate_right.tolist())
     kind_list = kinds.tolist()
+    third_list = third_costs.tolist()
 
     def solve(refused: np.ndarray) -> PairChoice:
         """The matching with the ``refused`` candidates left out."""
@@ -409,7 +425,7 @@ def choose_pair(
         picked.sort()  # group by group, in each by left blob (one match per left blob)
         chosen = [n for _, _, n in picked]
         found: list[tuple[str, MarkerKind, int, int]] = []  # colour, kind, left and right blob index
-        doubtful.extend(n for _, _, n in picked if third_costs[n] >= MISS_COST)
+        doubtful.extend(n for _, _, n in picked if third_list[n] >= MISS_COST)
         result.doubtful = {
             (
                 keys[groups[n]],
@@ -500,11 +516,11 @@ def anchors_for(rig: StereoRig, pair_id: int, choices: Mapping[int, PairChoice])
         if shared not in own:
             continue
         certain = (choice.third_costs < MISS_COST).tolist()
-        third_centroids = choice.left_centroids if left_camera == third else choice.right_centroids
+        third_centroids = (choice.left_centroids if left_camera == third else choice.right_centroids).tolist()
         for k, (color, _, left_blob, right_blob) in enumerate(choice.found):
             if certain[k]:
                 blob = right_blob if left_camera == third else left_blob
-                x, y = third_centroids[k].tolist()
+                x, y = third_centroids[k]
                 anchors[(shared, color, blob)] = (x, y)
     return anchors
 
@@ -527,23 +543,24 @@ def _contradicts_anchors(
         blobs: (N,) its left and right blob indices (in ``blobs[color]``).
     """
     left_camera, right_camera = RIG_PAIRS[pair_id]
-    targets = np.full((len(points_ref), 2), np.nan)
+    # candidate -> the centroid its blobs are anchored at (plain floats: a loop of dict reads)
+    targets: dict[int, tuple[float, float]] = {}
     for camera, indices in zip((left_camera, right_camera), blobs, strict=True):
         for n, (color, blob) in enumerate(zip(colors, indices.tolist(), strict=True)):
             anchor = anchors.get((camera, color, blob))
             if anchor is not None:
-                if not np.isnan(targets[n, 0]) and np.hypot(*(targets[n] - anchor)) > tolerance:
-                    targets[n] = np.inf  # its two blobs are anchored at different places
+                target = targets.get(n)
+                if target is not None and np.hypot(*(np.array(target) - anchor)) > tolerance:
+                    targets[n] = (np.inf, np.inf)  # its two blobs are anchored at different places
                 else:
                     targets[n] = anchor
-    anchored = ~np.isnan(targets[:, 0])
     out = np.zeros(len(points_ref), dtype=bool)
-    if not np.any(anchored):
+    if not targets:
         return out
-    rows = np.nonzero(anchored)[0]
+    rows = sorted(targets)
     pixels = rig.view(rig.third_camera(pair_id)).pixels(points_ref[rows])
     with np.errstate(invalid="ignore"):
-        distance = np.hypot(*(pixels - targets[rows]).T)
+        distance = np.hypot(*(pixels - np.array([targets[n] for n in rows], dtype=np.float64)).T)
     out[rows] = ~(distance <= tolerance)
     return out
 
@@ -583,9 +600,8 @@ def _kinds_at_depth(
     scores = []
     for camera, blob_radii in zip((geometry.left_camera, geometry.right_camera), radii, strict=True):
         view = rig.pair_view(pair_id, camera)
-        depth = points_ref @ view.ref2cam[2, :3] + view.ref2cam[2, 3]  # (N,) z in that camera
-        focal = 0.5 * (view.K[0, 0] + view.K[1, 1])
-        scores.append(kind_scores(blob_radii, depth, np.full(len(depth), focal), marker_radii_mm))
+        depth = points_ref @ view.depth_row + view.depth_offset  # (N,) z in that camera
+        scores.append(kind_scores(blob_radii, depth, np.full(len(depth), view.focal), marker_radii_mm))
     mean = 0.5 * (scores[0] + scores[1])
     by_size = np.where(mean > 0.5, _WRIST, KIND_CODES[MarkerKind.FINGER])
     difference = scores[0] - scores[1]

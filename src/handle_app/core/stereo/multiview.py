@@ -49,21 +49,31 @@ def refine_points(
     points = np.array(start, dtype=np.float64).reshape(-1, 3)
     if len(points) == 0:
         return points
+    # per view, what the steps share: R^T, t, R's first two rows and its third, the focal length
+    constants = [
+        (
+            view.ref2cam[:3, :3].T,
+            view.ref2cam[:3, 3],
+            view.ref2cam[None, :2, :3],
+            view.ref2cam[None, 2:3, :3],
+            view.focal,
+            observed,
+        )
+        for view, observed in zip(views, observations, strict=True)
+    ]
+    damping = 1e-9 * np.eye(3)
     for _ in range(ITERATIONS):
         normal = np.zeros((len(points), 3, 3))
         gradient = np.zeros((len(points), 3))
-        for view, observed in zip(views, observations, strict=True):
-            rotation, translation = view.ref2cam[:3, :3], view.ref2cam[:3, 3]
-            focal = 0.5 * (view.K[0, 0] + view.K[1, 1])
-            camera = points @ rotation.T + translation  # (N, 3)
+        for rotation_t, translation, rows_xy, row_z, focal, observed in constants:
+            camera = points @ rotation_t + translation  # (N, 3)
             z = np.where(np.abs(camera[:, 2]) > 1e-9, camera[:, 2], 1e-9)
             projected = camera[:, :2] / z[:, None]  # (N, 2)
             residual = focal * (projected - observed)  # (N, 2)
             # d(x, y)/dX = (R[0:2] - (x, y) R[2]) / z, scaled by the focal length: (N, 2, 3)
-            jacobian = (rotation[None, :2, :] - projected[:, :, None] * rotation[None, 2:3, :]) * (focal / z)[
-                :, None, None
-            ]
-            normal += np.matmul(jacobian.transpose(0, 2, 1), jacobian)
-            gradient += np.matmul(jacobian.transpose(0, 2, 1), residual[:, :, None])[:, :, 0]
-        points = points - np.linalg.solve(normal + 1e-9 * np.eye(3), gradient[:, :, None])[:, :, 0]
+            jacobian = (rows_xy - projected[:, :, None] * row_z) * (focal / z)[:, None, None]
+            jacobian_t = jacobian.transpose(0, 2, 1)
+            normal += np.matmul(jacobian_t, jacobian)
+            gradient += np.matmul(jacobian_t, residual[:, :, None])[:, :, 0]
+        points = points - np.linalg.solve(normal + damping, gradient[:, :, None])[:, :, 0]
     return points

@@ -65,7 +65,7 @@ from handle_app.core.stereo.overlapping_discs import target_centre
 from handle_app.core.stereo.parameters import PairScheme, StereoParameters
 from handle_app.core.stereo.partial_views import without_partial_views
 from handle_app.core.stereo.points import MarkerPoint, StereoResult, marker_point
-from handle_app.core.stereo.rig import CAMERAS, OUTER_PAIR, RIG_PAIRS, CameraView, StereoRig
+from handle_app.core.stereo.rig import CAMERAS, OUTER_PAIR, RIG_PAIRS, StereoRig
 from handle_app.core.stereo.tracks import Track, build_tracks
 from handle_app.core.stereo.working_volume import WorkingVolume, rig_volume
 
@@ -175,6 +175,7 @@ def reconstruct(
     parameters: StereoParameters | None = None,
     volume: WorkingVolume | None = None,
     marker_radii_mm: tuple[float, float] | None = None,
+    pair_points: bool = True,
 ) -> StereoResult:
     """Reconstruct one frame set's markers (module docstring).
 
@@ -188,6 +189,9 @@ def reconstruct(
         marker_radii_mm: (finger, wrist) marker sphere radii (hand_dimensions.xml):
             undecided blobs get their kind from their size at their depth; None: only
             blobs whose kind the image stage decided are matched.
+        pair_points: fill ``per_pair`` (for evaluation); False leaves it empty under
+            ``ALL_CAMERAS`` and makes only the pair points the result keeps (the
+            pipeline's hand stage reads ``points`` alone). The points are the same.
 
     Returns:
         The points (thesis scheme: merged, then pair 1's and pair 2's unmerged ones;
@@ -246,7 +250,9 @@ def reconstruct(
                     choices[pair_id] = again
     if usable(OUTER_PAIR):
         choices[OUTER_PAIR] = choose(OUTER_PAIR)
-    return _all_camera_result(rig, tables, choices, parameters, marker_radii_mm, volume=volume)
+    return _all_camera_result(
+        rig, tables, choices, parameters, marker_radii_mm, volume=volume, pair_points=pair_points
+    )
 
 
 def _thesis_result(
@@ -364,18 +370,15 @@ def _all_camera_result(
     marker_radii_mm: tuple[float, float] | None,
     *,
     volume: WorkingVolume,
+    pair_points: bool = True,
 ) -> StereoResult:
-    """The ``ALL_CAMERAS`` points (module doc): one per track of the pairs' matches."""
+    """The ``ALL_CAMERAS`` points (module doc): one per track of the pairs' matches;
+    ``per_pair`` only with ``pair_points`` (else only the pair points kept are made,
+    :func:`_pair_points`)."""
     result = StereoResult()
     for pair_id, choice in choices.items():
-        left, right = RIG_PAIRS[pair_id]
-        errors = reprojection_rms_of(
-            rig,
-            choice.positions,
-            [(left, slice(None), choice.left_centroids), (right, slice(None), choice.right_centroids)],
-            pair=pair_id,
-        )
-        result.per_pair[pair_id] = choice.points(left, right, errors.tolist())
+        if pair_points:
+            result.per_pair[pair_id] = _pair_points(rig, pair_id, choice)
         result.ambiguous[pair_id] = choice.ambiguous
     tracks = build_tracks(choices)
     seen_by_all = [t for t in tracks if len(t.blobs) == len(CAMERAS)]
@@ -383,7 +386,8 @@ def _all_camera_result(
     maybe_merged: set[int] = set()  # id(track) of those whose blobs' sizes differ (_merged_view)
     if seen_by_all:
         # started from a pair's point of each (the refinement converges from there)
-        start = np.array([choices[t.members[0][0]].positions[t.members[0][1]] for t in seen_by_all])
+        rows_of = {pair: choice.positions.tolist() for pair, choice in choices.items()}
+        start = np.array([rows_of[t.members[0][0]][t.members[0][1]] for t in seen_by_all], dtype=np.float64)
         views = [rig.view(c) for c in CAMERAS]
         observed = [
             np.array([tables[c].by_color[t.color][t.blobs[c]] for t in seen_by_all], dtype=np.float64)
@@ -402,15 +406,17 @@ def _all_camera_result(
             # each; only tracks whose largest exceeds the smallest by the ratio may be merged
             sizes = np.column_stack(
                 [
-                    np.array([tables[c].radii[tables[c].starts[t.color] + t.blobs[c]] for t in seen_by_all])
-                    * (positions @ v.ref2cam[2, :3] + v.ref2cam[2, 3])
-                    / (0.5 * (v.K[0, 0] + v.K[1, 1]))
+                    np.array([tables[c].radius(t.color, t.blobs[c]) for t in seen_by_all])
+                    * (positions @ v.depth_row + v.depth_offset)
+                    / v.focal
                     for c, v in zip(CAMERAS, views, strict=True)
                 ]
             )  # (N, 3)
             spread = sizes.max(axis=1) > MERGED_RADIUS_RATIO * sizes.min(axis=1)
             maybe_merged = {id(seen_by_all[n]) for n in np.nonzero(spread)[0].tolist()}
+    costs = {pair: choice.costs.tolist() for pair, choice in choices.items()}
     points: list[MarkerPoint] = []
+    kept: dict[int, list[tuple[int, int]]] = {}  # pair -> (its match, index in points) kept as they are
     for track in tracks:
         three = refined.get(id(track))
         if three is not None and three[1] <= parameters.three_view_tolerance_px:
@@ -429,8 +435,16 @@ def _all_camera_result(
                 pairs = frozenset(p for p, cameras in RIG_PAIRS.items() if merged not in cameras)
             points.append(marker_point(position, track.color, kind, pairs, error, blobs))
             continue
-        pair, k = min(track.members, key=lambda member: float(choices[member[0]].costs[member[1]]))
-        points.append(result.per_pair[pair][k])
+        pair, k = min(track.members, key=lambda member: costs[member[0]][member[1]])
+        kept.setdefault(pair, []).append((k, len(points)))
+        points.append(result.per_pair[pair][k] if pair_points else None)  # type: ignore[arg-type]
+    if not pair_points:
+        for pair, places in kept.items():
+            matches = [k for k, _ in places]
+            for (_, place), point in zip(
+                places, _pair_points(rig, pair, choices[pair], matches), strict=True
+            ):
+                points[place] = point
     result.points = _separated(rig, tables, points, marker_radii_mm)
     if marker_radii_mm is not None:
         result.points = without_partial_views(
@@ -443,6 +457,24 @@ def _all_camera_result(
             place=functools.partial(_point_of_blobs, rig, tables),
         )
     return result
+
+
+def _pair_points(
+    rig: StereoRig, pair_id: int, choice: PairChoice, matches: list[int] | None = None
+) -> list[MarkerPoint]:
+    """The marker points of pair ``pair_id``'s matches (all, or those ``matches`` indices),
+    with their reprojection errors (the same numbers for a match either way: each
+    point is projected on its own)."""
+    left, right = RIG_PAIRS[pair_id]
+    if matches is not None:
+        choice = choice.subset(matches)
+    errors = reprojection_rms_of(
+        rig,
+        choice.positions,
+        [(left, slice(None), choice.left_centroids), (right, slice(None), choice.right_centroids)],
+        pair=pair_id,
+    )
+    return choice.points(left, right, errors.tolist())
 
 
 def _separated(
@@ -467,17 +499,17 @@ def _separated(
     if marker_radii_mm is None or len(points) < 2:
         return points
     out = list(points)
+    views = {camera: rig.view(camera) for camera in tables}
     for n, point in enumerate(points):
         if len(point.blobs) < 2:
             continue
         corrected: dict[int, np.ndarray] = {}
+        sphere = _sphere_radius(point.kind, marker_radii_mm)
         for camera, blob in point.blobs.items():
-            table, view = tables[camera], rig.view(camera)
-            focal = 0.5 * (view.K[0, 0] + view.K[1, 1])
-            radius = float(table.radii[table.starts[point.color] + blob])
-            own = (
-                focal * _sphere_radius(point.kind, marker_radii_mm) / max(_depth(view, point.position), 1e-6)
-            )
+            table, view = tables[camera], views[camera]
+            focal = view.focal
+            radius = table.radius(point.color, blob)
+            own = focal * sphere / max(view.depth(point.position), 1e-6)
             if own < SHARED_MIN_RADIUS_PX or radius <= SHARED_RADIUS_RATIO * own:
                 continue
             centroid = np.asarray(table.by_color[point.color][blob], dtype=np.float64)
@@ -495,7 +527,7 @@ def _separated(
                 continue
             other = others[nearest]
             other_radius = (
-                focal * _sphere_radius(other.kind, marker_radii_mm) / max(_depth(view, other.position), 1e-6)
+                focal * _sphere_radius(other.kind, marker_radii_mm) / max(view.depth(other.position), 1e-6)
             )
             corrected[camera] = target_centre(centroid, own, projected[nearest], other_radius)
         if corrected:
@@ -528,8 +560,8 @@ def _unused_blob_at(
         gaps = np.hypot(*(centroids - view.pixels(point.position.reshape(1, 3))[0]).T)
         gaps[list(taken)] = np.inf
         nearest = int(np.argmin(gaps))
-        own = 0.5 * (view.K[0, 0] + view.K[1, 1]) * _sphere_radius(point.kind, marker_radii_mm)
-        if gaps[nearest] <= 0.5 * own / max(_depth(view, point.position), 1e-6):
+        own = view.focal * _sphere_radius(point.kind, marker_radii_mm)
+        if gaps[nearest] <= 0.5 * own / max(view.depth(point.position), 1e-6):
             return camera, nearest
     return None
 
@@ -537,11 +569,6 @@ def _unused_blob_at(
 def _sphere_radius(kind: MarkerKind, marker_radii_mm: tuple[float, float]) -> float:
     """The sphere radius (mm) of a marker of ``kind``: (finger, wrist) radii."""
     return marker_radii_mm[1] if kind is MarkerKind.WRIST else marker_radii_mm[0]
-
-
-def _depth(view: CameraView, position: np.ndarray) -> float:
-    """The depth (mm) of a reference-frame point (3,) in ``view``'s camera frame."""
-    return float(view.ref2cam[2, :3] @ position + view.ref2cam[2, 3])
 
 
 def _placed_again(
@@ -579,9 +606,8 @@ def _merged_view(
     relative: dict[int, float] = {}
     for camera, blob in track.blobs.items():
         table, view = tables[camera], rig.view(camera)
-        depth = float(view.ref2cam[2, :3] @ position + view.ref2cam[2, 3])
-        expected = 0.5 * (view.K[0, 0] + view.K[1, 1]) * marker_radius / max(depth, 1e-6)
-        relative[camera] = float(table.radii[table.starts[track.color] + blob]) / expected
+        expected = view.focal * marker_radius / max(view.depth(position), 1e-6)
+        relative[camera] = table.radius(track.color, blob) / expected
     largest = max(relative, key=lambda camera: relative[camera])
     others = min(r for camera, r in relative.items() if camera != largest)
     ratio = relative[largest]
@@ -629,8 +655,8 @@ def _track_kind(
     radii, depths, focals = [], [], []
     for camera, blob in track.blobs.items():
         table, view = tables[camera], rig.view(camera)
-        radii.append(table.radii[table.starts[track.color] + blob])
-        depths.append(float(view.ref2cam[2, :3] @ position + view.ref2cam[2, 3]))
-        focals.append(0.5 * (view.K[0, 0] + view.K[1, 1]))
+        radii.append(table.radius(track.color, blob))
+        depths.append(view.depth(position))
+        focals.append(view.focal)
     scores = kind_scores(np.array(radii), np.array(depths), np.array(focals), marker_radii_mm)
     return MarkerKind.WRIST if float(np.mean(scores)) > 0.5 else MarkerKind.FINGER

@@ -71,6 +71,11 @@ class CameraView:
         image_size: (width, height) in pixels.
         normalized_bounds: ``(x_min, x_max, y_min, y_max)`` of the undistorted
             normalised coordinates of the image border (the field of view).
+        focal: ``0.5 (fx + fy)`` px, the focal length a marker's image size scales with.
+        depth_row, depth_offset: (3,) the third row of ``ref2cam``'s rotation and its
+            translation's z: a reference-frame point's depth in this camera is
+            ``depth_row @ p + depth_offset`` (:meth:`depth`); ``depth_coefficients``
+            is ``depth_row`` as plain floats.
     """
 
     camera: int
@@ -79,6 +84,10 @@ class CameraView:
     ref2cam: np.ndarray
     image_size: tuple[int, int]
     normalized_bounds: tuple[float, float, float, float] = field(init=False)
+    focal: float = field(init=False, repr=False)
+    depth_row: np.ndarray = field(init=False, repr=False)
+    depth_offset: float = field(init=False, repr=False)
+    depth_coefficients: tuple[float, float, float] = field(init=False, repr=False)
     _rvec: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -99,6 +108,20 @@ class CameraView:
         object.__setattr__(self, "normalized_bounds", bounds)
         rvec, _ = cv2.Rodrigues(self.ref2cam[:3, :3])
         object.__setattr__(self, "_rvec", rvec)
+        # per-point constants of the stereo stage, read once (numpy scalars cost a call each)
+        object.__setattr__(self, "focal", float(0.5 * (self.K[0, 0] + self.K[1, 1])))
+        object.__setattr__(self, "depth_row", np.array(self.ref2cam[2, :3], dtype=np.float64))
+        object.__setattr__(self, "depth_offset", float(self.ref2cam[2, 3]))
+        a, b, c = self.depth_row.tolist()
+        object.__setattr__(self, "depth_coefficients", (a, b, c))
+
+    def depth(self, position: np.ndarray) -> float:
+        """The depth (mm) of a (3,) reference-frame point in this camera's frame:
+        ``depth_row @ position + depth_offset`` on plain floats (the same products and
+        sums in the same order as numpy's dot of two 3-vectors, without its call)."""
+        x, y, z = position.tolist()
+        a, b, c = self.depth_coefficients
+        return a * x + b * y + c * z + self.depth_offset
 
     def project(self, points_ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Project reference-frame points with the full lens model (``cv2.projectPoints``).
