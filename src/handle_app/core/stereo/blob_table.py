@@ -64,6 +64,16 @@ class BlobTable:
         blobs = [blob for listed in detections.blobs.values() for blob in listed]
         if centroids is None:
             centroids = np.array([blob.centroid for blob in blobs], dtype=np.float64).reshape(-1, 2)
+        return cls.from_columns(
+            detections, centroids, [blob.area for blob in blobs], [KIND_CODES[blob.kind] for blob in blobs]
+        )
+
+    @classmethod
+    def from_columns(
+        cls, detections: CameraDetections, centroids: np.ndarray, areas: list[float], kinds: list[int]
+    ) -> BlobTable:
+        """:meth:`from_detections` with every blob's centroid ((N, 2)), area and
+        :data:`KIND_CODES` kind read already (colour by colour, in list order)."""
         flat: list[list[float]] = centroids.tolist()
         indices: dict[GroupKey, list[int]] = {}
         starts: dict[GroupKey, int] = {}
@@ -75,8 +85,7 @@ class BlobTable:
                 indices[color] = list(range(len(listed)))
                 starts[color] = row
             row += len(listed)
-        radii = np.sqrt(np.array([blob.area for blob in blobs], dtype=np.float64) / math.pi)
-        kinds = np.array([KIND_CODES[blob.kind] for blob in blobs], dtype=np.int64)
+        radii = np.sqrt(np.array(areas, dtype=np.float64) / math.pi)
         return cls(
             detections.camera,
             tuple(indices),
@@ -85,7 +94,7 @@ class BlobTable:
             centroids.reshape(-1, 2),
             by_color,
             radii,
-            kinds,
+            np.array(kinds, dtype=np.int64),
             radii.tolist(),
         )
 

@@ -380,31 +380,35 @@ def choose_pair(
     rights = (candidate_right - right_start[candidate_group]).tolist()
     candidate_count = result.candidates
     options = parameters.assignment
-    left_uses = Counter(candidate_left.tolist())
-    right_uses = Counter(candidate_right.tolist())
+    left_list, right_list = candidate_left.tolist(), candidate_right.tolist()
+    left_uses = Counter(left_list)
+    right_uses = Counter(right_list)
     kind_list = kinds.tolist()
     third_list = third_costs.tolist()
+    # A candidate whose two blobs have no other candidate is a component of its own,
+    # solved in closed form (the usual case); the others, group by group, by the search.
+    singles: list[int] = []
+    shared: dict[int, list[int]] = {}  # group -> its candidates that share a blob
+    for n, (i, j) in enumerate(zip(left_list, right_list, strict=True)):
+        if left_uses[i] == 1 and right_uses[j] == 1:
+            singles.append(n)
+        else:
+            shared.setdefault(groups[n], []).append(n)
 
     def solve(refused: np.ndarray) -> PairChoice:
         """The matching with the ``refused`` candidates left out."""
         result = PairChoice(pair=pair_id, candidates=candidate_count)
         cost_array = np.where(refused, np.inf, own_costs)
         costs = cost_array.tolist()
-        # A candidate whose two blobs have no other candidate is a component of its own,
-        # solved in closed form (the usual case); the others, group by group, by the search.
         picked: list[tuple[int, int, int]] = []  # (group, left blob in group, candidate)
-        shared: dict[int, list[int]] = {}  # group -> its candidates that share a blob
         doubtful: list[int] = []  # candidates of an ambiguous outcome
-        for n, (i, j) in enumerate(zip(candidate_left.tolist(), candidate_right.tolist(), strict=True)):
-            if left_uses[i] == 1 and right_uses[j] == 1:
-                _, matched, ambiguous = single_outcome(costs[n], options)
-                if matched:
-                    picked.append((groups[n], lefts[n], n))
-                if ambiguous:
-                    result.ambiguous += 1
-                    doubtful.append(n)
-            else:
-                shared.setdefault(groups[n], []).append(n)
+        for n in singles:
+            _, matched, ambiguous = single_outcome(costs[n], options)
+            if matched:
+                picked.append((groups[n], lefts[n], n))
+            if ambiguous:
+                result.ambiguous += 1
+                doubtful.append(n)
         for g, members in shared.items():
             candidates = [Candidate(lefts[n], rights[n], costs[n]) for n in members]
             index_of = {(c.left, c.right): n for n, c in zip(members, candidates, strict=True)}

@@ -49,6 +49,32 @@ def refine_points(
     points = np.array(start, dtype=np.float64).reshape(-1, 3)
     if len(points) == 0:
         return points
+    # all views at once, (V, N, ...) arrays: each view's numbers are the same products
+    # and quotients as one view's arrays would give (the 3x3 products stay 3x3 products)
+    rotations = np.stack([view.ref2cam[:3, :3] for view in views])  # (V, 3, 3)
+    rotations_t = rotations.transpose(0, 2, 1)
+    translations = np.stack([view.ref2cam[:3, 3] for view in views])[:, None, :]  # (V, 1, 3)
+    rows_xy, row_z = rotations[:, None, :2, :], rotations[:, None, 2:3, :]  # R[0:2], R[2]
+    focals = np.array([view.focal for view in views])[:, None]  # (V, 1)
+    observed = np.stack([np.asarray(o, dtype=np.float64).reshape(-1, 2) for o in observations])  # (V, N, 2)
+    damping = 1e-9 * np.eye(3)
+    for _ in range(ITERATIONS):
+        camera = points @ rotations_t + translations  # (V, N, 3)
+        z = np.where(np.abs(camera[..., 2]) > 1e-9, camera[..., 2], 1e-9)  # (V, N)
+        projected = camera[..., :2] / z[..., None]  # (V, N, 2)
+        residual = focals[..., None] * (projected - observed)  # (V, N, 2)
+        # d(x, y)/dX = (R[0:2] - (x, y) R[2]) / z, scaled by the focal length: (V, N, 2, 3)
+        jacobian = (rows_xy - projected[..., None] * row_z) * (focals / z)[..., None, None]
+        jacobian_t = jacobian.transpose(0, 1, 3, 2)
+        products = np.matmul(jacobian_t, jacobian)  # (V, N, 3, 3)
+        gradients = np.matmul(jacobian_t, residual[..., None])[..., 0]  # (V, N, 3)
+        normal = np.zeros((len(points), 3, 3))
+        gradient = np.zeros((len(points), 3))
+        for v in range(len(views)):  # summed view by view, in order
+            normal += products[v]
+            gradient += gradients[v]
+        points = points - np.linalg.solve(normal + damping, gradient[:, :, None])[:, :, 0]
+    return points
     # per view, what the steps share: R^T, t, R's first two rows and its third, the focal length
     constants = [
         (

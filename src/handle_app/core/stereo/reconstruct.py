@@ -51,7 +51,7 @@ from handle_app.core.errors import ProcessingError
 from handle_app.core.imaging.blobs import CameraDetections, MarkerKind
 from handle_app.core.imaging.marker_sizes import kind_scores
 from handle_app.core.session.calibration_index import PAIR_CAMERAS
-from handle_app.core.stereo.blob_table import BlobTable
+from handle_app.core.stereo.blob_table import KIND_CODES, BlobTable
 from handle_app.core.stereo.correspondence import (
     PairChoice,
     anchors_for,
@@ -127,16 +127,31 @@ def check_detections(detections: Mapping[int, CameraDetections], rig: StereoRig)
 
 def _plausible_centroids(found: CameraDetections, width: int, height: int) -> np.ndarray | None:
     """The (N, 2) centroids of all blobs (colour by colour) if every blob passes
-    :func:`check_detections`'s checks, else None; tested for all blobs at once (one
-    array of centroids instead of numpy calls per blob)."""
+    :func:`check_detections`'s checks, else None (:func:`_plausible_columns`)."""
+    columns = _plausible_columns(found, width, height)
+    return None if columns is None else columns[0]
+
+
+def _plausible_columns(
+    found: CameraDetections, width: int, height: int
+) -> tuple[np.ndarray, list[float], list[int]] | None:
+    """The (N, 2) centroids, the areas and the kind codes (``KIND_CODES``) of all blobs
+    (colour by colour) if every blob passes :func:`check_detections`'s checks, else None;
+    tested for all blobs at once (one array of centroids instead of numpy calls per blob),
+    each blob read once."""
     centroids: list[object] = []
+    areas: list[float] = []
+    kinds: list[int] = []
     for color, listed in found.blobs.items():
         for blob in listed:
-            if blob.color != color or not isinstance(blob.kind, MarkerKind):
+            kind = blob.kind
+            if blob.color != color or not isinstance(kind, MarkerKind):
                 return None
             centroids.append(blob.centroid)
+            areas.append(blob.area)
+            kinds.append(KIND_CODES[kind])
     if not centroids:
-        return np.zeros((0, 2))
+        return np.zeros((0, 2)), areas, kinds
     try:
         array = np.array(centroids, dtype=np.float64)
     except (TypeError, ValueError):
@@ -146,7 +161,7 @@ def _plausible_centroids(found: CameraDetections, width: int, height: int) -> np
     # inside the image (a NaN fails every comparison, an infinity the bounds)
     if not np.all((array >= -0.5) & (array <= np.array([width - 0.5, height - 0.5]))):
         return None
-    return array
+    return array, areas, kinds
 
 
 def _tables(detections: Mapping[int, CameraDetections], rig: StereoRig) -> dict[int, BlobTable]:
@@ -157,14 +172,14 @@ def _tables(detections: Mapping[int, CameraDetections], rig: StereoRig) -> dict[
     """
     tables: dict[int, BlobTable] = {}
     for camera, found in detections.items():
-        centroids = None
+        columns = None
         if camera in CAMERAS and found.camera == camera:
             width, height = rig.view(camera).image_size
-            centroids = _plausible_centroids(found, width, height)
-        if centroids is None:
+            columns = _plausible_columns(found, width, height)
+        if columns is None:
             check_detections({camera: found}, rig)  # raises, naming the blob
             raise ProcessingError(f"detections for camera {camera} are unusable")  # pragma: no cover
-        tables[camera] = BlobTable.from_detections(found, centroids)
+        tables[camera] = BlobTable.from_columns(found, *columns)
     return tables
 
 

@@ -81,8 +81,9 @@ def build_tracks(choices: Mapping[int, PairChoice]) -> list[Track]:
         track_of[node] = grown
     tracks = list({id(t): t for t in track_of.values()}.values())
     for track in tracks:
-        order = sorted(range(len(track.members)), key=lambda n: track.members[n])
-        track.members = [track.members[n] for n in order]
-        track.kinds = [track.kinds[n] for n in order]
+        if len(track.members) > 1:  # members are distinct: their kinds are never compared
+            ordered = sorted(zip(track.members, track.kinds, strict=True))
+            track.members = [member for member, _ in ordered]
+            track.kinds = [kind for _, kind in ordered]
     tracks.sort(key=lambda t: t.members[0])
     return tracks
