@@ -429,37 +429,32 @@ def _all_camera_result(
             )  # (N, 3)
             spread = sizes.max(axis=1) > MERGED_RADIUS_RATIO * sizes.min(axis=1)
             maybe_merged = {id(seen_by_all[n]) for n in np.nonzero(spread)[0].tolist()}
+    # a track without an accepted three-view point is its cheapest member's pair point
+    tolerance = parameters.three_view_tolerance_px
     costs = {pair: choice.costs.tolist() for pair, choice in choices.items()}
-    points: list[MarkerPoint] = []
-    kept: dict[int, list[tuple[int, int]]] = {}  # pair -> (its match, index in points) kept as they are
+    cheapest: dict[int, tuple[int, int]] = {}  # id(track) -> (pair, match) of those
     for track in tracks:
         three = refined.get(id(track))
-        if three is not None and three[1] <= parameters.three_view_tolerance_px:
-            position, error = three
-            kind = _track_kind(rig, tables, track, position, marker_radii_mm)
-            pairs = frozenset(pair for pair, _ in track.members)
-            blobs = dict(sorted(track.blobs.items()))
-            merged = None
-            if id(track) in maybe_merged:
-                merged = _merged_view(
-                    rig, tables, track, position, kind=kind, marker_radii_mm=marker_radii_mm
-                )
-            if merged is not None:  # placed by the other two cameras
-                del blobs[merged]
-                position, error = _point_of_blobs(rig, tables, track.color, blobs, position)
-                pairs = frozenset(p for p, cameras in RIG_PAIRS.items() if merged not in cameras)
-            points.append(marker_point(position, track.color, kind, pairs, error, blobs))
+        if three is None or three[1] > tolerance:
+            cheapest[id(track)] = min(track.members, key=lambda member: costs[member[0]][member[1]])
+    kept = _kept_pair_points(rig, choices, result, list(cheapest.values()))
+    points: list[MarkerPoint] = []
+    for track in tracks:
+        if id(track) in cheapest:
+            points.append(kept[cheapest[id(track)]])
             continue
-        pair, k = min(track.members, key=lambda member: costs[member[0]][member[1]])
-        kept.setdefault(pair, []).append((k, len(points)))
-        points.append(result.per_pair[pair][k] if pair_points else None)  # type: ignore[arg-type]
-    if not pair_points:
-        for pair, places in kept.items():
-            matches = [k for k, _ in places]
-            for (_, place), point in zip(
-                places, _pair_points(rig, pair, choices[pair], matches), strict=True
-            ):
-                points[place] = point
+        position, error = refined[id(track)]
+        kind = _track_kind(rig, tables, track, position, marker_radii_mm)
+        pairs = frozenset(pair for pair, _ in track.members)
+        blobs = dict(sorted(track.blobs.items()))
+        merged = None
+        if id(track) in maybe_merged:
+            merged = _merged_view(rig, tables, track, position, kind=kind, marker_radii_mm=marker_radii_mm)
+        if merged is not None:  # placed by the other two cameras
+            del blobs[merged]
+            position, error = _point_of_blobs(rig, tables, track.color, blobs, position)
+            pairs = frozenset(p for p, cameras in RIG_PAIRS.items() if merged not in cameras)
+        points.append(marker_point(position, track.color, kind, pairs, error, blobs))
     result.points = _separated(rig, tables, points, marker_radii_mm)
     if marker_radii_mm is not None:
         result.points = without_partial_views(
@@ -472,6 +467,23 @@ def _all_camera_result(
             place=functools.partial(_point_of_blobs, rig, tables),
         )
     return result
+
+
+def _kept_pair_points(
+    rig: StereoRig, choices: Mapping[int, PairChoice], result: StereoResult, wanted: list[tuple[int, int]]
+) -> dict[tuple[int, int], MarkerPoint]:
+    """(pair, match) -> that pair point for each of ``wanted``: from ``result.per_pair``
+    where it holds the pairs' points, else made for these matches alone."""
+    if result.per_pair:
+        return {(pair, k): result.per_pair[pair][k] for pair, k in wanted}
+    by_pair: dict[int, list[int]] = {}
+    for pair, k in wanted:
+        by_pair.setdefault(pair, []).append(k)
+    return {
+        (pair, k): point
+        for pair, matches in by_pair.items()
+        for k, point in zip(matches, _pair_points(rig, pair, choices[pair], matches), strict=True)
+    }
 
 
 def _pair_points(
