@@ -141,9 +141,10 @@ class CameraView:
         points_cam = transform_points(self.ref2cam, points_ref)
         z = points_cam[:, 2]
         in_front = z > 1e-6
-        xy = points_cam[:, :2] / np.where(in_front, z, 1.0)[:, None]  # (N, 2) normalised
+        safe_z = np.where(in_front, z, 1.0)
+        x, y = points_cam[:, 0] / safe_z, points_cam[:, 1] / safe_z
         x_min, x_max, y_min, y_max = self.normalized_bounds
-        in_view = in_front & ((xy >= (x_min, y_min)) & (xy <= (x_max, y_max))).all(axis=1)
+        in_view = in_front & (x >= x_min) & (x <= x_max) & (y >= y_min) & (y <= y_max)
         pixels, _ = cv2.projectPoints(
             points_ref.reshape(-1, 1, 3), self._rvec, self.ref2cam[:3, 3], self.K, self.D
         )
@@ -163,8 +164,13 @@ class CameraView:
     def inside_image(self, pixels: np.ndarray, *, margin: float = 0.0) -> np.ndarray:
         """(N,) whether (N, 2) pixel coordinates lie ``margin`` pixels or more inside the image."""
         width, height = self.image_size
-        low, high = -0.5 + margin, (width - 0.5 - margin, height - 0.5 - margin)
-        return np.asarray(((pixels >= low) & (pixels <= high)).all(axis=1))
+        u, v = pixels[:, 0], pixels[:, 1]
+        return (
+            (u >= -0.5 + margin)
+            & (u <= width - 0.5 - margin)
+            & (v >= -0.5 + margin)
+            & (v <= height - 0.5 - margin)
+        )
 
 
 @dataclass(frozen=True, eq=False)
