@@ -38,6 +38,8 @@ class BlobTable:
         by_color: colour -> its blobs' centroids as ``[x, y]`` lists, in list order
             (for looking blobs up by index).
         radii: (N,) equivalent radii ``sqrt(area / pi)``, in ``centroids`` order.
+        radius_list: ``radii`` as plain floats (for looking single blobs up: a numpy
+            scalar read costs a call).
         kinds: (N,) int :data:`KIND_CODES` of the image stage's kinds, in that order.
     """
 
@@ -49,6 +51,7 @@ class BlobTable:
     by_color: dict[str, list[list[float]]]
     radii: np.ndarray
     kinds: np.ndarray
+    radius_list: list[float]
 
     @classmethod
     def from_detections(cls, detections: CameraDetections, centroids: np.ndarray | None = None) -> BlobTable:
@@ -61,6 +64,16 @@ class BlobTable:
         blobs = [blob for listed in detections.blobs.values() for blob in listed]
         if centroids is None:
             centroids = np.array([blob.centroid for blob in blobs], dtype=np.float64).reshape(-1, 2)
+        return cls.from_columns(
+            detections, centroids, [blob.area for blob in blobs], [KIND_CODES[blob.kind] for blob in blobs]
+        )
+
+    @classmethod
+    def from_columns(
+        cls, detections: CameraDetections, centroids: np.ndarray, areas: list[float], kinds: list[int]
+    ) -> BlobTable:
+        """:meth:`from_detections` with every blob's centroid ((N, 2)), area and
+        :data:`KIND_CODES` kind read already (colour by colour, in list order)."""
         flat: list[list[float]] = centroids.tolist()
         indices: dict[GroupKey, list[int]] = {}
         starts: dict[GroupKey, int] = {}
@@ -72,8 +85,7 @@ class BlobTable:
                 indices[color] = list(range(len(listed)))
                 starts[color] = row
             row += len(listed)
-        radii = np.sqrt(np.array([blob.area for blob in blobs], dtype=np.float64) / math.pi)
-        kinds = np.array([KIND_CODES[blob.kind] for blob in blobs], dtype=np.int64)
+        radii = np.sqrt(np.array(areas, dtype=np.float64) / math.pi)
         return cls(
             detections.camera,
             tuple(indices),
@@ -82,7 +94,8 @@ class BlobTable:
             centroids.reshape(-1, 2),
             by_color,
             radii,
-            kinds,
+            np.array(kinds, dtype=np.int64),
+            radii.tolist(),
         )
 
     def without(self, used: set[tuple[str, int]]) -> BlobTable:
@@ -112,11 +125,17 @@ class BlobTable:
             self.by_color,
             self.radii[rows],
             self.kinds[rows],
+            [self.radius_list[row] for row in rows],
         )
 
     def size(self, key: GroupKey) -> int:
         """How many blobs group ``key`` has (0 for a group the camera did not see)."""
         return len(self.indices.get(key, ()))
+
+    def radius(self, key: GroupKey, index: int) -> float:
+        """The equivalent radius (px) of blob ``index`` of group ``key`` (its position in
+        the group: the index in ``blobs[color]`` where the table is a camera's whole)."""
+        return self.radius_list[self.starts[key] + index]
 
 
 __all__ = ["BlobTable", "GroupKey"]

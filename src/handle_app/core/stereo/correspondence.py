@@ -261,6 +261,21 @@ class PairChoice:
     ambiguous: int = 0
     exact: bool = True
 
+    def subset(self, matches: Sequence[int]) -> PairChoice:
+        """The matches ``matches`` (indices into ``found``) alone, in that order; no rematch."""
+        return PairChoice(
+            pair=self.pair,
+            positions=self.positions.take(matches, axis=0),
+            found=[self.found[k] for k in matches],
+            left_centroids=self.left_centroids.take(matches, axis=0),
+            right_centroids=self.right_centroids.take(matches, axis=0),
+            costs=self.costs.take(matches),
+            third_costs=self.third_costs.take(matches),
+            candidates=self.candidates,
+            ambiguous=self.ambiguous,
+            exact=self.exact,
+        )
+
     def points(self, left_camera: int, right_camera: int, errors: Sequence[float]) -> list[MarkerPoint]:
         """The matches as marker points, with their (K,) reprojection errors."""
         pair_set = frozenset({self.pair})
@@ -365,30 +380,35 @@ def choose_pair(
     rights = (candidate_right - right_start[candidate_group]).tolist()
     candidate_count = result.candidates
     options = parameters.assignment
-    left_uses = Counter(candidate_left.tolist())
-    right_uses = Counter(candidate_right.tolist())
+    left_list, right_list = candidate_left.tolist(), candidate_right.tolist()
+    left_uses = Counter(left_list)
+    right_uses = Counter(right_list)
     kind_list = kinds.tolist()
+    third_list = third_costs.tolist()
+    # A candidate whose two blobs have no other candidate is a component of its own,
+    # solved in closed form (the usual case); the others, group by group, by the search.
+    singles: list[int] = []
+    shared: dict[int, list[int]] = {}  # group -> its candidates that share a blob
+    for n, (i, j) in enumerate(zip(left_list, right_list, strict=True)):
+        if left_uses[i] == 1 and right_uses[j] == 1:
+            singles.append(n)
+        else:
+            shared.setdefault(groups[n], []).append(n)
 
     def solve(refused: np.ndarray) -> PairChoice:
         """The matching with the ``refused`` candidates left out."""
         result = PairChoice(pair=pair_id, candidates=candidate_count)
         cost_array = np.where(refused, np.inf, own_costs)
         costs = cost_array.tolist()
-        # A candidate whose two blobs have no other candidate is a component of its own,
-        # solved in closed form (the usual case); the others, group by group, by the search.
         picked: list[tuple[int, int, int]] = []  # (group, left blob in group, candidate)
-        shared: dict[int, list[int]] = {}  # group -> its candidates that share a blob
         doubtful: list[int] = []  # candidates of an ambiguous outcome
-        for n, (i, j) in enumerate(zip(candidate_left.tolist(), candidate_right.tolist(), strict=True)):
-            if left_uses[i] == 1 and right_uses[j] == 1:
-                _, matched, ambiguous = single_outcome(costs[n], options)
-                if matched:
-                    picked.append((groups[n], lefts[n], n))
-                if ambiguous:
-                    result.ambiguous += 1
-                    doubtful.append(n)
-            else:
-                shared.setdefault(groups[n], []).append(n)
+        for n in singles:
+            _, matched, ambiguous = single_outcome(costs[n], options)
+            if matched:
+                picked.append((groups[n], lefts[n], n))
+            if ambiguous:
+                result.ambiguous += 1
+                doubtful.append(n)
         for g, members in shared.items():
             candidates = [Candidate(lefts[n], rights[n], costs[n]) for n in members]
             index_of = {(c.left, c.right): n for n, c in zip(members, candidates, strict=True)}
@@ -409,7 +429,7 @@ def choose_pair(
         picked.sort()  # group by group, in each by left blob (one match per left blob)
         chosen = [n for _, _, n in picked]
         found: list[tuple[str, MarkerKind, int, int]] = []  # colour, kind, left and right blob index
-        doubtful.extend(n for _, _, n in picked if third_costs[n] >= MISS_COST)
+        doubtful.extend(n for _, _, n in picked if third_list[n] >= MISS_COST)
         result.doubtful = {
             (
                 keys[groups[n]],
@@ -500,11 +520,11 @@ def anchors_for(rig: StereoRig, pair_id: int, choices: Mapping[int, PairChoice])
         if shared not in own:
             continue
         certain = (choice.third_costs < MISS_COST).tolist()
-        third_centroids = choice.left_centroids if left_camera == third else choice.right_centroids
+        third_centroids = (choice.left_centroids if left_camera == third else choice.right_centroids).tolist()
         for k, (color, _, left_blob, right_blob) in enumerate(choice.found):
             if certain[k]:
                 blob = right_blob if left_camera == third else left_blob
-                x, y = third_centroids[k].tolist()
+                x, y = third_centroids[k]
                 anchors[(shared, color, blob)] = (x, y)
     return anchors
 
@@ -527,23 +547,24 @@ def _contradicts_anchors(
         blobs: (N,) its left and right blob indices (in ``blobs[color]``).
     """
     left_camera, right_camera = RIG_PAIRS[pair_id]
-    targets = np.full((len(points_ref), 2), np.nan)
+    # candidate -> the centroid its blobs are anchored at (plain floats: a loop of dict reads)
+    targets: dict[int, tuple[float, float]] = {}
     for camera, indices in zip((left_camera, right_camera), blobs, strict=True):
         for n, (color, blob) in enumerate(zip(colors, indices.tolist(), strict=True)):
             anchor = anchors.get((camera, color, blob))
             if anchor is not None:
-                if not np.isnan(targets[n, 0]) and np.hypot(*(targets[n] - anchor)) > tolerance:
-                    targets[n] = np.inf  # its two blobs are anchored at different places
+                target = targets.get(n)
+                if target is not None and np.hypot(*(np.array(target) - anchor)) > tolerance:
+                    targets[n] = (np.inf, np.inf)  # its two blobs are anchored at different places
                 else:
                     targets[n] = anchor
-    anchored = ~np.isnan(targets[:, 0])
     out = np.zeros(len(points_ref), dtype=bool)
-    if not np.any(anchored):
+    if not targets:
         return out
-    rows = np.nonzero(anchored)[0]
+    rows = sorted(targets)
     pixels = rig.view(rig.third_camera(pair_id)).pixels(points_ref[rows])
     with np.errstate(invalid="ignore"):
-        distance = np.hypot(*(pixels - targets[rows]).T)
+        distance = np.hypot(*(pixels - np.array([targets[n] for n in rows], dtype=np.float64)).T)
     out[rows] = ~(distance <= tolerance)
     return out
 
@@ -583,9 +604,8 @@ def _kinds_at_depth(
     scores = []
     for camera, blob_radii in zip((geometry.left_camera, geometry.right_camera), radii, strict=True):
         view = rig.pair_view(pair_id, camera)
-        depth = points_ref @ view.ref2cam[2, :3] + view.ref2cam[2, 3]  # (N,) z in that camera
-        focal = 0.5 * (view.K[0, 0] + view.K[1, 1])
-        scores.append(kind_scores(blob_radii, depth, np.full(len(depth), focal), marker_radii_mm))
+        depth = points_ref @ view.depth_row + view.depth_offset  # (N,) z in that camera
+        scores.append(kind_scores(blob_radii, depth, np.full(len(depth), view.focal), marker_radii_mm))
     mean = 0.5 * (scores[0] + scores[1])
     by_size = np.where(mean > 0.5, _WRIST, KIND_CODES[MarkerKind.FINGER])
     difference = scores[0] - scores[1]
