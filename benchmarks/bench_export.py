@@ -94,7 +94,9 @@ def main() -> None:
         with_index = "without" if args.no_index else "with"
         print(f"session: {args.frames} frame sets ({SAMPLE.name} cycled), {with_index} its results index")
         for fmt in args.formats.split(","):
-            seconds, cpu, megabytes, code = run_export(session.path, fmt, Path(tmp) / f"export.{fmt}")
+            folder = Path(tmp) / fmt  # one folder each: shadow writes a .csv, as csv does
+            folder.mkdir()
+            seconds, cpu, megabytes, code = run_export(session.path, fmt, folder / f"export.{fmt}")
             verdict = "ok" if seconds < GOAL_SECONDS and megabytes < GOAL_MB and code in (0, 1) else "MISSED"
             print(
                 f"{fmt:7s} {seconds:6.2f} s wall  {cpu:6.2f} s CPU  {megabytes:6.1f} MB peak  "
