@@ -44,7 +44,7 @@ from handle_app.core.imaging.blobs import MarkerKind
 from handle_app.core.stereo.blob_table import BlobTable
 from handle_app.core.stereo.correspondence import choose_pair, reprojection_rms_of
 from handle_app.core.stereo.parameters import StereoParameters
-from handle_app.core.stereo.points import MarkerPoint, marker_point
+from handle_app.core.stereo.points import MarkerPoint, marker_point, sphere_radius
 from handle_app.core.stereo.rig import CAMERAS, RIG_PAIRS, StereoRig
 from handle_app.core.stereo.working_volume import WorkingVolume
 
@@ -73,10 +73,7 @@ def expected_radius_px(
 ) -> float:
     """The image radius (px) in ``camera`` of a ``kind`` marker at ``position`` (3,) mm,
     reference frame: ``f R / Z``; ``marker_radii_mm`` (finger, wrist) sphere radii."""
-    view = rig.view(camera)
-    depth = float(view.ref2cam[2, :3] @ position + view.ref2cam[2, 3])
-    radius = marker_radii_mm[1] if kind is MarkerKind.WRIST else marker_radii_mm[0]
-    return 0.5 * (view.K[0, 0] + view.K[1, 1]) * radius / max(depth, 1e-6)
+    return rig.view(camera).image_radius(position, sphere_radius(kind, marker_radii_mm))
 
 
 def without_partial_views(
@@ -225,7 +222,7 @@ def _fragments(points: list[MarkerPoint], sizes: _Sizes) -> dict[int, set[int]]:
         view = sizes.rig.view(camera)
         radii = table.radii[[table.starts[points[n].color] + points[n].blobs[camera] for n in rows]]
         depths = positions[rows] @ view.ref2cam[2, :3] + view.ref2cam[2, 3]
-        expected = 0.5 * (view.K[0, 0] + view.K[1, 1]) * spheres[rows] / np.maximum(depths, 1e-6)
+        expected = view.focal * spheres[rows] / np.maximum(depths, 1e-6)
         for k in np.nonzero(~np.asarray(shows_enough(radii, expected, sizes.share)))[0].tolist():
             fragments.setdefault(rows[k], set()).add(camera)
     return fragments

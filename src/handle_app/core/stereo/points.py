@@ -99,6 +99,11 @@ class StereoResult:
         return (_stereo_result_from_table, (columns, point_rows, pair_rows, dict(self.ambiguous)))
 
 
+def sphere_radius(kind: MarkerKind, marker_radii_mm: tuple[float, float]) -> float:
+    """The sphere radius (mm) of a marker of ``kind``: ``marker_radii_mm`` is (finger, wrist)."""
+    return marker_radii_mm[1] if kind is MarkerKind.WRIST else marker_radii_mm[0]
+
+
 _KIND_CODES = {MarkerKind.FINGER: "f", MarkerKind.WRIST: "w", MarkerKind.UNDECIDED: "u"}
 _PAIR_MASKS = {frozenset({1}): 2, frozenset({2}): 4, frozenset({1, 2}): 6}
 _KINDS = {code: kind for kind, code in _KIND_CODES.items()}

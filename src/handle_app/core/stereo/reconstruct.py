@@ -64,7 +64,7 @@ from handle_app.core.stereo.multiview import refine_points, undistorted
 from handle_app.core.stereo.overlapping_discs import target_centre
 from handle_app.core.stereo.parameters import PairScheme, StereoParameters
 from handle_app.core.stereo.partial_views import without_partial_views
-from handle_app.core.stereo.points import MarkerPoint, StereoResult, marker_point
+from handle_app.core.stereo.points import MarkerPoint, StereoResult, marker_point, sphere_radius
 from handle_app.core.stereo.rig import CAMERAS, OUTER_PAIR, RIG_PAIRS, StereoRig
 from handle_app.core.stereo.tracks import Track, build_tracks
 from handle_app.core.stereo.working_volume import WorkingVolume, rig_volume
@@ -531,12 +531,11 @@ def _separated(
         if len(point.blobs) < 2:
             continue
         corrected: dict[int, np.ndarray] = {}
-        sphere = _sphere_radius(point.kind, marker_radii_mm)
+        sphere = sphere_radius(point.kind, marker_radii_mm)
         for camera, blob in point.blobs.items():
             table, view = tables[camera], views[camera]
-            focal = view.focal
             radius = table.radius(point.color, blob)
-            own = focal * sphere / max(view.depth(point.position), 1e-6)
+            own = view.image_radius(point.position, sphere)
             if own < SHARED_MIN_RADIUS_PX or radius <= SHARED_RADIUS_RATIO * own:
                 continue
             centroid = np.asarray(table.by_color[point.color][blob], dtype=np.float64)
@@ -553,9 +552,7 @@ def _separated(
             if gaps[nearest] >= radius:
                 continue
             other = others[nearest]
-            other_radius = (
-                focal * _sphere_radius(other.kind, marker_radii_mm) / max(view.depth(other.position), 1e-6)
-            )
+            other_radius = view.image_radius(other.position, sphere_radius(other.kind, marker_radii_mm))
             corrected[camera] = target_centre(centroid, own, projected[nearest], other_radius)
         if corrected:
             placed = _placed_again(rig, tables, point, corrected, point.blobs)
@@ -587,15 +584,10 @@ def _unused_blob_at(
         gaps = np.hypot(*(centroids - view.pixels(point.position.reshape(1, 3))[0]).T)
         gaps[list(taken)] = np.inf
         nearest = int(np.argmin(gaps))
-        own = view.focal * _sphere_radius(point.kind, marker_radii_mm)
-        if gaps[nearest] <= 0.5 * own / max(view.depth(point.position), 1e-6):
+        own = view.image_radius(point.position, sphere_radius(point.kind, marker_radii_mm))
+        if gaps[nearest] <= 0.5 * own:
             return camera, nearest
     return None
-
-
-def _sphere_radius(kind: MarkerKind, marker_radii_mm: tuple[float, float]) -> float:
-    """The sphere radius (mm) of a marker of ``kind``: (finger, wrist) radii."""
-    return marker_radii_mm[1] if kind is MarkerKind.WRIST else marker_radii_mm[0]
 
 
 def _placed_again(
@@ -629,11 +621,11 @@ def _merged_view(
     well keeps a segmentation that finds every blob a little larger from looking merged."""
     if marker_radii_mm is None:
         return None
-    marker_radius = marker_radii_mm[1] if kind is MarkerKind.WRIST else marker_radii_mm[0]
+    marker_radius = sphere_radius(kind, marker_radii_mm)
     relative: dict[int, float] = {}
     for camera, blob in track.blobs.items():
         table, view = tables[camera], rig.view(camera)
-        expected = view.focal * marker_radius / max(view.depth(position), 1e-6)
+        expected = view.image_radius(position, marker_radius)
         relative[camera] = table.radius(track.color, blob) / expected
     largest = max(relative, key=lambda camera: relative[camera])
     others = min(r for camera, r in relative.items() if camera != largest)

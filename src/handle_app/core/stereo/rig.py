@@ -123,6 +123,11 @@ class CameraView:
         a, b, c = self.depth_coefficients
         return a * x + b * y + c * z + self.depth_offset
 
+    def image_radius(self, position: np.ndarray, radius_mm: float) -> float:
+        """The image radius (px) of a sphere of ``radius_mm`` at the (3,) reference-frame
+        ``position``: ``f R / Z`` (:attr:`focal`, :meth:`depth`)."""
+        return self.focal * radius_mm / max(self.depth(position), 1e-6)
+
     def project(self, points_ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Project reference-frame points with the full lens model (``cv2.projectPoints``).
 
