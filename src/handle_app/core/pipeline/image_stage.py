@@ -23,6 +23,7 @@ from handle_app.core.imaging.segmentation import ImagingParameters, detect_marke
 from handle_app.core.pipeline.timing import Stage, StageTimes
 from handle_app.core.processes import reuse_freed_memory
 from handle_app.core.session import CalibrationSet, Problem
+from handle_app.core.session.calibration_index import PAIR_CAMERAS
 from handle_app.core.session.images import check_image, parse_jpeg_header
 from handle_app.core.stereo.parameters import StereoParameters
 from handle_app.core.stereo.points import StereoResult
@@ -143,8 +144,10 @@ class FrameStage:
         )
 
     def image_size(self, camera: int) -> tuple[int, int]:
-        """(width, height) camera ``camera``'s images must have: its calibration's."""
-        return self.calibration.stereo[1 if camera == 1 else 2].image_size
+        """(width, height) camera ``camera``'s images must have: its calibration's (the last
+        pair it belongs to; ``Session.open`` checks that its pairs agree)."""
+        pair = max(pair for pair, cameras in PAIR_CAMERAS.items() if camera in cameras)
+        return self.calibration.stereo[pair].image_size
 
     def run(self, task: ImageTask) -> FrameStageResult:
         """Decode, segment and reconstruct ``task``; a bad image becomes a Problem."""
