@@ -17,11 +17,11 @@ zooms, a double click resets the view; the view is kept while scrubbing.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
+import cv2
 import numpy as np
-from OpenGL import GL
-from OpenGL.error import Error as GLError
 from PySide6.QtCore import QPoint, QPointF, QSize, Qt
 from PySide6.QtGui import (
     QColor,
@@ -31,6 +31,7 @@ from PySide6.QtGui import (
     QPainter,
     QPaintEvent,
     QPen,
+    QPixmap,
     QResizeEvent,
     QStaticText,
     QWheelEvent,
@@ -51,6 +52,7 @@ from handle_app.gui.viewer.gl_meshes import (
     unit_sphere,
 )
 from handle_app.gui.viewer.offscreen_gl import OffscreenGL
+from handle_app.gui.viewer.opengl import GL, GLError, raise_gl_error
 from handle_app.gui.viewer.orbit_camera import OrbitCamera
 
 AXIS_LENGTH_MM = 60.0
@@ -65,6 +67,13 @@ ZOOM_PER_WHEEL_STEP = 0.9
 SPHERE_SLICES, SPHERE_STACKS = 16, 10
 """A joint is 10-25 px on screen: finer spheres look no different and cost triangles."""
 CYLINDER_SLICES = 12
+LIGHT_POSITION = (0.3, 0.5, 1.0, 0.0)
+"""In eye space (set with an identity model-view): a headlight."""
+LIGHT_DIFFUSE = (0.85, 0.85, 0.85, 1.0)
+LIGHT_AMBIENT = (0.25, 0.25, 0.25, 1.0)
+FLIP_Y = np.diag([1.0, -1.0, 1.0, 1.0])
+"""Drawn upside down: the framebuffer's first row (OpenGL's bottom) is the picture's top, so the
+read-back is a picture as it is, with no mirroring."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -186,6 +195,20 @@ class _GpuBatch:
         GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, 0)
 
 
+def _read_picture(width: int, height: int) -> QImage:
+    """The current framebuffer (drawn with :data:`FLIP_Y`) as a ``Format_RGB32`` picture.
+
+    Read as RGBA (the software renderer's own order: reading BGRA cost it 0.6 ms a
+    picture) and swizzled into the picture's pixels by OpenCV.
+    """
+    rgba = np.empty((height, width, 4), np.uint8)
+    GL.glReadPixels(0, 0, width, height, GL.GL_RGBA, GL.GL_UNSIGNED_BYTE, rgba.data)
+    picture = QImage(width, height, QImage.Format.Format_RGB32)
+    bgra = np.frombuffer(picture.bits(), np.uint8).reshape(height, width, 4)  # 0xffRRGGBB little-endian
+    cv2.cvtColor(rgba, cv2.COLOR_RGBA2BGRA, dst=bgra)
+    return picture
+
+
 LEGEND_TEXT = "axes: camera 2 (reference) · thick lines: base frame (x red, y green, z blue)"
 HINT = "drag: orbit · right drag: pan · wheel: zoom · double click: reset"
 
@@ -226,6 +249,7 @@ class HandGLView(QWidget):
         self._drag: tuple[QPoint, Qt.MouseButton] | None = None
         self._view_set = False
         self._legend: tuple[tuple[int, str], QStaticText] | None = None
+        self._legend_picture: tuple[tuple[object, ...], QPointF, QPixmap] | None = None
         self.setMinimumSize(240, 200)
         self.setAttribute(Qt.WidgetAttribute.WA_OpaquePaintEvent)
         self.setFocusPolicy(Qt.FocusPolicy.ClickFocus)  # unhandled keys reach the viewer tab
@@ -330,7 +354,21 @@ class HandGLView(QWidget):
         return self._gl if self.gl_error is None else None
 
     def _make_buffers(self) -> None:
+        """The vertex buffers, and the state every picture draws with (the context is this view's
+        alone: set once, not per picture)."""
         self._hand, self._markers = _GpuBatch(), _GpuBatch()
+        GL.glClearColor(*BACKGROUND)
+        GL.glMatrixMode(GL.GL_MODELVIEW)
+        GL.glLoadIdentity()
+        GL.glLightfv(GL.GL_LIGHT0, GL.GL_POSITION, LIGHT_POSITION)
+        GL.glLightfv(GL.GL_LIGHT0, GL.GL_DIFFUSE, LIGHT_DIFFUSE)
+        GL.glLightfv(GL.GL_LIGHT0, GL.GL_AMBIENT, LIGHT_AMBIENT)
+        GL.glEnable(GL.GL_LIGHT0)
+        GL.glEnable(GL.GL_NORMALIZE)  # placed normals are not unit length
+        GL.glEnable(GL.GL_COLOR_MATERIAL)
+        GL.glColorMaterial(GL.GL_FRONT_AND_BACK, GL.GL_AMBIENT_AND_DIFFUSE)
+        GL.glLineWidth(3.0)
+        raise_gl_error("setting up the 3D view")
 
     def picture(self) -> QImage | None:
         """The picture of the current scene and view (rendered if anything changed), or None
@@ -374,12 +412,31 @@ class HandGLView(QWidget):
         self.painted_frame = self.scene.frame
 
     def _paint_legend(self, painter: QPainter) -> None:
-        """The reference frame's axes as the view turns them, and what the colours mean."""
-        rotation = self.camera.ref2view()[:3, :3]  # (3, 3) ref axes in view coordinates (y up)
+        """The reference frame's axes as the view turns them, and what the colours mean (drawn
+        once per view direction and size: scrubbing turns nothing)."""
+        c = self.camera
+        ratio = self.devicePixelRatioF()
         width = max(self.width() - 16, 1)
-        legend = self._legend_text(width, painter.font())
-        text_height = legend.size().height()
-        text_top = self.hint_label.y() - 2 - text_height  # wrapped above the hint, never over it
+        key = (c.azimuth, c.elevation, width, self.hint_label.y(), painter.font().key(), ratio)
+        if self._legend_picture is None or self._legend_picture[0] != key:
+            legend = self._legend_text(width, painter.font())
+            text_top = self.hint_label.y() - 2 - legend.size().height()  # wrapped above the hint
+            top = max(0, math.floor(text_top - 8.0 - 2 * LEGEND_LENGTH_PX - 8.0))
+            bottom = self.hint_label.y()
+            pixmap = QPixmap(round(self.width() * ratio), max(1, round((bottom - top) * ratio)))
+            pixmap.setDevicePixelRatio(ratio)
+            pixmap.fill(Qt.GlobalColor.transparent)
+            legend_painter = QPainter(pixmap)
+            legend_painter.setFont(painter.font())
+            legend_painter.translate(0, -top)
+            self._draw_legend(legend_painter, legend, text_top)
+            legend_painter.end()
+            self._legend_picture = (key, QPointF(0, top), pixmap)
+        _key, corner, pixmap = self._legend_picture
+        painter.drawPixmap(corner, pixmap)
+
+    def _draw_legend(self, painter: QPainter, legend: QStaticText, text_top: float) -> None:
+        rotation = self.camera.ref2view()[:3, :3]  # (3, 3) ref axes in view coordinates (y up)
         origin = QPointF(16.0 + LEGEND_LENGTH_PX, text_top - 8.0 - LEGEND_LENGTH_PX)
         painter.setRenderHint(QPainter.RenderHint.Antialiasing)
         order = np.argsort(rotation[2])  # far axes first
@@ -403,7 +460,8 @@ class HandGLView(QWidget):
             self._legend = ((width, font.key()), text)
         return self._legend[1]
 
-    def _draw(self, size: QSize) -> None:
+    def _draw(self, size: QSize) -> QImage:
+        """Draw the scene into the current framebuffer of ``size`` and read it back."""
         hand, markers = self._hand, self._markers
         assert hand is not None and markers is not None
         version = self._scene_version
@@ -414,23 +472,15 @@ class HandGLView(QWidget):
             markers.upload(marker_batch(self.scene))
             self._uploaded["markers"] = version
         width, height = size.width(), size.height()
-        GL.glClearColor(*BACKGROUND)
         GL.glClear(GL.GL_COLOR_BUFFER_BIT | GL.GL_DEPTH_BUFFER_BIT)
         GL.glViewport(0, 0, width, height)
         GL.glMatrixMode(GL.GL_PROJECTION)
-        GL.glLoadMatrixd(self.camera.projection(width / max(height, 1)).T.ravel().tolist())
+        projection = FLIP_Y @ self.camera.projection(width / max(height, 1))
+        GL.glLoadMatrixd(np.ascontiguousarray(projection.T).data)
         GL.glMatrixMode(GL.GL_MODELVIEW)
-        GL.glLoadIdentity()
-        GL.glLightfv(GL.GL_LIGHT0, GL.GL_POSITION, (0.3, 0.5, 1.0, 0.0))  # eye space: a headlight
-        GL.glLightfv(GL.GL_LIGHT0, GL.GL_DIFFUSE, (0.85, 0.85, 0.85, 1.0))
-        GL.glLightfv(GL.GL_LIGHT0, GL.GL_AMBIENT, (0.25, 0.25, 0.25, 1.0))
-        GL.glLoadMatrixd(self.camera.ref2view().T.ravel().tolist())
+        GL.glLoadMatrixd(np.ascontiguousarray(self.camera.ref2view().T).data)
         GL.glEnable(GL.GL_DEPTH_TEST)
         GL.glEnable(GL.GL_LIGHTING)
-        GL.glEnable(GL.GL_LIGHT0)
-        GL.glEnable(GL.GL_NORMALIZE)  # placed normals are not unit length
-        GL.glEnable(GL.GL_COLOR_MATERIAL)
-        GL.glColorMaterial(GL.GL_FRONT_AND_BACK, GL.GL_AMBIENT_AND_DIFFUSE)
         GL.glEnableClientState(GL.GL_VERTEX_ARRAY)
         GL.glEnableClientState(GL.GL_NORMAL_ARRAY)
         GL.glEnableClientState(GL.GL_COLOR_ARRAY)
@@ -446,15 +496,16 @@ class HandGLView(QWidget):
         GL.glDisable(GL.GL_DEPTH_TEST)  # the palm and the base frame's axes show through the bones
         self._draw_palm()
         if self.scene.base2ref is not None:
-            GL.glLineWidth(3.0)
             GL.glBegin(GL.GL_LINES)
             origin = self.scene.base2ref[:3, 3]
             for axis, rgb in enumerate(AXIS_RGB):
                 GL.glColor3f(*rgb)
-                GL.glVertex3d(*origin)
-                GL.glVertex3d(*(origin + AXIS_LENGTH_MM * self.scene.base2ref[:3, axis]))
+                GL.glVertex3d(*origin.tolist())
+                GL.glVertex3d(*(origin + AXIS_LENGTH_MM * self.scene.base2ref[:3, axis]).tolist())
             GL.glEnd()
-        GL.glFinish()
+        picture = _read_picture(width, height)
+        raise_gl_error(f"drawing frame set {self.scene.frame}")
+        return picture
 
     def _draw_palm(self) -> None:
         """The palm: a translucent fan over its outline, over the metacarpals that lie in it."""
@@ -467,7 +518,7 @@ class HandGLView(QWidget):
         GL.glBlendFuncSeparate(GL.GL_SRC_ALPHA, GL.GL_ONE_MINUS_SRC_ALPHA, GL.GL_ZERO, GL.GL_ONE)
         GL.glColor4f(*PALM_RGBA)
         GL.glBegin(GL.GL_TRIANGLE_FAN)
-        for point in palm:
+        for point in palm.tolist():
             GL.glVertex3d(*point)
         GL.glEnd()
         GL.glDisable(GL.GL_BLEND)

@@ -41,10 +41,12 @@ class OffscreenGL:
         if not self.surface.isValid():
             self.error = "OpenGL cannot draw here: no offscreen surface could be created"
 
-    def render(self, size: QSize, draw: Callable[[], None]) -> QImage | None:
+    def render(self, size: QSize, draw: Callable[[], QImage | None]) -> QImage | None:
         """Run ``draw()`` (GL calls) into a ``size`` framebuffer (device pixels); the picture, or None.
 
-        None (and :attr:`error` set) when the context cannot be made current.
+        The picture is what ``draw()`` returns (read back its own way), else the
+        framebuffer's (``toImage``: read and mirrored). None (and :attr:`error` set)
+        when the context cannot be made current.
         """
         if self.error is not None:
             return None
@@ -59,8 +61,9 @@ class OffscreenGL:
             if not self._fbo.bind():
                 self.error = "OpenGL cannot draw here: the offscreen framebuffer is not usable"
                 return None
-            draw()
-            image = self._fbo.toImage()
+            image = draw()
+            if image is None:
+                image = self._fbo.toImage()
             self._fbo.release()
             return image
         finally:
