@@ -10,11 +10,13 @@ filling) are drawn dashed. Long sessions are drawn downsampled to the view's wid
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import QPointF, QSize, Qt, Signal
+from PySide6.QtCore import QPointF, QRect, QRectF, QSize, Qt, Signal
 from PySide6.QtGui import QColor, QPainter, QPen
 from PySide6.QtWidgets import QGraphicsItem, QGraphicsSceneMouseEvent, QVBoxLayout, QWidget
 
@@ -56,20 +58,49 @@ def split_filled(values: np.ndarray, filled: np.ndarray | None) -> tuple[np.ndar
     return measured, np.where(reach, values, np.nan)
 
 
-class _CurrentLine(pg.InfiniteLine):
-    """The current-frame line; it tells its plot which frame set its last paint marked."""
+class _PlotView(pg.PlotWidget):
+    """A plot widget that draws the current-frame line over the scene itself.
 
-    def __init__(self, plot: TrajectoryPlot) -> None:
-        super().__init__(angle=90, movable=False, pen=pg.mkPen(CURRENT_COLOR, width=1.5))
-        self._plot = plot
+    Not a scene item: moving an item makes each plot's scene process its dirty items
+    in a queued call of its own, and each of those was a repaint and flush of the
+    window after the one that painted the frame change; the line is a foreground
+    that a frame change repaints with the rest of the window, in the same paint.
+    ``on_painted`` is called after each paint of the line.
+    """
 
-    def informViewBoundsChanged(self) -> None:
-        """Nothing: the line is added with ``ignoreBounds``, so its moves never change the auto
-        range (pyqtgraph would recompute the range of every curve on each frame change)."""
+    def __init__(self, on_painted: Callable[[], None]) -> None:
+        super().__init__()
+        self.marker: float | None = None
+        """The current frame set's time (x, seconds), or None for no line."""
+        self._on_painted = on_painted
+        self._pen = QPen(CURRENT_COLOR, 1.5)
+        self._pen.setCosmetic(True)
 
-    def paint(self, painter: QPainter, *args: object) -> None:
-        super().paint(painter, *args)
-        self._plot.painted_current = self._plot.current
+    def set_marker(self, seconds: float | None) -> None:
+        """Draw the line at ``seconds`` (None: no line); repaints its old and new columns."""
+        if seconds == self.marker:
+            return
+        for column in (self._column(self.marker), self._column(seconds)):
+            if column is not None:
+                self.viewport().update(QRect(math.floor(column) - 2, 0, 5, self.viewport().height()))
+        self.marker = seconds
+
+    def _column(self, seconds: float | None) -> float | None:
+        if seconds is None:
+            return None
+        view = self.getPlotItem().vb
+        return self.mapFromScene(view.mapViewToScene(QPointF(seconds, 0.0))).x() + 0.0
+
+    def drawForeground(self, painter: QPainter, rect: QRectF) -> None:
+        super().drawForeground(painter, rect)
+        if self.marker is not None:
+            view = self.getPlotItem().vb
+            area = view.sceneBoundingRect()  # the plot's area in scene coordinates
+            x = view.mapViewToScene(QPointF(self.marker, 0.0)).x()
+            if area.left() <= x <= area.right():
+                painter.setPen(self._pen)
+                painter.drawLine(QPointF(x, area.top()), QPointF(x, area.bottom()))
+        self._on_painted()
 
 
 class TrajectoryPlot(QWidget):
@@ -90,7 +121,7 @@ class TrajectoryPlot(QWidget):
         self.note = ""
         self.current: int | None = None
         self.painted_current: int | None = None
-        self.widget = pg.PlotWidget()
+        self.widget = _PlotView(self._marker_painted)
         self.widget.setMinimumHeight(90)
         self.item = self.widget.getPlotItem()
         self.item.setTitle(title, size="9pt", justify="left")
@@ -107,13 +138,11 @@ class TrajectoryPlot(QWidget):
         # replaying the axes' ticks and labels there cost more than the rest of the plot's paint
         for part in (self.item.getAxis("left"), self.item.getAxis("bottom"), self.legend):
             part.setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
-        self.current_line = _CurrentLine(self)
-        self.current_line.setVisible(False)
         self.crosshair_x = pg.InfiniteLine(angle=90, movable=False, pen=pg.mkPen(CROSSHAIR_COLOR, width=1))
         self.crosshair_y = pg.InfiniteLine(angle=0, movable=False, pen=pg.mkPen(CROSSHAIR_COLOR, width=1))
         self.readout = pg.TextItem(color="#303030", anchor=(0, 1))
         self.message = pg.TextItem(color="#787878", anchor=(0.5, 0.5))
-        for item in (self.current_line, self.crosshair_x, self.crosshair_y):
+        for item in (self.crosshair_x, self.crosshair_y):
             self.item.addItem(item, ignoreBounds=True)
         self.item.addItem(self.readout, ignoreBounds=True)
         self.item.addItem(self.message, ignoreBounds=True)
@@ -202,11 +231,13 @@ class TrajectoryPlot(QWidget):
         """Mark frame set ``frame``."""
         self.current = frame
         seconds = self.time_of(frame) if frame is not None else None
-        self.current_line.setVisible(seconds is not None)
-        if seconds is not None:
-            self.current_line.setValue(seconds)
-        else:
+        self.widget.set_marker(seconds)
+        if seconds is None:
             self.painted_current = frame  # nothing to mark: nothing to wait for
+
+    def _marker_painted(self) -> None:
+        if self.widget.marker is not None:
+            self.painted_current = self.current
 
     # mouse --------------------------------------------------------------------------
     def set_crosshair(self, point: QPointF | None) -> None:
