@@ -246,6 +246,8 @@ class HandGLView(QWidget):
         self._uploaded = {"hand": -1, "markers": -1}  # scene version in each buffer
         self._picture: QImage | None = None
         self._picture_key: tuple[object, ...] | None = None
+        self._ahead_key: tuple[object, ...] | None = None
+        """The key of the scene drawn ahead into the framebuffer, not read back yet."""
         self._drag: tuple[QPoint, Qt.MouseButton] | None = None
         self._view_set = False
         self._legend: tuple[tuple[int, str], QStaticText] | None = None
@@ -308,6 +310,7 @@ class HandGLView(QWidget):
                 self.reset_view(centre)
         self._scene_version += 1
         self.message_label.setText(self.gl_error or self.message)
+        self._draw_ahead()
         self.update()
 
     def set_show_markers(self, show: bool) -> None:
@@ -380,8 +383,11 @@ class HandGLView(QWidget):
         if gl is None:
             return None
         size = self._device_size()
+        ahead, self._ahead_key = self._ahead_key == key, None
         try:
-            picture = gl.render(size, lambda: self._draw(size))
+            picture = gl.read(size, lambda: self._read_back(size)) if ahead else None
+            if picture is None:
+                picture = gl.render(size, lambda: self._draw(size))
         except GLError as exc:
             self.gl_error = f"OpenGL cannot draw here: {exc}"
             self.message_label.setText(self.gl_error)
@@ -394,6 +400,25 @@ class HandGLView(QWidget):
         self._picture, self._picture_key = picture, key
         self.renders += 1
         return picture
+
+    def _draw_ahead(self) -> None:
+        """Draw the new scene now, in the frame change, and read it back when painting: the
+        software renderer rasterises on its threads while the GUI thread paints the other views."""
+        if not self.isVisible():
+            return
+        key = self._key()
+        if key in (self._picture_key, self._ahead_key):
+            return
+        gl = self._opengl()
+        if gl is None:
+            return
+        size = self._device_size()
+        try:
+            if gl.draw_ahead(size, lambda: self._draw_scene(size)):
+                self._ahead_key = key
+        except GLError as exc:
+            self.gl_error = f"OpenGL cannot draw here: {exc}"
+            self.message_label.setText(self.gl_error)
 
     def grabFramebuffer(self) -> QImage:
         """A copy of the current picture (a null image without OpenGL)."""
@@ -462,6 +487,16 @@ class HandGLView(QWidget):
 
     def _draw(self, size: QSize) -> QImage:
         """Draw the scene into the current framebuffer of ``size`` and read it back."""
+        self._draw_scene(size)
+        return self._read_back(size)
+
+    def _read_back(self, size: QSize) -> QImage:
+        picture = _read_picture(size.width(), size.height())
+        raise_gl_error(f"reading frame set {self.scene.frame}'s picture back")
+        return picture
+
+    def _draw_scene(self, size: QSize) -> None:
+        """Draw the scene into the current framebuffer of ``size``."""
         hand, markers = self._hand, self._markers
         assert hand is not None and markers is not None
         version = self._scene_version
@@ -503,9 +538,7 @@ class HandGLView(QWidget):
                 GL.glVertex3d(*origin.tolist())
                 GL.glVertex3d(*(origin + AXIS_LENGTH_MM * self.scene.base2ref[:3, axis]).tolist())
             GL.glEnd()
-        picture = _read_picture(width, height)
         raise_gl_error(f"drawing frame set {self.scene.frame}")
-        return picture
 
     def _draw_palm(self) -> None:
         """The palm: a translucent fan over its outline, over the metacarpals that lie in it."""

@@ -48,6 +48,21 @@ class OffscreenGL:
         framebuffer's (``toImage``: read and mirrored). None (and :attr:`error` set)
         when the context cannot be made current.
         """
+        return self._in_framebuffer(size, draw, read=True)
+
+    def draw_ahead(self, size: QSize, draw: Callable[[], object]) -> bool:
+        """Run ``draw()`` into the ``size`` framebuffer and let the driver work on it while the
+        caller goes on (a software renderer rasterises on threads of its own); :meth:`read`
+        later waits for it and reads it back. False without OpenGL."""
+        return self._in_framebuffer(size, draw, read=False) is not None
+
+    def read(self, size: QSize, read: Callable[[], QImage]) -> QImage | None:
+        """``read()`` (a read-back) of what :meth:`draw_ahead` drew into the ``size`` framebuffer."""
+        if self._fbo is None or self._fbo.size() != size:
+            return None
+        return self._in_framebuffer(size, read, read=True)
+
+    def _in_framebuffer(self, size: QSize, work: Callable[[], object], *, read: bool) -> QImage | None:
         if self.error is not None:
             return None
         if not self.context.makeCurrent(self.surface):
@@ -61,9 +76,12 @@ class OffscreenGL:
             if not self._fbo.bind():
                 self.error = "OpenGL cannot draw here: the offscreen framebuffer is not usable"
                 return None
-            image = draw()
-            if image is None:
-                image = self._fbo.toImage()
+            result = work()
+            if not read:
+                self.context.functions().glFlush()  # the driver starts now, not at the read-back
+                self._fbo.release()
+                return QImage()
+            image = result if isinstance(result, QImage) else self._fbo.toImage()
             self._fbo.release()
             return image
         finally:
