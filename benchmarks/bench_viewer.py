@@ -1,4 +1,4 @@
-"""Viewer redraw time per frame change on a processed 60-frame session (goal: under 50 ms).
+"""Viewer redraw time per frame change on a processed 60-frame session (goal: 95th percentile <= 30 ms).
 
 Run it under Xvfb::
 
