@@ -37,8 +37,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 
 from handle_app.core.imaging.decode import read_image
+from handle_app.core.memory import reuse_freed_memory
 from handle_app.core.pipeline.runner import ProcessingOptions, process_session
-from handle_app.core.processes import process_pool, reuse_freed_memory
+from handle_app.core.processes import process_pool
 from handle_app.core.session import ColorThresholds, Session, StereoCalibration
 from handle_app.core.stereo.parameters import PairScheme, StereoParameters
 from long_session import long_session

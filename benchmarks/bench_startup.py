@@ -8,11 +8,17 @@ session, as on a first start) and prints, from the process's launch:
 - ``imported``: the application's modules are imported;
 - ``window``: the window is built and shown;
 - ``usable``: the event loop runs with the window painted (it answers input); goal <= 2 s;
-- ``hand``: the sample session's first 3D hand is painted (viewer tab only).
+- ``hand``: the sample session's first 3D hand is painted, ``plots``: the trajectory plots
+  are made (viewer tab only; the 3D view and the plots are made once the window shows);
+- ``stall``: from ``usable`` on, the longest the event loop did not answer (beyond the
+  10 ms polling): what the work left for after the window shows costs the user.
 
 With ``--tab calibration|thresholds|recording`` it also prints ``live``: the first live
 camera images painted (the synthetic cameras' loop comes from its cache, or is rendered).
-"Cold" here is a new process with the operating system's file cache as it is; drop the
+"Cold" here is a new process with the operating system's file cache as it is, and the
+package's bytecode compiled (as ``pip install`` does; the benchmark compiles it first, since
+``PYTHONDONTWRITEBYTECODE`` would otherwise make every run compile every module anew,
+about 0.3 s that no installed start pays: ``--no-compile`` measures that case); drop the
 cache first (``sync; echo 3 > /proc/sys/vm/drop_caches``, as root, on an idle machine) for
 a start after a reboot.
 """
@@ -36,22 +42,38 @@ def mark(name):
     marks.setdefault(name, time.time() - launched)
 from handle_app.gui.app import application, build_window
 from handle_app.gui.placeholders import TabName
-from PySide6.QtCore import QTimer
+from PySide6.QtCore import QEvent, QObject, QTimer
 mark("imported")
 app = application()
 window = build_window(tab=TabName(tab))
+class Painted(QObject):
+    seen = False
+    def eventFilter(self, watched, event):
+        if event.type() == QEvent.Type.Paint:
+            Painted.seen = True
+        return False
+painted = Painted()
+window.installEventFilter(painted)
 window.show()
 mark("window")
-page = window.pages[TabName(tab)]
+page = window.page(TabName(tab))
 deadline = time.time() + 120
+last = [0.0]
 def poll():
-    mark("usable")
+    now = time.time()
+    if Painted.seen:
+        mark("usable")
+    if "usable" in marks and last[0]:
+        marks["stall"] = max(marks.get("stall", 0.0), now - last[0] - 0.01)
+    last[0] = now if "usable" in marks else 0.0
     gl = getattr(window.viewer, "gl_view", None)
     if tab == "viewer" and gl is not None and getattr(gl, "painted_frame", None) is not None:
         mark("hand")
+    if tab == "viewer" and getattr(window.viewer, "views_built", True):
+        mark("plots")
     if tab != "viewer" and getattr(page, "live", False):
         mark("live")
-    done = ("hand" in marks) if tab == "viewer" else ("live" in marks)
+    done = ("hand" in marks and "plots" in marks) if tab == "viewer" else ("live" in marks)
     if done or time.time() > deadline:
         print(json.dumps(marks)); window.close(); app.quit()
     else:
@@ -68,7 +90,17 @@ def main() -> None:
     parser.add_argument(
         "--tab", default="viewer", choices=["viewer", "calibration", "thresholds", "recording"]
     )
+    parser.add_argument(
+        "--no-compile", action="store_true", help="do not compile the package's bytecode first"
+    )
     args = parser.parse_args()
+    if not args.no_compile:
+        import compileall  # noqa: PLC0415
+        from pathlib import Path  # noqa: PLC0415
+
+        import handle_app  # noqa: PLC0415
+
+        compileall.compile_dir(Path(handle_app.__file__).parent, quiet=1)
     print(
         f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
         f"Python {platform.python_version()}, load {os.getloadavg()[0]:.2f}"

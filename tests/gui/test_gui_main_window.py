@@ -52,9 +52,9 @@ def test_four_tabs_and_placeholders(window: MainWindow) -> None:
     assert window.tabs.count() == 4
     assert [window.tabs.tabText(i) for i in range(4)][:3] == ["Calibration", "Thresholds", "Recording"]
     for name in (TabName.CALIBRATION, TabName.THRESHOLDS, TabName.RECORDING):
-        assert isinstance(window.pages[name], LiveTab)
+        assert isinstance(window.page(name), LiveTab)
     window.show_tab(TabName.VIEWER)
-    assert window.tabs.currentWidget() is window.viewer
+    assert window.current_tab() is TabName.VIEWER and window.page(TabName.VIEWER) is window.viewer
 
 
 def test_open_session_updates_status_and_recent(window: MainWindow, processed: Path, dialogs) -> None:

@@ -17,7 +17,7 @@ from PySide6.QtWidgets import QApplication
 
 import handle_app
 from handle_app.core.errors import HandleError
-from handle_app.core.processes import reuse_freed_memory
+from handle_app.core.memory import reuse_freed_memory
 from handle_app.gui.main_window import MainWindow
 from handle_app.gui.placeholders import TabName
 
@@ -32,7 +32,7 @@ def application(argv: Sequence[str] | None = None) -> QApplication:
     """The one ``QApplication`` (made if there is none yet).
 
     Making it also makes glibc reuse freed image-sized blocks
-    (:func:`~handle_app.core.processes.reuse_freed_memory`): a viewer frame change allocates
+    (:func:`~handle_app.core.memory.reuse_freed_memory`): a viewer frame change allocates
     and frees a few MB of arrays and pictures (decoded and rectified images, the 3D view's
     vertex batches and picture), a recording its frames; from fresh pages each time, their
     page faults cost more than the work (a frame set's vertex batch: 1.3 ms, 0.4 ms reused).
@@ -118,7 +118,7 @@ def run(
         window.close()
         app.quit()
 
-    page = window.pages[tab]
+    page = window.page(tab)
     deadline = time.monotonic() + LIVE_WAIT_S
 
     def when_ready() -> None:

@@ -11,8 +11,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from PySide6.QtCore import QDateTime, QSettings
-from PySide6.QtGui import QAction, QCloseEvent, QKeySequence
+from PySide6.QtCore import QDateTime, QSettings, QTimer
+from PySide6.QtGui import QAction, QCloseEvent, QKeySequence, QShowEvent
 from PySide6.QtWidgets import (
     QFileDialog,
     QLabel,
@@ -23,26 +23,28 @@ from PySide6.QtWidgets import (
     QPushButton,
     QTabWidget,
     QToolButton,
+    QVBoxLayout,
     QWidget,
 )
 
 from handle_app.core.errors import HandleError
-from handle_app.core.pipeline.runner import ProcessingSummary
 from handle_app.core.progress import EtaEstimator, format_duration
 from handle_app.core.session import CalibrationSet, Session
 from handle_app.gui import session_actions
-from handle_app.gui.calibration.calibration_tab import CalibrationTab
-from handle_app.gui.live.live_tab import LiveTab
 from handle_app.gui.placeholders import TabName
-from handle_app.gui.recording.recording_tab import RecordingTab
+from handle_app.gui.preload import ModulePreloader
 from handle_app.gui.session_actions import ExportKind
 from handle_app.gui.session_model import SessionModel
-from handle_app.gui.thresholds.thresholds_tab import ThresholdsTab
-from handle_app.gui.viewer.viewer_tab import ViewerTab
+from handle_app.gui.viewer.viewer_tab import VIEW_PRELOAD, ViewerTab
 from handle_app.gui.workers import ErrorSink, WorkContext, Worker, WorkerPool
 
 if TYPE_CHECKING:
     from handle_app.core.export import ExportReport
+    from handle_app.core.pipeline.runner import ProcessingSummary
+    from handle_app.gui.calibration.calibration_tab import CalibrationTab
+    from handle_app.gui.live.live_tab import LiveTab
+    from handle_app.gui.recording.recording_tab import RecordingTab
+    from handle_app.gui.thresholds.thresholds_tab import ThresholdsTab
     from handle_app.gui.viewer import export_dialog
 
 MESSAGE_MS = 10_000
@@ -56,6 +58,36 @@ TAB_TITLES = {
     TabName.RECORDING: "Recording",
     TabName.VIEWER: "Processing && visualisation",
 }
+PLOTS_AFTER_MS = 150
+"""The plots are made this long after the 3D view (time for it to paint first)."""
+LIVE_TAB_PRELOAD = (
+    "handle_app.core.pipeline.live_hand",
+    "handle_app.core.calibration.captured_views",
+    "handle_app.core.calibration.rig",
+    "handle_app.core.calibration.report",
+    "handle_app.core.calibration.threshold_editing",
+    "handle_app.core.capture.camera_mapping",
+    "handle_app.core.capture.replay",
+    "handle_app.core.synth.motions",
+)
+"""The core modules the live tabs use (no Qt), imported in the background once the window
+shows; each tab itself is made when it is first shown."""
+
+
+class TabSlot(QWidget):
+    """A tab's place in the tab bar; the tab itself (:attr:`page`) is put in when first needed."""
+
+    def __init__(self, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.page: QWidget | None = None
+        self._layout = QVBoxLayout(self)
+        self._layout.setContentsMargins(0, 0, 0, 0)
+
+    def put(self, page: QWidget) -> None:
+        """Show ``page`` here."""
+        self.page = page
+        self._layout.addWidget(page)
+        page.setVisible(True)
 
 
 def default_settings() -> QSettings:
@@ -75,26 +107,20 @@ class MainWindow(QMainWindow):
         self.setWindowTitle("handle-app")
         self.resize(1500, 950)
 
+        # each tab is made when first shown: a start imports and builds only the tab it shows
         self.tabs = QTabWidget()
-        self.pages: dict[TabName, QWidget] = {}
-        self.viewer = ViewerTab(self.model)
-        self.calibration = CalibrationTab(self.model, self.workers)
-        self.thresholds = ThresholdsTab(self.model, self.workers)
-        self.recording = RecordingTab(self.model, self.workers)
-        self.recording.open_requested.connect(self._open_recorded)
-        self.live_tabs: list[LiveTab] = [self.calibration, self.thresholds, self.recording]
+        self.slots: dict[TabName, TabSlot] = {}
         for name in TabName:
-            page = {
-                TabName.CALIBRATION: self.calibration,
-                TabName.THRESHOLDS: self.thresholds,
-                TabName.RECORDING: self.recording,
-                TabName.VIEWER: self.viewer,
-            }[name]
-            self.pages[name] = page
-            self.tabs.addTab(page, TAB_TITLES[name])
+            self.slots[name] = TabSlot()
+            self.tabs.addTab(self.slots[name], TAB_TITLES[name])
         self.setCentralWidget(self.tabs)
-        self.viewer.process_requested.connect(self.process_session)
-        self.viewer.export_requested.connect(self.export_results)
+        self._viewer: ViewerTab | None = None
+        self._calibration: CalibrationTab | None = None
+        self._thresholds: ThresholdsTab | None = None
+        self._recording: RecordingTab | None = None
+        self.preloader = ModulePreloader(self)
+        self._preloading = False
+        self.tabs.currentChanged.connect(lambda index: self.page(list(TabName)[index]))
 
         self.session_label = QLabel()
         self.progress = QProgressBar()
@@ -115,11 +141,11 @@ class MainWindow(QMainWindow):
         self.recording_indicator.setStyleSheet("color: #d22; font-weight: bold;")
         self.recording_indicator.setVisible(False)
         self.statusBar().addPermanentWidget(self.recording_indicator)
-        self.recording.indicator_changed.connect(self._show_recording)
         self.statusBar().addPermanentWidget(self.progress)
         self.statusBar().addPermanentWidget(self.cancel_button)
         self.statusBar().addPermanentWidget(self.log_button)
         self.cancel_button.clicked.connect(self.cancel_work)
+        self._busy = False
         self._set_busy(None)
         self._current_worker: Worker | None = None
         self.export_dialog: export_dialog.ExportDialog | None = None
@@ -220,9 +246,96 @@ class MainWindow(QMainWindow):
 
     def show_tab(self, name: TabName) -> None:
         """Bring tab ``name`` to the front."""
-        self.tabs.setCurrentWidget(self.pages[name])
+        self.tabs.setCurrentWidget(self.slots[name])
+        self.page(name)
         if name is TabName.VIEWER:
             self.viewer.setFocus()
+
+    def current_tab(self) -> TabName:
+        """The tab in front."""
+        return list(TabName)[self.tabs.currentIndex()]
+
+    # tabs, made when first needed ------------------------------------------------------------
+    def page(self, name: TabName) -> QWidget:
+        """Tab ``name`` (made now if it was not yet)."""
+        slot = self.slots[name]
+        if slot.page is None:
+            slot.put(self._make_tab(name))
+        assert slot.page is not None
+        return slot.page
+
+    def _make_tab(self, name: TabName) -> QWidget:
+        # the live tabs' modules: imported here, on their first showing (or in the background)
+        if name is TabName.VIEWER:
+            # made before the window shows: its 3D view and plots once their modules are imported
+            self._viewer = ViewerTab(self.model, views_later=not self.isVisible())
+            self._viewer.process_requested.connect(self.process_session)
+            self._viewer.export_requested.connect(self.export_results)
+            self._enable_session_actions()
+            return self._viewer
+        if name is TabName.CALIBRATION:
+            from handle_app.gui.calibration.calibration_tab import CalibrationTab  # noqa: PLC0415
+
+            self._calibration = CalibrationTab(self.model, self.workers)
+            return self._calibration
+        if name is TabName.THRESHOLDS:
+            from handle_app.gui.thresholds.thresholds_tab import ThresholdsTab  # noqa: PLC0415
+
+            self._thresholds = ThresholdsTab(self.model, self.workers)
+            return self._thresholds
+        from handle_app.gui.recording.recording_tab import RecordingTab  # noqa: PLC0415
+
+        self._recording = RecordingTab(self.model, self.workers)
+        self._recording.open_requested.connect(self._open_recorded)
+        self._recording.indicator_changed.connect(self._show_recording)
+        return self._recording
+
+    @property
+    def viewer(self) -> ViewerTab:
+        """The processing and visualisation tab."""
+        self.page(TabName.VIEWER)
+        assert self._viewer is not None
+        return self._viewer
+
+    @property
+    def calibration(self) -> CalibrationTab:
+        """The calibration tab."""
+        self.page(TabName.CALIBRATION)
+        assert self._calibration is not None
+        return self._calibration
+
+    @property
+    def thresholds(self) -> ThresholdsTab:
+        """The thresholds tab."""
+        self.page(TabName.THRESHOLDS)
+        assert self._thresholds is not None
+        return self._thresholds
+
+    @property
+    def recording(self) -> RecordingTab:
+        """The recording tab."""
+        self.page(TabName.RECORDING)
+        assert self._recording is not None
+        return self._recording
+
+    @property
+    def live_tabs(self) -> list[LiveTab]:
+        """The live tabs made so far."""
+        return [tab for tab in (self._calibration, self._thresholds, self._recording) if tab is not None]
+
+    def showEvent(self, event: QShowEvent) -> None:
+        super().showEvent(event)
+        self.page(self.current_tab())
+        if not self._preloading:  # once the window shows: the rest of it, its modules in the background
+            self._preloading = True
+            self.preloader.load(VIEW_PRELOAD, self._build_views)
+            self.preloader.load(LIVE_TAB_PRELOAD, lambda: None)
+
+    def _build_views(self) -> None:
+        # the 3D view, then the plots once it has painted (pyqtgraph's import, made on the GUI
+        # thread, holds the window for a few tenths of a second)
+        if self._viewer is not None and self._viewer.build_next_view():
+            QTimer.singleShot(PLOTS_AFTER_MS, self._build_views)
 
     # status ------------------------------------------------------------------------------
     def _on_session(self) -> None:
@@ -270,12 +383,18 @@ class MainWindow(QMainWindow):
         if title is not None:
             self.progress.setRange(0, 0)
             self.statusBar().showMessage(title)
+        self._busy = title is not None
+        self._enable_session_actions()
+
+    def _enable_session_actions(self) -> None:
+        if self._viewer is None:
+            return
         for button in (
-            self.viewer.process_button,
-            self.viewer.export_csv_button,
-            self.viewer.export_xml_button,
+            self._viewer.process_button,
+            self._viewer.export_csv_button,
+            self._viewer.export_xml_button,
         ):
-            button.setEnabled(title is None and self.model.session is not None)
+            button.setEnabled(not self._busy and self.model.session is not None)
 
     def show_message(self, text: str) -> None:
         """Show ``text`` in the status bar for a while and keep it in the message log."""
@@ -441,7 +560,7 @@ class MainWindow(QMainWindow):
         self.recording_indicator.setVisible(bool(text))
 
     def closeEvent(self, event: QCloseEvent) -> None:
-        if not self.recording.confirm_stop("quit"):
+        if self._recording is not None and not self._recording.confirm_stop("quit"):
             event.ignore()
             return
         for tab in self.live_tabs:

@@ -1,8 +1,8 @@
 """The core calls the GUI's long actions run in workers: processing and export.
 
 Plain Python (no Qt): each function takes the core's callbacks and calls the core
-function directly. The export's modules are imported when an export runs (they load
-scipy and ezc3d, which the GUI does not need at start-up).
+function directly. The processing and export modules are imported when they run (the
+pipeline's stages, scipy and ezc3d: the GUI does not need them at start-up).
 """
 
 from __future__ import annotations
@@ -11,13 +11,13 @@ from enum import StrEnum
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from handle_app.core.pipeline.runner import ProcessingOptions, ProcessingSummary, process_session
 from handle_app.core.progress import ProgressCallback, StopRequested
 from handle_app.core.session import Session
 from handle_app.core.session.output_folder import result_count
 
 if TYPE_CHECKING:
     from handle_app.core.export import ExportFormat, ExportOptions, ExportReport
+    from handle_app.core.pipeline.runner import ProcessingSummary
 
 
 class ExportKind(StrEnum):
@@ -59,6 +59,8 @@ def process(
     Raises:
         HandleError: the core's error.
     """
+    from handle_app.core.pipeline.runner import ProcessingOptions, process_session  # noqa: PLC0415 (not at start-up)
+
     return process_session(
         session, ProcessingOptions(overwrite=overwrite), progress=progress, stop_requested=stop_requested
     )

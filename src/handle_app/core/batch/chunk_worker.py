@@ -18,8 +18,8 @@ import cv2
 
 from handle_app.core.errors import BatchError, HandleError
 from handle_app.core.imaging.segmentation import ImagingParameters
+from handle_app.core.memory import reuse_freed_memory
 from handle_app.core.pipeline.image_stage import FrameStage, FrameStageResult, ImageTask
-from handle_app.core.processes import reuse_freed_memory
 from handle_app.core.session.calibration_set import CalibrationSet
 from handle_app.core.stereo.parameters import StereoParameters
 

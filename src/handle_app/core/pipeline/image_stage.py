@@ -20,8 +20,8 @@ from handle_app.core.imaging.blobs import CameraDetections
 from handle_app.core.imaging.decode import decode_jpeg, read_image_bytes
 from handle_app.core.imaging.marker_sizes import MarkerSizes
 from handle_app.core.imaging.segmentation import ImagingParameters, detect_markers
+from handle_app.core.memory import reuse_freed_memory
 from handle_app.core.pipeline.timing import Stage, StageTimes
-from handle_app.core.processes import reuse_freed_memory
 from handle_app.core.session import CalibrationSet, Problem
 from handle_app.core.session.calibration_index import PAIR_CAMERAS
 from handle_app.core.session.images import check_image, parse_jpeg_header
@@ -220,7 +220,7 @@ def init_worker(
     calibration: CalibrationSet, parameters: ImagingParameters, stereo: StereoParameters | None = None
 ) -> None:
     """Worker initializer: set the stages up once, one OpenCV thread per worker, freed
-    image buffers reused (:func:`~handle_app.core.processes.reuse_freed_memory`)."""
+    image buffers reused (:func:`~handle_app.core.memory.reuse_freed_memory`)."""
     global _STAGE  # noqa: PLW0603  (per-process state of a worker)
     cv2.setNumThreads(1)
     reuse_freed_memory()

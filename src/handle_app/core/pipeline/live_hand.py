@@ -43,8 +43,9 @@ from handle_app.core.errors import HandleError
 from handle_app.core.hand.handed_reconstruction import HandedReconstructor
 from handle_app.core.imaging.decode import yuyv_to_bgr
 from handle_app.core.imaging.segmentation import DEFAULT_PARAMETERS, ImagingParameters
+from handle_app.core.memory import reuse_freed_memory
 from handle_app.core.pipeline.image_stage import FrameStage
-from handle_app.core.processes import process_context, reuse_freed_memory
+from handle_app.core.processes import process_context
 from handle_app.core.session import CalibrationSet, HandConfiguration
 
 CAMERAS = (1, 2, 3)

@@ -7,6 +7,8 @@ signals; the main window runs them in workers.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from PySide6.QtCore import Qt, Signal
 from PySide6.QtGui import QKeyEvent
 from PySide6.QtWidgets import (
@@ -25,22 +27,39 @@ from handle_app.gui.session_actions import ExportKind
 from handle_app.gui.session_model import SessionModel
 from handle_app.gui.viewer.camera_views import CameraViews, LabelMode
 from handle_app.gui.viewer.frame_slider import PAGE_STEP, FrameSlider
-from handle_app.gui.viewer.hand_gl_view import HandGLView
-from handle_app.gui.viewer.trajectory_panel import TrajectoryPanel
+
+if TYPE_CHECKING:
+    from handle_app.gui.viewer.hand_gl_view import HandGLView
+    from handle_app.gui.viewer.trajectory_panel import TrajectoryPanel
 
 MAX_FILL_GAP = 100
 """The longest gap (frame sets) the viewer offers to fill."""
+VIEW_PRELOAD = ("OpenGL.GL",)
+"""What the 3D view imports that knows no Qt (half a second of a start): it can be imported
+in the background before :meth:`ViewerTab.build_next_view` (:mod:`handle_app.gui.preload`)."""
 
 
 class ViewerTab(QWidget):
-    """Camera images and rectified pairs, the 3D hand, the trajectories, the frame slider."""
+    """Camera images and rectified pairs, the 3D hand, the trajectories, the frame slider.
+
+    With ``views_later`` the 3D view and the plots are made by :meth:`build_views` when
+    called (the main window does once the window shows, their modules imported in the
+    background); until then their places say they are loading.
+    """
+
+    gl_view: HandGLView
+    trajectories: TrajectoryPanel
 
     process_requested = Signal()
     export_requested = Signal(object)  # ExportKind
 
-    def __init__(self, model: SessionModel, parent: QWidget | None = None) -> None:
+    def __init__(
+        self, model: SessionModel, parent: QWidget | None = None, *, views_later: bool = False
+    ) -> None:
         super().__init__(parent)
         self.model = model
+        self.views_built = False
+        """The 3D view and the plots are made (:meth:`build_views`)."""
         self.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
         self.process_button = QPushButton("Process session")
         self.process_button.setToolTip("reconstruct the hand in every frame set (writes output/)")
@@ -85,19 +104,20 @@ class ViewerTab(QWidget):
         tools.addWidget(self.frame_status, 1)
 
         self.camera_views = CameraViews(model)
-        self.gl_view = HandGLView(model)
-        self.trajectories = TrajectoryPanel(model)
         self.slider = FrameSlider(model)
-        top = QSplitter(Qt.Orientation.Horizontal)
-        top.addWidget(self.camera_views)
-        top.addWidget(self.gl_view)
-        top.setStretchFactor(0, 3)
-        top.setStretchFactor(1, 2)
+        self._top = QSplitter(Qt.Orientation.Horizontal)
+        self._top.addWidget(self.camera_views)
         main = QSplitter(Qt.Orientation.Vertical)
-        main.addWidget(top)
-        main.addWidget(self.trajectories)
-        main.setStretchFactor(0, 3)
-        main.setStretchFactor(1, 2)
+        main.addWidget(self._top)
+        self._main = main
+        if views_later:
+            self._top.addWidget(_loading("the 3D hand"))
+            main.addWidget(_loading("the trajectories"))
+        else:
+            self.build_views()
+        for splitter in (self._top, main):
+            splitter.setStretchFactor(0, 3)
+            splitter.setStretchFactor(1, 2)
         layout = QVBoxLayout(self)
         layout.setContentsMargins(4, 4, 4, 4)
         layout.addLayout(tools)
@@ -107,7 +127,6 @@ class ViewerTab(QWidget):
         self.process_button.clicked.connect(self.process_requested)
         self.export_csv_button.clicked.connect(lambda: self.export_requested.emit(ExportKind.CSV))
         self.export_xml_button.clicked.connect(lambda: self.export_requested.emit(ExportKind.XML))
-        self.markers_box.toggled.connect(self.gl_view.set_show_markers)
         self.labels_box.currentIndexChanged.connect(
             lambda _i: self.camera_views.set_label_mode(self.labels_box.currentData())
         )
@@ -117,12 +136,42 @@ class ViewerTab(QWidget):
         model.outputs_changed.connect(self._update_status)
         self._update_status()
 
+    def build_views(self) -> None:
+        """Make the 3D view and the trajectory plots in their places (once)."""
+        while self.build_next_view():
+            pass
+
+    def build_next_view(self) -> bool:
+        """Make the first of the 3D view and the plots not made yet; whether one is still left.
+
+        The main window makes each in a turn of its event loop of its own (the 3D view
+        once :data:`VIEW_PRELOAD` is imported; pyqtgraph's import and the three plots take
+        a few tenths of a second), so the window answers between them.
+        """
+        if self.views_built:
+            return False
+        if not hasattr(self, "gl_view"):
+            from handle_app.gui.viewer.hand_gl_view import HandGLView  # noqa: PLC0415 (PyOpenGL: after the window shows)
+
+            self.gl_view = HandGLView(self.model)
+            self.gl_view.set_show_markers(self.markers_box.isChecked())
+            self.markers_box.toggled.connect(self.gl_view.set_show_markers)
+            _place(self._top, self.gl_view)
+            return True
+        from handle_app.gui.viewer.trajectory_panel import TrajectoryPanel  # noqa: PLC0415 (pyqtgraph: the same)
+
+        self.trajectories = TrajectoryPanel(self.model)
+        _place(self._main, self.trajectories)
+        self.views_built = True
+        return False
+
     def shows(self, frame: int) -> bool:
         """Every visible part's last paint showed frame set ``frame`` in full: each image view
         its picture (or why there is none), the 3D view its scene, each plot its marker."""
         views = self.camera_views.views()
         return (
-            all(view.painted == (frame, True) for view in views)
+            self.views_built
+            and all(view.painted == (frame, True) for view in views)
             and all(view.image_frame == frame for view in views if view.image is not None)
             and self.gl_view.painted_frame == frame
             and all(plot.painted_current == frame for plot in self.trajectories.plots.values())
@@ -170,3 +219,22 @@ class ViewerTab(QWidget):
             super().keyPressEvent(event)
             return
         event.accept()
+
+
+def _place(splitter: QSplitter, view: QWidget) -> None:
+    """``view`` at ``splitter``'s second place, in place of the loading note if there is one
+    (the place keeps its size)."""
+    if splitter.count() < 2:
+        splitter.addWidget(view)
+        return
+    note = splitter.replaceWidget(1, view)
+    if note is not None:
+        note.deleteLater()
+
+
+def _loading(what: str) -> QLabel:
+    """The place of a view still being made."""
+    label = QLabel(f"loading {what}…")
+    label.setAlignment(Qt.AlignmentFlag.AlignCenter)
+    label.setStyleSheet("color: #888;")
+    return label
