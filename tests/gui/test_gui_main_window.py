@@ -57,6 +57,23 @@ def test_four_tabs_and_placeholders(window: MainWindow) -> None:
     assert window.current_tab() is TabName.VIEWER and window.page(TabName.VIEWER) is window.viewer
 
 
+def test_a_start_builds_the_shown_tab_and_the_views_after_the_window_shows(
+    window: MainWindow, processed: Path, qtbot
+) -> None:
+    """As ``build_window`` starts: the viewer made before the window shows, its 3D view and
+    plots once it shows; the live tabs only when first shown."""
+    assert window.open_session(processed)
+    window.show_tab(TabName.VIEWER)
+    assert not window.viewer.views_built and not window.viewer.shows(window.model.frames[0])
+    assert window.live_tabs == []
+    window.show()
+    qtbot.waitUntil(lambda: window.viewer.views_built, timeout=30000)
+    qtbot.waitUntil(lambda: window.viewer.shows(window.model.frames[0]), timeout=10000)
+    assert window.viewer.trajectories.plots and window.live_tabs == []
+    window.show_tab(TabName.THRESHOLDS)
+    assert window.live_tabs == [window.thresholds] and window.thresholds.isVisible()
+
+
 def test_open_session_updates_status_and_recent(window: MainWindow, processed: Path, dialogs) -> None:
     assert window.open_session(processed)
     text = window.session_label.text()
