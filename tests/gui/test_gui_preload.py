@@ -17,6 +17,6 @@ def test_modules_are_imported_then_each_step_runs_on_the_gui_thread(qtbot) -> No
         steps.append((name, "colorsys" in sys.modules, threading.current_thread() is threading.main_thread()))
 
     preloader.load(["colorsys"], lambda: step("first"))
-    preloader.load(["handle_app.no_such_module"], lambda: step("second"))  # a failed import: the step still runs
+    preloader.load(["handle_app.no_such_module"], lambda: step("second"))  # failed: the step still runs
     qtbot.waitUntil(lambda: len(steps) == 2, timeout=10000)
     assert steps == [("first", True, True), ("second", True, True)]

@@ -12,9 +12,11 @@ from itertools import chain
 from pathlib import Path
 from typing import cast
 
+import numpy as np
 from lxml import etree
 
 from handle_app.core.errors import SessionFormatError
+from handle_app.core.session import frames_cache
 from handle_app.core.session.paths import check_relative_path
 from handle_app.core.session.xmlio import (
     MAX_XML_BYTES,
@@ -205,14 +207,23 @@ def read_camera_frames(path: Path, label: str, *, named_by: str | None = None) -
     """Read a data.xml; frame indices strictly increasing, timestamps non-negative and never
     going back.
 
-    A file as the recorder writes it is read without an XML tree (:data:`_PLAIN_DOCUMENT`);
+    A file as the recorder writes it is read without an XML tree (:data:`_PLAIN_DOCUMENT`)
+    and remembered in the user's cache (:mod:`frames_cache`: the next open of the same file
+    reads its columns back);
     one of plain ``<frame>`` elements (the contract's attributes only, plain decimal
     numbers) is read in bulk, any other through the checking reader, element by element:
     a 108,000-frame file reads in a fraction of the time.
     """
+    key = frames_cache.identity(Path(path))
+    cached = frames_cache.load(Path(path), key) if key is not None else None
+    if cached is not None:
+        return _cached_frames(cached)
     data = read_regular_file(Path(path), label, limit=MAX_XML_BYTES, named_by=named_by)
     plain_document = _plain_document(data)
     if plain_document is not None:  # in order (else it is None)
+        after = frames_cache.identity(Path(path))  # the file did not change while it was read
+        if key is not None and after is not None and np.array_equal(after, key):
+            _remember(Path(path), key, plain_document)
         return plain_document
     element = parse_xml_bytes(data, label)
     if element.tag != "data":
@@ -224,6 +235,30 @@ def read_camera_frames(path: Path, label: str, *, named_by: str | None = None) -
     frames = plain if plain is not None else [_checked_record(Node(e, root.file, "frame")) for e in elements]
     _check_order(frames, root)
     return CameraFrames(camera=camera, frames=frames, extras=root.extras())
+
+
+def _remember(path: Path, key: np.ndarray, read: CameraFrames) -> None:
+    """Keep the plainly written ``read`` of ``path`` in :mod:`frames_cache`."""
+    indices = [f.index for f in read.frames]
+    files = [f.file for f in read.frames]
+    named = files == [frame_file_name(index) for index in indices]
+    sequences = [frames_cache.NO_SEQUENCE if f.sequence is None else f.sequence for f in read.frames]
+    columns = frames_cache.FrameColumns(
+        read.camera,
+        np.array(indices, dtype=np.int64),
+        None if named else files,
+        np.array([f.timestamp for f in read.frames], dtype=np.float64),
+        np.array(sequences, dtype=np.int64),
+    )
+    frames_cache.store(path, key, columns)
+
+
+def _cached_frames(columns: frames_cache.FrameColumns) -> CameraFrames:
+    indices = columns.indices.tolist()
+    files = columns.files if columns.files is not None else [frame_file_name(index) for index in indices]
+    sequences = [None if s == frames_cache.NO_SEQUENCE else s for s in columns.sequences.tolist()]
+    records = list(map(FrameRecord, indices, files, columns.timestamps.tolist(), sequences))
+    return CameraFrames(camera=columns.camera, frames=records)
 
 
 def _check_order(frames: list[FrameRecord], root: Node) -> None:

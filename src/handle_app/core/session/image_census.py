@@ -33,6 +33,7 @@ from handle_app.core.errors import ImageError, OutputTargetError
 from handle_app.core.session.frames import FrameRecord
 from handle_app.core.session.images import FolderImageReader, ImageHeader, check_image, read_image_header
 from handle_app.core.session.paths import is_inside
+from handle_app.core.session.user_cache import user_cache_dir
 from handle_app.core.session.xmlio import write_bytes_atomic
 
 FORMAT_VERSION = 1
@@ -140,8 +141,7 @@ def take_census(images: CameraImages, *, remember: bool = True) -> ImageCensus:
 
 def cache_dir() -> Path:
     """``$XDG_CACHE_HOME/handle-app/image-headers`` (``~/.cache/...`` by default)."""
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "handle-app" / "image-headers"
+    return user_cache_dir("image-headers")
 
 
 def headers_cache_file(folder: Path) -> Path:
