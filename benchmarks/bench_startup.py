@@ -56,7 +56,7 @@ painted = Painted()
 window.installEventFilter(painted)
 window.show()
 mark("window")
-page = window.page(TabName(tab))
+page = window.page(TabName(tab)) if hasattr(window, "page") else window.pages[TabName(tab)]  # or older code
 deadline = time.time() + 120
 last = [0.0]
 def poll():
