@@ -122,8 +122,10 @@ def run(
     deadline = time.monotonic() + LIVE_WAIT_S
 
     def when_ready() -> None:
-        # a live tab is shot once its first frames are painted
-        if getattr(page, "live", True) or time.monotonic() > deadline:
+        # a live tab is shot once its first frames are painted, the viewer once its 3D view
+        # and plots are made (after the window shows)
+        ready = getattr(page, "live", True) and getattr(page, "views_built", True)
+        if ready or time.monotonic() > deadline:
             QTimer.singleShot(SCREENSHOT_DELAY_MS, shoot)
         else:
             QTimer.singleShot(100, when_ready)

@@ -34,6 +34,10 @@ if TYPE_CHECKING:
 
 MAX_FILL_GAP = 100
 """The longest gap (frame sets) the viewer offers to fill."""
+SHARES = (0.44, 0.5)
+"""The share of the camera images beside the 3D view and of the images and 3D view above
+the plots, when those are made after the window shows (as the splitters lay them out when
+made at once)."""
 VIEW_PRELOAD = ("OpenGL.GL",)
 """What the 3D view imports that knows no Qt (half a second of a start): it can be imported
 in the background before :meth:`ViewerTab.build_next_view` (:mod:`handle_app.gui.preload`)."""
@@ -156,12 +160,12 @@ class ViewerTab(QWidget):
             self.gl_view = HandGLView(self.model)
             self.gl_view.set_show_markers(self.markers_box.isChecked())
             self.markers_box.toggled.connect(self.gl_view.set_show_markers)
-            _place(self._top, self.gl_view)
+            _place(self._top, self.gl_view, SHARES[0])
             return True
         from handle_app.gui.viewer.trajectory_panel import TrajectoryPanel  # noqa: PLC0415 (pyqtgraph: the same)
 
         self.trajectories = TrajectoryPanel(self.model)
-        _place(self._main, self.trajectories)
+        _place(self._main, self.trajectories, SHARES[1])
         self.views_built = True
         return False
 
@@ -221,15 +225,17 @@ class ViewerTab(QWidget):
         event.accept()
 
 
-def _place(splitter: QSplitter, view: QWidget) -> None:
+def _place(splitter: QSplitter, view: QWidget, share: float) -> None:
     """``view`` at ``splitter``'s second place, in place of the loading note if there is one
-    (the place keeps its size)."""
+    (then the first place gets ``share`` of the length)."""
     if splitter.count() < 2:
         splitter.addWidget(view)
         return
     note = splitter.replaceWidget(1, view)
     if note is not None:
         note.deleteLater()
+    total = sum(splitter.sizes())
+    splitter.setSizes([round(total * share), total - round(total * share)])
 
 
 def _loading(what: str) -> QLabel:
