@@ -38,9 +38,10 @@ SHARES = (0.44, 0.5)
 """The share of the camera images beside the 3D view and of the images and 3D view above
 the plots, when those are made after the window shows (as the splitters lay them out when
 made at once)."""
-VIEW_PRELOAD = ("OpenGL.GL",)
-"""What the 3D view imports that knows no Qt (half a second of a start): it can be imported
-in the background before :meth:`ViewerTab.build_next_view` (:mod:`handle_app.gui.preload`)."""
+VIEW_PRELOAD = ("handle_app.gui.viewer.opengl",)
+"""What the 3D view imports that knows no Qt (PyOpenGL, as the views set it up: half a second
+of a start): it can be imported in the background before :meth:`ViewerTab.build_next_view`
+(:mod:`handle_app.gui.preload`)."""
 
 
 class ViewerTab(QWidget):
