@@ -319,6 +319,11 @@ class MainWindow(QMainWindow):
         return self._recording
 
     @property
+    def pages(self) -> dict[TabName, QWidget]:
+        """Every tab, each made now if it was not yet (:meth:`page` makes one)."""
+        return {name: self.page(name) for name in TabName}
+
+    @property
     def live_tabs(self) -> list[LiveTab]:
         """The live tabs made so far."""
         return [tab for tab in (self._calibration, self._thresholds, self._recording) if tab is not None]
