@@ -17,7 +17,7 @@ from PySide6.QtWidgets import QApplication
 
 import handle_app
 from handle_app.core.errors import HandleError
-from handle_app.core.processes import reuse_freed_memory
+from handle_app.core.memory import reuse_freed_memory
 from handle_app.gui.main_window import MainWindow
 from handle_app.gui.placeholders import TabName
 
@@ -32,7 +32,7 @@ def application(argv: Sequence[str] | None = None) -> QApplication:
     """The one ``QApplication`` (made if there is none yet).
 
     Making it also makes glibc reuse freed image-sized blocks
-    (:func:`~handle_app.core.processes.reuse_freed_memory`): a viewer frame change allocates
+    (:func:`~handle_app.core.memory.reuse_freed_memory`): a viewer frame change allocates
     and frees a few MB of arrays and pictures (decoded and rectified images, the 3D view's
     vertex batches and picture), a recording its frames; from fresh pages each time, their
     page faults cost more than the work (a frame set's vertex batch: 1.3 ms, 0.4 ms reused).
@@ -118,12 +118,14 @@ def run(
         window.close()
         app.quit()
 
-    page = window.pages[tab]
+    page = window.page(tab)
     deadline = time.monotonic() + LIVE_WAIT_S
 
     def when_ready() -> None:
-        # a live tab is shot once its first frames are painted
-        if getattr(page, "live", True) or time.monotonic() > deadline:
+        # a live tab is shot once its first frames are painted, the viewer once its 3D view
+        # and plots are made (after the window shows)
+        ready = getattr(page, "live", True) and getattr(page, "views_built", True)
+        if ready or time.monotonic() > deadline:
             QTimer.singleShot(SCREENSHOT_DELAY_MS, shoot)
         else:
             QTimer.singleShot(100, when_ready)
