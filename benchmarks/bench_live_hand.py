@@ -90,11 +90,12 @@ def main() -> None:
         f"live hand: {processed} frame sets in {wall:.1f} s = {processed / wall:.1f} per s "
         f"(median of the 2 s rate {statistics.median(rates) if rates else 0:.1f}, lowest "
         f"{min(rates[4:] or rates or [0]):.1f}); latency {final.latency * 1e3:.0f} ms; "
-        f"skipped {final.skipped}; held back {final.held} times; failed {final.failed}; error {final.error}"
+        f"skipped {final.skipped}; stale {final.stale}; held back {final.held} times; failed {final.failed}; "
+        f"error {final.error}"
     )
     print(f"complete hands in the results sampled: {complete} of {results}")
     _print_report(report)
-    print(f"CPU: {cpu / wall:.2f} cores in the recording process (the live hand's worker not counted)")
+    print(f"CPU: {cpu / wall:.2f} cores in the recording process (the live hand's workers not counted)")
 
 
 def _print_report(report: RecordingReport) -> None:
@@ -145,12 +146,14 @@ def gui_benchmark(seconds: float, loop_frames: int, motion: str, *, live_hand: b
             wait(time.monotonic() + 0.1)
         renders0, shown0, started = tab.live_hand.view.renders, tab.live_hand.results_shown, time.monotonic()
         cpu0 = _cpu_seconds()
-        work: list[tuple[float, float]] = []  # the worker's (seconds, CPU seconds) per result, sampled
+        work: list[tuple[float, float]] = []  # the workers' (seconds, CPU seconds) per result, sampled
+        workers = 1
         while time.monotonic() - started < seconds:
             wait(min(time.monotonic() + 1.0, started + seconds))
             live = tab.live_hand.live
             if live is not None and (stats := live.stats()).work > 0:
                 work.append((stats.work, stats.cpu))
+                workers = live.n_workers
         wall = time.monotonic() - started
         cpu = _cpu_seconds() - cpu0
         renders = tab.live_hand.view.renders - renders0
@@ -171,8 +174,9 @@ def gui_benchmark(seconds: float, loop_frames: int, motion: str, *, live_hand: b
     if work:
         seconds_per, cpu_per = (statistics.mean(w[k] for w in work) * 1e3 for k in (0, 1))
         print(
-            f"live hand worker: {seconds_per:.1f} ms per hand, of them {cpu_per:.1f} ms CPU "
-            f"(bound: {1e3 / seconds_per:.0f} hands per s as it ran, {1e3 / cpu_per:.0f} on a free core)"
+            f"live hand workers ({workers}): {seconds_per:.1f} ms per hand, of them {cpu_per:.1f} ms CPU "
+            f"(bound: {workers * 1e3 / seconds_per:.0f} hands per s as they ran, {1e3 / cpu_per:.0f} per "
+            "free core)"
         )
     print(
         f"CPU: {cpu / wall:.2f} cores in the application's process (recording, views, 3D), "

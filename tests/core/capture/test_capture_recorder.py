@@ -198,6 +198,17 @@ def test_fewer_than_three_cameras_is_refused() -> None:
         Recorder({1: cameras[1], 2: cameras[2]})
 
 
+def test_an_open_recorder_leaves_opencv_one_thread() -> None:
+    # the encoders are threads of their own: OpenCV's pool would only spin beside them
+    before = cv2.getNumThreads()
+    cv2.setNumThreads(2)
+    try:
+        with Recorder(synthetic_cameras(SyntheticLoop.solid(2))):
+            assert cv2.getNumThreads() == 1
+    finally:
+        cv2.setNumThreads(before)
+
+
 def test_a_silent_camera_is_named_at_start(tmp_path: Path, calibration: CalibrationSet) -> None:
     cameras = synthetic_cameras(SyntheticLoop.solid(1), drops={2: DropPlan(range(100000))})
     with (

@@ -84,16 +84,47 @@ def _results_until(live: LiveHand, done: object, seconds: float = 60.0) -> list[
     return results
 
 
+class StepSource:
+    """Frame sets offered one slot after the other, the next one only once the last one's hand
+    came back (``advance``): every frame set is taken, in order, however slow the machine."""
+
+    def __init__(self, sets: list[dict[int, np.ndarray]]) -> None:
+        self.sets = sets
+        self.offered = 0
+        self.changed = threading.Condition()
+
+    def advance(self, result: LiveHandResult) -> None:
+        with self.changed:
+            self.offered = min(result.slot + 1, len(self.sets) - 1)
+            self.changed.notify_all()
+
+    def __call__(self, after: int, timeout: float) -> tuple[int, Mapping[int, Frame]] | None:
+        with self.changed:
+            if not self.changed.wait_for(lambda: self.offered > after, timeout):
+                return None
+            slot = self.offered
+        return slot, {c: Frame(data, time.time(), slot) for c, data in self.sets[slot].items()}
+
+
+@pytest.mark.parametrize("workers", [1, 2])
 def test_the_live_hand_equals_the_offline_pipeline_on_the_same_frames(
-    sample: Session, yuyv_sets: list[dict[int, np.ndarray]]
+    sample: Session, yuyv_sets: list[dict[int, np.ndarray]], workers: int
 ) -> None:
-    # slow frames: every frame set is taken, in order
-    source = ListSource(yuyv_sets, interval=0.4)
-    with LiveHand(sample.calibration, source) as live:
-        results = _results_until(live, lambda r: r and r[-1].slot == len(yuyv_sets) - 1)
+    source = StepSource(yuyv_sets)
+    results: list[LiveHandResult] = []
+
+    def arrived(result: LiveHandResult) -> None:
+        results.append(result)
+        source.advance(result)
+
+    with LiveHand(sample.calibration, source, on_result=arrived, workers=workers) as live:
+        deadline = time.monotonic() + 120
+        while len(results) < len(yuyv_sets) and time.monotonic() < deadline and not live.stats().error:
+            time.sleep(0.01)
         stats = live.stats()
     assert stats.error is None
     assert [r.slot for r in results] == list(range(len(yuyv_sets)))
+    assert stats.skipped == 0 and stats.stale == 0
     stage = FrameStage.create(sample.calibration, DEFAULT_PARAMETERS)
     hand = HandReconstructor(sample.calibration.hand_dimensions, sample.calibration.color_thresholds)
     for result, frames in zip(results, yuyv_sets, strict=True):
@@ -200,3 +231,19 @@ def test_frame_sets_of_any_size_are_taken(sample: Session, yuyv_sets: list[dict[
         results = _results_until(live, lambda r: bool(r) and r[-1].slot == 3)
         stats = live.stats()
     assert stats.error is None and results[-1].configuration.model_complete
+
+
+def test_a_hand_that_comes_after_a_newer_one_is_left_out(sample: Session) -> None:
+    # two workers: the one given the older frame set may answer last
+    arrived: list[LiveHandResult] = []
+    live = LiveHand(sample.calibration, lambda _after, _timeout: None, on_result=arrived.append)
+    config = HandReconstructor(
+        sample.calibration.hand_dimensions, sample.calibration.color_thresholds
+    ).reconstruct({}, frame=0)
+    for slot in (7, 5, 9):
+        live._take(("result", (slot, config, {1: 0, 2: 0, 3: 0}, 0.03, 0.02)), time.time(), 0.04)
+    stats = live.stats()
+    assert [r.slot for r in arrived] == [7, 9]
+    latest = live.latest()
+    assert latest is not None and latest.slot == 9
+    assert stats.processed == 3 and stats.stale == 1

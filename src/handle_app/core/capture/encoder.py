@@ -26,6 +26,18 @@ JPEG_QUALITY = 90
 _POLL = 0.25  # seconds a blocked thread waits before checking whether it should stop
 
 
+def one_opencv_thread() -> None:
+    """Turn OpenCV's own thread pool off in this process (``cv2.setNumThreads(1)``).
+
+    The encoders are threads of their own; OpenCV's pool would split each small conversion
+    across the cores again and its idle workers wait actively, on two cores a VGA YUYV-to-BGR
+    conversion cost 1.6 ms of CPU with it and 0.44 ms without (the recording alone: 0.51 ->
+    0.40 cores at 3 x 60 fps). It is a setting of the whole process: the live views' conversions
+    and everything else OpenCV does here run on the calling thread too.
+    """
+    cv2.setNumThreads(1)
+
+
 @dataclass(frozen=True, slots=True, eq=False)
 class EncodeJob:
     """A frame to encode: camera ``camera``'s frame of frame set ``index``."""

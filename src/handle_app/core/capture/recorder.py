@@ -35,6 +35,7 @@ from handle_app.core.capture.encoder import (
     EncodeJob,
     EncoderPool,
     encode_yuyv_jpeg,
+    one_opencv_thread,
 )
 from handle_app.core.capture.faults import CameraFault, FaultKind, FaultLog
 from handle_app.core.capture.matching import SlotMatcher
@@ -269,7 +270,8 @@ class Recorder:
         """Open and start every camera and its capture thread.
 
         Every camera is opened first and its granted rate checked; streaming starts
-        only when all three are right.
+        only when all three are right. OpenCV's thread pool is turned off in this process
+        (:func:`~handle_app.core.capture.encoder.one_opencv_thread`).
 
         Raises:
             CaptureError: a camera cannot be opened or started, or its driver granted
@@ -277,6 +279,7 @@ class Recorder:
         """
         if self._opened:
             return
+        one_opencv_thread()
         opened: list[_Camera] = []
         try:
             for camera in self._cameras.values():

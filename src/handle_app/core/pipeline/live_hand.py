@@ -1,16 +1,21 @@
 """The hand live from the cameras: the newest frame set through the whole pipeline, latest-wins.
 
-A worker process runs the image, stereo and hand stages
+Worker processes (:data:`WORKERS`) run the image, stereo and hand stages
 (:class:`~handle_app.core.pipeline.image_stage.FrameStage`,
-:class:`~handle_app.core.hand.handed_reconstruction.HandedReconstructor`) on one frame set at a
-time. The driver's feeder thread asks the frame-set source for a frame set newer than the
-last one sent (the recorder's :meth:`~handle_app.core.capture.recorder.Recorder.latest_frame_set`,
-which only hands out frames it keeps anyway), copies its three YUYV frames into shared
-memory and tells the worker; it sends the next frame set only once the worker has
-answered, so the frame sets that came meanwhile are skipped (latest-wins). Nothing here
-waits on the recorder or makes it wait, and the worker runs at a lower priority than the
-recording (``os.nice``), so when the machine is short of time the live hand slows down,
-never the recording. Beyond that, ``hold()`` stops the feeding while it is True: with a
+:class:`~handle_app.core.hand.handed_reconstruction.HandedReconstructor`), each on one frame set
+at a time. Each worker has a feeder thread in the driver that asks the frame-set source for a
+frame set newer than the last one sent to any worker (the recorder's
+:meth:`~handle_app.core.capture.recorder.Recorder.latest_frame_set`, which only hands out frames
+it keeps anyway), copies its three YUYV frames into the worker's shared memory and tells the
+worker; it sends that worker the next frame set only once it has answered, so the frame sets
+that came meanwhile are skipped (latest-wins). The workers take turns a share of a round trip
+apart, so their hands come evenly spaced; a hand that comes after a newer one is left out
+(``stale``), the hand never goes back in time. On two cores a worker's frame set waits for a
+core while the recording runs (its wall time far above its CPU time): a second worker works
+meanwhile, so the rate is bound by the cores left over, not by one worker's round trip.
+Nothing here waits on the recorder or makes it wait, and the workers run at a lower priority
+than the recording (``os.nice``), so when the machine is short of time the live hand slows
+down, never the recording. Beyond that, ``hold()`` stops the feeding while it is True: with a
 recorder (:meth:`LiveHand.for_recorder`) while frames wait for the JPEG encoders, so the
 encoders (and the window's drawing of the hand) get the cores back before a frame could be
 discarded.
@@ -62,9 +67,14 @@ MAX_WRITE_BACKLOG = 0.5
 """With a recorder: the share of its write queue (JPEGs waiting for the disk) filled at which the
 live hand holds."""
 WORKER_NICENESS = 10
-"""The worker's priority below the recording's."""
+"""The workers' priority below the recording's."""
+WORKERS = 2
+"""Worker processes, each on a frame set of its own (one: a worker's round trip bounds the rate)."""
 RATE_WINDOW_S = 2.0
 """Seconds of results the rate is measured over."""
+TURN_SHARE = 0.75
+"""With several workers: a worker starts a frame set no sooner than this share of a mean round
+trip, divided by the workers, after the last start (their hands come evenly spaced)."""
 
 FrameSetSource = Callable[[int, float], "tuple[int, Mapping[int, Frame]] | None"]
 """``source(after, timeout)``: the newest complete frame set on a slot after ``after`` as
@@ -104,10 +114,11 @@ class LiveHandStats:
     """The live hand's counters.
 
     Attributes:
-        running: the worker answers. processed: frame sets reconstructed.
+        running: the workers answer. processed: frame sets reconstructed.
         skipped: newer frame sets came while one was in work (latest-wins).
         failed: frame sets the worker could not reconstruct; problem: the last one's reason.
         held: times the feeder held back for the recording (``hold()``).
+        stale: hands that came after a newer one's (left out: the hand never goes back).
         rate: results per second over the last couple of seconds.
         latency: mean seconds from capture to result over the same window.
         error: why the live hand stopped, else None.
@@ -127,6 +138,7 @@ class LiveHandStats:
     held: int = 0
     work: float = 0.0
     cpu: float = 0.0
+    stale: int = 0
 
 
 @dataclass
@@ -136,8 +148,25 @@ class _Counters:
     failed: int = 0
     problem: str | None = None
     held: int = 0
+    stale: int = 0
     arrivals: deque[tuple[float, float, float, float]] = field(default_factory=deque)
     """(monotonic, latency, worker seconds, worker CPU seconds) of each result in the window."""
+    round_trips: deque[float] = field(default_factory=lambda: deque(maxlen=8))
+    """Seconds from sending a frame set to its answer, the last few (any worker)."""
+    last_sent: int = -1
+    """The newest slot sent to a worker."""
+    sent_at: float = 0.0
+    """When it was sent (monotonic)."""
+
+
+@dataclass(eq=False)
+class _Worker:
+    """One worker process, its end of the pipe, its shared memory and its feeder thread."""
+
+    process: BaseProcess
+    connection: Connection
+    memory: SharedMemory | None = None
+    thread: threading.Thread | None = None
 
 
 def _worker(connection: Connection, calibration: CalibrationSet, parameters: ImagingParameters) -> None:
@@ -199,8 +228,9 @@ class LiveHand:
         max_frame_bytes: the largest frame set taken (three YUYV frames; 1920 x 1080 by
             default); the shared memory is made as big as the frame sets that come.
         parameters: the image stage's parameters.
-        on_result: called with each result as it arrives, on the feeder thread (keep it short:
-            the next frame set is sent after it returns).
+        on_result: called with each result as it arrives, on a feeder thread (keep it short:
+            that worker's next frame set is sent after it returns).
+        workers: worker processes (:data:`WORKERS`).
     """
 
     def __init__(
@@ -212,23 +242,25 @@ class LiveHand:
         max_frame_bytes: int = 3 * 1080 * 1920 * 2,
         parameters: ImagingParameters = DEFAULT_PARAMETERS,
         on_result: Callable[[LiveHandResult], None] | None = None,
+        workers: int = WORKERS,
     ) -> None:
+        if workers < 1:
+            raise HandleError(f"the live hand needs at least one worker, not {workers}")
         self.calibration = calibration
         self.source = source
         self.hold = hold
         self.on_result = on_result
         self.parameters = parameters
         self.max_frame_bytes = max_frame_bytes
-        self._memory: SharedMemory | None = None
-        self._process: BaseProcess | None = None
-        self._connection: Connection | None = None
-        self._thread: threading.Thread | None = None
+        self.n_workers = workers
+        self._workers: list[_Worker] = []
         self._stop = threading.Event()
         self._lock = threading.Lock()
         self._latest: LiveHandResult | None = None
+        self._publishing = threading.Lock()  # one result published at a time, in slot order
         self._counters = _Counters()
         self._error: str | None = None
-        self._ready = False
+        self._ready = 0
 
     @classmethod
     def for_recorder(
@@ -239,10 +271,12 @@ class LiveHand:
         max_encode_backlog: float = MAX_ENCODE_BACKLOG,
         max_write_backlog: float = MAX_WRITE_BACKLOG,
         on_result: Callable[[LiveHandResult], None] | None = None,
+        workers: int = WORKERS,
     ) -> LiveHand:
         """The live hand of ``recorder``'s frame sets, holding while a session records and more
         than ``max_encode_backlog`` of its encode queue or ``max_write_backlog`` of its write queue
-        waits (the encoders or the disk fall behind); ``on_result`` as for :class:`LiveHand`."""
+        waits (the encoders or the disk fall behind); ``on_result`` and ``workers`` as for
+        :class:`LiveHand`."""
 
         def source(after: int, timeout: float) -> tuple[int, Mapping[int, Frame]] | None:
             return recorder.latest_frame_set(after=after, timeout=timeout)
@@ -257,51 +291,60 @@ class LiveHand:
                 )
             )
 
-        return cls(calibration, source, hold=hold, on_result=on_result)
+        return cls(calibration, source, hold=hold, on_result=on_result, workers=workers)
 
     # lifecycle ------------------------------------------------------------------------
     def start(self) -> None:
-        """Start the worker process and the feeder thread (returns at once)."""
-        if self._thread is not None:
+        """Start the worker processes and their feeder threads (returns at once)."""
+        if self._workers:
             return
         self._stop.clear()
         self._error = None
+        self._ready = 0
+        with self._lock:
+            self._counters.last_sent = -1
+            self._counters.round_trips.clear()
         context = process_context()
-        ours, theirs = context.Pipe()
-        self._connection = ours
-        self._process = context.Process(  # type: ignore[attr-defined]
-            target=_worker,
-            args=(theirs, self.calibration, self.parameters),
-            name="live-hand",
-            daemon=True,
-        )
-        self._process.start()
-        theirs.close()
-        self._thread = threading.Thread(target=self._feed, name="live-hand-feeder", daemon=True)
-        self._thread.start()
+        for number in range(self.n_workers):
+            ours, theirs = context.Pipe()
+            process = context.Process(  # type: ignore[attr-defined]
+                target=_worker,
+                args=(theirs, self.calibration, self.parameters),
+                name=f"live-hand-{number + 1}",
+                daemon=True,
+            )
+            process.start()
+            theirs.close()
+            worker = _Worker(process, ours)
+            worker.thread = threading.Thread(
+                target=self._feed, args=(worker,), name=f"live-hand-feeder-{number + 1}", daemon=True
+            )
+            self._workers.append(worker)
+        for worker in self._workers:
+            assert worker.thread is not None
+            worker.thread.start()
 
     def stop(self) -> None:
-        """Stop the feeder and the worker and free the shared memory."""
+        """Stop the feeders and the workers and free the shared memory."""
         self._stop.set()
-        if self._thread is not None:
-            self._thread.join(5.0)
-            self._thread = None
-        if self._connection is not None:
+        workers, self._workers = self._workers, []
+        for worker in workers:
+            if worker.thread is not None:
+                worker.thread.join(5.0)
+        for worker in workers:
             with contextlib.suppress(OSError, BrokenPipeError):
-                self._connection.send(None)
-            self._connection.close()
-            self._connection = None
-        if self._process is not None:
-            self._process.join(2.0)
-            if self._process.is_alive():
-                self._process.terminate()
-                self._process.join(1.0)
-            self._process = None
-        if self._memory is not None:
-            self._memory.close()
-            self._memory.unlink()
-            self._memory = None
-        self._ready = False
+                worker.connection.send(None)
+            worker.connection.close()
+        for worker in workers:
+            worker.process.join(2.0)
+            if worker.process.is_alive():
+                worker.process.terminate()
+                worker.process.join(1.0)
+            if worker.memory is not None:
+                worker.memory.close()
+                worker.memory.unlink()
+                worker.memory = None
+        self._ready = 0
 
     def __enter__(self) -> LiveHand:
         self.start()
@@ -324,7 +367,7 @@ class LiveHand:
                 counters.arrivals.popleft()
             arrivals = list(counters.arrivals)
             processed, skipped = counters.processed, counters.skipped
-            failed, problem, held = counters.failed, counters.problem, counters.held
+            failed, problem, held, stale = counters.failed, counters.problem, counters.held, counters.stale
         rate = 0.0
         if len(arrivals) >= 2:
             span = max(now - arrivals[0][0], arrivals[-1][0] - arrivals[0][0])
@@ -332,113 +375,148 @@ class LiveHand:
         latency, work, cpu = (
             (float(np.mean([a[k] for a in arrivals])) for k in (1, 2, 3)) if arrivals else (0.0, 0.0, 0.0)
         )
-        running = self._ready and self._thread is not None and self._error is None
+        running = self._ready > 0 and bool(self._workers) and self._error is None
         return LiveHandStats(
-            running, processed, skipped, rate, latency, failed, problem, self._error, held, work, cpu
+            running, processed, skipped, rate, latency, failed, problem, self._error, held, work, cpu, stale
         )
 
-    # the feeder thread -------------------------------------------------------------------------
-    def _answer(self) -> tuple[str, object] | None:
-        """The worker's next message (None when stopping or when it died, with the error set)."""
-        connection, process = self._connection, self._process
-        assert connection is not None and process is not None
+    # the feeder threads ------------------------------------------------------------------------
+    def _fail(self, message: str) -> None:
+        """The live hand cannot go on: keep the first reason and stop every feeder."""
+        if self._error is None:
+            self._error = message
+        self._stop.set()
+
+    def _answer(self, worker: _Worker, *, starting: bool = False) -> tuple[str, object] | None:
+        """The worker's next message (None when stopping or when it died, with the error set;
+        ``starting``: its first, due within :data:`START_TIMEOUT_S`)."""
         started = time.monotonic()
         while not self._stop.is_set():
             try:
-                if connection.poll(WAIT_S):
-                    kind, payload = connection.recv()
+                if worker.connection.poll(WAIT_S):
+                    kind, payload = worker.connection.recv()
                     return str(kind), payload
             except (EOFError, OSError):
                 pass
-            if not process.is_alive():
-                self._error = f"the live hand's worker process ended (exit code {process.exitcode})"
+            if not worker.process.is_alive():
+                self._fail(f"the live hand's worker process ended (exit code {worker.process.exitcode})")
                 return None
-            if not self._ready and time.monotonic() - started > START_TIMEOUT_S:
-                self._error = f"the live hand's worker did not start within {START_TIMEOUT_S:g} s"
+            if starting and time.monotonic() - started > START_TIMEOUT_S:
+                self._fail(f"the live hand's worker did not start within {START_TIMEOUT_S:g} s")
                 return None
         return None
 
-    def _feed(self) -> None:
-        answer = self._answer()
+    def _claim(self, slot: int) -> bool:
+        """Take ``slot`` for a worker unless a worker has it or a newer one; count the skipped."""
+        with self._lock:
+            counters = self._counters
+            if slot <= counters.last_sent:
+                return False
+            if counters.last_sent >= 0:
+                counters.skipped += slot - counters.last_sent - 1
+            counters.last_sent, counters.sent_at = slot, time.monotonic()
+            return True
+
+    def _turn_in(self) -> float:
+        """Seconds until this worker's turn: the workers start a frame set a share of a round trip
+        apart (0: now)."""
+        with self._lock:
+            trips = self._counters.round_trips
+            if not trips or self.n_workers == 1:
+                return 0.0
+            spacing = TURN_SHARE * sum(trips) / len(trips) / self.n_workers
+            return max(0.0, self._counters.sent_at + spacing - time.monotonic())
+
+    def _feed(self, worker: _Worker) -> None:
+        answer = self._answer(worker, starting=True)
         if answer is None:
             return
         if answer[0] == "error":
-            self._error = str(answer[1])
+            self._fail(str(answer[1]))
             return
-        self._ready = True
-        last_slot = -1
+        with self._lock:
+            self._ready += 1
         while not self._stop.is_set():
             if self.hold is not None and self.hold():
                 with self._lock:
                     self._counters.held += 1
                 self._stop.wait(HOLD_S)
                 continue
-            found = self.source(last_slot, WAIT_S)
+            if (wait := self._turn_in()) > 0:
+                self._stop.wait(min(wait, WAIT_S))
+                continue
+            found = self.source(self._counters.last_sent, WAIT_S)
             if found is None:
                 continue
             slot, frames = found
-            if not self._send(slot, frames):
+            if not self._claim(slot):
+                continue  # another worker took it
+            sent = time.monotonic()
+            if not self._send(worker, slot, frames):
                 return
-            skipped = slot - last_slot - 1 if last_slot >= 0 else 0
-            last_slot = slot
-            answer = self._answer()
+            answer = self._answer(worker)
             if answer is None:
                 return
-            kind, payload = answer
+            self._take(answer, frames[CAMERAS[0]].timestamp, time.monotonic() - sent)
+
+    def _take(self, answer: tuple[str, object], timestamp: float, round_trip: float) -> None:
+        """Count the worker's ``answer`` and publish its hand unless a newer one is out already."""
+        kind, payload = answer
+        if kind == "error":
             with self._lock:
-                self._counters.skipped += max(skipped, 0)
-            if kind == "error":
-                with self._lock:
-                    self._counters.failed += 1
-                    self._counters.problem = str(payload)
-                continue
-            result_slot, config, markers, seconds, cpu = cast(_Answer, payload)
-            timestamp = frames[CAMERAS[0]].timestamp
-            result = LiveHandResult(
-                result_slot,
-                timestamp,
-                config,
-                dict(markers),
-                float(seconds),
-                time.time() - timestamp,
-                float(cpu),
-            )
-            self._latest = result
+                self._counters.failed += 1
+                self._counters.problem = str(payload)
+            return
+        result_slot, config, markers, seconds, cpu = cast(_Answer, payload)
+        result = LiveHandResult(
+            result_slot,
+            timestamp,
+            config,
+            dict(markers),
+            float(seconds),
+            time.time() - timestamp,
+            float(cpu),
+        )
+        with self._publishing:
             with self._lock:
-                self._counters.processed += 1
-                self._counters.arrivals.append(
+                counters = self._counters
+                counters.round_trips.append(round_trip)
+                counters.processed += 1
+                if self._latest is not None and self._latest.slot > result.slot:
+                    counters.stale += 1
+                    return
+                self._latest = result
+                counters.arrivals.append(
                     (time.monotonic(), result.latency, result.seconds, result.cpu_seconds)
                 )
             if self.on_result is not None:
                 self.on_result(result)
 
-    def _send(self, slot: int, frames: Mapping[int, Frame]) -> bool:
-        """Copy the frame set into the shared memory and tell the worker; False if it cannot be."""
-        connection = self._connection
-        assert connection is not None
+    def _send(self, worker: _Worker, slot: int, frames: Mapping[int, Frame]) -> bool:
+        """Copy the frame set into the worker's shared memory and tell it; False if it cannot be."""
         packed = [(camera, np.asarray(frames[camera].data)) for camera in CAMERAS]
         needed = sum(data.nbytes for _camera, data in packed)
         if needed > self.max_frame_bytes:
             camera, data = packed[0]
-            self._error = (
+            self._fail(
                 f"camera {camera}'s frames ({data.shape[1] // 2} x {data.shape[0]}) are bigger than the "
                 "live hand was set up for"
             )
             return False
-        memory = self._memory
+        memory = worker.memory
         if memory is None or memory.size < needed:
             if memory is not None:  # the worker has answered: it no longer reads the old one
                 memory.close()
                 memory.unlink()
-            memory = self._memory = SharedMemory(create=True, size=needed)
+            memory = worker.memory = SharedMemory(create=True, size=needed)
         shapes, offset = [], 0
         for camera, data in packed:
             np.ndarray(data.shape, np.uint8, memory.buf, offset)[...] = data
             shapes.append((camera, data.shape))
             offset += data.nbytes
         try:
-            connection.send((slot, frames[CAMERAS[0]].timestamp, shapes, memory.name))
+            worker.connection.send((slot, frames[CAMERAS[0]].timestamp, shapes, memory.name))
         except (OSError, BrokenPipeError):
-            self._error = "the live hand's worker process is gone"
+            self._fail("the live hand's worker process is gone")
             return False
         return True
