@@ -239,7 +239,7 @@ def test_a_hand_that_comes_after_a_newer_one_is_left_out(sample: Session) -> Non
     live = LiveHand(sample.calibration, lambda _after, _timeout: None, on_result=arrived.append)
     config = HandReconstructor(
         sample.calibration.hand_dimensions, sample.calibration.color_thresholds
-    ).reconstruct({}, frame=0)
+    ).reconstruct([], frame=0)
     for slot in (7, 5, 9):
         live._take(("result", (slot, config, {1: 0, 2: 0, 3: 0}, 0.03, 0.02)), time.time(), 0.04)
     stats = live.stats()
