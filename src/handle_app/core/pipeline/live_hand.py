@@ -12,7 +12,9 @@ that came meanwhile are skipped (latest-wins). The workers take turns a share of
 apart, so their hands come evenly spaced; a hand that comes after a newer one is left out
 (``stale``), the hand never goes back in time. On two cores a worker's frame set waits for a
 core while the recording runs (its wall time far above its CPU time): a second worker works
-meanwhile, so the rate is bound by the cores left over, not by one worker's round trip.
+meanwhile, so the rate is bound by the cores left over, not by one worker's round trip. Each
+worker keeps the hand stage's state (tracks, bone lengths) of the frame sets it saw; on the
+synthetic loop two alternating states put the joints within 0.15 mm of one state's.
 Nothing here waits on the recorder or makes it wait, and the workers run at a lower priority
 than the recording (``os.nice``), so when the machine is short of time the live hand slows
 down, never the recording. Beyond that, ``hold()`` stops the feeding while it is True: with a

@@ -1,8 +1,8 @@
 """The hand live from the cameras, in the viewer's 3D view (beyond the thesis: it managed ~10 fps
 offline).
 
-Wraps a core :class:`~handle_app.core.pipeline.live_hand.LiveHand` (the pipeline in a worker
-process on the newest frame set, latest-wins) and shows its newest result in a
+Wraps a core :class:`~handle_app.core.pipeline.live_hand.LiveHand` (the pipeline in worker
+processes on the newest frame sets, latest-wins) and shows its newest result in a
 :class:`~handle_app.gui.viewer.hand_gl_view.HandGLView`. The view gets a session model of its
 own that never opens a session, so only this panel feeds it. Each result is drawn as it
 arrives (the live hand's ``on_result`` wakes the GUI thread; at most one wake-up is pending):
@@ -43,7 +43,7 @@ class LiveHandPanel(QWidget):
         self.enabled = QCheckBox("Reconstruct the hand live")
         self.enabled.setChecked(True)
         self.enabled.setToolTip(
-            "The newest frame set through the whole pipeline, in a process of its own at a lower "
+            "The newest frame set through the whole pipeline, in worker processes at a lower "
             "priority than the recording: it never costs the recording a frame"
         )
         self.status = QLabel("live hand off")
@@ -80,7 +80,7 @@ class LiveHandPanel(QWidget):
         self.status.setText("live hand: starting…")
 
     def stop(self, message: str = "live hand off") -> None:
-        """Stop the worker; the view keeps nothing."""
+        """Stop the workers; the view keeps nothing."""
         live, self.live = self.live, None
         if live is not None:
             live.stop()
