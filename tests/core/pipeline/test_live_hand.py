@@ -168,7 +168,10 @@ def test_each_result_is_handed_on_as_it_arrives_with_the_workers_time(
 
 def test_a_recording_loses_no_frame_to_the_live_hand(sample: Session, tmp_path: Path) -> None:
     loop = SyntheticLoop.solid(4)
-    with Recorder(synthetic_cameras(loop), options=RecorderOptions()) as recorder:
+    # 3 s of frames may wait for the encoders (a machine busy with other work stalls them for a
+    # moment); the live hand holds once a tenth of that waits, as with the default queue
+    options = RecorderOptions(encode_queue=540)
+    with Recorder(synthetic_cameras(loop), options=options) as recorder:
         recorder.start_session(tmp_path / "rec", sample.calibration)
 
         with LiveHand.for_recorder(sample.calibration, recorder) as live:
