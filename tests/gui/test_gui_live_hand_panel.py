@@ -46,6 +46,12 @@ class _Slots:
         return newest, {c: Frame(data, time.time(), newest) for c, data in self.sets[newest].items()}
 
 
+def _published(live: LiveHand) -> int:
+    """Hands handed on so far (one that came after a newer one's is not)."""
+    stats = live.stats()
+    return stats.processed - stats.stale
+
+
 def test_each_hand_is_drawn_as_it_arrives_without_the_timer(qtbot) -> None:
     session = Session.open(SAMPLE)
     panel = LiveHandPanel()
@@ -55,7 +61,7 @@ def test_each_hand_is_drawn_as_it_arrives_without_the_timer(qtbot) -> None:
     live = LiveHand(session.calibration, _Slots(session, 6, interval=0.3))
     panel.start(live)  # nobody calls panel.refresh(): only the arrivals draw
     try:
-        qtbot.waitUntil(lambda: live.stats().processed >= 4 or live.stats().error is not None, timeout=60000)
+        qtbot.waitUntil(lambda: _published(live) >= 4 or live.stats().error is not None, timeout=60000)
         assert live.stats().error is None, live.stats()
         qtbot.waitUntil(lambda: panel.shown is live.latest(), timeout=2000)
         assert panel.results_shown >= 3
