@@ -4,7 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from handle_app.core.imaging.coverage import LINEAR_GAMMA, CoverageImage, coverage_axis
+from handle_app.core.imaging.coverage import (
+    LINEAR_GAMMA,
+    CoverageImage,
+    coverage_axis,
+    coverage_signal,
+    linear_light,
+)
 from handle_app.core.imaging.mask_mosaic import GAP_PX, RING_PX, MaskWindow, mask_mosaic
 from handle_app.core.imaging.region_table import region_table
 
@@ -31,6 +37,7 @@ def test_tiles_hold_the_foreground_and_map_back() -> None:
     assert b.canvas_x == (a.x1 - a.x0) + GAP_PX
     assert mosaic.tile_at(0) is a and mosaic.tile_at(b.canvas_x + 3) is b
     # the V channel comes along with each tile
+    assert mosaic.value is not None
     np.testing.assert_array_equal(mosaic.value[: a.y1 - a.y0, : a.x1 - a.x0], value[a.y0 : a.y1, a.x0 : a.x1])
     table = region_table(mosaic.closed, unclosed=mosaic.unclosed)
     corners = sorted(mosaic.tile_at(int(x)).to_mask(float(x), float(y)) for x, y in table.bbox[:, :2])
@@ -43,7 +50,7 @@ def test_no_foreground_gives_none() -> None:
     assert mask_mosaic([MaskWindow(0, empty, empty)], empty) is None
 
 
-def test_each_tile_brings_its_colours_coverage_signal() -> None:
+def test_each_tile_brings_its_filtered_bgr_and_colour() -> None:
     value = np.zeros((40, 50), np.uint8)
     bgr = np.zeros((40, 50, 3), np.uint8)
     bgr[..., 2] = 200  # red everywhere
@@ -55,13 +62,20 @@ def test_each_tile_brings_its_colours_coverage_signal() -> None:
     red, grey = coverage_axis([(170.0, 180.0, 100.0), (0.0, 10.0, 100.0)]), (1 / 3, 1 / 3, 1 / 3)
     coverage = CoverageImage.of(bgr, [red, grey])
     mosaic = mask_mosaic([MaskWindow(k, masks[k], masks[k]) for k in range(2)], value, coverage)
-    assert mosaic is not None and mosaic.signal is not None
+    assert mosaic is not None and mosaic.coverage is not None
+    canvas = mosaic.coverage
     red_light = (200 / 255) ** LINEAR_GAMMA
     expected = {0: red_light, 1: red_light / 3}  # red's own axis: all of it; brightness: the mean
     for tile in mosaic.tiles:
-        part = mosaic.signal[: tile.y1 - tile.y0, tile.canvas_x : tile.canvas_x + tile.x1 - tile.x0]
-        np.testing.assert_allclose(part, expected[tile.key], rtol=1e-5)
+        columns = slice(tile.canvas_x, tile.canvas_x + tile.x1 - tile.x0)
+        assert np.all(canvas.column_key[columns] == tile.key)
+        part = canvas.bgr[: tile.y1 - tile.y0, columns]
+        np.testing.assert_array_equal(part, bgr[tile.y0 : tile.y1, tile.x0 : tile.x1])
+        signal = coverage_signal(linear_light(part), canvas.axes[tile.key])
+        np.testing.assert_allclose(signal, expected[tile.key], rtol=1e-5)
     first = mosaic.tiles[0]
-    assert np.all(mosaic.signal[:, first.x1 - first.x0 : mosaic.tiles[1].canvas_x] == 0)
+    assert np.all(canvas.bgr[:, first.x1 - first.x0 : mosaic.tiles[1].canvas_x] == 0)
     without = mask_mosaic([MaskWindow(0, masks[0], masks[0])], value)
-    assert without is not None and without.signal is None
+    assert without is not None and without.coverage is None
+    no_value = mask_mosaic([MaskWindow(0, masks[0], masks[0])])
+    assert no_value is not None and no_value.value is None

@@ -8,6 +8,8 @@ import cv2
 import numpy as np
 import pytest
 
+from handle_app.core.imaging.coverage import CoverageImage, coverage_axis
+from handle_app.core.imaging.mask_mosaic import MaskWindow, mask_mosaic
 from handle_app.core.imaging.moments import PIXEL_SPREAD, region_moments
 from handle_app.core.imaging.region_table import region_table
 from handle_app.core.imaging.segmentation import _coverage_centroid
@@ -82,6 +84,33 @@ def test_table_equals_regions_measured_alone(seed: int) -> None:
             np.testing.assert_allclose(table.centroid[k] + (x, y), alone["coverage"], atol=1e-9)
             checked_coverage += 1
     assert checked_coverage >= len(table) // 2
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_a_coverage_canvas_gives_the_table_of_its_signal_bit_for_bit(seed: int) -> None:
+    """The signal computed per colour over the regions' boxes only equals the signal of each
+    mosaic tile computed whole first (the mosaic's way before): same table, every bit."""
+    rng = np.random.default_rng(100 + seed)
+    windows = []
+    for key in range(2):
+        mask, unclosed, _ = scene(2 * seed + key)
+        windows.append(MaskWindow(key, mask, unclosed))
+    bgr = rng.integers(0, 256, (*windows[0].closed.shape, 3), dtype=np.uint8)
+    axes = [coverage_axis([(25.0, 36.0, 116.0)]), coverage_axis([(169.0, 180.0, 124.0), (0.0, 1.0, 124.0)])]
+    image = CoverageImage.of(bgr, axes)
+    mosaic = mask_mosaic(windows, coverage=image)
+    assert mosaic is not None and mosaic.coverage is not None
+    signal = np.zeros(mosaic.closed.shape, dtype=np.float32)
+    for tile in mosaic.tiles:
+        part = signal[: tile.y1 - tile.y0, tile.canvas_x : tile.canvas_x + tile.x1 - tile.x0]
+        part[...] = image.signal(tile.key, tile.x0, tile.y0, tile.x1, tile.y1)
+    computed = region_table(mosaic.closed, unclosed=mosaic.unclosed, coverage=mosaic.coverage)
+    given = region_table(mosaic.closed, unclosed=mosaic.unclosed, coverage=signal)
+    assert len(computed) == len(given) > 10
+    for name in ("area", "centroid", "mu20", "mu02", "mu11", "inside", "bbox", "shared"):
+        np.testing.assert_array_equal(getattr(computed, name), getattr(given, name), err_msg=name)
+    for k in range(len(computed)):
+        np.testing.assert_array_equal(computed.region(k), given.region(k))
 
 
 def test_close_regions_are_flagged_shared() -> None:

@@ -141,8 +141,31 @@ class CoverageImage:
         """The coverage image of the (h, w, 3) uint8 filtered BGR ``bgr``."""
         return cls(cv2.copyMakeBorder(bgr, 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=0), tuple(axes))
 
+    def window(self, x0: int, y0: int, x1: int, y1: int) -> np.ndarray:
+        """(y1 - y0, x1 - x0, 3) uint8 view of the region's filtered BGR ``[y0:y1, x0:x1]`` (up
+        to one pixel beyond the region: black there)."""
+        return self.padded_bgr[y0 + 1 : y1 + 1, x0 + 1 : x1 + 1]
+
     def signal(self, key: int, x0: int, y0: int, x1: int, y1: int) -> np.ndarray:
         """(y1 - y0, x1 - x0) float32 :func:`coverage_signal` of colour ``key`` over the
         region's pixels ``[y0:y1, x0:x1]`` (up to one pixel beyond the region: 0 there)."""
-        window = self.padded_bgr[y0 + 1 : y1 + 1, x0 + 1 : x1 + 1]
-        return coverage_signal(linear_light(window), self.axes[key])
+        return coverage_signal(linear_light(self.window(x0, y0, x1, y1)), self.axes[key])
+
+
+@dataclass(frozen=True)
+class CoverageCanvas:
+    """What the coverage signals over a canvas of several colours' windows are computed from
+    (:class:`~handle_app.core.imaging.mask_mosaic.MaskMosaic`): the filtered BGR under the
+    windows, 0 between them, and each column's colour. A signal computed from it on demand,
+    over only the pixels measured, equals :meth:`CoverageImage.signal` of the window there.
+
+    Attributes:
+        bgr: (h, w, 3) uint8 filtered BGR.
+        column_key: (w,) int64, the colour index (into ``axes``) of each column's window
+            (any index where no window lies).
+        axes: each colour's :func:`coverage_axis`, by the caller's colour index.
+    """
+
+    bgr: np.ndarray
+    column_key: np.ndarray
+    axes: tuple[CoverageAxis, ...]

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from handle_app.core.imaging.coverage import CoverageImage
+from handle_app.core.imaging.coverage import CoverageCanvas, CoverageImage
 
 RING_PX = 1
 """Pixels around a mask's foreground copied with it (the coverage-weighted centroid's ring)."""
@@ -67,17 +67,19 @@ class MaskMosaic:
     """The canvas of every window with foreground.
 
     Attributes:
-        closed, unclosed, value: (H, W) uint8 canvases.
+        closed, unclosed: (H, W) uint8 canvases.
+        value: (H, W) uint8 canvas of the V channel, None where :func:`mask_mosaic` was
+            given none.
         tiles: the windows in canvas order (left to right).
-        signal: (H, W) float32 canvas of each tile's colour's coverage signal (0
-            between tiles), None where :func:`mask_mosaic` was given no coverage image.
+        coverage: the tiles' filtered BGR and colours, None where :func:`mask_mosaic` was
+            given no coverage image.
     """
 
     closed: np.ndarray
     unclosed: np.ndarray
-    value: np.ndarray
+    value: np.ndarray | None
     tiles: tuple[Tile, ...]
-    signal: np.ndarray | None = None
+    coverage: CoverageCanvas | None = None
 
     def tile_at(self, canvas_x: int) -> Tile:
         """The tile holding canvas column ``canvas_x``."""
@@ -89,16 +91,16 @@ class MaskMosaic:
 
 
 def mask_mosaic(
-    windows: list[MaskWindow], value: np.ndarray, coverage: CoverageImage | None = None
+    windows: list[MaskWindow], value: np.ndarray | None = None, coverage: CoverageImage | None = None
 ) -> MaskMosaic | None:
     """Lay out the windows' foreground parts (module doc); None when no window has any.
 
     Args:
         windows: the colours' masks, each inside the region of interest (``window.key``
             the colour's index in ``coverage.axes``).
-        value: (H, W) uint8, the V channel of the region of interest.
-        coverage: the region of interest's coverage image: each tile's coverage signal
-            comes along (None: no signal canvas).
+        value: (H, W) uint8, the V channel of the region of interest (None: no value canvas).
+        coverage: the region of interest's coverage image: each tile's filtered BGR and
+            colour come along (None: no coverage canvas).
     """
     tiles: list[Tile] = []
     placed: list[MaskWindow] = []
@@ -118,8 +120,9 @@ def mask_mosaic(
     shape = (max(t.y1 - t.y0 for t in tiles), column - GAP_PX)
     closed = np.zeros(shape, dtype=np.uint8)
     unclosed = np.zeros(shape, dtype=np.uint8)
-    canvas_value = np.zeros(shape, dtype=np.uint8)
-    signal = np.zeros(shape, dtype=np.float32) if coverage is not None else None
+    canvas_value = np.zeros(shape, dtype=np.uint8) if value is not None else None
+    bgr = np.zeros((*shape, 3), dtype=np.uint8) if coverage is not None else None
+    column_key = np.zeros(shape[1], dtype=np.int64)
     for tile, window in zip(tiles, placed, strict=True):
         local = (
             slice(tile.y0 - window.y0, tile.y1 - window.y0),
@@ -128,7 +131,10 @@ def mask_mosaic(
         target = (slice(0, tile.y1 - tile.y0), slice(tile.canvas_x, tile.canvas_x + tile.x1 - tile.x0))
         closed[target] = window.closed[local]
         unclosed[target] = window.unclosed[local]
-        canvas_value[target] = value[tile.y0 : tile.y1, tile.x0 : tile.x1]
-        if signal is not None and coverage is not None:
-            signal[target] = coverage.signal(tile.key, tile.x0, tile.y0, tile.x1, tile.y1)
-    return MaskMosaic(closed, unclosed, canvas_value, tuple(tiles), signal)
+        if canvas_value is not None and value is not None:
+            canvas_value[target] = value[tile.y0 : tile.y1, tile.x0 : tile.x1]
+        if bgr is not None and coverage is not None:
+            bgr[target] = coverage.window(tile.x0, tile.y0, tile.x1, tile.y1)
+            column_key[target[1]] = tile.key
+    canvas = None if bgr is None or coverage is None else CoverageCanvas(bgr, column_key, coverage.axes)
+    return MaskMosaic(closed, unclosed, canvas_value, tuple(tiles), canvas)

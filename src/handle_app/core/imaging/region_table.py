@@ -31,7 +31,13 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from handle_app.core.imaging.coverage import coverage_ratio, coverage_reference
+from handle_app.core.imaging.coverage import (
+    CoverageCanvas,
+    coverage_ratio,
+    coverage_reference,
+    coverage_signal,
+    linear_light,
+)
 from handle_app.core.imaging.moments import PIXEL_SPREAD
 
 _RING = np.ones((3, 3), dtype=np.uint8)
@@ -118,12 +124,40 @@ def _windows_overlap(rects: Sequence[Sequence[int]]) -> np.ndarray:
     return shared
 
 
+def _placement(widths: np.ndarray, keys: np.ndarray | None) -> tuple[np.ndarray, list[tuple[int, int, int]]]:
+    """Where each region's grown box (``widths``: (n,) int, n >= 1) starts in the canvas: side by
+    side, one empty column after each, grouped by ``keys`` ((n,) int colour indices, in the order
+    of their first region; None: one group, in region order).
+
+    Returns:
+        (n,) int64 canvas columns, and per group (key, first column, end column); the last
+        group's end is the canvas's width.
+    """
+    order = np.argsort(keys, kind="stable") if keys is not None else np.arange(len(widths))
+    sorted_widths = widths[order]
+    ends = np.cumsum(sorted_widths + 1) - 1  # one past each box
+    starts = ends - sorted_widths
+    canvas_x = np.empty_like(starts)
+    canvas_x[order] = starts
+    if keys is None:
+        return canvas_x, [(0, 0, int(ends[-1]))]
+    sorted_keys = keys[order].tolist()
+    starts_list, ends_list = starts.tolist(), ends.tolist()
+    groups: list[tuple[int, int, int]] = []
+    first = 0
+    for i in range(1, len(sorted_keys) + 1):
+        if i == len(sorted_keys) or sorted_keys[i] != sorted_keys[first]:
+            groups.append((sorted_keys[first], starts_list[first], ends_list[i - 1]))
+            first = i
+    return canvas_x, groups
+
+
 def region_table(
     mask: np.ndarray,
     *,
     unclosed: np.ndarray,
     value_weights: np.ndarray | None = None,
-    coverage: np.ndarray | None = None,
+    coverage: np.ndarray | CoverageCanvas | None = None,
 ) -> RegionTable:
     """Measure every filled outer-contour region of ``mask`` at once.
 
@@ -133,9 +167,10 @@ def region_table(
         value_weights: optional (h, w) uint8: centroids become these weights' centroids
             over each region (the value-weighted centroid).
         coverage: optional (h, w) float32 coverage signal of the regions' colour
-            (:func:`~handle_app.core.imaging.coverage.coverage_signal`): centroids become
-            the coverage-weighted ones over each region and its one-pixel ring (module
-            doc). Takes precedence over ``value_weights``.
+            (:func:`~handle_app.core.imaging.coverage.coverage_signal`), or the canvas it is
+            computed from for each region's colour (then only over the regions' boxes):
+            centroids become the coverage-weighted ones over each region and its one-pixel
+            ring (module doc). Takes precedence over ``value_weights``.
     """
     contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     n = len(contours)
@@ -165,19 +200,27 @@ def region_table(
     grown_y0 = np.maximum(rects[:, 1] - 1, 0)
     grown_w = np.minimum(rects[:, 0] + rects[:, 2] + 1, width) - grown_x0
     grown_h = np.minimum(rects[:, 1] + rects[:, 3] + 1, height) - grown_y0
-    ends = np.cumsum(grown_w + 1)
-    canvas_x = ends - grown_w - 1
+    keys = coverage.column_key[rects[:, 0]] if isinstance(coverage, CoverageCanvas) else None
+    canvas_x, groups = _placement(grown_w, keys)
     shift_x, shift_y = grown_x0 - canvas_x, grown_y0
-    labels = np.zeros((int(grown_h.max()), int(ends[-1]) - 1), dtype=np.uint16)
-    signal = None if coverage is None else np.zeros(labels.shape, dtype=np.float32)
+    labels = np.zeros((int(grown_h.max()), groups[-1][2]), dtype=np.uint16)
+    signal = np.zeros(labels.shape, dtype=np.float32) if coverage is not None else None
+    bgr = np.zeros((*labels.shape, 3), dtype=np.uint8) if isinstance(coverage, CoverageCanvas) else None
     placed = zip(
         shift_x.tolist(), shift_y.tolist(), canvas_x.tolist(), grown_w.tolist(), grown_h.tolist(), strict=True
     )
     for k, (contour, (sx, sy, cx, gw, gh)) in enumerate(zip(contours, placed, strict=True)):
         # fillPoly per contour: drawContours(..., k, ...) converts the whole list on every call
         cv2.fillPoly(labels, [contour], k + 1, offset=(-sx, -sy))
-        if signal is not None and coverage is not None:
+        if bgr is not None and isinstance(coverage, CoverageCanvas):
+            bgr[:gh, cx : cx + gw] = coverage.bgr[sy : sy + gh, cx + sx : cx + sx + gw]
+        elif signal is not None and isinstance(coverage, np.ndarray):
             signal[:gh, cx : cx + gw] = coverage[sy : sy + gh, cx + sx : cx + sx + gw]
+    if bgr is not None and signal is not None and isinstance(coverage, CoverageCanvas):
+        # the signal of the pixels measured only, one colour's regions (side by side) at a time
+        linear = linear_light(bgr)
+        for key, start, end in groups:
+            signal[:, start:end] = coverage_signal(linear[:, start:end], coverage.axes[key])
     filled = np.greater(labels, 0).view(np.uint8)  # 0 or 1
     xs, ys = _points(filled)  # canvas coordinates, each region's pixels in raster order
     index = labels[ys, xs].astype(np.int64) - 1

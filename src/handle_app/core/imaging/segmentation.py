@@ -323,12 +323,12 @@ def _measured_regions(
     several touching discs, or one whose coverage ring may touch another region, is
     measured alone by :func:`_regions_in_mask`.
     """
-    mosaic = mask_mosaic(windows, value, coverage)
+    weighted = parameters.centroid is CentroidMethod.VALUE_WEIGHTED
+    mosaic = mask_mosaic(windows, value if weighted else None, coverage)
     if mosaic is None:
         return []
-    weights = mosaic.value if parameters.centroid is CentroidMethod.VALUE_WEIGHTED else None
     table = region_table(
-        mosaic.closed, unclosed=mosaic.unclosed, value_weights=weights, coverage=mosaic.signal
+        mosaic.closed, unclosed=mosaic.unclosed, value_weights=mosaic.value, coverage=mosaic.coverage
     )
     closed = parameters.closing_iterations > 0
     by_key = {w.key: w for w in windows}
