@@ -389,6 +389,17 @@ def _measured_regions(
     return regions
 
 
+def _foreground_box(mask: np.ndarray) -> tuple[int, int, int, int]:
+    """(x, y, w, h) bounding box of the (h, w) uint8 ``mask``'s nonzero pixels, (0, 0, 0, 0) where
+    it has none: ``cv2.boundingRect`` of the mask, from the points ``cv2.findNonZero`` gives (a
+    mask's own bounding rectangle scans it at about twice the cost)."""
+    points = cv2.findNonZero(mask)
+    if points is None:
+        return 0, 0, 0, 0
+    x, y, w, h = cv2.boundingRect(points)
+    return x, y, w, h
+
+
 def _segment_box(
     image: np.ndarray,
     box: Box,
@@ -415,7 +426,7 @@ def _segment_box(
     windows: list[MaskWindow] = []
     for key, matcher in enumerate(matchers):
         full = matcher.mask(planes)
-        x, y, w, h = cv2.boundingRect(full)
+        x, y, w, h = _foreground_box(full)
         if w == 0 or h == 0:
             continue
         x0, y0 = max(0, x - margin), max(0, y - margin)
