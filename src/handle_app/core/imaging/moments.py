@@ -11,9 +11,8 @@ larger to the smaller eigenvalue of the second-moment matrix: 1 for a disc,
 
 from __future__ import annotations
 
-import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
@@ -31,6 +30,10 @@ class RegionMoments:
         centroid: (x, y) pixels (eq. 2.14, 2.15; weighted where weights were given).
         mu20, mu02, mu11: central second moments of the binary region, with the pixel
             spread added (module doc), pixels^2 * pixels.
+        eccentricity: thesis eq. 2.16 of them (inf for a degenerate, line-like region),
+            computed on construction (the image stage asks for every region's; a
+            ``functools.cached_property`` takes a lock on its first use, several times the
+            cost).
     """
 
     area: float
@@ -38,11 +41,10 @@ class RegionMoments:
     mu20: float
     mu02: float
     mu11: float
+    eccentricity: float = field(init=False, repr=False, compare=False)
 
-    @functools.cached_property
-    def eccentricity(self) -> float:
-        """Thesis eq. 2.16 (inf for a degenerate, line-like region)."""
-        return eccentricity(self.mu20, self.mu02, self.mu11)
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "eccentricity", eccentricity(self.mu20, self.mu02, self.mu11))
 
     @property
     def equivalent_radius(self) -> float:

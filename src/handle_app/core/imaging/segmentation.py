@@ -120,8 +120,8 @@ MARKER_SIZE_SPREAD = 1.33
 differs from the others')."""
 
 
-@dataclass(frozen=True)
-class _Region:
+@dataclass(slots=True)
+class _Region:  # not frozen: a frozen dataclass's __init__ costs several times as much (one per region)
     color: str
     moments: RegionMoments
     solidity: float  # the mask's share of the filled region (1: no holes)
