@@ -120,8 +120,8 @@ MARKER_SIZE_SPREAD = 1.33
 differs from the others')."""
 
 
-@dataclass(frozen=True)
-class _Region:
+@dataclass(slots=True)
+class _Region:  # not frozen: a frozen dataclass's __init__ costs several times as much (one per region)
     color: str
     moments: RegionMoments
     solidity: float  # the mask's share of the filled region (1: no holes)
@@ -323,12 +323,12 @@ def _measured_regions(
     several touching discs, or one whose coverage ring may touch another region, is
     measured alone by :func:`_regions_in_mask`.
     """
-    mosaic = mask_mosaic(windows, value, coverage)
+    weighted = parameters.centroid is CentroidMethod.VALUE_WEIGHTED
+    mosaic = mask_mosaic(windows, value if weighted else None, coverage)
     if mosaic is None:
         return []
-    weights = mosaic.value if parameters.centroid is CentroidMethod.VALUE_WEIGHTED else None
     table = region_table(
-        mosaic.closed, unclosed=mosaic.unclosed, value_weights=weights, coverage=mosaic.signal
+        mosaic.closed, unclosed=mosaic.unclosed, value_weights=mosaic.value, coverage=mosaic.coverage
     )
     closed = parameters.closing_iterations > 0
     by_key = {w.key: w for w in windows}
@@ -389,6 +389,17 @@ def _measured_regions(
     return regions
 
 
+def _foreground_box(mask: np.ndarray) -> tuple[int, int, int, int]:
+    """(x, y, w, h) bounding box of the (h, w) uint8 ``mask``'s nonzero pixels, (0, 0, 0, 0) where
+    it has none: ``cv2.boundingRect`` of the mask, from the points ``cv2.findNonZero`` gives (a
+    mask's own bounding rectangle scans it at about twice the cost)."""
+    points = cv2.findNonZero(mask)
+    if points is None:
+        return 0, 0, 0, 0
+    x, y, w, h = cv2.boundingRect(points)
+    return x, y, w, h
+
+
 def _segment_box(
     image: np.ndarray,
     box: Box,
@@ -415,7 +426,7 @@ def _segment_box(
     windows: list[MaskWindow] = []
     for key, matcher in enumerate(matchers):
         full = matcher.mask(planes)
-        x, y, w, h = cv2.boundingRect(full)
+        x, y, w, h = _foreground_box(full)
         if w == 0 or h == 0:
             continue
         x0, y0 = max(0, x - margin), max(0, y - margin)
