@@ -3,6 +3,7 @@ its fallbacks, and non-durable writing."""
 
 from __future__ import annotations
 
+import pickle
 from pathlib import Path
 
 import numpy as np
@@ -21,10 +22,12 @@ from handle_app.core.session import (
     Problem,
 )
 from handle_app.core.session.output import (
+    as_read_back,
     hand_configuration_bytes,
     hand_configuration_tree,
     read_hand_configuration,
     write_hand_configuration,
+    written_configuration,
 )
 from handle_app.core.session.xmlio import xml_bytes
 from handle_app.core.synth.glove_thresholds import glove_color_thresholds
@@ -86,8 +89,34 @@ def test_same_bytes_for_edge_cases() -> None:
             joint_centres=[LabelledPoint("wrist", "ru", np.array([0.0, 0.0, 600.0]))],
         ),
     ]
+    configurations.append(  # a '%' in a text: the writer's template is a %-format
+        HandConfiguration(
+            model_complete=False,
+            frame=4,
+            timestamp=1.0e9,
+            markers=[LabelledPoint("index%s", "mcp%", np.array([1.0, 2.0, 3.0]))],
+            joint_centres=[LabelledPoint("%%", "%(name)s", np.array([4.0, 5.0, 6.0]))],
+            problems=[Problem("image%d", "100 % of %s", camera=1, file="cam_1/%06d.jpg")],
+        )
+    )
     for config in configurations:
         assert hand_configuration_bytes(config) == _tree_bytes(config)
+        written = written_configuration(config)
+        assert written.data == _tree_bytes(config)
+        # pickled: bit for bit, NaN included (== says NaN != NaN)
+        assert pickle.dumps(written.read_back) == pickle.dumps(as_read_back(config))
+
+
+def test_written_configuration_is_the_bytes_and_their_read_back(configurations, tmp_path: Path) -> None:
+    for config in configurations:
+        written = written_configuration(config)
+        assert written.data == hand_configuration_bytes(config)
+        assert written.read_back == as_read_back(config)
+        path = tmp_path / f"{config.frame:06d}.xml"
+        path.write_bytes(written.data)
+        read = read_hand_configuration(path)
+        read.problems = list(config.problems)  # texts are not numbers: kept as they are
+        assert written.read_back == read
 
 
 def test_text_lxml_refuses_is_refused_the_same(tmp_path: Path) -> None:
@@ -112,6 +141,8 @@ def test_kept_extras_are_written_through_the_tree(tmp_path: Path, configurations
     data = hand_configuration_bytes(back)
     assert data == _tree_bytes(back)
     assert b"<future_element>42</future_element>" in data and b'future_attribute="kept"' in data
+    written = written_configuration(back)
+    assert written.data == data and written.read_back == as_read_back(back)
 
 
 def test_durable_and_staged_writes_give_the_same_file(tmp_path: Path, configurations) -> None:

@@ -24,7 +24,7 @@ import os
 import tempfile
 import zipfile
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -37,7 +37,7 @@ from handle_app.core.hand.kinematics import HandKinematics, hand_kinematics
 from handle_app.core.hand.limits import JOINT_DOFS
 from handle_app.core.pipeline.outcome import FrameOutcome, outcome_of
 from handle_app.core.session import HandConfiguration, Session
-from handle_app.core.session.output import as_read_back, output_file_name
+from handle_app.core.session.output import WrittenConfiguration, output_file_name
 from handle_app.core.session.output_reader import read_output_quickly
 from handle_app.core.session.trajectories import JOINT_KEYS, SessionTrajectories
 
@@ -77,8 +77,12 @@ class FileStamp:
     @classmethod
     def of(cls, path: Path) -> FileStamp:
         """The stamp of the file at ``path``."""
-        stat = path.stat()
-        return cls(stat.st_size, stat.st_mtime_ns)
+        return cls.of_status(path.stat())
+
+    @classmethod
+    def of_status(cls, status: os.stat_result) -> FileStamp:
+        """The stamp of a file of status ``status`` (``os.stat``, ``os.fstat``)."""
+        return cls(status.st_size, status.st_mtime_ns)
 
 
 @dataclass(frozen=True, eq=False)
@@ -252,8 +256,9 @@ class ResultsIndex:
         self.model_complete[row] = config.model_complete
         self.timestamps[row] = np.nan if config.timestamp is None else config.timestamp
         self.joint_centres[row] = np.nan
-        for joint in config.joint_centres:
-            self.joint_centres[row, _JOINT_COLUMN[f"{joint.finger}.{joint.name}"]] = joint.position
+        if config.joint_centres:  # one assignment of all (a few microseconds each)
+            columns = [_JOINT_COLUMN[f"{j.finger}.{j.name}"] for j in config.joint_centres]
+            self.joint_centres[row, columns] = [j.position for j in config.joint_centres]
         angles: dict[str, float] = {}
         distances: dict[str, float] = {}
         kinematics, failed = _kinematics_of(config)
@@ -267,10 +272,13 @@ class ResultsIndex:
         assert self.markers is not None and self.base_frames is not None  # has_export_columns
         assert self.bone_axes is not None and self.kinematics_failed is not None
         self.markers[row] = np.nan
-        for marker in config.markers:
-            column = _MARKER_COLUMN.get(f"{marker.finger}.{marker.name}")
-            if column is not None:  # the glove's markers only (what the exports write)
-                self.markers[row, column] = marker.position
+        glove = [  # the glove's markers only (what the exports write)
+            (column, marker.position)
+            for marker in config.markers
+            if (column := _MARKER_COLUMN.get(f"{marker.finger}.{marker.name}")) is not None
+        ]
+        if glove:
+            self.markers[row, [c for c, _ in glove]] = [p for _, p in glove]
         self.base_frames[row] = np.nan if config.base_frame is None else config.base_frame.base2ref
         self.bone_axes[row] = np.nan if kinematics is None else bone_axes_of(kinematics)
         self.kinematics_failed[row] = failed
@@ -453,22 +461,22 @@ class ResultsIndexBuilder:
     def __len__(self) -> int:
         return self._count
 
-    def add(self, config: HandConfiguration, written: Path) -> None:
-        """The row of ``config`` (which names its frame set), just written to ``written``.
+    def add(self, written: WrittenConfiguration, status: os.stat_result) -> None:
+        """The row of the configuration ``written`` (which names its frame set), just
+        written to a file of ``status`` (its ``os.stat``).
 
-        The row holds what the file says (:func:`as_read_back`: its numbers rounded as
+        The row holds what the file says (``written.read_back``: its numbers rounded as
         written), not the unrounded values in memory, and no file is read.
         """
-        if config.frame is None:
+        read_back = written.read_back
+        if read_back.frame is None:
             raise ValueError("a configuration in the results index must name its frame set")
         if self._count == len(self._index):
             grown = ResultsIndex.empty(2 * len(self._index))
             for name in VIEW_COLUMNS + EXPORT_COLUMNS:
                 getattr(grown, name)[: self._count] = getattr(self._index, name)
             self._index = grown
-        # a row holds no unassigned points: they are left out of the read-back
-        indexed = replace(config, unassigned=[])
-        self._index.set_row(self._count, config.frame, FileStamp.of(written), as_read_back(indexed))
+        self._index.set_row(self._count, read_back.frame, FileStamp.of_status(status), read_back)
         self._count += 1
 
     def build(self) -> ResultsIndex:

@@ -42,7 +42,7 @@ from handle_app.core.pipeline.timing import RunningStats, Stage, TimingSummary
 from handle_app.core.processes import process_pool
 from handle_app.core.session import FrameSet, Problem, Session
 from handle_app.core.session.lock import session_lock
-from handle_app.core.session.output import OUTPUT_FOLDER, output_file_name, write_hand_configuration
+from handle_app.core.session.output import OUTPUT_FOLDER, output_file_name, written_configuration
 from handle_app.core.session.output_folder import (
     OLD_PREFIX,
     PARTIAL_PREFIX,
@@ -54,7 +54,7 @@ from handle_app.core.session.output_folder import (
     read_manifest,
     write_manifest,
 )
-from handle_app.core.session.xmlio import fsync_directory
+from handle_app.core.session.xmlio import fsync_directory, write_bytes_unsynced
 from handle_app.core.stereo.parameters import StereoParameters
 
 if TYPE_CHECKING:
@@ -452,9 +452,10 @@ def _run(
                 )
             config.problems[:0] = result.problems
             with times.measure(Stage.OUTPUT):
+                written = written_configuration(config)
                 # staged files are made durable together when committed (_make_durable)
-                write_hand_configuration(staging / output_file_name(result.index), config, durable=False)
-                index.add(config, staging / output_file_name(result.index))
+                status = write_bytes_unsynced(staging / output_file_name(result.index), written.data)
+                index.add(written, status)
             summary.written.append(result.index)
             for problem in config.problems:
                 summary.note(result.index, problem)

@@ -64,14 +64,27 @@ class DHFrame:
         """(4, 4) homogeneous transform from frame ``number - 1`` to frame ``number``."""
         ct, st = math.cos(self.theta), math.sin(self.theta)
         ca, sa = math.cos(self.alpha), math.sin(self.alpha)
-        return np.array(
+        a = self.a
+        return np.array(  # from a flat list: half the time of a nested one (the same numbers)
             [
-                [ct, -st * ca, st * sa, self.a * ct],
-                [st, ct * ca, -ct * sa, self.a * st],
-                [0.0, sa, ca, self.d],
-                [0.0, 0.0, 0.0, 1.0],
+                ct,
+                -st * ca,
+                st * sa,
+                a * ct,
+                st,
+                ct * ca,
+                -ct * sa,
+                a * st,
+                0.0,
+                sa,
+                ca,
+                self.d,
+                0.0,
+                0.0,
+                0.0,
+                1.0,
             ]
-        )
+        ).reshape(4, 4)
 
 
 @dataclass(frozen=True, eq=False)
@@ -366,11 +379,12 @@ def _chain_as_read(frames: list[DHFrame], written: float, read: float) -> list[D
     ]
 
 
-def as_read_back(config: HandConfiguration) -> HandConfiguration:
+def as_read_back(config: HandConfiguration, *, unassigned: bool = True) -> HandConfiguration:
     """``config``'s numbers as :func:`read_hand_configuration` gets them from the file
     :func:`write_hand_configuration` writes (six decimals of each written number), without
     writing or reading: what a reader of the results sees, for whoever keeps what was
-    written (the results index). Texts (problems) are kept as they are."""
+    written (the results index). Texts (problems) are kept as they are; without
+    ``unassigned`` the unassigned points are left out (none in the result)."""
     written = config.scale_factor
     read = float(f"{written:.6f}")
     base = config.base_frame
@@ -397,7 +411,7 @@ def as_read_back(config: HandConfiguration) -> HandConfiguration:
         wrist_chain=_chain_as_read(config.wrist_chain, written, read) if dh else [],
         chains={f: _chain_as_read(c, written, read) for f, c in config.chains.items()} if dh else {},
         markers=points(config.markers),
-        unassigned=_rows_as_read(config.unassigned, written, read),
+        unassigned=_rows_as_read(config.unassigned, written, read) if unassigned else [],
         joint_centres=points(config.joint_centres),
         problems=list(config.problems),
         has_dh_parameters=dh,
@@ -511,117 +525,169 @@ def _point_attributes(finger: str, name_attribute: str, name: str) -> str:
     return _attributes(finger=finger, **{name_attribute: name})
 
 
-def _xyz_text(indent: str, tag: str, xyz: np.ndarray, scale: float = 1.0, attributes: str = "") -> str:
-    """``<tag><x/><y/><z/></tag>`` of ``xyz * scale`` as :func:`sub_xyz` writes it, at ``indent``.
-
-    Formats ``f"{value:.6f}"`` inline: the same text as ``fmt_fixed`` of a float, a
-    function call less for each of the file's 200-odd numbers.
-    """
-    x, y, z = np.asarray(xyz, dtype=np.float64).reshape(3).tolist()
+@functools.lru_cache(maxsize=512)
+def _xyz_piece(indent: str, tag: str, attributes: str = "") -> str:
+    """``<tag><x/><y/><z/></tag>`` as :func:`sub_xyz` writes it, at ``indent``, each number
+    a ``%s`` of the document's template (:func:`_written_text`)."""
     inner = indent + "  "
     return (
-        f"{indent}<{tag}{attributes}>\n{inner}<x>{x * scale:.6f}</x>\n{inner}<y>{y * scale:.6f}</y>\n"
-        f"{inner}<z>{z * scale:.6f}</z>\n{indent}</{tag}>\n"
+        f"{indent}<{tag}{attributes.replace('%', '%%')}>\n{inner}<x>%s</x>\n{inner}<y>%s</y>\n"
+        f"{inner}<z>%s</z>\n{indent}</{tag}>\n"
     )
 
 
-def _chain_text(indent: str, tag: str, attributes: str, frames: list[DHFrame], scale: float) -> str:
-    """A DH chain element (as :func:`_write_chain` writes it) at ``indent``."""
-    if not frames:
-        return f"{indent}<{tag}{attributes}/>\n"
-    inner, leaf = indent + "  ", indent + "    "
-    parts = [f"{indent}<{tag}{attributes}>\n"]
-    for f in frames:
-        parts.append(
-            f"{inner}<frame_{f.number}>\n"
-            f"{leaf}<theta>{math.degrees(f.theta):.6f}</theta>\n"
-            f"{leaf}<d>{float(f.d) * scale:.6f}</d>\n"
-            f"{leaf}<a>{float(f.a) * scale:.6f}</a>\n"
-            f"{leaf}<alpha>{math.degrees(f.alpha):.6f}</alpha>\n"
-            f"{inner}</frame_{f.number}>\n"
-        )
-    parts.append(f"{indent}</{tag}>\n")
-    return "".join(parts)
+@functools.lru_cache(maxsize=64)
+def _dh_frame_piece(number: int) -> str:
+    """A DH frame (as :func:`_write_chain` writes it) in a chain, its four numbers ``%s``."""
+    inner, leaf = "      ", "        "
+    return (
+        f"{inner}<frame_{number}>\n{leaf}<theta>%s</theta>\n{leaf}<d>%s</d>\n{leaf}<a>%s</a>\n"
+        f"{leaf}<alpha>%s</alpha>\n{inner}</frame_{number}>\n"
+    )
 
 
 def _has_extras(config: HandConfiguration) -> bool:
-    if config.extras or config.dh_extras or config.markers_extras or config.joint_centres_extras:
+    """Some element of ``config`` keeps extras (``is NO_EXTRAS`` first: what every
+    configuration the hand stage makes has, cheaper than asking each one)."""
+    if any(
+        e is not NO_EXTRAS and e
+        for e in (config.extras, config.dh_extras, config.markers_extras, config.joint_centres_extras)
+    ):
         return True
     if config.base_frame is not None and config.base_frame.extras:
         return True
-    frames = [*config.wrist_chain, *(f for chain in config.chains.values() for f in chain)]
-    return any(f.extras for f in frames) or any(p.extras for p in (*config.markers, *config.joint_centres))
+    items: list[DHFrame | LabelledPoint] = [*config.wrist_chain]
+    for chain in config.chains.values():
+        items += chain
+    items += config.markers
+    items += config.joint_centres
+    return any(i.extras is not NO_EXTRAS and i.extras for i in items)
 
 
-def _configuration_text(config: HandConfiguration) -> str | None:
+def _flat_xyz(positions: list[np.ndarray], scale: float) -> list[float]:
+    """The (3,) ``positions`` times ``scale`` as one flat list (numpy's products: the same
+    float operation as each ``x * scale``)."""
+    if not positions:
+        return []
+    try:
+        flat = np.array(positions, dtype=np.float64).reshape(-1)
+    except ValueError:
+        flat = np.concatenate([np.asarray(p, dtype=np.float64).reshape(3) for p in positions])
+    if flat.size != 3 * len(positions):
+        flat = np.concatenate([np.asarray(p, dtype=np.float64).reshape(3) for p in positions])
+    return (flat * scale).tolist()
+
+
+@dataclass(frozen=True)
+class _WrittenText:
+    """The document after the declaration, and where its numbers are.
+
+    Attributes:
+        text: the document after the declaration.
+        numbers: every number written, as written (``%.6f``), in document order.
+        points: index into ``numbers`` of the first marker coordinate (then the
+            unassigned points', then the joint centres').
+    """
+
+    text: str
+    numbers: list[str]
+    points: int
+
+
+def _written_text(config: HandConfiguration) -> _WrittenText | None:
     """The document after the declaration, or None where only the lxml tree can write
-    it (kept extras, or text lxml refuses)."""
+    it (kept extras, or text lxml refuses).
+
+    Every number is formatted once, all in one ``%`` of a flat list (``f"{v:.6f}"``'s text),
+    and put into a template of the elements; :func:`written_configuration` reads them back.
+    """
     if _has_extras(config):
         return None
     texts = [t for p in config.problems for t in (p.stage, p.message, p.file) if t is not None]
     if not all(_XML_COMPATIBLE.fullmatch(t) for t in texts):
         return None
     scale = config.scale_factor
-    root_attributes = _attributes(
-        frame=None if config.frame is None else str(config.frame),
-        timestamp=None if config.timestamp is None else f"{config.timestamp:.6f}",
-    )
+    values: list[float] = []
+    frame = "" if config.frame is None else _attributes(frame=str(config.frame)).replace("%", "%%")
+    timestamp = ""
+    if config.timestamp is not None:
+        values.append(config.timestamp)
+        timestamp = ' timestamp="%s"'
     parts = [
-        f"<hand_configuration{root_attributes}>\n",
+        f"<hand_configuration{frame}{timestamp}>\n",
         f"  <model_complete>{'1' if config.model_complete else '0'}</model_complete>\n",
-        f"  <scale_factor>{fmt_fixed(scale)}</scale_factor>\n",
+        f"  <scale_factor>{fmt_fixed(scale).replace('%', '%%')}</scale_factor>\n",
     ]
     if config.base_frame is not None:
         base = config.base_frame
+        values += _flat_xyz([base.origin], scale)
+        values += _flat_xyz([base.x_axis, base.y_axis, base.z_axis], 1.0)
         parts += [
             "  <base_frame>\n",
-            _xyz_text("    ", "origin", base.origin, scale),
-            _xyz_text("    ", "x_axis", base.x_axis),
-            _xyz_text("    ", "y_axis", base.y_axis),
-            _xyz_text("    ", "z_axis", base.z_axis),
+            _xyz_piece("    ", "origin"),
+            _xyz_piece("    ", "x_axis"),
+            _xyz_piece("    ", "y_axis"),
+            _xyz_piece("    ", "z_axis"),
             "  </base_frame>\n",
         ]
     if config.has_dh_parameters:
-        dh = []
-        if config.wrist_chain:
-            dh.append(_chain_text("    ", "wrist", "", config.wrist_chain, scale))
-        for finger in FINGERS:
-            if finger in config.chains:
-                dh.append(
-                    _chain_text(
-                        "    ",
-                        f"finger_{finger.number}",
-                        _attributes(name=finger.value),
-                        config.chains[finger],
-                        scale,
-                    )
-                )
-        parts += ["  <dh_parameters>\n", *dh, "  </dh_parameters>\n"] if dh else ["  <dh_parameters/>\n"]
+        chains = [("wrist", "", config.wrist_chain)] if config.wrist_chain else []
+        chains += [
+            (f"finger_{f.number}", _attributes(name=f.value), config.chains[f])
+            for f in FINGERS
+            if f in config.chains
+        ]
+        if chains:
+            parts.append("  <dh_parameters>\n")
+            degrees = math.degrees
+            for tag, attributes, frames in chains:
+                escaped = attributes.replace("%", "%%")
+                if not frames:
+                    parts.append(f"    <{tag}{escaped}/>\n")
+                    continue
+                parts.append(f"    <{tag}{escaped}>\n")
+                for f in frames:
+                    parts.append(_dh_frame_piece(f.number))
+                    values += (degrees(f.theta), float(f.d) * scale, float(f.a) * scale, degrees(f.alpha))
+                parts.append(f"    </{tag}>\n")
+            parts.append("  </dh_parameters>\n")
+        else:
+            parts.append("  <dh_parameters/>\n")
+    points = len(values)
     if config.markers or config.unassigned:
         parts.append("  <markers>\n")
         parts += [
-            _xyz_text("    ", "marker", m.position, scale, _point_attributes(m.finger, "joint", m.name))
-            for m in config.markers
+            _xyz_piece("    ", "marker", _point_attributes(m.finger, "joint", m.name)) for m in config.markers
         ]
-        parts += [_xyz_text("    ", "unassigned", p, scale) for p in config.unassigned]
+        parts += [_xyz_piece("    ", "unassigned")] * len(config.unassigned)
         parts.append("  </markers>\n")
     if config.joint_centres:
         parts.append("  <joint_centers>\n")
         parts += [
-            _xyz_text("    ", "joint", j.position, scale, _point_attributes(j.finger, "name", j.name))
+            _xyz_piece("    ", "joint", _point_attributes(j.finger, "name", j.name))
             for j in config.joint_centres
         ]
         parts.append("  </joint_centers>\n")
+    values += _flat_xyz(
+        [
+            *(m.position for m in config.markers),
+            *config.unassigned,
+            *(j.position for j in config.joint_centres),
+        ],
+        scale,
+    )
+    numbers = ("%.6f\n" * len(values) % tuple(values)).split("\n")[:-1]  # each f"{v:.6f}"
+    text = "".join(parts) % tuple(numbers)
     if config.problems:
-        parts.append("  <problems>\n")
+        problems = ["  <problems>\n"]
         for p in config.problems:
             attributes = _attributes(
                 stage=p.stage, camera=None if p.camera is None else str(p.camera), file=p.file
             )
-            parts.append(f"    <problem{attributes}>{p.message.translate(_TEXT_ESCAPES)}</problem>\n")
-        parts.append("  </problems>\n")
-    parts.append("</hand_configuration>\n")
-    return "".join(parts)
+            problems.append(f"    <problem{attributes}>{p.message.translate(_TEXT_ESCAPES)}</problem>\n")
+        problems.append("  </problems>\n")
+        text += "".join(problems)
+    return _WrittenText(text + "</hand_configuration>\n", numbers, points)
 
 
 def hand_configuration_bytes(config: HandConfiguration) -> bytes:
@@ -635,10 +701,105 @@ def hand_configuration_bytes(config: HandConfiguration) -> bytes:
     """
     if config.scale_factor <= 0:
         raise SessionFormatError("output", f"scale_factor must be positive, is {config.scale_factor}")
-    text = _configuration_text(config)
-    if text is None:
+    written = _written_text(config)
+    if written is None:
         return xml_bytes(hand_configuration_tree(config))
-    return XML_DECLARATION + text.encode("utf-8")
+    return XML_DECLARATION + written.text.encode("utf-8")
+
+
+@dataclass(frozen=True, eq=False)
+class WrittenConfiguration:
+    """One output file's bytes and what a reader gets back from them.
+
+    Attributes:
+        data: :func:`hand_configuration_bytes` of the configuration.
+        read_back: :func:`as_read_back` of it (the written numbers, six decimals).
+    """
+
+    data: bytes
+    read_back: HandConfiguration
+
+
+def written_configuration(config: HandConfiguration) -> WrittenConfiguration:
+    """The bytes of ``config``'s output file and its read-back, each number formatted
+    once for both (the processing runner writes the file and keeps the read-back in the
+    results index).
+
+    Raises:
+        SessionFormatError: a scale factor that is not positive.
+    """
+    if config.scale_factor <= 0:
+        raise SessionFormatError("output", f"scale_factor must be positive, is {config.scale_factor}")
+    written = _written_text(config)
+    if written is None:
+        return WrittenConfiguration(xml_bytes(hand_configuration_tree(config)), as_read_back(config))
+    return WrittenConfiguration(XML_DECLARATION + written.text.encode("utf-8"), _read_back(config, written))
+
+
+def _read_back(config: HandConfiguration, written: _WrittenText) -> HandConfiguration:
+    """:func:`as_read_back` of ``config`` from the numbers of its ``written`` text: the
+    same operations on the same six-decimal texts (a length divided by the scale factor
+    as read, an angle in radians)."""
+    numbers = list(map(float, written.numbers))
+    read = float(f"{config.scale_factor:.6f}")
+    at = 0
+    timestamp = None
+    if config.timestamp is not None:
+        timestamp, at = numbers[0], 1
+    base = config.base_frame
+    if base is not None:
+        base = BaseFrame(
+            np.array(numbers[at : at + 3]) / read,
+            np.array(numbers[at + 3 : at + 6]),
+            np.array(numbers[at + 6 : at + 9]),
+            np.array(numbers[at + 9 : at + 12]),
+            base.extras,
+        )
+        at += 12
+
+    def chain(frames: list[DHFrame]) -> list[DHFrame]:
+        nonlocal at
+        out = []
+        radians = math.radians
+        for f in frames:
+            theta, d, a, alpha = numbers[at : at + 4]
+            out.append(DHFrame(f.number, radians(theta), d / read, a / read, radians(alpha), f.extras))
+            at += 4
+        return out
+
+    wrist_chain: list[DHFrame] = []
+    chains: dict[Finger, list[DHFrame]] = {}
+    if config.has_dh_parameters:
+        wrist_chain = chain(config.wrist_chain)
+        in_file = {f: chain(config.chains[f]) for f in FINGERS if f in config.chains}  # the file's order
+        chains = {f: in_file[f] for f in config.chains}
+    assert at == written.points  # the text's layout and this reading agree
+    rows = list(np.array(numbers[at:]).reshape(-1, 3) / read) if len(numbers) > at else []
+    markers, joints = len(config.markers), len(config.joint_centres)
+    unassigned = len(rows) - markers - joints
+    return HandConfiguration(
+        model_complete=config.model_complete,
+        frame=config.frame,
+        timestamp=timestamp,
+        scale_factor=read,
+        base_frame=base,
+        wrist_chain=wrist_chain,
+        chains=chains,
+        markers=[
+            LabelledPoint(p.finger, p.name, r, p.extras) for p, r in zip(config.markers, rows, strict=False)
+        ],
+        unassigned=rows[markers : markers + unassigned],
+        joint_centres=[
+            LabelledPoint(p.finger, p.name, r, p.extras)
+            for p, r in zip(config.joint_centres, rows[markers + unassigned :], strict=True)
+        ],
+        problems=list(config.problems),
+        has_dh_parameters=config.has_dh_parameters,
+        extras=config.extras,
+        dh_extras=config.dh_extras,
+        markers_extras=config.markers_extras,
+        joint_centres_extras=config.joint_centres_extras,
+    )
 
 
 def write_hand_configuration(path: Path, config: HandConfiguration, *, durable: bool = True) -> None:

@@ -418,6 +418,20 @@ def write_bytes_atomic(path: Path, data: bytes) -> None:
         handle.write(data)
 
 
+def write_bytes_unsynced(path: Path, data: bytes) -> os.stat_result:
+    """Write ``data`` to ``path`` as ``Path.write_bytes`` does (no fsync: for a private
+    staging folder made durable as a whole) and return the file's status as written
+    (``os.fstat`` before closing: no second look-up of the path)."""
+    handle = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | getattr(os, "O_BINARY", 0), 0o666)
+    try:
+        view = memoryview(data)
+        while view:
+            view = view[os.write(handle, view) :]
+        return os.fstat(handle)
+    finally:
+        os.close(handle)
+
+
 def write_xml_atomic(path: Path, root: etree._Element) -> None:
     """Write the XML tree ``root`` to ``path`` atomically."""
     write_bytes_atomic(path, xml_bytes(root))
