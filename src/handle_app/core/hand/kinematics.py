@@ -16,7 +16,7 @@ import numpy as np
 from handle_app.core.errors import ProcessingError
 from handle_app.core.hand.anatomy import WRIST, WRIST_JOINT, Finger
 from handle_app.core.hand.dh import FrameKind, frame_specs
-from handle_app.core.session.output import BaseFrame, DHFrame
+from handle_app.core.session.output import BaseFrame, DHFrame, dh_matrices
 
 JointName = tuple[str, str]
 """(finger name or ``wrist``, joint name): ``("index", "pip")``, ``("wrist", "ru")``."""
@@ -39,20 +39,24 @@ def frame1_to_ref(base_frame: BaseFrame | np.ndarray, wrist_chain: list[DHFrame]
     return _base2ref(base_frame) @ wrist_chain[0].matrix()
 
 
-def chain_poses(finger: Finger, frame1: np.ndarray, chain: list[DHFrame]) -> list[np.ndarray]:
-    """(4, 4) pose in the reference frame of every frame of the finger's ``chain``."""
+def chain_poses(
+    finger: Finger, frame1: np.ndarray, chain: list[DHFrame], matrices: np.ndarray | None = None
+) -> list[np.ndarray]:
+    """(4, 4) pose in the reference frame of every frame of the finger's ``chain``
+    (``matrices``: the chain's (n, 4, 4) :func:`dh_matrices` where the caller has them)."""
     specs = frame_specs(finger)
     if len(chain) > len(specs):
         raise ProcessingError(f"{finger.value}: DH chain has {len(chain)} frames, table allows {len(specs)}")
-    T = np.asarray(frame1, dtype=np.float64)
-    poses = []
     for spec, frame in zip(specs, chain, strict=False):
         if frame.number != spec.number:
             raise ProcessingError(
                 f"{finger.value}: DH chain has frame_{frame.number} where frame_{spec.number} belongs; "
                 f"a chain starts at frame_2 and its frames are consecutive"
             )
-        T = T @ frame.matrix()
+    T = np.asarray(frame1, dtype=np.float64)
+    poses = []
+    for matrix in dh_matrices(chain) if matrices is None else matrices:
+        T = T @ matrix
         poses.append(T)
     return poses
 
@@ -90,10 +94,13 @@ def hand_kinematics(
         return HandKinematics(None, {}, centres)
     frame1 = frame1_to_ref(base2ref, wrist_chain)
     all_poses: dict[Finger, list[np.ndarray]] = {}
+    matrices = dh_matrices([f for chain in chains.values() for f in chain])  # one array for all chains
+    at = 0
     for finger, chain in chains.items():
         if not chain:
             continue
-        poses = all_poses[finger] = chain_poses(finger, frame1, chain)
+        poses = all_poses[finger] = chain_poses(finger, frame1, chain, matrices[at : at + len(chain)])
+        at += len(chain)
         joints = finger.marker_joints
         for spec, pose in zip(frame_specs(finger), poses, strict=False):
             if spec.kind is FrameKind.REACH:

@@ -62,29 +62,39 @@ class DHFrame:
 
     def matrix(self) -> np.ndarray:
         """(4, 4) homogeneous transform from frame ``number - 1`` to frame ``number``."""
+        return np.array(self.elements()).reshape(4, 4)  # a flat list: half the time of a nested one
+
+    def elements(self) -> list[float]:
+        """The 16 entries of :meth:`matrix`, row by row."""
         ct, st = math.cos(self.theta), math.sin(self.theta)
         ca, sa = math.cos(self.alpha), math.sin(self.alpha)
-        a = self.a
-        return np.array(  # from a flat list: half the time of a nested one (the same numbers)
-            [
-                ct,
-                -st * ca,
-                st * sa,
-                a * ct,
-                st,
-                ct * ca,
-                -ct * sa,
-                a * st,
-                0.0,
-                sa,
-                ca,
-                self.d,
-                0.0,
-                0.0,
-                0.0,
-                1.0,
-            ]
-        ).reshape(4, 4)
+        a, d = self.a, self.d
+        return [
+            ct,
+            -st * ca,
+            st * sa,
+            a * ct,
+            st,
+            ct * ca,
+            -ct * sa,
+            a * st,
+            0.0,
+            sa,
+            ca,
+            d,
+            0.0,
+            0.0,
+            0.0,
+            1.0,
+        ]
+
+
+def dh_matrices(frames: list[DHFrame]) -> np.ndarray:
+    """(n, 4, 4) :meth:`DHFrame.matrix` of each of ``frames``, made as one array."""
+    flat: list[float] = []
+    for frame in frames:
+        flat += frame.elements()
+    return np.array(flat, dtype=np.float64).reshape(len(frames), 4, 4)
 
 
 @dataclass(frozen=True, eq=False)
