@@ -21,7 +21,13 @@ from handle_app.core.hand.anatomy import FINGERS, Finger, Handedness
 from handle_app.core.hand.fixture import hand_cue
 from handle_app.core.hand.handedness import HandednessDecision, HandednessOptions, handedness_vote
 from handle_app.core.hand.mirroring import left_hand_configuration, mirrored_points
-from handle_app.core.hand.reconstruction import STAGE, HandReconstructor, ReconstructionParameters, no_hand
+from handle_app.core.hand.reconstruction import (
+    STAGE,
+    HandReconstructor,
+    ReconstructionParameters,
+    no_hand,
+    positions_of,
+)
 from handle_app.core.imaging.blobs import MarkerKind
 from handle_app.core.session.color_thresholds import ColorThresholds
 from handle_app.core.session.hand_dimensions import HandDimensions
@@ -123,16 +129,10 @@ class HandedReconstructor:
 
 
 def _finite(points: list[MarkerPoint]) -> list[tuple[MarkerPoint, np.ndarray]]:
-    """The points whose position is three finite numbers, each with its (3,) position."""
-    out = []
-    for point in points:
-        try:
-            position = np.asarray(point.position, dtype=np.float64).reshape(-1)
-        except (TypeError, ValueError):
-            continue
-        if position.shape == (3,) and np.all(np.isfinite(position)):
-            out.append((point, position.copy()))
-    return out
+    """The points whose position is three finite numbers, each with its (3,) position
+    (a row of one array made for all: numpy calls per point cost more than the vote)."""
+    positions, finite = positions_of(points)
+    return [(point, positions[row]) for row, (point, ok) in enumerate(zip(points, finite, strict=True)) if ok]
 
 
 __all__ = ["HandedReconstructor"]

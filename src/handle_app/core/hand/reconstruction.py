@@ -168,7 +168,7 @@ class HandReconstructor:
     ) -> HandConfiguration:
         """The hand configuration of one frame set from its marker points."""
         problems: list[Problem] = []
-        positions, finite = _positions(points)
+        positions, finite = positions_of(points)
         unassigned: list[np.ndarray] = []
         wrist_rows: list[int] = []
         finger_rows: dict[Finger, list[int]] = {f: [] for f in FINGERS}
@@ -356,7 +356,7 @@ def no_hand(
     )
 
 
-def _positions(points: list[MarkerPoint]) -> tuple[np.ndarray, list[bool]]:
+def positions_of(points: list[MarkerPoint]) -> tuple[np.ndarray, list[bool]]:
     """(N, 3) positions of the points (NaN rows where not three numbers) and whether
     each is three finite numbers; one array for all, not numpy calls per point."""
     try:
@@ -385,4 +385,4 @@ def _bone_lengths(ru: np.ndarray, centres: np.ndarray) -> list[float]:
     return out
 
 
-__all__ = ["FingerResult", "HandReconstructor", "ReconstructionParameters", "no_hand"]
+__all__ = ["FingerResult", "HandReconstructor", "ReconstructionParameters", "no_hand", "positions_of"]
