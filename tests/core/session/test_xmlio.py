@@ -2,12 +2,18 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
 
 from handle_app.core.errors import SessionFormatError
-from handle_app.core.session.xmlio import atomic_output, parse_xml_bytes, write_bytes_atomic
+from handle_app.core.session.xmlio import (
+    atomic_output,
+    parse_xml_bytes,
+    write_bytes_atomic,
+    write_bytes_unsynced,
+)
 
 
 def test_recover_mode_is_off() -> None:
@@ -53,3 +59,20 @@ def test_written_files_get_ordinary_permissions(tmp_path: Path) -> None:
     umask = os.umask(0o022)
     os.umask(umask)
     assert stat.S_IMODE(path.stat().st_mode) == 0o666 & ~umask
+
+
+def test_unsynced_write_is_write_bytes_and_tells_the_file_status(tmp_path: Path) -> None:
+    data = b"<a>" + bytes(range(256)) * 300 + b"</a>"  # several pages
+    plain, unsynced = tmp_path / "plain.xml", tmp_path / "unsynced.xml"
+    plain.write_bytes(data)
+    status = write_bytes_unsynced(unsynced, data)
+    assert unsynced.read_bytes() == data
+    after = os.stat(unsynced)
+    assert (
+        (status.st_size, status.st_mtime_ns)
+        == (after.st_size, after.st_mtime_ns)
+        == (len(data), after.st_mtime_ns)
+    )
+    assert after.st_mode == os.stat(plain).st_mode  # the mode open() gives
+    write_bytes_unsynced(unsynced, b"short")  # an existing file is replaced, not appended to
+    assert unsynced.read_bytes() == b"short"
