@@ -709,12 +709,18 @@ def hand_configuration_bytes(config: HandConfiguration) -> bytes:
     Raises:
         SessionFormatError: a scale factor that is not positive.
     """
+    return _document(config)[0]
+
+
+def _document(config: HandConfiguration) -> tuple[bytes, _WrittenText | None]:
+    """The bytes of ``config``'s file, and the text they were formatted from (None: through
+    the lxml tree)."""
     if config.scale_factor <= 0:
         raise SessionFormatError("output", f"scale_factor must be positive, is {config.scale_factor}")
     written = _written_text(config)
     if written is None:
-        return xml_bytes(hand_configuration_tree(config))
-    return XML_DECLARATION + written.text.encode("utf-8")
+        return xml_bytes(hand_configuration_tree(config)), None
+    return XML_DECLARATION + written.text.encode("utf-8"), written
 
 
 @dataclass(frozen=True, eq=False)
@@ -738,12 +744,9 @@ def written_configuration(config: HandConfiguration) -> WrittenConfiguration:
     Raises:
         SessionFormatError: a scale factor that is not positive.
     """
-    if config.scale_factor <= 0:
-        raise SessionFormatError("output", f"scale_factor must be positive, is {config.scale_factor}")
-    written = _written_text(config)
-    if written is None:
-        return WrittenConfiguration(xml_bytes(hand_configuration_tree(config)), as_read_back(config))
-    return WrittenConfiguration(XML_DECLARATION + written.text.encode("utf-8"), _read_back(config, written))
+    data, written = _document(config)
+    read_back = as_read_back(config) if written is None else _read_back(config, written)
+    return WrittenConfiguration(data, read_back)
 
 
 def _read_back(config: HandConfiguration, written: _WrittenText) -> HandConfiguration:
