@@ -9,7 +9,6 @@ a clean single-threaded server and is still quick after the first start.
 from __future__ import annotations
 
 import ctypes
-import gc
 import multiprocessing
 import os
 import signal
@@ -17,7 +16,7 @@ import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
-from multiprocessing import forkserver, spawn
+from multiprocessing import forkserver
 from multiprocessing.context import BaseContext
 from typing import Any
 
@@ -26,31 +25,17 @@ PR_SET_PDEATHSIG = 1
 PARENT_POLL_SECONDS = 1.0
 
 
-FORKSERVER_PRELOAD: tuple[str, ...] = (
-    "handle_app.core.pipeline.image_stage",
-    "handle_app.core.forkserver_main",
-)
+FORKSERVER_PRELOAD: tuple[str, ...] = ("handle_app.core.pipeline.image_stage",)
 """Modules the forkserver imports once, before it forks the first worker: every worker
 starts with them imported (numpy, OpenCV, the image and stereo stages) instead of
 importing them itself, about 0.4 s of CPU per worker on the project's machines, paid
-by each pool's start (a run's first results wait for it); and this process's main
-script, run once as ``__mp_main__`` (:mod:`handle_app.core.forkserver_main`), which
-every worker would otherwise run again when it starts."""
-MAIN_PATH_VARIABLE = "HANDLE_APP_FORKSERVER_MAIN"
-"""The environment variable that tells the forkserver this process's main script,
-``PID:PATH`` with this process's id (the forkserver is a new interpreter: it inherits
-the environment, not the modules)."""
+by each pool's start (a run's first results wait for it)."""
 
 
 def process_context() -> BaseContext:
     """The multiprocessing context every core pool uses (its forkserver preloads
     :data:`FORKSERVER_PRELOAD`)."""
     context = multiprocessing.get_context(START_METHOD)
-    # the path each worker would run as __mp_main__ when it starts, as multiprocessing
-    # gives it to them (the forkserver's own '__main__' preload never receives it)
-    main_path = spawn.get_preparation_data("forkserver").get("init_main_from_path")
-    if main_path is not None:
-        os.environ[MAIN_PATH_VARIABLE] = f"{os.getpid()}:{main_path}"
     context.set_forkserver_preload(list(FORKSERVER_PRELOAD))  # used when the server starts
     return context
 
@@ -73,8 +58,7 @@ def process_pool(
 ) -> ProcessPoolExecutor:
     """A ProcessPoolExecutor of ``max_workers`` on :func:`process_context` whose workers end
     when this process ends, however it ends (:func:`die_with_parent`), then run
-    ``initializer(*initargs)`` and move what they hold then out of the garbage
-    collector's passes (``gc.freeze``)."""
+    ``initializer(*initargs)``."""
     return ProcessPoolExecutor(
         max_workers=max_workers,
         mp_context=process_context(),
@@ -88,9 +72,6 @@ def _start_worker(parent: int, initializer: Callable[..., object] | None, initar
     die_with_parent(parent)
     if initializer is not None:
         initializer(*initargs)
-    # what the worker holds now (the preloaded modules, its stage set-up) lives as long as
-    # it does: the collector's full passes no longer walk it (some 34,000 objects)
-    gc.freeze()
 
 
 def die_with_parent(parent: int) -> None:
