@@ -77,19 +77,20 @@ def _start_worker(parent: int, initializer: Callable[..., object] | None, initar
 def die_with_parent(parent: int) -> None:
     """End this worker process when process ``parent`` (the one that made the pool) ends.
 
-    A pool's workers are children of the forkserver, which ends when the main process
-    does (even on ``kill -9``); Linux's ``PR_SET_PDEATHSIG`` then sends each worker
-    SIGTERM. Where ``prctl`` is not available a daemon thread polls ``parent`` instead.
+    A pool's workers are children of the forkserver; Linux's ``PR_SET_PDEATHSIG`` sends
+    each worker SIGTERM when the forkserver ends. The forkserver ends only when every
+    holder of its "alive" pipe has (the main process and the workers, which inherit it),
+    so after a ``kill -9`` of the main process a daemon thread polling ``parent`` ends
+    the worker, and with the last worker the forkserver. Where ``prctl`` is not
+    available the thread alone does it.
     """
     try:
         libc = ctypes.CDLL("libc.so.6", use_errno=True)
         armed = libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0) == 0
     except (OSError, AttributeError):
         armed = False
-    if armed:
-        if not _alive(parent):  # it ended before the signal was armed
-            os._exit(1)
-        return
+    if armed and not _alive(parent):  # it ended before the signal was armed
+        os._exit(1)
     threading.Thread(target=_watch_parent, args=(parent,), name="parent-watch", daemon=True).start()
 
 
